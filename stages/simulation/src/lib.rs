@@ -1,0 +1,2 @@
+//! springwing-simulation
+pub mod ode;
