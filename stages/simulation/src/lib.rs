@@ -1,2 +1,3 @@
 //! springwing-simulation
 pub mod ode;
+pub mod oscillator;
