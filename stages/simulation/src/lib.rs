@@ -1,3 +1,5 @@
 //! springwing-simulation
+pub mod async_wing;
+pub mod dsa;
 pub mod ode;
 pub mod oscillator;

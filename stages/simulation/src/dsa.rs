@@ -1,0 +1,476 @@
+//! Delayed stretch activation (dSA) muscle model, Chapter 3 §3.2 and App C.2.
+//!
+//! Conventions (stated once, used throughout):
+//! * The stretch-hold *tension* (Eq 3.1/3.2) is positive when the muscle pulls.
+//!   It is the response to a unit step in strain, i.e. the impulse response to
+//!   strain *rate*.
+//! * The dSA *force* of Eq 3.9 is `f_dSA = -g * v`, so its strain-rate transfer
+//!   function (Eq 3.15) is `G(s) = -T(s)`, with `T(s)` the Laplace transform of
+//!   the tension (Eq 3.10 right-hand side).
+//! * The dynamic modulus `E* = E' + iE''` (Fig 3.4) is the tension-per-strain
+//!   transfer function `s·T(s)` evaluated at `s = iω` (biology convention:
+//!   passive stiffness gives `E' > 0`). Work done *by* the muscle on a
+//!   sinusoidal strain of amplitude `X` is `W_pc = -π X² E''(ω)` (Eq 3.18), so a
+//!   negative loss modulus means positive work; `P_ca = W_pc f` (Eq 3.19).
+
+use realfft::num_complex::Complex64;
+use serde::Serialize;
+
+/// Parameters of the stretch-hold fit, Eq 3.2 form (ψ = r2/r3, κ = r4/r3,
+/// C = c + K3 is the final tension).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct DsaParams {
+    pub k2: f64,
+    pub k3: f64,
+    pub k4: f64,
+    /// Final tension `C = c + K3` of Eq 3.2 (the offset of the Eq 3.2 form).
+    /// Eq 3.10 as printed adds `c/s`, which is the Laplace transform of
+    /// Eq 3.2 only if its `c` is read as this `C` (the K3/s term of Eq 3.1 is
+    /// absorbed, §X.35); that reading is used for Eq 3.10/3.11 here, so that
+    /// the transfer function is exactly the transform of the step response.
+    pub offset: f64,
+    /// Stretch-activation rate r3 (rad s⁻¹ = s⁻¹).
+    pub r3: f64,
+    /// ψ = r2/r3.
+    pub psi: f64,
+    /// κ = r4/r3.
+    pub kappa: f64,
+}
+
+impl DsaParams {
+    /// Fig 3.3 example: r3 = 628 s⁻¹ (100 Hz), ψ = 5, κ = 0.1, K2 = K3 = K4 = 1,
+    /// C = 0 (the text does not state the gains or the offset).
+    pub fn fig3_3() -> Self {
+        Self::unit_gains(628.0, 5.0, 0.1)
+    }
+
+    /// K2 = K3 = K4 = 1, C = 0 (Eq 3.13/3.14 form with μ = 1).
+    pub fn unit_gains(r3: f64, psi: f64, kappa: f64) -> Self {
+        Self {
+            k2: 1.0,
+            k3: 1.0,
+            k4: 1.0,
+            offset: 0.0,
+            r3,
+            psi,
+            kappa,
+        }
+    }
+
+    /// Same parameters with the phase-2 term removed (K2 = 0).
+    pub fn without_phase2(mut self) -> Self {
+        self.k2 = 0.0;
+        self
+    }
+
+    /// Set the final tension `C` of Eq 3.2.
+    pub fn with_final_tension(mut self, big_c: f64) -> Self {
+        self.offset = big_c;
+        self
+    }
+
+    /// Build from the Eq 3.1 form (K2, K3, K4, c, r2, r3, r4).
+    pub fn from_eq3_1(k2: f64, k3: f64, k4: f64, c: f64, r2: f64, r3: f64, r4: f64) -> Self {
+        Self {
+            k2,
+            k3,
+            k4,
+            offset: c + k3,
+            r3,
+            psi: r2 / r3,
+            kappa: r4 / r3,
+        }
+    }
+
+    /// `c` of Eq 3.1 (= C − K3).
+    pub fn c_eq3_1(&self) -> f64 {
+        self.offset - self.k3
+    }
+
+    pub fn r2(&self) -> f64 {
+        self.psi * self.r3
+    }
+    pub fn r4(&self) -> f64 {
+        self.kappa * self.r3
+    }
+    /// C = c + K3 (Eq 3.2).
+    pub fn final_tension(&self) -> f64 {
+        self.offset
+    }
+
+    /// Step response (tension) Eq 3.1 ≡ Eq 3.2.
+    pub fn step_response(&self, t: f64) -> f64 {
+        self.k2 * (-self.r2() * t).exp() - self.k3 * (-self.r3 * t).exp()
+            + self.k4 * (-self.r4() * t).exp()
+            + self.final_tension()
+    }
+
+    /// Eq 3.3: tension immediately after the stretch.
+    pub fn first_peak(&self) -> f64 {
+        self.k2 - self.k3 + self.k4 + self.final_tension()
+    }
+
+    /// Eq 3.4: time of the stretch-activation peak (phase 2 neglected).
+    pub fn peak_time(&self) -> f64 {
+        ((self.k4 / self.k3) * self.kappa).ln() / (self.r3 * (self.kappa - 1.0))
+    }
+
+    /// Eq 3.7: peak tension F_max = K4 (1-κ)(ρ4 κ)^{κ/(1-κ)} + C, ρ4 = K4/K3
+    /// (phase 2 neglected). Eq 3.8 as printed drops the K4 factor (§X.34).
+    pub fn peak_tension(&self) -> f64 {
+        let rho4 = self.k4 / self.k3;
+        let k = self.kappa;
+        self.k4 * (1.0 - k) * (rho4 * k).powf(k / (1.0 - k)) + self.final_tension()
+    }
+
+    /// c3 of Eq 3.5, so that r3 = c3 / t*. Inverting Eq 3.4 gives
+    /// c3 = ln(ρ4 κ)/(κ − 1); Eq 3.5 prints the reciprocal (κ − 1)/ln(ρ4 κ).
+    pub fn c3(&self) -> f64 {
+        ((self.k4 / self.k3) * self.kappa).ln() / (self.kappa - 1.0)
+    }
+
+    /// Eq 3.5: the r3 that puts the peak at `t_star`.
+    pub fn r3_for_peak_time(&self, t_star: f64) -> f64 {
+        self.c3() / t_star
+    }
+
+    /// Eq 3.6: step response written in terms of the peak time (with the printed
+    /// typo of the third exponent corrected, §X.33).
+    pub fn step_response_from_peak_time(&self, t_star: f64, t: f64) -> f64 {
+        let c3 = self.c3();
+        self.k2 * (-c3 * self.psi * t / t_star).exp() - self.k3 * (-c3 * t / t_star).exp()
+            + self.k4 * (-c3 * self.kappa * t / t_star).exp()
+            + self.final_tension()
+    }
+
+    /// Numerical maximum of the step response (second peak) on (0, t_max],
+    /// by dense sampling and golden-section refinement. Returns (t, F).
+    pub fn numerical_peak(&self, t_max: f64) -> (f64, f64) {
+        let n = 20_000;
+        // skip the initial phase-2 drop: start the search after the minimum
+        let mut best = (0.0, f64::NEG_INFINITY);
+        let mut past_min = false;
+        let mut prev = self.step_response(0.0);
+        for i in 1..=n {
+            let t = t_max * i as f64 / n as f64;
+            let f = self.step_response(t);
+            if !past_min && f > prev {
+                past_min = true;
+            }
+            if past_min && f > best.1 {
+                best = (t, f);
+            }
+            prev = f;
+        }
+        let h = t_max / n as f64;
+        let (mut a, mut b) = ((best.0 - h).max(0.0), best.0 + h);
+        let gr = (5f64.sqrt() - 1.0) / 2.0;
+        for _ in 0..100 {
+            let c = b - gr * (b - a);
+            let d = a + gr * (b - a);
+            if self.step_response(c) > self.step_response(d) {
+                b = d;
+            } else {
+                a = c;
+            }
+        }
+        let t = 0.5 * (a + b);
+        (t, self.step_response(t))
+    }
+
+    /// Laplace transform of the tension, Eq 3.10 right-hand side:
+    /// K2/(s+r2) − K3/(s+r3) + K4/(s+r4) + C/s.
+    pub fn tension_laplace(&self, s: Complex64) -> Complex64 {
+        self.k2 / (s + self.r2()) - self.k3 / (s + self.r3)
+            + self.k4 / (s + self.r4())
+            + self.offset / s
+    }
+
+    /// Eq 3.9/3.10: strain-rate-to-force transfer function, G(s) = −T(s).
+    pub fn g(&self, s: Complex64) -> Complex64 {
+        -self.tension_laplace(s)
+    }
+
+    /// Strain-to-force transfer function G'(s) = s G(s).
+    pub fn g_prime(&self, s: Complex64) -> Complex64 {
+        s * self.g(s)
+    }
+
+    /// Dynamic modulus E*(ω) = E' + iE'' (tension per strain, Fig 3.4).
+    pub fn dynamic_modulus(&self, omega: f64) -> Complex64 {
+        let s = Complex64::new(0.0, omega);
+        s * self.tension_laplace(s)
+    }
+
+    /// Eq 3.11 coefficients: numerator [a3, a2, a1, a0], denominator
+    /// [1, b3, b2, b1, 0] (descending powers of s) of −F̃(s), with the text's
+    /// `c` read as the offset C (see [`DsaParams::offset`]).
+    pub fn rational_coefficients(&self) -> ([f64; 4], [f64; 5]) {
+        let (k2, k3, k4, c) = (self.k2, self.k3, self.k4, self.offset);
+        let (r2, r3, r4) = (self.r2(), self.r3, self.r4());
+        let a3 = k2 - k3 + k4 + c;
+        let a2 = k2 * (r3 + r4) - k3 * (r2 + r4) + k4 * (r2 + r3) + c * (r2 + r3 + r4);
+        let a1 = k2 * r3 * r4 - k3 * r2 * r4 + k4 * r2 * r3 + c * (r2 * r3 + r2 * r4 + r3 * r4);
+        let a0 = c * r2 * r3 * r4;
+        let b3 = r2 + r3 + r4;
+        let b2 = r2 * r3 + r2 * r4 + r3 * r4;
+        let b1 = r2 * r3 * r4;
+        ([a3, a2, a1, a0], [1.0, b3, b2, b1, 0.0])
+    }
+
+    /// Work per cycle done by the muscle on a sinusoidal strain of amplitude
+    /// `x_amp` at angular frequency ω (Eq 3.18), scaled by gain μ.
+    pub fn work_per_cycle(&self, omega: f64, x_amp: f64, mu: f64) -> f64 {
+        -std::f64::consts::PI * x_amp * x_amp * mu * self.dynamic_modulus(omega).im
+    }
+
+    /// Cycle-averaged power P = W f (Eq 3.19).
+    pub fn cycle_power(&self, omega: f64, x_amp: f64, mu: f64) -> f64 {
+        self.work_per_cycle(omega, x_amp, mu) * omega / (2.0 * std::f64::consts::PI)
+    }
+
+    /// Angular frequencies in [w_lo, w_hi] where the loss modulus changes sign
+    /// (the work/power crossovers of Figs 3.4–3.6), log-sampled + bisection.
+    pub fn loss_zero_crossings(&self, w_lo: f64, w_hi: f64) -> Vec<f64> {
+        sign_changes(|w| self.dynamic_modulus(w).im, w_lo, w_hi, 4000)
+    }
+
+    /// Angular frequency of maximum work per cycle in [w_lo, w_hi].
+    pub fn max_work_frequency(&self, w_lo: f64, w_hi: f64) -> f64 {
+        log_argmax(|w| -self.dynamic_modulus(w).im, w_lo, w_hi)
+    }
+
+    /// Angular frequency of maximum cycle power in [w_lo, w_hi].
+    pub fn max_power_frequency(&self, w_lo: f64, w_hi: f64) -> f64 {
+        log_argmax(|w| -w * self.dynamic_modulus(w).im, w_lo, w_hi)
+    }
+}
+
+/// The simplified (phase-2-free, offset-free, single-gain) transfer function
+/// of Eq 3.15, G(s) = −μ r3 (1−κ) / (s² + r3(1+κ)s + κ r3²).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct SimplifiedDsa {
+    pub mu: f64,
+    pub r3: f64,
+    pub kappa: f64,
+}
+
+impl SimplifiedDsa {
+    /// α1 = r3(1−κ), α2 = r3(1+κ), α3 = κ r3² (Eq 3.20).
+    pub fn alphas(&self) -> (f64, f64, f64) {
+        let (r3, k) = (self.r3, self.kappa);
+        (r3 * (1.0 - k), r3 * (1.0 + k), k * r3 * r3)
+    }
+    pub fn g(&self, s: Complex64) -> Complex64 {
+        let (a1, a2, a3) = self.alphas();
+        -self.mu * a1 / (s * s + a2 * s + a3)
+    }
+    pub fn g_prime(&self, s: Complex64) -> Complex64 {
+        s * self.g(s)
+    }
+    /// Dynamic modulus (tension per strain) = −G'(iω).
+    pub fn dynamic_modulus(&self, omega: f64) -> Complex64 {
+        -self.g_prime(Complex64::new(0.0, omega))
+    }
+    /// Cutoff ω_c = r3 √κ.
+    pub fn cutoff(&self) -> f64 {
+        self.r3 * self.kappa.sqrt()
+    }
+    /// Damping ratio ξ = (1+κ)/(2√κ).
+    pub fn damping_ratio(&self) -> f64 {
+        (1.0 + self.kappa) / (2.0 * self.kappa.sqrt())
+    }
+    /// DC gain G(0) = −μ(1−κ)/(κ r3). The text prints −μ(1−κ)/√κ (§X.37).
+    pub fn dc_gain(&self) -> f64 {
+        -self.mu * (1.0 - self.kappa) / (self.kappa * self.r3)
+    }
+    /// Area under −e^{−r3 t} + e^{−r4 t}: (1−κ)/(κ r3). Eq 3.16 prints the
+    /// reciprocal κ r3/(1−κ) (§X.38).
+    pub fn area(&self) -> f64 {
+        (1.0 - self.kappa) / (self.kappa * self.r3)
+    }
+    /// Eq 3.17 normalised low-pass Ḡ(s) = −μ κ r3² / (s² + r3(1+κ)s + κ r3²),
+    /// i.e. G(s) divided by the true kernel area (unit DC gain × μ).
+    pub fn g_normalized(&self, s: Complex64) -> Complex64 {
+        self.g(s) / self.area()
+    }
+    pub fn work_per_cycle(&self, omega: f64, x_amp: f64) -> f64 {
+        -std::f64::consts::PI * x_amp * x_amp * self.dynamic_modulus(omega).im
+    }
+    pub fn cycle_power(&self, omega: f64, x_amp: f64) -> f64 {
+        self.work_per_cycle(omega, x_amp) * omega / (2.0 * std::f64::consts::PI)
+    }
+}
+
+/// Generalized Maxwell model of App C.2 (Fig C.4): parallel spring E_o, two
+/// passive Maxwell elements (E2, η2), (E4, η4) and one negative element
+/// (−E3, −η3). Pole of the negative element at s = −E3/η3 (Eq C.3 prints
+/// s − E3/η3, Eq C.5 uses e^{−(E3/η3)t}; the decaying form is used, §X.41).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct MaxwellModel {
+    pub e_o: f64,
+    pub e2: f64,
+    pub eta2: f64,
+    pub e3: f64,
+    pub eta3: f64,
+    pub e4: f64,
+    pub eta4: f64,
+    /// Cross-sectional area A (tension = stress × A).
+    pub area: f64,
+    /// Step strain ε0.
+    pub eps0: f64,
+}
+
+impl MaxwellModel {
+    /// Stress per strain step, Eq C.5.
+    pub fn stress_step(&self, t: f64) -> f64 {
+        (self.e2 * (-t * self.e2 / self.eta2).exp() - self.e3 * (-t * self.e3 / self.eta3).exp()
+            + self.e4 * (-t * self.e4 / self.eta4).exp()
+            + self.e_o)
+            * self.eps0
+    }
+    /// Complex modulus (stress per strain), Eq C.3 with the decaying pole.
+    pub fn modulus(&self, omega: f64) -> Complex64 {
+        let s = Complex64::new(0.0, omega);
+        let el = |e: f64, eta: f64| s * e / (s + e / eta);
+        Complex64::new(self.e_o, 0.0) + el(self.e2, self.eta2) + el(self.e4, self.eta4)
+            - el(self.e3, self.eta3)
+    }
+    /// Map to the fit parameters (App C.2): K_i = E_i A ε0 (the text omits A
+    /// for K2; A is applied to all three here), c = (E_o − E3) A ε0,
+    /// r_i = E_i/η_i.
+    pub fn to_dsa(&self) -> DsaParams {
+        let s = self.area * self.eps0;
+        let r2 = self.e2 / self.eta2;
+        let r3 = self.e3 / self.eta3;
+        let r4 = self.e4 / self.eta4;
+        DsaParams {
+            k2: self.e2 * s,
+            k3: self.e3 * s,
+            k4: self.e4 * s,
+            offset: self.e_o * s,
+            r3,
+            psi: r2 / r3,
+            kappa: r4 / r3,
+        }
+    }
+}
+
+/// One row of the Fig 3.4/3.5/3.6 frequency tables.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct FrequencyPoint {
+    pub freq_hz: f64,
+    pub omega: f64,
+    pub storage: f64,
+    pub loss: f64,
+    pub work_per_cycle: f64,
+    pub power: f64,
+}
+
+/// Frequency response of a parameter set over log-spaced frequencies
+/// (Hz), strain amplitude `x_amp`, gain μ.
+pub fn frequency_response(
+    p: &DsaParams,
+    f_lo_hz: f64,
+    f_hi_hz: f64,
+    n: usize,
+    x_amp: f64,
+    mu: f64,
+) -> Vec<FrequencyPoint> {
+    (0..n)
+        .map(|i| {
+            let f = f_lo_hz * (f_hi_hz / f_lo_hz).powf(i as f64 / (n.max(2) - 1) as f64);
+            let w = 2.0 * std::f64::consts::PI * f;
+            let e = p.dynamic_modulus(w) * mu;
+            FrequencyPoint {
+                freq_hz: f,
+                omega: w,
+                storage: e.re,
+                loss: e.im,
+                work_per_cycle: p.work_per_cycle(w, x_amp, mu),
+                power: p.cycle_power(w, x_amp, mu),
+            }
+        })
+        .collect()
+}
+
+/// One row of the Fig 3.3 step-response table.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct StepPoint {
+    pub t: f64,
+    pub with_phase2: f64,
+    pub without_phase2: f64,
+}
+
+pub fn step_response_table(p: &DsaParams, t_max: f64, n: usize) -> Vec<StepPoint> {
+    let q = p.without_phase2();
+    (0..n)
+        .map(|i| {
+            let t = t_max * i as f64 / (n.max(2) - 1) as f64;
+            StepPoint {
+                t,
+                with_phase2: p.step_response(t),
+                without_phase2: q.step_response(t),
+            }
+        })
+        .collect()
+}
+
+pub(crate) fn sign_changes(f: impl Fn(f64) -> f64, lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let mut out = Vec::new();
+    let x = |i: usize| lo * (hi / lo).powf(i as f64 / n as f64);
+    let mut xa = x(0);
+    let mut fa = f(xa);
+    for i in 1..=n {
+        let xb = x(i);
+        let fb = f(xb);
+        if fa == 0.0 {
+            out.push(xa);
+        } else if fa * fb < 0.0 {
+            let (mut a, mut b, mut fa2) = (xa, xb, fa);
+            for _ in 0..200 {
+                let m = 0.5 * (a + b);
+                let fm = f(m);
+                if fm * fa2 <= 0.0 {
+                    b = m;
+                } else {
+                    a = m;
+                    fa2 = fm;
+                }
+                if (b - a) < 1e-14 * b {
+                    break;
+                }
+            }
+            out.push(0.5 * (a + b));
+        }
+        xa = xb;
+        fa = fb;
+    }
+    out
+}
+
+fn log_argmax(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    let n = 4000;
+    let x = |i: usize| lo * (hi / lo).powf(i as f64 / n as f64);
+    let mut bi = 0;
+    let mut bv = f64::NEG_INFINITY;
+    for i in 0..=n {
+        let v = f(x(i));
+        if v > bv {
+            bv = v;
+            bi = i;
+        }
+    }
+    let (mut a, mut b) = (x(bi.saturating_sub(1)).ln(), x((bi + 1).min(n)).ln());
+    let gr = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..200 {
+        let c = b - gr * (b - a);
+        let d = a + gr * (b - a);
+        if f(c.exp()) > f(d.exp()) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    (0.5 * (a + b)).exp()
+}
