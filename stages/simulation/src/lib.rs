@@ -3,3 +3,4 @@ pub mod async_wing;
 pub mod dsa;
 pub mod ode;
 pub mod oscillator;
+pub mod spring_wing;
