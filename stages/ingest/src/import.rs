@@ -1,0 +1,365 @@
+//! Import of a lab's own text/CSV logs into the raw MCAP layout.
+//!
+//! A mapping TOML says which column is time (and its unit) and which
+//! columns become which channels:
+//!
+//! ```toml
+//! experiment = "ch1_sweep"
+//! rig = "roboflapper"
+//! header = true                # first non-comment line holds column names
+//! delimiter = ","              # optional; default: comma, tab or whitespace
+//! [time]
+//! column = "time"              # a header name or a 1-based column number
+//! unit = "s"                   # s | ms | us | ns
+//! [[channel]]
+//! column = "wing counts"
+//! topic = "/roboflapper/wing_encoder"
+//! kind = "encoder"             # integer counts, stored exactly
+//! counts_per_rev = 4096
+//! [[channel]]
+//! column = 4
+//! topic = "/roboflapper/motor_torque"
+//! kind = "scalar"              # value * scale + offset, in `unit`
+//! unit = "N m"
+//! scale = 0.001
+//! [metadata]                   # constant metadata for every file
+//! k_s = "0.416"
+//! [files."run_017.csv"]        # per-file metadata (protocol parameters)
+//! phi0_deg = "40"
+//! ```
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::error::IngestError;
+use crate::write::{WriteConfig, write_log};
+use crate::{RawChannel, RawData, RawTrial, keys};
+
+/// A column given by header name or 1-based number.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum ColumnRef {
+    Index(usize),
+    Name(String),
+}
+
+impl std::fmt::Display for ColumnRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ColumnRef::Index(i) => write!(f, "#{i}"),
+            ColumnRef::Name(n) => write!(f, "{n}"),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeColumn {
+    pub column: ColumnRef,
+    /// s, ms, us or ns.
+    pub unit: String,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ColumnKind {
+    Encoder,
+    Scalar,
+}
+
+/// One column → channel rule.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColumnMap {
+    pub column: ColumnRef,
+    pub topic: String,
+    pub kind: ColumnKind,
+    /// Encoder resolution (encoder columns).
+    pub counts_per_rev: Option<u32>,
+    /// Physical unit (scalar columns).
+    pub unit: Option<String>,
+    /// Scalar columns: physical = value * scale + offset.
+    #[serde(default = "one")]
+    pub scale: f64,
+    #[serde(default)]
+    pub offset: f64,
+    /// Encoder columns: multiply the read value by this before rounding to a
+    /// count (e.g. -1 when the lab's encoder counts the other way).
+    #[serde(default = "one")]
+    pub count_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The whole mapping file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImportMapping {
+    pub experiment: String,
+    pub rig: String,
+    #[serde(default)]
+    pub header: bool,
+    pub delimiter: Option<String>,
+    pub time: TimeColumn,
+    #[serde(rename = "channel")]
+    pub channels: Vec<ColumnMap>,
+    #[serde(default)]
+    pub metadata: BTreeMap<String, String>,
+    #[serde(default)]
+    pub files: BTreeMap<String, BTreeMap<String, String>>,
+}
+
+/// Loads and checks a mapping TOML.
+pub fn load_mapping(path: &Path) -> Result<ImportMapping, IngestError> {
+    let text = std::fs::read_to_string(path).map_err(|source| IngestError::Io {
+        file: path.to_path_buf(),
+        trial: crate::error::TrialName(None),
+        source,
+    })?;
+    parse_mapping(&text, path)
+}
+
+/// Parses a mapping from text; `path` is used in errors only.
+pub fn parse_mapping(text: &str, path: &Path) -> Result<ImportMapping, IngestError> {
+    let m: ImportMapping = toml::from_str(text).map_err(|e| IngestError::Mapping {
+        file: path.to_path_buf(),
+        key: e
+            .span()
+            .map(|s| text[s].lines().next().unwrap_or("").to_string())
+            .unwrap_or_default(),
+        detail: e.message().to_string(),
+    })?;
+    let bad = |key: &str, detail: String| IngestError::Mapping {
+        file: path.to_path_buf(),
+        key: key.to_string(),
+        detail,
+    };
+    if time_scale(&m.time.unit).is_none() {
+        return Err(bad(
+            "time.unit",
+            format!("`{}` is not one of s, ms, us, ns", m.time.unit),
+        ));
+    }
+    if m.channels.is_empty() {
+        return Err(bad("channel", "no channels mapped".into()));
+    }
+    for (i, c) in m.channels.iter().enumerate() {
+        let key = format!("channel[{i}]");
+        if !c.topic.starts_with(&format!("/{}/", m.rig)) {
+            return Err(bad(
+                &format!("{key}.topic"),
+                format!("`{}` must start with `/{}/`", c.topic, m.rig),
+            ));
+        }
+        match c.kind {
+            ColumnKind::Encoder if c.counts_per_rev.unwrap_or(0) == 0 => {
+                return Err(bad(
+                    &format!("{key}.counts_per_rev"),
+                    "required (> 0) for encoder columns".into(),
+                ));
+            }
+            ColumnKind::Scalar if c.unit.is_none() => {
+                return Err(bad(
+                    &format!("{key}.unit"),
+                    "required for scalar columns".into(),
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(m)
+}
+
+fn time_scale(unit: &str) -> Option<f64> {
+    Some(match unit {
+        "s" => 1e9,
+        "ms" => 1e6,
+        "us" => 1e3,
+        "ns" => 1.0,
+        _ => return None,
+    })
+}
+
+fn split<'a>(line: &'a str, delim: Option<&str>) -> Vec<&'a str> {
+    let f = |s: &'a str| s.trim().trim_matches('"');
+    match delim {
+        Some(d) => line.split(d).map(f).collect(),
+        None if line.contains(',') => line.split(',').map(f).collect(),
+        None if line.contains('\t') => line.split('\t').map(f).collect(),
+        None => line.split_whitespace().map(f).collect(),
+    }
+}
+
+/// Converts one CSV file into a [`RawTrial`] (trial id = file stem).
+pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, IngestError> {
+    let text = std::fs::read_to_string(file).map_err(|source| IngestError::Io {
+        file: file.to_path_buf(),
+        trial: crate::error::TrialName(None),
+        source,
+    })?;
+    let csv_err = |line: usize, column: &str, detail: String| IngestError::Csv {
+        file: file.to_path_buf(),
+        line,
+        column: column.to_string(),
+        detail,
+    };
+    let delim = mapping.delimiter.as_deref();
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l))
+        .filter(|(_, l)| {
+            let t = l.trim();
+            !t.is_empty() && !t.starts_with('%') && !t.starts_with('#')
+        });
+    let names: Vec<String> = if mapping.header {
+        match lines.next() {
+            Some((_, l)) => split(l, delim).into_iter().map(String::from).collect(),
+            None => return Err(csv_err(0, "", "no header line".into())),
+        }
+    } else {
+        Vec::new()
+    };
+    let resolve = |c: &ColumnRef| -> Result<usize, IngestError> {
+        match c {
+            ColumnRef::Index(0) => Err(csv_err(0, "0", "column numbers start at 1".into())),
+            ColumnRef::Index(i) => Ok(i - 1),
+            ColumnRef::Name(n) => names
+                .iter()
+                .position(|h| h == n)
+                .ok_or_else(|| csv_err(1, n, "no such column in the header".into())),
+        }
+    };
+    let tcol = resolve(&mapping.time.column)?;
+    let tscale = time_scale(&mapping.time.unit).unwrap_or(1e9);
+    let cols: Vec<usize> = mapping
+        .channels
+        .iter()
+        .map(|c| resolve(&c.column))
+        .collect::<Result<_, _>>()?;
+    let mut time_ns = Vec::new();
+    let mut data: Vec<RawData> = mapping
+        .channels
+        .iter()
+        .map(|c| match c.kind {
+            ColumnKind::Encoder => RawData::Encoder {
+                counts_per_rev: c.counts_per_rev.unwrap_or(1),
+                counts: Vec::new(),
+            },
+            ColumnKind::Scalar => RawData::Scalar {
+                unit: c.unit.clone().unwrap_or_default(),
+                values: Vec::new(),
+            },
+        })
+        .collect();
+    let mut t0: Option<f64> = None;
+    for (lineno, line) in lines {
+        let f = split(line, delim);
+        let get = |ix: usize, name: &ColumnRef| -> Result<f64, IngestError> {
+            let s = f.get(ix).ok_or_else(|| {
+                csv_err(
+                    lineno,
+                    &name.to_string(),
+                    format!("only {} fields", f.len()),
+                )
+            })?;
+            s.parse::<f64>()
+                .map_err(|e| csv_err(lineno, &name.to_string(), format!("`{s}`: {e}")))
+        };
+        let t = get(tcol, &mapping.time.column)?;
+        if !t.is_finite() {
+            return Err(csv_err(
+                lineno,
+                &mapping.time.column.to_string(),
+                "time is not finite".into(),
+            ));
+        }
+        // Trial clock starts at the first sample.
+        let t0v = *t0.get_or_insert(t);
+        let tn = ((t - t0v) * tscale).round();
+        if tn < 0.0 {
+            return Err(csv_err(
+                lineno,
+                &mapping.time.column.to_string(),
+                "time goes backwards past the first sample".into(),
+            ));
+        }
+        time_ns.push(tn as u64);
+        for ((c, &ix), d) in mapping.channels.iter().zip(&cols).zip(data.iter_mut()) {
+            let v = get(ix, &c.column)?;
+            match d {
+                RawData::Encoder { counts, .. } => {
+                    let x = v * c.count_scale;
+                    if !x.is_finite() || (x - x.round()).abs() > 1e-6 || x.abs() > i32::MAX as f64 {
+                        return Err(csv_err(
+                            lineno,
+                            &c.column.to_string(),
+                            format!("`{v}` is not an integer encoder count"),
+                        ));
+                    }
+                    counts.push(x.round() as i32);
+                }
+                RawData::Scalar { values, .. } => values.push((v * c.scale + c.offset) as f32),
+            }
+        }
+    }
+    if time_ns.is_empty() {
+        return Err(csv_err(0, "", "no data rows".into()));
+    }
+    let trial_id = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "trial".into());
+    let mut metadata = mapping.metadata.clone();
+    if let Some(fname) = file.file_name().map(|s| s.to_string_lossy().into_owned()) {
+        if let Some(extra) = mapping.files.get(&fname) {
+            metadata.extend(extra.clone());
+        }
+    }
+    metadata.insert(keys::EXPERIMENT.into(), mapping.experiment.clone());
+    metadata.insert(keys::RIG.into(), mapping.rig.clone());
+    metadata.insert(keys::TRIAL_ID.into(), trial_id);
+    metadata.insert(keys::SOURCE.into(), "import".into());
+    metadata.insert(
+        "import_file".into(),
+        file.file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+    );
+    let channels = mapping
+        .channels
+        .iter()
+        .zip(data)
+        .map(|(c, d)| RawChannel {
+            topic: c.topic.clone(),
+            metadata: BTreeMap::from([("imported_from".to_string(), c.column.to_string())]),
+            time_ns: time_ns.clone(),
+            data: d,
+        })
+        .collect();
+    let mut t = RawTrial { metadata, channels };
+    t.declare_channels();
+    Ok(t)
+}
+
+/// Converts each CSV file into `out_dir/<experiment>/<stem>.mcap`; returns
+/// the files written. Stops at the first bad file.
+pub fn import_csv(
+    mapping: &ImportMapping,
+    files: &[PathBuf],
+    out_dir: &Path,
+) -> Result<Vec<PathBuf>, IngestError> {
+    let mut written = Vec::new();
+    for f in files {
+        let t = csv_to_trial(mapping, f)?;
+        let out = out_dir
+            .join(&mapping.experiment)
+            .join(format!("{}.mcap", t.metadata[keys::TRIAL_ID]));
+        write_log(&out, &t, &WriteConfig::default())?;
+        written.push(out);
+    }
+    Ok(written)
+}

@@ -1,0 +1,514 @@
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+use mcap::McapError;
+use mcap::records::Record;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use prost::Message as _;
+use rayon::prelude::*;
+
+use crate::error::{IngestError, TrialName};
+use crate::proto::{EncoderSamples, ScalarSamples};
+use crate::{
+    RawChannel, RawData, RawTrial, SCHEMA_ENCODER, SCHEMA_SCALAR, TRIAL_METADATA, counts_to_rad,
+    keys,
+};
+
+/// One channel in physical units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// `/rig/sensor`.
+    pub topic: String,
+    /// Physical unit of `values` ("rad" for encoders).
+    pub unit: String,
+    /// Acquisition time of each sample, ns since trial start.
+    pub time_ns: Vec<u64>,
+    /// Samples in `unit`.
+    pub values: Vec<f64>,
+    /// Encoder resolution, for encoder channels.
+    pub counts_per_rev: Option<u32>,
+    /// Per-channel MCAP metadata (sensor, nominal rate, ...).
+    pub metadata: BTreeMap<String, String>,
+}
+
+impl Channel {
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+    /// Sample times in seconds.
+    pub fn time_s(&self) -> Vec<f64> {
+        self.time_ns.iter().map(|&t| t as f64 * 1e-9).collect()
+    }
+}
+
+/// One trial in physical units plus its metadata.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trial {
+    pub file: PathBuf,
+    pub trial_id: String,
+    pub experiment: String,
+    pub rig: String,
+    /// `twin` or `import`.
+    pub source: String,
+    /// All keys of the trial metadata record (protocol parameters, seed...).
+    pub metadata: BTreeMap<String, String>,
+    /// Channels in file order.
+    pub channels: Vec<Channel>,
+}
+
+impl Trial {
+    fn name(&self) -> TrialName {
+        TrialName(Some(self.trial_id.clone()))
+    }
+
+    /// The channel `topic`, or [`IngestError::MissingChannel`].
+    pub fn channel(&self, topic: &str) -> Result<&Channel, IngestError> {
+        self.channels
+            .iter()
+            .find(|c| c.topic == topic)
+            .ok_or_else(|| IngestError::MissingChannel {
+                file: self.file.clone(),
+                trial: self.name(),
+                channel: topic.to_string(),
+            })
+    }
+
+    /// A metadata value, or [`IngestError::MissingMetadata`].
+    pub fn param(&self, key: &str) -> Result<&str, IngestError> {
+        self.metadata
+            .get(key)
+            .map(|s| s.as_str())
+            .ok_or_else(|| IngestError::MissingMetadata {
+                file: self.file.clone(),
+                trial: self.name(),
+                key: key.to_string(),
+            })
+    }
+
+    /// A numeric metadata value.
+    pub fn param_f64(&self, key: &str) -> Result<f64, IngestError> {
+        let v = self.param(key)?;
+        v.trim()
+            .parse::<f64>()
+            .map_err(|e| IngestError::InvalidMetadata {
+                file: self.file.clone(),
+                trial: self.name(),
+                key: key.to_string(),
+                value: v.to_string(),
+                reason: e.to_string(),
+            })
+    }
+
+    /// An integer metadata value.
+    pub fn param_u64(&self, key: &str) -> Result<u64, IngestError> {
+        let v = self.param(key)?;
+        v.trim()
+            .parse::<u64>()
+            .map_err(|e| IngestError::InvalidMetadata {
+                file: self.file.clone(),
+                trial: self.name(),
+                key: key.to_string(),
+                value: v.to_string(),
+                reason: e.to_string(),
+            })
+    }
+
+    /// Total number of samples over all channels.
+    pub fn n_samples(&self) -> usize {
+        self.channels.iter().map(|c| c.len()).sum()
+    }
+}
+
+fn stem(file: &Path) -> TrialName {
+    TrialName(file.file_stem().map(|s| s.to_string_lossy().into_owned()))
+}
+
+fn map_file(file: &Path) -> Result<Bytes, IngestError> {
+    let f = std::fs::File::open(file).map_err(|source| IngestError::Io {
+        file: file.to_path_buf(),
+        trial: stem(file),
+        source,
+    })?;
+    let len = f
+        .metadata()
+        .map_err(|source| IngestError::Io {
+            file: file.to_path_buf(),
+            trial: stem(file),
+            source,
+        })?
+        .len();
+    if len == 0 {
+        return Ok(Bytes::Empty);
+    }
+    // SAFETY: raw logs are written once (temp file + rename) and never
+    // modified in place; a concurrent truncation would at worst fault.
+    let m = unsafe { memmap2::Mmap::map(&f) }.map_err(|source| IngestError::Io {
+        file: file.to_path_buf(),
+        trial: stem(file),
+        source,
+    })?;
+    Ok(Bytes::Map(m))
+}
+
+enum Bytes {
+    Empty,
+    Map(memmap2::Mmap),
+}
+
+impl Bytes {
+    fn as_slice(&self) -> &[u8] {
+        match self {
+            Bytes::Empty => &[],
+            Bytes::Map(m) => m,
+        }
+    }
+}
+
+/// Reads a file's raw samples exactly as written.
+pub fn read_raw(file: &Path) -> Result<RawTrial, IngestError> {
+    let b = map_file(file)?;
+    read_raw_bytes(b.as_slice(), file)
+}
+
+/// Reads a trial in physical units, checking the required metadata keys and
+/// that every channel the file declares is present.
+pub fn read_log(file: &Path) -> Result<Trial, IngestError> {
+    let b = map_file(file)?;
+    read_log_bytes(b.as_slice(), file)
+}
+
+/// Like [`read_log`], additionally requiring the given channels.
+pub fn read_log_expect(file: &Path, required: &[&str]) -> Result<Trial, IngestError> {
+    let t = read_log(file)?;
+    for r in required {
+        t.channel(r)?;
+    }
+    Ok(t)
+}
+
+/// Reads many files in parallel (rayon); one result per path, in order.
+pub fn read_logs(files: &[PathBuf]) -> Vec<Result<Trial, IngestError>> {
+    files.par_iter().map(|f| read_log(f)).collect()
+}
+
+/// [`read_log`] on bytes in memory; `file` is used in errors only.
+pub fn read_log_bytes(bytes: &[u8], file: &Path) -> Result<Trial, IngestError> {
+    let raw = read_raw_bytes(bytes, file)?;
+    let name = TrialName(raw.metadata.get(keys::TRIAL_ID).cloned());
+    let missing = |key: &str| IngestError::MissingMetadata {
+        file: file.to_path_buf(),
+        trial: name.clone(),
+        key: key.to_string(),
+    };
+    for k in keys::REQUIRED {
+        if !raw.metadata.contains_key(k) {
+            return Err(missing(k));
+        }
+    }
+    let source = raw.metadata[keys::SOURCE].clone();
+    if source == "twin" {
+        let v = raw
+            .metadata
+            .get(keys::TWIN_SEED)
+            .ok_or_else(|| missing(keys::TWIN_SEED))?;
+        if v.parse::<u64>().is_err() {
+            return Err(IngestError::InvalidMetadata {
+                file: file.to_path_buf(),
+                trial: name.clone(),
+                key: keys::TWIN_SEED.into(),
+                value: v.clone(),
+                reason: "not a decimal u64".into(),
+            });
+        }
+    }
+    for want in raw.metadata[keys::CHANNELS]
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+    {
+        if !raw.channels.iter().any(|c| c.topic == want) {
+            return Err(IngestError::MissingChannel {
+                file: file.to_path_buf(),
+                trial: name.clone(),
+                channel: want.to_string(),
+            });
+        }
+    }
+    let channels = raw
+        .channels
+        .into_iter()
+        .map(|c| {
+            let (unit, values, cpr) = match c.data {
+                RawData::Encoder {
+                    counts_per_rev,
+                    counts,
+                } => (
+                    "rad".to_string(),
+                    counts
+                        .iter()
+                        .map(|&n| counts_to_rad(n, counts_per_rev))
+                        .collect(),
+                    Some(counts_per_rev),
+                ),
+                RawData::Scalar { unit, values } => {
+                    (unit, values.iter().map(|&v| v as f64).collect(), None)
+                }
+            };
+            Channel {
+                topic: c.topic,
+                unit,
+                time_ns: c.time_ns,
+                values,
+                counts_per_rev: cpr,
+                metadata: c.metadata,
+            }
+        })
+        .collect();
+    let m = raw.metadata;
+    Ok(Trial {
+        file: file.to_path_buf(),
+        trial_id: m[keys::TRIAL_ID].clone(),
+        experiment: m[keys::EXPERIMENT].clone(),
+        rig: m[keys::RIG].clone(),
+        source,
+        metadata: m,
+        channels,
+    })
+}
+
+fn classify(e: McapError, file: &Path, trial: &TrialName) -> IngestError {
+    let detail = e.to_string();
+    let file = file.to_path_buf();
+    let trial = trial.clone();
+    match e {
+        McapError::UnexpectedEof | McapError::BadFooter => IngestError::Truncated {
+            file,
+            trial,
+            detail,
+        },
+        McapError::BadChunkCrc { .. }
+        | McapError::DecompressionError(_)
+        | McapError::UnexpectedEoc
+        | McapError::BadChunkLength { .. }
+        | McapError::ChunkTooLarge(_)
+        | McapError::Io(_) => IngestError::CorruptChunk {
+            file,
+            trial,
+            detail,
+        },
+        _ => IngestError::Corrupt {
+            file,
+            trial,
+            detail,
+        },
+    }
+}
+
+/// Largest decompressed chunk accepted (writers use 1 MiB chunks).
+const CHUNK_LIMIT: usize = 256 << 20;
+
+enum Kind {
+    Encoder,
+    Scalar,
+}
+
+/// [`read_raw`] on bytes in memory; `file` is used in errors only.
+pub fn read_raw_bytes(bytes: &[u8], file: &Path) -> Result<RawTrial, IngestError> {
+    let mut name = stem(file);
+    if bytes.is_empty() {
+        return Err(IngestError::Truncated {
+            file: file.to_path_buf(),
+            trial: name,
+            detail: "empty file".into(),
+        });
+    }
+    if bytes.len() < mcap::MAGIC.len() {
+        return Err(IngestError::Truncated {
+            file: file.to_path_buf(),
+            trial: name,
+            detail: "shorter than the MCAP magic".into(),
+        });
+    }
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_check_finishes_after_end_magic(true)
+            .with_record_length_limit(CHUNK_LIMIT.max(bytes.len())),
+    );
+    let mut rest = bytes;
+    let mut metadata: Option<BTreeMap<String, String>> = None;
+    let mut schemas: HashMap<u16, (String, String)> = HashMap::new();
+    // channel id -> (index into channels, kind)
+    let mut chan_ix: HashMap<u16, (usize, Kind)> = HashMap::new();
+    let mut channels: Vec<RawChannel> = Vec::new();
+    let mut seen_footer = false;
+    while let Some(ev) = reader.next_event() {
+        let ev = ev.map_err(|e| classify(e, file, &name))?;
+        match ev {
+            LinearReadEvent::ReadRequest(need) => {
+                let n = need.min(rest.len());
+                reader.insert(n).copy_from_slice(&rest[..n]);
+                reader.notify_read(n);
+                rest = &rest[n..];
+            }
+            LinearReadEvent::Record { data, opcode } => {
+                let rec = mcap::parse_record(opcode, data).map_err(|e| classify(e, file, &name))?;
+                match rec {
+                    Record::Metadata(m) if m.name == TRIAL_METADATA => {
+                        if metadata.is_none() {
+                            if let Some(t) = m.metadata.get(keys::TRIAL_ID) {
+                                name = TrialName(Some(t.clone()));
+                            }
+                            metadata = Some(m.metadata);
+                        }
+                    }
+                    Record::Schema { header, .. } => {
+                        schemas.insert(header.id, (header.name, header.encoding));
+                    }
+                    Record::Channel(c) => {
+                        if chan_ix.contains_key(&c.id) {
+                            continue; // repeated in the summary section
+                        }
+                        let unknown =
+                            |schema: String, encoding: String| IngestError::UnknownSchema {
+                                file: file.to_path_buf(),
+                                trial: name.clone(),
+                                channel: c.topic.clone(),
+                                schema,
+                                encoding,
+                            };
+                        let Some((sname, senc)) = schemas.get(&c.schema_id) else {
+                            return Err(unknown(
+                                format!("<id {}>", c.schema_id),
+                                c.message_encoding.clone(),
+                            ));
+                        };
+                        if senc != "protobuf" || c.message_encoding != "protobuf" {
+                            return Err(unknown(sname.clone(), c.message_encoding.clone()));
+                        }
+                        let (kind, data) = match sname.as_str() {
+                            SCHEMA_ENCODER => (
+                                Kind::Encoder,
+                                RawData::Encoder {
+                                    counts_per_rev: 0,
+                                    counts: Vec::new(),
+                                },
+                            ),
+                            SCHEMA_SCALAR => (
+                                Kind::Scalar,
+                                RawData::Scalar {
+                                    unit: c.metadata.get("unit").cloned().unwrap_or_default(),
+                                    values: Vec::new(),
+                                },
+                            ),
+                            _ => return Err(unknown(sname.clone(), senc.clone())),
+                        };
+                        let mut md = c.metadata;
+                        md.remove("unit");
+                        chan_ix.insert(c.id, (channels.len(), kind));
+                        channels.push(RawChannel {
+                            topic: c.topic,
+                            metadata: md,
+                            time_ns: Vec::new(),
+                            data,
+                        });
+                    }
+                    Record::Message { header, data } => {
+                        let Some((ix, kind)) = chan_ix.get(&header.channel_id) else {
+                            return Err(IngestError::Corrupt {
+                                file: file.to_path_buf(),
+                                trial: name.clone(),
+                                detail: format!(
+                                    "message on undeclared channel id {}",
+                                    header.channel_id
+                                ),
+                            });
+                        };
+                        let ch = &mut channels[*ix];
+                        decode_into(ch, kind, &data).map_err(|detail| IngestError::Decode {
+                            file: file.to_path_buf(),
+                            trial: name.clone(),
+                            channel: ch.topic.clone(),
+                            detail,
+                        })?;
+                    }
+                    Record::Footer(_) => seen_footer = true,
+                    _ => {}
+                }
+            }
+        }
+    }
+    if !seen_footer {
+        return Err(IngestError::Truncated {
+            file: file.to_path_buf(),
+            trial: name,
+            detail: "no footer record".into(),
+        });
+    }
+    let Some(metadata) = metadata else {
+        return Err(IngestError::MissingMetadata {
+            file: file.to_path_buf(),
+            trial: name,
+            key: TRIAL_METADATA.into(),
+        });
+    };
+    Ok(RawTrial { metadata, channels })
+}
+
+fn decode_into(ch: &mut RawChannel, kind: &Kind, data: &[u8]) -> Result<(), String> {
+    match (kind, &mut ch.data) {
+        (
+            Kind::Encoder,
+            RawData::Encoder {
+                counts_per_rev,
+                counts,
+            },
+        ) => {
+            let m = EncoderSamples::decode(data).map_err(|e| e.to_string())?;
+            if m.time_ns.len() != m.counts.len() {
+                return Err(format!(
+                    "{} times but {} counts",
+                    m.time_ns.len(),
+                    m.counts.len()
+                ));
+            }
+            if m.counts_per_rev == 0 {
+                return Err("counts_per_rev is 0".into());
+            }
+            if *counts_per_rev != 0 && *counts_per_rev != m.counts_per_rev {
+                return Err(format!(
+                    "counts_per_rev changed from {} to {}",
+                    counts_per_rev, m.counts_per_rev
+                ));
+            }
+            *counts_per_rev = m.counts_per_rev;
+            ch.time_ns.extend_from_slice(&m.time_ns);
+            counts.extend_from_slice(&m.counts);
+        }
+        (Kind::Scalar, RawData::Scalar { unit, values }) => {
+            let m = ScalarSamples::decode(data).map_err(|e| e.to_string())?;
+            if m.time_ns.len() != m.value.len() {
+                return Err(format!(
+                    "{} times but {} values",
+                    m.time_ns.len(),
+                    m.value.len()
+                ));
+            }
+            if m.unit != *unit {
+                return Err(format!(
+                    "unit `{}` differs from the channel's `{}`",
+                    m.unit, unit
+                ));
+            }
+            ch.time_ns.extend_from_slice(&m.time_ns);
+            values.extend_from_slice(&m.value);
+        }
+        _ => return Err("schema/kind mismatch".into()),
+    }
+    Ok(())
+}

@@ -1,0 +1,113 @@
+//! CSV import: a lab's own logs become the same MCAP layout.
+use std::path::Path;
+
+use springwing_ingest::*;
+
+const MAPPING: &str = r#"
+experiment = "ch1_sweep"
+rig = "roboflapper"
+header = true
+[time]
+column = "time"
+unit = "s"
+[[channel]]
+column = "motor counts"
+topic = "/roboflapper/motor_encoder"
+kind = "encoder"
+counts_per_rev = 4096
+[[channel]]
+column = 3
+topic = "/roboflapper/wing_encoder"
+kind = "encoder"
+counts_per_rev = 4096
+count_scale = -1
+[[channel]]
+column = "torque_mNm"
+topic = "/roboflapper/torque"
+kind = "scalar"
+unit = "N m"
+scale = 0.001
+[metadata]
+k_s = "0.416"
+[files."run_017.csv"]
+phi0_deg = "40"
+f_hz = "1.7"
+"#;
+
+#[test]
+fn imports_matlab_style_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("run_017.csv");
+    let mut text = String::from("% saved by MATLAB\ntime,motor counts,wing counts,torque_mNm\n");
+    for k in 0..3000 {
+        let t = 12.5 + k as f64 * 0.001;
+        text.push_str(&format!(
+            "{t:.6},{},{},{:.4}\n",
+            (k % 100) as i32 - 50,
+            -((k % 37) as i32),
+            k as f64 * 0.01
+        ));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let mpath = dir.path().join("mapping.toml");
+    std::fs::write(&mpath, MAPPING).unwrap();
+    let m = load_mapping(&mpath).unwrap();
+    let out = dir.path().join("raw");
+    let files = import_csv(&m, &[csv.clone()], &out).unwrap();
+    assert_eq!(files, vec![out.join("ch1_sweep/run_017.mcap")]);
+    let t = read_log(&files[0]).unwrap();
+    assert_eq!(t.trial_id, "run_017");
+    assert_eq!(t.source, "import");
+    assert_eq!(t.param("phi0_deg").unwrap(), "40");
+    assert_eq!(t.param("k_s").unwrap(), "0.416");
+    let w = t.channel("/roboflapper/wing_encoder").unwrap();
+    assert_eq!(w.len(), 3000);
+    assert_eq!(w.time_ns[0], 0);
+    assert_eq!(w.time_ns[2999], 2_999_000_000);
+    assert_eq!(w.values[5], 5.0 * std::f64::consts::TAU / 4096.0);
+    let m2 = t.channel("/roboflapper/motor_encoder").unwrap();
+    assert_eq!(m2.values[0], -50.0 * std::f64::consts::TAU / 4096.0);
+    let q = t.channel("/roboflapper/torque").unwrap();
+    assert_eq!(q.unit, "N m");
+    assert!((q.values[100] - 0.001).abs() < 1e-9);
+}
+
+#[test]
+fn bad_mapping_and_csv_name_the_field() {
+    let p = Path::new("m.toml");
+    let e = parse_mapping(&MAPPING.replace("unit = \"s\"", "unit = \"min\""), p).unwrap_err();
+    assert_eq!(e.field(), Some("time.unit"), "{e}");
+    let e = parse_mapping(
+        &MAPPING.replace("counts_per_rev = 4096\ncount_scale", "count_scale"),
+        p,
+    )
+    .unwrap_err();
+    assert_eq!(e.field(), Some("channel[1].counts_per_rev"), "{e}");
+    let e = parse_mapping(&format!("bogus = 1\n{MAPPING}"), p).unwrap_err();
+    assert!(e.to_string().contains("bogus"), "{e}");
+    let e = parse_mapping(
+        &MAPPING.replace("/roboflapper/torque", "/robobee/torque"),
+        p,
+    )
+    .unwrap_err();
+    assert_eq!(e.field(), Some("channel[2].topic"), "{e}");
+
+    let m = parse_mapping(MAPPING, p).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("x.csv");
+    std::fs::write(
+        &csv,
+        "time,motor counts,wing counts,torque_mNm\n0,1,2,3\n0.001,1.5,2,3\n",
+    )
+    .unwrap();
+    let e = csv_to_trial(&m, &csv).unwrap_err();
+    assert_eq!(e.kind(), "csv");
+    assert_eq!(e.field(), Some("motor counts"));
+    assert!(e.to_string().contains("line 3"), "{e}");
+    std::fs::write(&csv, "time,motor counts,wing counts\n0,1,3\n").unwrap();
+    let e = csv_to_trial(&m, &csv).unwrap_err();
+    assert_eq!(e.field(), Some("torque_mNm"), "{e}");
+    std::fs::write(&csv, "time,motor counts,wing counts,torque_mNm\n0,1,3\n").unwrap();
+    let e = csv_to_trial(&m, &csv).unwrap_err();
+    assert!(e.to_string().contains("only 3 fields"), "{e}");
+}

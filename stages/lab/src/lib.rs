@@ -1,0 +1,1 @@
+//! springwing-lab
