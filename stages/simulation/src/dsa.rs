@@ -416,6 +416,12 @@ pub fn step_response_table(p: &DsaParams, t_max: f64, n: usize) -> Vec<StepPoint
         .collect()
 }
 
+/// Sign changes of `f` on a log grid of `n` intervals in [lo, hi], refined by
+/// bisection.
+pub fn sign_changes_pub(f: impl Fn(f64) -> f64, lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    sign_changes(f, lo, hi, n)
+}
+
 pub(crate) fn sign_changes(f: impl Fn(f64) -> f64, lo: f64, hi: f64, n: usize) -> Vec<f64> {
     let mut out = Vec::new();
     let x = |i: usize| lo * (hi / lo).powf(i as f64 / n as f64);

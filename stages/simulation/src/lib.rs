@@ -4,3 +4,4 @@ pub mod dsa;
 pub mod ode;
 pub mod oscillator;
 pub mod spring_wing;
+pub mod synch_asynch;
