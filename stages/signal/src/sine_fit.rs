@@ -1,0 +1,516 @@
+//! Nonlinear least-squares fit of `y(t) = A sin(ωt + ψ) + c` (Eq 1.13–1.14,
+//! §A.4.3, §2.3.3–2.3.4).
+//!
+//! Starting values: the frequency of the largest non-DC peak of the
+//! zero-padded FFT of the de-meaned signal, refined by parabolic interpolation
+//! of the peak's magnitude; amplitude, phase and offset from the linear
+//! least-squares fit of `a sin ωt + b cos ωt + c` at that frequency. The fit
+//! itself is Levenberg–Marquardt (`levenberg-marquardt` crate) in the
+//! well-conditioned parametrisation `a sin ωτ + b cos ωτ + c` with `τ = t − t̄`,
+//! converted back to amplitude/phase relative to `t = 0` of the given time
+//! axis.
+//!
+//! Reported goodness of fit: `rmse = √(SSE/n)`, `rmse_dfe = √(SSE/(n − p))`
+//! (MATLAB's `fit` convention), `nrmse = rmse / amplitude` (§2.3.4) and
+//! `R² = 1 − SSE/SST`.
+
+use nalgebra::DMatrix;
+use realfft::RealFftPlanner;
+use serde::{Deserialize, Serialize};
+
+use crate::SignalError;
+use crate::nls::{self, Model};
+
+/// Saturation detector: a signal whose global maximum or minimum is held for
+/// a long run of samples (flat top, e.g. a clipped sensor or a motor at its
+/// limit) is rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SaturationCheck {
+    /// Longest allowed run at the extreme, as a fraction of one period of the
+    /// estimated frequency. A clean sine quantised at 4096 counts/rev holds
+    /// its extreme for a few percent of a period, so the default is 0.15.
+    pub max_plateau_fraction: f64,
+    /// Samples within this absolute distance of the extreme count as "at" it;
+    /// `0` means `1e-9 × (max − min)`.
+    pub tolerance: f64,
+}
+
+impl Default for SaturationCheck {
+    fn default() -> Self {
+        Self {
+            max_plateau_fraction: 0.15,
+            tolerance: 0.0,
+        }
+    }
+}
+
+/// Options of [`sine_fit`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SineFitOptions {
+    /// Fit the offset `c` (otherwise `c = 0`). Default true.
+    pub fit_offset: bool,
+    /// Hold the frequency at this value (Hz) instead of fitting it.
+    pub fixed_frequency_hz: Option<f64>,
+    /// Hold the phase at this value (rad), e.g. `Some(0.0)` for Eq 1.13's
+    /// `φ0 sin(ωt)`. If the fitted amplitude comes out negative the result is
+    /// reported with `|A|` and phase `ψ + π`.
+    pub fixed_phase: Option<f64>,
+    /// Reject the signal if the frequency estimate lies outside `[lo, hi]` Hz
+    /// (e.g. above a low-pass cutoff).
+    pub frequency_band_hz: Option<(f64, f64)>,
+    /// Minimum record length in periods of the estimated frequency.
+    pub min_periods: f64,
+    /// Minimum number of samples.
+    pub min_samples: usize,
+    /// Saturation detection; `None` disables it.
+    pub saturation: Option<SaturationCheck>,
+    /// Maximum number of residual evaluations of the optimiser.
+    pub max_evaluations: usize,
+}
+
+impl Default for SineFitOptions {
+    fn default() -> Self {
+        Self {
+            fit_offset: true,
+            fixed_frequency_hz: None,
+            fixed_phase: None,
+            frequency_band_hz: None,
+            min_periods: 1.0,
+            min_samples: 16,
+            saturation: Some(SaturationCheck::default()),
+            max_evaluations: 200,
+        }
+    }
+}
+
+/// Starting values of the fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SineStart {
+    pub frequency_hz: f64,
+    pub amplitude: f64,
+    pub phase: f64,
+    pub offset: f64,
+}
+
+/// Result of [`sine_fit`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SineFit {
+    /// Zero-to-peak amplitude `A ≥ 0` (units of `y`).
+    pub amplitude: f64,
+    /// Frequency (Hz).
+    pub frequency_hz: f64,
+    /// Angular frequency ω = 2πf (rad/s).
+    pub omega: f64,
+    /// Phase ψ (rad, in (−π, π]) relative to `t = 0` of the time axis.
+    pub phase: f64,
+    /// Offset `c`.
+    pub offset: f64,
+    /// √(SSE/n).
+    pub rmse: f64,
+    /// √(SSE/(n − p)) with p fitted parameters (MATLAB `fit` convention).
+    pub rmse_dfe: f64,
+    /// rmse / amplitude (unitless; §2.3.4).
+    pub nrmse: f64,
+    /// 1 − SSE/SST.
+    pub r_squared: f64,
+    /// Number of samples fitted.
+    pub n: usize,
+    /// Number of fitted parameters.
+    pub n_params: usize,
+    /// Residual evaluations used by the optimiser.
+    pub evaluations: usize,
+    /// Starting values.
+    pub start: SineStart,
+}
+
+impl SineFit {
+    /// Evaluate the fitted sine at `t`.
+    pub fn eval(&self, t: f64) -> f64 {
+        self.amplitude * (self.omega * t + self.phase).sin() + self.offset
+    }
+}
+
+/// Wrap an angle to (−π, π].
+pub fn wrap_phase(x: f64) -> f64 {
+    use std::f64::consts::PI;
+    let mut y = x.rem_euclid(2.0 * PI);
+    if y > PI {
+        y -= 2.0 * PI;
+    }
+    y
+}
+
+/// Phase of `wing` relative to `motor` (ψ of Eq 1.14 when the motor is fitted
+/// with free phase), wrapped to (−π, π].
+pub fn relative_phase(wing: &SineFit, motor: &SineFit) -> f64 {
+    wrap_phase(wing.phase - motor.phase)
+}
+
+/// FFT-peak frequency estimate (Hz) of uniformly sampled `y` at rate `fs`,
+/// zero-padded to the next power of two ≥ 2n, with parabolic interpolation of
+/// the peak magnitude.
+pub fn fft_peak_frequency(y: &[f64], fs: f64) -> Result<f64, SignalError> {
+    let n = y.len();
+    if n < 4 {
+        return Err(SignalError::TooShort { needed: 4, got: n });
+    }
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let nfft = (2 * n).next_power_of_two();
+    thread_local! {
+        static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> = std::cell::RefCell::new(RealFftPlanner::new());
+    }
+    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(nfft));
+    let mut input = fft.make_input_vec();
+    for (dst, v) in input.iter_mut().zip(y) {
+        *dst = v - mean;
+    }
+    let mut spec = fft.make_output_vec();
+    fft.process(&mut input, &mut spec)
+        .map_err(|e| SignalError::InvalidParameter(format!("fft: {e}")))?;
+    let mag: Vec<f64> = spec.iter().map(|c| c.norm()).collect();
+    let (k, &peak) = mag
+        .iter()
+        .enumerate()
+        .skip(1)
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .ok_or(SignalError::NoOscillation)?;
+    if !(peak > 0.0) {
+        return Err(SignalError::NoOscillation);
+    }
+    let delta = if k + 1 < mag.len() {
+        let (a, b, c) = (mag[k - 1], mag[k], mag[k + 1]);
+        let den = a - 2.0 * b + c;
+        if den != 0.0 { 0.5 * (a - c) / den } else { 0.0 }
+    } else {
+        0.0
+    };
+    Ok((k as f64 + delta) * fs / nfft as f64)
+}
+
+/// Linear least squares `a sin(ωτ) + b cos(ωτ) (+ c)` by the normal
+/// equations (3 × 3, well conditioned over ≥ 1 period); returns `[a, b, c]`.
+fn linear_sine(tau: &[f64], y: &[f64], omega: f64, offset: bool) -> Option<[f64; 3]> {
+    let k = if offset { 3 } else { 2 };
+    let mut ata = nalgebra::Matrix3::<f64>::zeros();
+    let mut atb = nalgebra::Vector3::<f64>::zeros();
+    for (&t, &v) in tau.iter().zip(y) {
+        let (s, c) = (omega * t).sin_cos();
+        let row = [s, c, 1.0];
+        for i in 0..k {
+            atb[i] += row[i] * v;
+            for j in 0..k {
+                ata[(i, j)] += row[i] * row[j];
+            }
+        }
+    }
+    if !offset {
+        ata[(2, 2)] = 1.0;
+    }
+    let sol = ata.cholesky()?.solve(&atb);
+    Some([sol[0], sol[1], if offset { sol[2] } else { 0.0 }])
+}
+
+/// Free-phase model in (a, b, [ω], [c]) with τ = t − t̄.
+struct FreePhase<'a> {
+    tau: &'a [f64],
+    y: &'a [f64],
+    omega: Option<f64>,
+    offset: bool,
+}
+
+impl FreePhase<'_> {
+    fn unpack(&self, p: &[f64]) -> (f64, f64, f64, f64) {
+        let mut i = 2;
+        let w = match self.omega {
+            Some(w) => w,
+            None => {
+                i += 1;
+                p[2]
+            }
+        };
+        let c = if self.offset { p[i] } else { 0.0 };
+        (p[0], p[1], w, c)
+    }
+}
+
+impl Model for FreePhase<'_> {
+    fn n_params(&self) -> usize {
+        2 + usize::from(self.omega.is_none()) + usize::from(self.offset)
+    }
+    fn n_data(&self) -> usize {
+        self.y.len()
+    }
+    fn residuals(&self, p: &[f64], out: &mut [f64]) {
+        let (a, b, w, c) = self.unpack(p);
+        for ((o, &t), &y) in out.iter_mut().zip(self.tau).zip(self.y) {
+            let (s, co) = (w * t).sin_cos();
+            *o = a * s + b * co + c - y;
+        }
+    }
+    fn jacobian(&self, p: &[f64], jac: &mut DMatrix<f64>) {
+        let (a, b, w, _) = self.unpack(p);
+        for (i, &t) in self.tau.iter().enumerate() {
+            let (s, co) = (w * t).sin_cos();
+            jac[(i, 0)] = s;
+            jac[(i, 1)] = co;
+            let mut j = 2;
+            if self.omega.is_none() {
+                jac[(i, 2)] = t * (a * co - b * s);
+                j += 1;
+            }
+            if self.offset {
+                jac[(i, j)] = 1.0;
+            }
+        }
+    }
+}
+
+/// Fixed-phase model `A sin(ωt + ψ0) (+ c)` in (A, [ω], [c]).
+struct FixedPhase<'a> {
+    t: &'a [f64],
+    y: &'a [f64],
+    psi: f64,
+    omega: Option<f64>,
+    offset: bool,
+}
+
+impl FixedPhase<'_> {
+    fn unpack(&self, p: &[f64]) -> (f64, f64, f64) {
+        let mut i = 1;
+        let w = match self.omega {
+            Some(w) => w,
+            None => {
+                i += 1;
+                p[1]
+            }
+        };
+        let c = if self.offset { p[i] } else { 0.0 };
+        (p[0], w, c)
+    }
+}
+
+impl Model for FixedPhase<'_> {
+    fn n_params(&self) -> usize {
+        1 + usize::from(self.omega.is_none()) + usize::from(self.offset)
+    }
+    fn n_data(&self) -> usize {
+        self.y.len()
+    }
+    fn residuals(&self, p: &[f64], out: &mut [f64]) {
+        let (a, w, c) = self.unpack(p);
+        for ((o, &t), &y) in out.iter_mut().zip(self.t).zip(self.y) {
+            *o = a * (w * t + self.psi).sin() + c - y;
+        }
+    }
+    fn jacobian(&self, p: &[f64], jac: &mut DMatrix<f64>) {
+        let (a, w, _) = self.unpack(p);
+        for (i, &t) in self.t.iter().enumerate() {
+            let (s, co) = (w * t + self.psi).sin_cos();
+            jac[(i, 0)] = s;
+            let mut j = 1;
+            if self.omega.is_none() {
+                jac[(i, 1)] = a * t * co;
+                j += 1;
+            }
+            if self.offset {
+                jac[(i, j)] = 1.0;
+            }
+        }
+    }
+}
+
+fn longest_run_at(y: &[f64], target: f64, tol: f64) -> usize {
+    let mut best = 0;
+    let mut run = 0;
+    for &v in y {
+        if (v - target).abs() <= tol {
+            run += 1;
+            best = best.max(run);
+        } else {
+            run = 0;
+        }
+    }
+    best
+}
+
+/// Fit `A sin(ωt + ψ) + c` to samples `y` at times `t` (approximately
+/// uniformly spaced; resample first if not). See the module documentation.
+pub fn sine_fit(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<SineFit, SignalError> {
+    let n = y.len();
+    if t.len() != n {
+        return Err(SignalError::LengthMismatch {
+            left: t.len(),
+            right: n,
+        });
+    }
+    if n < opts.min_samples.max(4) {
+        return Err(SignalError::TooShort {
+            needed: opts.min_samples.max(4),
+            got: n,
+        });
+    }
+    if t.iter().chain(y).any(|v| !v.is_finite()) {
+        return Err(SignalError::NonFinite);
+    }
+    let span = t[n - 1] - t[0];
+    if !(span > 0.0) {
+        return Err(SignalError::InvalidParameter(
+            "time axis must increase".into(),
+        ));
+    }
+    let fs = (n - 1) as f64 / span;
+    let (ymin, ymax) = y
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !(ymax > ymin) {
+        return Err(SignalError::NoOscillation);
+    }
+    let f0 = match opts.fixed_frequency_hz {
+        Some(f) if f.is_finite() && f > 0.0 => f,
+        Some(f) => {
+            return Err(SignalError::InvalidParameter(format!(
+                "fixed frequency {f} must be > 0"
+            )));
+        }
+        None => fft_peak_frequency(y, fs)?,
+    };
+    if let Some((lo, hi)) = opts.frequency_band_hz
+        && !(f0 >= lo && f0 <= hi)
+    {
+        return Err(SignalError::OutOfBand {
+            frequency_hz: f0,
+            lo,
+            hi,
+        });
+    }
+    let periods = span * f0;
+    if periods < opts.min_periods {
+        return Err(SignalError::TooFewPeriods {
+            periods,
+            needed: opts.min_periods,
+        });
+    }
+    if let Some(sat) = opts.saturation {
+        let tol = if sat.tolerance > 0.0 {
+            sat.tolerance
+        } else {
+            1e-9 * (ymax - ymin)
+        };
+        let run = longest_run_at(y, ymax, tol).max(longest_run_at(y, ymin, tol));
+        let period_samples = fs / f0;
+        if run as f64 > sat.max_plateau_fraction * period_samples {
+            return Err(SignalError::Saturated {
+                plateau_samples: run,
+                period_samples,
+            });
+        }
+    }
+    let tm = 0.5 * (t[0] + t[n - 1]);
+    let tau: Vec<f64> = t.iter().map(|v| v - tm).collect();
+    let w0 = 2.0 * std::f64::consts::PI * f0;
+    let [a0, b0, c0] =
+        linear_sine(&tau, y, w0, opts.fit_offset).ok_or(SignalError::NoOscillation)?;
+    let amp0 = a0.hypot(b0);
+    // phase about t = 0: a sin ωτ + b cos ωτ = A sin(ωτ + φ), φ = atan2(b, a); ψ = φ − ω t̄
+    let start = SineStart {
+        frequency_hz: f0,
+        amplitude: amp0,
+        phase: wrap_phase(b0.atan2(a0) - w0 * tm),
+        offset: c0,
+    };
+    let fit_w = opts.fixed_frequency_hz.is_none();
+    let (amp, w, psi, c, outcome, k) = match opts.fixed_phase {
+        None => {
+            let model = FreePhase {
+                tau: &tau,
+                y,
+                omega: (!fit_w).then_some(w0),
+                offset: opts.fit_offset,
+            };
+            let mut p0 = vec![a0, b0];
+            if fit_w {
+                p0.push(w0);
+            }
+            if opts.fit_offset {
+                p0.push(c0);
+            }
+            let out = nls::solve(&model, &p0, opts.max_evaluations, false);
+            let (a, b, w, c) = model.unpack(&out.params);
+            let psi = b.atan2(a) - w * tm;
+            (a.hypot(b), w, psi, c, out, model.n_params())
+        }
+        Some(psi0) => {
+            let model = FixedPhase {
+                t,
+                y,
+                psi: psi0,
+                omega: (!fit_w).then_some(w0),
+                offset: opts.fit_offset,
+            };
+            // project the linear start onto the fixed phase
+            let a_start = amp0 * ((b0.atan2(a0) - w0 * tm) - psi0).cos();
+            let mut p0 = vec![a_start];
+            if fit_w {
+                p0.push(w0);
+            }
+            if opts.fit_offset {
+                p0.push(c0);
+            }
+            let out = nls::solve(&model, &p0, opts.max_evaluations, false);
+            let (a, w, c) = model.unpack(&out.params);
+            let (amp, psi) = if a < 0.0 {
+                (-a, psi0 + std::f64::consts::PI)
+            } else {
+                (a, psi0)
+            };
+            (amp, w, psi, c, out, model.n_params())
+        }
+    };
+    if !outcome.converged() {
+        return Err(SignalError::NotConverged(format!(
+            "{:?}",
+            outcome.termination
+        )));
+    }
+    if !(w > 0.0 && amp.is_finite()) {
+        return Err(SignalError::NotConverged(format!(
+            "degenerate optimum ω = {w}, A = {amp}"
+        )));
+    }
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let sst: f64 = y.iter().map(|v| (v - mean).powi(2)).sum();
+    let sse = outcome.sse;
+    let rmse = (sse / n as f64).sqrt();
+    Ok(SineFit {
+        amplitude: amp,
+        frequency_hz: w / (2.0 * std::f64::consts::PI),
+        omega: w,
+        phase: wrap_phase(psi),
+        offset: c,
+        rmse,
+        rmse_dfe: if n > k {
+            (sse / (n - k) as f64).sqrt()
+        } else {
+            f64::NAN
+        },
+        nrmse: rmse / amp,
+        r_squared: 1.0 - sse / sst,
+        n,
+        n_params: k,
+        evaluations: outcome.evaluations,
+        start,
+    })
+}
+
+/// [`sine_fit`] of uniformly sampled `y` (rate `fs`, first sample at `t0`).
+pub fn sine_fit_uniform(
+    y: &[f64],
+    fs: f64,
+    t0: f64,
+    opts: &SineFitOptions,
+) -> Result<SineFit, SignalError> {
+    let t: Vec<f64> = (0..y.len()).map(|i| t0 + i as f64 / fs).collect();
+    sine_fit(&t, y, opts)
+}
