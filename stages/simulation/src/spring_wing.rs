@@ -452,12 +452,12 @@ impl SteadyOptions {
             ode: Dopri5Options::new(Tolerances::THESIS),
         }
     }
-    /// Default for the non-dimensional models: 60 cycles, last 10 analysed,
+    /// Default for the non-dimensional models: 60 cycles, last 4 analysed,
     /// tolerances 1e-8 (the text states none for these runs).
     pub fn nondim() -> Self {
         Self {
             total_cycles: 60,
-            measure_cycles: 10,
+            measure_cycles: 4,
             samples_per_cycle: 128,
             ode: Dopri5Options::new(Tolerances::new(1e-8, 1e-8)),
         }
@@ -707,6 +707,13 @@ pub struct NondimOptions {
     /// Tolerance on |amplitude − 1|.
     pub amplitude_tol: f64,
     pub max_iterations: usize,
+    /// Size the runs from the transient decay time instead of the fixed cycle
+    /// counts: settling cycles = `settle_efolds` (first run) or
+    /// `refine_efolds` (later runs) e-folding times of the linearised damping
+    /// γK̂ + 4/(πN), never more than the fixed counts.
+    pub adaptive: bool,
+    pub settle_efolds: f64,
+    pub refine_efolds: f64,
 }
 
 impl Default for NondimOptions {
@@ -716,6 +723,9 @@ impl Default for NondimOptions {
             refine_cycles: 30,
             amplitude_tol: 1e-4,
             max_iterations: 12,
+            adaptive: true,
+            settle_efolds: 16.0,
+            refine_efolds: 10.0,
         }
     }
 }
@@ -742,6 +752,16 @@ pub fn solve_unit_amplitude(
     };
     let mut y = vec![psi.sin(), psi.cos()];
     let mut so = opts.steady;
+    // Transient e-folding time in cycles: decay rate c/2 per unit τ with the
+    // linearised damping c = γK̂ + 2⟨|q'|⟩/N = γK̂ + 4/(πN) about unit motion.
+    let efold_cycles = 2.0 / ((gamma * khat + 4.0 / (PI * n)) * 2.0 * PI);
+    let cycles_for = |efolds: f64, cap: usize| -> usize {
+        let c = (efolds * efold_cycles).ceil() as usize + so.measure_cycles;
+        c.clamp(so.measure_cycles + 4, cap.max(so.measure_cycles + 1))
+    };
+    if opts.adaptive {
+        so.total_cycles = cycles_for(opts.settle_efolds, opts.steady.total_cycles);
+    }
     let mut prev: Option<(f64, f64)> = None;
     let mut iterations = 0;
     loop {
@@ -771,7 +791,11 @@ pub fn solve_unit_amplitude(
         let scale = new_drive / wing.drive;
         y = st.final_state.iter().map(|v| v * scale).collect();
         wing.drive = new_drive;
-        so.total_cycles = opts.refine_cycles.max(so.measure_cycles + 1);
+        so.total_cycles = if opts.adaptive {
+            cycles_for(opts.refine_efolds, opts.refine_cycles)
+        } else {
+            opts.refine_cycles.max(so.measure_cycles + 1)
+        };
     }
 }
 

@@ -1,0 +1,89 @@
+//! Chapter 1–2 simulation benchmarks (`cargo bench -p springwing-simulation --bench ch12`).
+//! Prints seconds per simulation and whole-sweep times; no assertions.
+
+use springwing_simulation::spring_wing::sweep::{
+    Ch1Grid, FIG1_10A_GAMMAS, ch1_sweep_for_each, efficiency_map, fig1_10b_gammas, linspace,
+    resonance_efficiency, run_ch1_point,
+};
+use springwing_simulation::spring_wing::{Arrangement, NondimOptions};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick")
+        || std::env::var_os("SPRINGWING_BENCH_QUICK").is_some();
+    let threads = rayon::current_num_threads();
+    println!("ch12 benchmarks ({threads} rayon threads)");
+
+    // One Ch1 simulation (30 s of a 2.9 Hz drive at the thesis tolerances).
+    let grid = Ch1Grid::thesis_3249();
+    let idx = (0..grid.len())
+        .find(|&i| {
+            let p = grid.point(i);
+            p.spring_index == 1
+                && p.inertia_index == 0
+                && (p.wing.motor_amplitude.to_degrees() - 31.0).abs() < 1e-9
+                && (p.wing.frequency - 2.9).abs() < 1e-9
+        })
+        .unwrap();
+    let reps = if quick { 5 } else { 50 };
+    let mut times = vec![];
+    let mut steps = 0;
+    for _ in 0..reps {
+        let t = Instant::now();
+        let r = run_ch1_point(&grid, idx);
+        times.push(t.elapsed().as_secs_f64());
+        steps = r.steps;
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "ch1 single simulation (K2, I=10.5e-4, 31 deg, 2.9 Hz, 30 s): median {:.3e} s, {steps} steps",
+        times[times.len() / 2]
+    );
+
+    for (name, g) in [
+        ("ch1 sweep thesis_3249", Ch1Grid::thesis_3249()),
+        ("ch1 sweep printed_1944", Ch1Grid::printed_1944()),
+        ("ch1 sweep quick", Ch1Grid::quick()),
+    ] {
+        if quick && name != "ch1 sweep quick" {
+            continue;
+        }
+        let n = AtomicUsize::new(0);
+        let steps = AtomicUsize::new(0);
+        let t = Instant::now();
+        ch1_sweep_for_each(&g, |r| {
+            n.fetch_add(1, Ordering::Relaxed);
+            steps.fetch_add(r.steps, Ordering::Relaxed);
+        });
+        let dt = t.elapsed().as_secs_f64();
+        let n = n.into_inner();
+        println!(
+            "{name}: {n} simulations in {dt:.3} s ({:.3e} s per simulation wall, {} steps total)",
+            dt / n as f64,
+            steps.into_inner()
+        );
+    }
+
+    let opts = NondimOptions::default();
+    let (nn, nk) = if quick { (8, 8) } else { (40, 40) };
+    let ns = linspace(1.0, 10.0, nn);
+    let ks = linspace(0.5, 2.5, nk);
+    let t = Instant::now();
+    let mut pts = 0;
+    for g in FIG1_10A_GAMMAS {
+        pts += efficiency_map(Arrangement::Series, &ns, &ks, g, &opts).len();
+    }
+    println!(
+        "fig1.10a maps: 4 x {nn} x {nk} = {pts} points in {:.3} s",
+        t.elapsed().as_secs_f64()
+    );
+    let t = Instant::now();
+    let ns = linspace(1.0, 10.0, if quick { 10 } else { 91 });
+    let r = resonance_efficiency(&ns, &fig1_10b_gammas(), &opts);
+    println!(
+        "fig1.10b resonance curves: {} points in {:.3} s",
+        r.len(),
+        t.elapsed().as_secs_f64()
+    );
+}
