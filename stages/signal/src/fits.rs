@@ -181,6 +181,29 @@ pub fn ols(x: &DMatrix<f64>, y: &[f64]) -> Result<(Vec<Estimate>, GoodnessOfFit)
     Ok((est, gof))
 }
 
+/// Ordinary least squares on regressor columns (add a column of ones for an
+/// intercept), with standard errors and 95 % CIs.
+pub fn regress(
+    columns: &[&[f64]],
+    y: &[f64],
+) -> Result<(Vec<Estimate>, GoodnessOfFit), SignalError> {
+    let n = y.len();
+    for c in columns {
+        if c.len() != n {
+            return Err(SignalError::LengthMismatch {
+                left: n,
+                right: c.len(),
+            });
+        }
+    }
+    if columns.iter().any(|c| c.iter().any(|v| !v.is_finite())) || y.iter().any(|v| !v.is_finite())
+    {
+        return Err(SignalError::NonFinite);
+    }
+    let m = DMatrix::from_fn(n, columns.len(), |i, j| columns[j][i]);
+    ols(&m, y)
+}
+
 /// Straight-line fit with 95 % CIs on slope and intercept (t with n − 2 dof).
 pub fn linear_fit(x: &[f64], y: &[f64]) -> Result<LinearFit, SignalError> {
     check_xy(x, y, 3)?;

@@ -33,7 +33,7 @@ use serde::Serialize;
 /// Why a signal could not be processed. `Serialize` so the pipeline can write
 /// the exclusion reason next to the trial.
 #[derive(Debug, Clone, PartialEq, thiserror::Error, Serialize)]
-#[serde(tag = "reason", rename_all = "snake_case")]
+#[serde(tag = "reason", content = "detail", rename_all = "snake_case")]
 pub enum SignalError {
     #[error("too short: need at least {needed} samples, got {got}")]
     TooShort { needed: usize, got: usize },

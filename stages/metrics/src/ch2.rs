@@ -1,0 +1,461 @@
+//! Chapter 2 metrics: the Table 2.2 configuration selection (§2.3.2), time to
+//! 95 % amplitude t̂95 (§2.3.3), actual N from measured amplitudes
+//! (Table 2.3), and the crossflow metrics of §2.3.4.
+
+use std::f64::consts::PI;
+
+use serde::{Deserialize, Serialize};
+use springwing_signal::peaks::ExpRiseFit;
+use springwing_signal::sine_fit::SineFit;
+
+use crate::damping::{Spread, spread};
+use crate::dimensionless::{amplitude_for_weis_fogh, series_resonance_hz_from_n, weis_fogh_number};
+
+/// A labelled hardware value (inertia in kg m² or stiffness in N m/rad).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Labeled {
+    pub label: String,
+    pub value: f64,
+}
+
+impl Labeled {
+    pub fn new(label: &str, value: f64) -> Self {
+        Self {
+            label: label.into(),
+            value,
+        }
+    }
+}
+
+/// Table 2.1 inertias IA–ID (kg m²).
+pub fn table_2_1_inertias() -> Vec<Labeled> {
+    vec![
+        Labeled::new("IA", 0.00105),
+        Labeled::new("IB", 0.00149),
+        Labeled::new("IC", 0.00233),
+        Labeled::new("ID", 0.00476),
+    ]
+}
+
+/// Table 2.1 springs K1–K3 (N m/rad).
+pub fn table_2_1_springs() -> Vec<Labeled> {
+    vec![
+        Labeled::new("K1", 0.164),
+        Labeled::new("K2", 0.416),
+        Labeled::new("K3", 0.632),
+    ]
+}
+
+/// Definition of the mean tip speed in `Re = Ū_tip c̄/ν` (not defined in the
+/// text).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TipSpeed {
+    /// `2θ0 f R` — the mean tip speed if θ0 were the peak-to-peak stroke
+    /// (§2.2.1's wording); the only convention under which every Table 2.2
+    /// row passes the Re filter.
+    TwoThetaFR,
+    /// `4θ0 f R` — the true mean tip speed for a zero-to-peak amplitude θ0;
+    /// excludes every N = 1 configuration (K1 + IA gives Re ≈ 18 800).
+    FourThetaFR,
+    /// `2πθ0 f R` — the peak tip speed.
+    Peak,
+}
+
+impl TipSpeed {
+    pub fn speed(&self, theta0: f64, f: f64, r: f64) -> f64 {
+        match self {
+            TipSpeed::TwoThetaFR => 2.0 * theta0 * f * r,
+            TipSpeed::FourThetaFR => 4.0 * theta0 * f * r,
+            TipSpeed::Peak => 2.0 * PI * theta0 * f * r,
+        }
+    }
+}
+
+/// Constraints of §2.3.2 steps 1–3.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SelectionConstraints {
+    /// Γ (kg m²); the text's 1.07e-3.
+    pub drag_coefficient: f64,
+    /// Step 1: exclude θ0 above this (60°).
+    pub max_amplitude_deg: f64,
+    /// Control limit "≈ 30–120° peak-to-peak": exclude θ0 below this
+    /// (15°); `None` disables. Not one of the numbered steps, but stated in
+    /// the same section.
+    pub min_amplitude_deg: Option<f64>,
+    /// Step 2: resonant frequency bounds (1–3 Hz).
+    pub min_frequency_hz: f64,
+    pub max_frequency_hz: f64,
+    /// Step 3: Reynolds-number ceiling (≈ 15 000).
+    pub max_reynolds: f64,
+    /// Wing length and chord (10 cm, 3.6 cm).
+    pub span_m: f64,
+    pub chord_m: f64,
+    /// ν (m²/s); not given in the text, water at 20 °C assumed.
+    pub kinematic_viscosity: f64,
+    pub tip_speed: TipSpeed,
+}
+
+impl Default for SelectionConstraints {
+    fn default() -> Self {
+        Self {
+            drag_coefficient: 1.07e-3,
+            max_amplitude_deg: 60.0,
+            min_amplitude_deg: Some(15.0),
+            min_frequency_hz: 1.0,
+            max_frequency_hz: 3.0,
+            max_reynolds: 15_000.0,
+            span_m: 0.10,
+            chord_m: 0.036,
+            kinematic_viscosity: 1.0e-6,
+            tip_speed: TipSpeed::TwoThetaFR,
+        }
+    }
+}
+
+/// Why a configuration was excluded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Exclusion {
+    AmplitudeAbove,
+    AmplitudeBelow,
+    FrequencyOutOfRange,
+    ReynoldsAbove,
+}
+
+/// One (spring, inertia) configuration for a target N.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Candidate {
+    pub n: f64,
+    pub spring: String,
+    pub inertia: String,
+    pub stiffness: f64,
+    pub inertia_value: f64,
+    /// θ0 = I/(ΓN), zero-to-peak.
+    pub amplitude_rad: f64,
+    pub amplitude_deg: f64,
+    /// Eq A.15.
+    pub f_r_hz: f64,
+    pub reynolds: f64,
+    /// `None` if the configuration survives steps 1–3.
+    pub excluded: Option<Exclusion>,
+}
+
+/// Steps 1–3 for one target N: every spring × inertia with its exclusion.
+pub fn candidates(
+    n: f64,
+    inertias: &[Labeled],
+    springs: &[Labeled],
+    c: &SelectionConstraints,
+) -> Vec<Candidate> {
+    let mut out = Vec::new();
+    for i in inertias {
+        let th = amplitude_for_weis_fogh(i.value, c.drag_coefficient, n);
+        let deg = th.to_degrees();
+        for k in springs {
+            let f = series_resonance_hz_from_n(k.value, i.value, n);
+            let re = c.tip_speed.speed(th, f, c.span_m) * c.chord_m / c.kinematic_viscosity;
+            let excluded = if deg > c.max_amplitude_deg {
+                Some(Exclusion::AmplitudeAbove)
+            } else if c.min_amplitude_deg.is_some_and(|m| deg < m) {
+                Some(Exclusion::AmplitudeBelow)
+            } else if f > c.max_frequency_hz || f < c.min_frequency_hz {
+                Some(Exclusion::FrequencyOutOfRange)
+            } else if re > c.max_reynolds {
+                Some(Exclusion::ReynoldsAbove)
+            } else {
+                None
+            };
+            out.push(Candidate {
+                n,
+                spring: k.label.clone(),
+                inertia: i.label.clone(),
+                stiffness: k.value,
+                inertia_value: i.value,
+                amplitude_rad: th,
+                amplitude_deg: deg,
+                f_r_hz: f,
+                reynolds: re,
+                excluded,
+            });
+        }
+    }
+    out
+}
+
+/// Step 4 ("select a configuration … from the non-excluded configurations")
+/// is not a rule in the text; these are explicit stand-ins.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SelectionPolicy {
+    /// Find the narrowest Reynolds-number window containing a survivor for
+    /// every N ("we seek to minimize the range of Reynolds number across
+    /// tests"), then take the survivor with the highest f_r inside it.
+    /// Reproduces the spring and inertia of 7 of the 10 Table 2.2 rows.
+    MinReynoldsRangeMaxFrequency,
+    /// Same window, then the survivor with Re nearest the window centre.
+    MinReynoldsRangeCentre,
+}
+
+/// Result of [`select_configurations`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Selection {
+    pub policy: SelectionPolicy,
+    /// Per target N (same order as requested): all candidates with exclusions.
+    pub candidates: Vec<Vec<Candidate>>,
+    /// Chosen configuration per N (`None` if nothing survived).
+    pub chosen: Vec<Option<Candidate>>,
+    /// The Reynolds window `[lo, hi]` (if every N has a survivor).
+    pub reynolds_window: Option<[f64; 2]>,
+}
+
+/// Run §2.3.2 for the target values `ns`.
+pub fn select_configurations(
+    ns: &[f64],
+    inertias: &[Labeled],
+    springs: &[Labeled],
+    c: &SelectionConstraints,
+    policy: SelectionPolicy,
+) -> Selection {
+    let all: Vec<Vec<Candidate>> = ns
+        .iter()
+        .map(|&n| candidates(n, inertias, springs, c))
+        .collect();
+    let surv: Vec<Vec<&Candidate>> = all
+        .iter()
+        .map(|v| v.iter().filter(|c| c.excluded.is_none()).collect())
+        .collect();
+    let window = if surv.iter().all(|s| !s.is_empty()) {
+        // narrowest window: for each candidate Re as the lower bound, the
+        // upper bound is the max over N of the smallest Re ≥ lo
+        let mut best: Option<[f64; 2]> = None;
+        for lo in surv.iter().flatten().map(|c| c.reynolds) {
+            let hi = surv
+                .iter()
+                .map(|s| {
+                    s.iter()
+                        .map(|c| c.reynolds)
+                        .filter(|&r| r >= lo)
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .fold(f64::NEG_INFINITY, f64::max);
+            if hi.is_finite() && best.is_none_or(|b| hi - lo < b[1] - b[0]) {
+                best = Some([lo, hi]);
+            }
+        }
+        best
+    } else {
+        None
+    };
+    let chosen = surv
+        .iter()
+        .map(|s| {
+            let pool: Vec<&&Candidate> = s
+                .iter()
+                .filter(|c| {
+                    window.is_none_or(|w| c.reynolds >= w[0] - 1e-9 && c.reynolds <= w[1] + 1e-9)
+                })
+                .collect();
+            let pick = match policy {
+                SelectionPolicy::MinReynoldsRangeMaxFrequency => pool
+                    .into_iter()
+                    .max_by(|a, b| a.f_r_hz.total_cmp(&b.f_r_hz)),
+                SelectionPolicy::MinReynoldsRangeCentre => {
+                    let mid = window.map_or(0.0, |w| 0.5 * (w[0] + w[1]));
+                    pool.into_iter().min_by(|a, b| {
+                        (a.reynolds - mid)
+                            .abs()
+                            .total_cmp(&(b.reynolds - mid).abs())
+                    })
+                }
+            };
+            pick.map(|c| (*c).clone())
+        })
+        .collect();
+    Selection {
+        policy,
+        candidates: all,
+        chosen,
+        reynolds_window: window,
+    }
+}
+
+/// A row of Table 2.2 as printed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table22Row {
+    pub n: f64,
+    pub spring: &'static str,
+    pub inertia: &'static str,
+    pub amplitude_deg: f64,
+    pub frequency_hz: f64,
+}
+
+/// Table 2.2 exactly as printed (amplitude = half the peak-to-peak stroke).
+pub fn table_2_2() -> Vec<Table22Row> {
+    let rows = [
+        (1.0, "K1", "IA", 56.2, 1.33),
+        (2.0, "K1", "IB", 40.0, 1.40),
+        (3.0, "K2", "IA", 18.7, 2.89),
+        (4.0, "K2", "IB", 20.0, 2.51),
+        (5.0, "K2", "IC", 25.0, 2.05),
+        (6.0, "K3", "ID", 42.5, 1.45),
+        (7.0, "K3", "ID", 36.8, 1.45),
+        (8.0, "K3", "ID", 31.8, 1.80),
+        (9.0, "K3", "ID", 28.3, 1.81),
+        (10.0, "K3", "ID", 25.5, 1.82),
+    ];
+    rows.iter()
+        .map(
+            |&(n, spring, inertia, amplitude_deg, frequency_hz)| Table22Row {
+                n,
+                spring,
+                inertia,
+                amplitude_deg,
+                frequency_hz,
+            },
+        )
+        .collect()
+}
+
+/// Check of one printed Table 2.2 row against §2.3.2.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table22Check {
+    pub n: f64,
+    /// The printed configuration survives steps 1–3.
+    pub printed_survives: bool,
+    /// θ0 = I/(ΓN) for the printed inertia (deg) and whether it is within the
+    /// tolerance of the printed amplitude.
+    pub amplitude_deg: f64,
+    pub amplitude_matches: bool,
+    /// Eq A.15 for the printed spring and inertia, and whether it is within
+    /// the tolerance of the printed frequency.
+    pub frequency_hz: f64,
+    pub frequency_matches: bool,
+    /// Springs (with the printed inertia) whose Eq A.15 frequency is within
+    /// the tolerance of the printed one.
+    pub springs_matching_frequency: Vec<String>,
+    /// The policy's choice equals the printed spring and inertia.
+    pub policy_matches: bool,
+}
+
+/// Tolerances for comparing computed with printed Table 2.2 values. The
+/// printed values are neither consistently rounded nor truncated (θ0 = 39.89°
+/// is printed 40.0, 31.86° is printed 31.8; f_r = 1.806 Hz is printed 1.80,
+/// 2.049 Hz is printed 2.05), hence the defaults 0.15° and 0.01 Hz.
+pub const TABLE_2_2_AMPLITUDE_TOL_DEG: f64 = 0.15;
+pub const TABLE_2_2_FREQUENCY_TOL_HZ: f64 = 0.01;
+
+/// Check every printed row against `selection` (which must have been run for
+/// N = 1…10 with the Table 2.1 hardware), with the default tolerances.
+pub fn check_table_2_2(selection: &Selection, c: &SelectionConstraints) -> Vec<Table22Check> {
+    check_table_2_2_with(
+        selection,
+        c,
+        TABLE_2_2_AMPLITUDE_TOL_DEG,
+        TABLE_2_2_FREQUENCY_TOL_HZ,
+    )
+}
+
+/// [`check_table_2_2`] with explicit tolerances.
+pub fn check_table_2_2_with(
+    selection: &Selection,
+    c: &SelectionConstraints,
+    amplitude_tol_deg: f64,
+    frequency_tol_hz: f64,
+) -> Vec<Table22Check> {
+    let inertias = table_2_1_inertias();
+    let springs = table_2_1_springs();
+    table_2_2()
+        .iter()
+        .enumerate()
+        .map(|(idx, row)| {
+            let i = inertias.iter().find(|i| i.label == row.inertia).unwrap();
+            let k = springs.iter().find(|k| k.label == row.spring).unwrap();
+            let amp = amplitude_for_weis_fogh(i.value, c.drag_coefficient, row.n).to_degrees();
+            let f = series_resonance_hz_from_n(k.value, i.value, row.n);
+            let cand = candidates(row.n, &inertias, &springs, c);
+            let printed_survives = cand.iter().any(|x| {
+                x.spring == row.spring && x.inertia == row.inertia && x.excluded.is_none()
+            });
+            let springs_matching_frequency = springs
+                .iter()
+                .filter(|s| {
+                    (series_resonance_hz_from_n(s.value, i.value, row.n) - row.frequency_hz).abs()
+                        <= frequency_tol_hz
+                })
+                .map(|s| s.label.clone())
+                .collect();
+            let policy_matches = selection
+                .chosen
+                .get(idx)
+                .and_then(|c| c.as_ref())
+                .is_some_and(|c| c.spring == row.spring && c.inertia == row.inertia);
+            Table22Check {
+                n: row.n,
+                printed_survives,
+                amplitude_deg: amp,
+                amplitude_matches: (amp - row.amplitude_deg).abs() <= amplitude_tol_deg,
+                frequency_hz: f,
+                frequency_matches: (f - row.frequency_hz).abs() <= frequency_tol_hz,
+                springs_matching_frequency,
+                policy_matches,
+            }
+        })
+        .collect()
+}
+
+/// Time to 95 % of the final amplitude in wing strokes,
+/// `t̂95 = −ln(0.05) λ⁻¹ f_r` (§2.3.3).
+pub fn t95_strokes(lambda: f64, f_r_hz: f64) -> f64 {
+    -(0.05f64).ln() / lambda * f_r_hz
+}
+
+/// t̂95 from an exponential envelope fit.
+pub fn t95_from_fit(fit: &ExpRiseFit, f_r_hz: f64) -> f64 {
+    t95_strokes(fit.lambda.value, f_r_hz)
+}
+
+/// Linear-oscillator rise time to the fraction `1 − ε` in natural periods,
+/// `t̂_p = −ln(ε) Q/π` (Eq 2.18).
+pub fn linear_oscillator_rise_periods(q: f64, epsilon: f64) -> f64 {
+    -epsilon.ln() * q / PI
+}
+
+/// Actual N of repeated runs at one target (Table 2.3): `N = I/(Γθ0)` from
+/// each measured amplitude, mean ± sample SD.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ActualN {
+    pub goal: f64,
+    pub values: Spread,
+}
+
+pub fn actual_n(goal: f64, inertia: f64, drag_coefficient: f64, amplitudes_rad: &[f64]) -> ActualN {
+    let ns: Vec<f64> = amplitudes_rad
+        .iter()
+        .map(|&a| weis_fogh_number(inertia, drag_coefficient, a))
+        .collect();
+    ActualN {
+        goal,
+        values: spread(&ns),
+    }
+}
+
+/// Crossflow metrics of one configuration (§2.3.4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Crossflow {
+    /// Sine-fit RMSE normalised by the fitted amplitude, without and with flow.
+    pub nrmse_no_flow: f64,
+    pub nrmse_flow: f64,
+    /// `A_flow / A_no_flow` (the text reports a mean of ≈ 0.84).
+    pub relative_amplitude: f64,
+    /// `A_flow / A_no_flow − 1` (≈ −0.164).
+    pub amplitude_change: f64,
+}
+
+pub fn crossflow(no_flow: &SineFit, flow: &SineFit) -> Crossflow {
+    let r = flow.amplitude / no_flow.amplitude;
+    Crossflow {
+        nrmse_no_flow: no_flow.nrmse,
+        nrmse_flow: flow.nrmse,
+        relative_amplitude: r,
+        amplitude_change: r - 1.0,
+    }
+}

@@ -1,0 +1,54 @@
+//! springwing-metrics — the Chapter 1 and Chapter 2 metrics of *Springs and
+//! Wings*, computed from the quantities the signal stage produces (sine-fit
+//! amplitudes, filtered kinematics) and from system parameters passed in as
+//! data.
+//!
+//! - [`resonance`]: kinematic gain (Eq 1.15), resonant frequency and peak gain
+//!   (5th-order polynomial on the 12 points nearest the measured peak), quality
+//!   factor by FWHM (Eq 1.16), the tested configuration "on resonance".
+//! - [`torques`]: torques from measured kinematics (Eq 1.17–1.20) and dynamic
+//!   efficiency with rectified motor work (Eq 1.21–1.23).
+//! - [`dimensionless`]: Weis-Fogh number (Eq 1.6), reduced stiffness (Eq 1.9),
+//!   series resonance (Eq 1.25 / A.15), parallel efficiency (Eq 1.30), Eq 1.24.
+//! - [`geometry`]: added-mass inertia (App A.1) and drag-torque coefficient
+//!   (Eq 1.4, A.6–A.7) from wing geometry, with the text's quoted values
+//!   compared.
+//! - [`ch2`]: Table 2.2 configuration selection (§2.3.2), t̂95 (§2.3.3),
+//!   actual N (Table 2.3), normalised RMSE and amplitude change under crossflow
+//!   (§2.3.4).
+//! - [`damping`]: viscous vs structural damping model comparison (Fig 1.3e).
+
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
+pub mod ch2;
+pub mod damping;
+pub mod dimensionless;
+pub mod geometry;
+pub mod resonance;
+pub mod torques;
+
+use serde::Serialize;
+use springwing_signal::SignalError;
+
+/// Why a metric could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error, Serialize)]
+#[serde(tag = "reason", content = "detail", rename_all = "snake_case")]
+pub enum MetricError {
+    #[error("not enough points: need {needed}, got {got}")]
+    TooFewPoints { needed: usize, got: usize },
+    #[error("length mismatch: {left} vs {right}")]
+    LengthMismatch { left: usize, right: usize },
+    #[error("the gain curve does not fall to the half level on the {side} side of the peak")]
+    HalfLevelNotReached { side: &'static str },
+    #[error("invalid input: {0}")]
+    Invalid(String),
+    #[error(transparent)]
+    Signal(#[from] SignalError),
+}
+
+pub(crate) fn check_len(a: usize, b: usize) -> Result<(), MetricError> {
+    if a != b {
+        return Err(MetricError::LengthMismatch { left: a, right: b });
+    }
+    Ok(())
+}

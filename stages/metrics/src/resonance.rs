@@ -1,0 +1,234 @@
+//! Kinematic gain, resonance peak and quality factor (§1.3.3).
+
+use serde::{Deserialize, Serialize};
+use springwing_signal::fits::{Polynomial, polyfit};
+
+use crate::{MetricError, check_len};
+
+/// Kinematic gain `G_K = θ0/φ0` (Eq 1.15; wing amplitude over motor amplitude).
+pub fn kinematic_gain(theta0: f64, phi0: f64) -> f64 {
+    theta0 / phi0
+}
+
+/// Settings of the resonance-peak fit; defaults are the thesis's.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PeakFitOptions {
+    /// Number of tested frequencies nearest the measured peak to fit (12).
+    pub n_points: usize,
+    /// Polynomial degree (5).
+    pub degree: usize,
+}
+
+impl Default for PeakFitOptions {
+    fn default() -> Self {
+        Self {
+            n_points: 12,
+            degree: 5,
+        }
+    }
+}
+
+/// Resonance of one gain-vs-frequency curve (one configuration and motor
+/// amplitude).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResonancePeak {
+    /// Resonant frequency: abscissa of the polynomial maximum (Hz).
+    pub f_r_hz: f64,
+    /// 2π f_r (rad/s).
+    pub omega_r: f64,
+    /// Peak gain: the polynomial maximum.
+    pub peak_gain: f64,
+    /// Index (into the input slices) of the largest measured gain.
+    pub measured_peak_index: usize,
+    /// Indices (into the input slices) of the points fitted, by frequency.
+    pub fitted_indices: Vec<usize>,
+    /// Frequency span of the fitted points (Hz).
+    pub fit_range_hz: [f64; 2],
+    /// True if the polynomial maximum lies on the edge of the fitted span
+    /// (peak not bracketed: the resonance may be outside the tested range).
+    pub at_fit_edge: bool,
+    /// R² of the polynomial on the fitted points.
+    pub fit_r_squared: f64,
+    /// The polynomial itself.
+    pub poly: Polynomial,
+    /// Index of the tested frequency nearest f_r ("on resonance", §1.3.3).
+    pub on_resonance_index: usize,
+}
+
+/// Fit a degree-`degree` polynomial to the `n_points` tested frequencies
+/// nearest (in frequency) the largest measured gain and take its maximum over
+/// the fitted span as the resonance.
+pub fn resonance_peak(
+    freqs_hz: &[f64],
+    gains: &[f64],
+    opts: &PeakFitOptions,
+) -> Result<ResonancePeak, MetricError> {
+    check_len(freqs_hz.len(), gains.len())?;
+    let n = freqs_hz.len();
+    let needed = opts.n_points.max(opts.degree + 1);
+    if n < needed {
+        return Err(MetricError::TooFewPoints { needed, got: n });
+    }
+    if freqs_hz.iter().chain(gains).any(|v| !v.is_finite()) {
+        return Err(MetricError::Invalid("non-finite frequency or gain".into()));
+    }
+    let imax = (0..n)
+        .max_by(|&a, &b| gains[a].total_cmp(&gains[b]))
+        .unwrap();
+    let fpk = freqs_hz[imax];
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| {
+        (freqs_hz[a] - fpk)
+            .abs()
+            .total_cmp(&(freqs_hz[b] - fpk).abs())
+            .then(freqs_hz[a].total_cmp(&freqs_hz[b]))
+    });
+    let mut sel: Vec<usize> = order[..opts.n_points].to_vec();
+    sel.sort_by(|&a, &b| freqs_hz[a].total_cmp(&freqs_hz[b]));
+    let x: Vec<f64> = sel.iter().map(|&i| freqs_hz[i]).collect();
+    let y: Vec<f64> = sel.iter().map(|&i| gains[i]).collect();
+    let fit = polyfit(&x, &y, opts.degree)?;
+    let (lo, hi) = (x[0], x[x.len() - 1]);
+    let (f_r, g) = fit.poly.argmax(lo, hi);
+    let tol = 1e-6 * (hi - lo);
+    let on = (0..n)
+        .min_by(|&a, &b| {
+            (freqs_hz[a] - f_r)
+                .abs()
+                .total_cmp(&(freqs_hz[b] - f_r).abs())
+        })
+        .unwrap();
+    Ok(ResonancePeak {
+        f_r_hz: f_r,
+        omega_r: 2.0 * std::f64::consts::PI * f_r,
+        peak_gain: g,
+        measured_peak_index: imax,
+        fitted_indices: sel,
+        fit_range_hz: [lo, hi],
+        at_fit_edge: f_r - lo < tol || hi - f_r < tol,
+        fit_r_squared: fit.gof.r_squared,
+        poly: fit.poly,
+        on_resonance_index: on,
+    })
+}
+
+/// Index of the tested frequency nearest `f_r_hz` ("on resonance").
+pub fn nearest_index(freqs_hz: &[f64], f_r_hz: f64) -> Option<usize> {
+    (0..freqs_hz.len()).min_by(|&a, &b| {
+        (freqs_hz[a] - f_r_hz)
+            .abs()
+            .total_cmp(&(freqs_hz[b] - f_r_hz).abs())
+    })
+}
+
+/// Level at which the width of the gain peak is taken.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum WidthLevel {
+    /// Half the peak gain — "full width at half maximum" as §1.3.3 writes.
+    /// For a lightly damped linear oscillator this width is √3 times the
+    /// half-power width, so `ω_r/Δω` is then ≈ Q/√3, not Q.
+    HalfMaximum,
+    /// Peak gain /√2 (half power): `ω_r/Δω` equals the linear oscillator's Q
+    /// for light damping (the textbook definition).
+    HalfPower,
+    /// Any other fraction of the peak gain.
+    Fraction(f64),
+}
+
+impl WidthLevel {
+    pub fn fraction(&self) -> f64 {
+        match self {
+            WidthLevel::HalfMaximum => 0.5,
+            WidthLevel::HalfPower => std::f64::consts::FRAC_1_SQRT_2,
+            WidthLevel::Fraction(f) => *f,
+        }
+    }
+}
+
+/// Result of [`quality_factor`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct QualityFactor {
+    /// `Q = ω_r/Δω = f_r/Δf` (Eq 1.16).
+    pub q: f64,
+    /// Lower and upper crossing of the level (Hz).
+    pub f_lo_hz: f64,
+    pub f_hi_hz: f64,
+    /// Δf = f_hi − f_lo (Hz).
+    pub width_hz: f64,
+    /// The gain level used.
+    pub level_gain: f64,
+}
+
+/// Quality factor from the width of the measured gain curve at `level` of the
+/// fitted peak gain. Crossings are found by walking outwards from the measured
+/// peak along the tested frequencies and interpolating linearly between the
+/// last point above and the first point below the level. (The thesis does not
+/// say whether the width was taken on the raw points or the polynomial; the
+/// 12-point polynomial usually does not reach the half level.)
+pub fn quality_factor(
+    freqs_hz: &[f64],
+    gains: &[f64],
+    peak: &ResonancePeak,
+    level: WidthLevel,
+) -> Result<QualityFactor, MetricError> {
+    check_len(freqs_hz.len(), gains.len())?;
+    let mut order: Vec<usize> = (0..freqs_hz.len()).collect();
+    order.sort_by(|&a, &b| freqs_hz[a].total_cmp(&freqs_hz[b]));
+    let f: Vec<f64> = order.iter().map(|&i| freqs_hz[i]).collect();
+    let g: Vec<f64> = order.iter().map(|&i| gains[i]).collect();
+    let ipk = order
+        .iter()
+        .position(|&i| i == peak.measured_peak_index)
+        .unwrap_or(0);
+    let lvl = level.fraction() * peak.peak_gain;
+    let cross = |a: usize, b: usize| f[a] + (lvl - g[a]) * (f[b] - f[a]) / (g[b] - g[a]);
+    let mut lo = None;
+    for i in (0..ipk).rev() {
+        if g[i] < lvl {
+            lo = Some(cross(i, i + 1));
+            break;
+        }
+    }
+    let mut hi = None;
+    for i in ipk + 1..f.len() {
+        if g[i] < lvl {
+            hi = Some(cross(i - 1, i));
+            break;
+        }
+    }
+    let lo = lo.ok_or(MetricError::HalfLevelNotReached {
+        side: "low-frequency",
+    })?;
+    let hi = hi.ok_or(MetricError::HalfLevelNotReached {
+        side: "high-frequency",
+    })?;
+    let w = hi - lo;
+    Ok(QualityFactor {
+        q: peak.f_r_hz / w,
+        f_lo_hz: lo,
+        f_hi_hz: hi,
+        width_hz: w,
+        level_gain: lvl,
+    })
+}
+
+/// Exact `ω_r/Δω` of the linear oscillator `|G(r)| = 1/√((1 − r²)² + (r/Q)²)`,
+/// with Δω the width at `fraction` of the peak (for tests and for converting
+/// between width conventions).
+pub fn linear_oscillator_width_q(q: f64, fraction: f64) -> Option<f64> {
+    let s_star = 1.0 - 1.0 / (2.0 * q * q);
+    if s_star <= 0.0 {
+        return None;
+    }
+    let m = 1.0 / (q * q) - 1.0 / (4.0 * q.powi(4));
+    let disc = s_star * s_star - 1.0 + m / (fraction * fraction);
+    if disc < 0.0 {
+        return None;
+    }
+    let s1 = s_star - disc.sqrt();
+    let s2 = s_star + disc.sqrt();
+    if s1 < 0.0 {
+        return None;
+    }
+    Some(s_star.sqrt() / (s2.sqrt() - s1.sqrt()))
+}

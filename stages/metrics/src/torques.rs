@@ -1,0 +1,197 @@
+//! Torques from measured kinematics (Eq 1.17–1.20) and dynamic efficiency
+//! with rectified motor work (Eq 1.21–1.23).
+//!
+//! Sign convention: every torque is the torque acting **on the wing**. The
+//! spring transmits the motor's torque, so the motor torque on the wing is
+//! `T_motor = k_s(φ − θ)` (Eq 1.19 writes `T_elast = −T_motor = k_s(φ − θ)`,
+//! i.e. the same magnitude with the spring's reaction sign).
+//!
+//! Eq 1.20 is printed `(k_sγ/ω)(φ(t) − θ̇(t))`; Eq 1.5 defines the series
+//! spring's rate as `β̇ = φ̇ − θ̇`, which is used here (§X.28).
+//!
+//! Work: Eq 1.22–1.23 integrate over `dθ` from −θ0 to θ0 (one half-stroke,
+//! θ̇ > 0). Over whole cycles this is generalised to time integrals of power:
+//! `W_aero = ∫ T_aero θ̇ dt`, `W_tot = ∫ R(T_motor v) dt` with the
+//! rectification `R(x) = max(x, 0)` and `v = φ̇` (the motor's own velocity,
+//! default) or `v = θ̇` (Eq 1.23 as printed, `dθ`). On a half-stroke with
+//! θ̇ > 0 the `v = θ̇` form equals Eq 1.23 exactly.
+//!
+//! Why the default is `φ̇`: for a lossless series spring-wing moving as
+//! `θ0 sin ωt` at the resonance of Eq A.15 (K̂ = √(1 + 4/N²)), the actuator
+//! power `T_motor φ̇` is never negative (App A.5), so `η = 1`, as the text
+//! states for γ = 0 (§1.5.3). With `dθ` the rectified integral also counts
+//! the positive half of the inertial power and gives η < 1 even then:
+//! 0.880, 0.574, 0.408, 0.233 at N = 1, 3, 5, 10 (closed form
+//! `∫|cos|³ / ∫ max(|cos|cos² − N sin cos, 0)` over a cycle).
+
+use serde::{Deserialize, Serialize};
+
+use crate::{MetricError, check_len};
+
+/// Mechanical parameters of the series spring-wing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SeriesParams {
+    /// Total inertia I_t (kg m²).
+    pub inertia: f64,
+    /// Drag-torque coefficient Γ (kg m²).
+    pub drag_coefficient: f64,
+    /// Series stiffness k_s (N m/rad).
+    pub stiffness: f64,
+    /// Structural loss factor γ.
+    pub loss_factor: f64,
+}
+
+/// Torque time series on the wing (N m).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Torques {
+    /// `Γ|θ̇|θ̇` (Eq 1.17).
+    pub aero: Vec<f64>,
+    /// `I θ̈` (Eq 1.18).
+    pub inertial: Vec<f64>,
+    /// `k_s(φ − θ)` (Eq 1.19) — the motor torque transmitted to the wing.
+    pub elastic: Vec<f64>,
+    /// `(k_sγ/ω)(φ̇ − θ̇)` (Eq 1.20 corrected).
+    pub damping: Vec<f64>,
+}
+
+/// Torques from filtered wing angle θ, its derivatives, motor angle φ and
+/// its derivative, at driving angular frequency `omega`.
+pub fn torques(
+    theta: &[f64],
+    theta_dot: &[f64],
+    theta_ddot: &[f64],
+    phi: &[f64],
+    phi_dot: &[f64],
+    omega: f64,
+    p: &SeriesParams,
+) -> Result<Torques, MetricError> {
+    let n = theta.len();
+    for l in [theta_dot.len(), theta_ddot.len(), phi.len(), phi_dot.len()] {
+        check_len(n, l)?;
+    }
+    let c = p.stiffness * p.loss_factor / omega;
+    Ok(Torques {
+        aero: theta_dot
+            .iter()
+            .map(|v| p.drag_coefficient * v.abs() * v)
+            .collect(),
+        inertial: theta_ddot.iter().map(|a| p.inertia * a).collect(),
+        elastic: phi
+            .iter()
+            .zip(theta)
+            .map(|(f, t)| p.stiffness * (f - t))
+            .collect(),
+        damping: phi_dot
+            .iter()
+            .zip(theta_dot)
+            .map(|(f, t)| c * (f - t))
+            .collect(),
+    })
+}
+
+/// Velocity that multiplies the motor torque in the motor work.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum WorkVariable {
+    /// `dθ`, as Eq 1.23 is printed.
+    Wing,
+    /// `dφ`, the motor's displacement (default; see the module docs).
+    #[default]
+    Motor,
+}
+
+/// Options of [`dynamic_efficiency`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct EfficiencyOptions {
+    pub work_variable: WorkVariable,
+    /// Add the structural damping torque to the transmitted motor torque
+    /// (the text uses `T_motor = −T_elast` only).
+    pub include_damping: bool,
+}
+
+/// Works over the analysed window (J) and the dynamic efficiency.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Efficiency {
+    /// `∫ T_aero θ̇ dt` (Eq 1.22).
+    pub w_aero: f64,
+    /// `∫ R(T_motor v) dt` (Eq 1.23).
+    pub w_total: f64,
+    /// `∫ T_motor v dt` without rectification.
+    pub w_motor_net: f64,
+    /// `∫ T_inert θ̇ dt` (≈ 0 over whole cycles).
+    pub w_inertial: f64,
+    /// `η = W_aero/W_tot` (Eq 1.21).
+    pub eta: f64,
+}
+
+fn trapz(y: &[f64], dt: f64) -> f64 {
+    if y.len() < 2 {
+        return 0.0;
+    }
+    dt * (y.iter().sum::<f64>() - 0.5 * (y[0] + y[y.len() - 1]))
+}
+
+/// Dynamic efficiency over uniformly sampled data (rate `fs`); pass a window
+/// of whole cycles (see [`whole_cycles`]).
+pub fn dynamic_efficiency(
+    t: &Torques,
+    theta_dot: &[f64],
+    phi_dot: &[f64],
+    fs: f64,
+    opts: &EfficiencyOptions,
+) -> Result<Efficiency, MetricError> {
+    let n = theta_dot.len();
+    for l in [
+        phi_dot.len(),
+        t.aero.len(),
+        t.elastic.len(),
+        t.damping.len(),
+        t.inertial.len(),
+    ] {
+        check_len(n, l)?;
+    }
+    if n < 2 {
+        return Err(MetricError::TooFewPoints { needed: 2, got: n });
+    }
+    let dt = 1.0 / fs;
+    let v = match opts.work_variable {
+        WorkVariable::Wing => theta_dot,
+        WorkVariable::Motor => phi_dot,
+    };
+    let motor: Vec<f64> = (0..n)
+        .map(|i| {
+            t.elastic[i]
+                + if opts.include_damping {
+                    t.damping[i]
+                } else {
+                    0.0
+                }
+        })
+        .collect();
+    let p_aero: Vec<f64> = (0..n).map(|i| t.aero[i] * theta_dot[i]).collect();
+    let p_motor: Vec<f64> = (0..n).map(|i| motor[i] * v[i]).collect();
+    let p_rect: Vec<f64> = p_motor.iter().map(|p| p.max(0.0)).collect();
+    let p_inert: Vec<f64> = (0..n).map(|i| t.inertial[i] * theta_dot[i]).collect();
+    let w_aero = trapz(&p_aero, dt);
+    let w_total = trapz(&p_rect, dt);
+    Ok(Efficiency {
+        w_aero,
+        w_total,
+        w_motor_net: trapz(&p_motor, dt),
+        w_inertial: trapz(&p_inert, dt),
+        eta: w_aero / w_total,
+    })
+}
+
+/// Sample range covering the last `cycles` whole periods of frequency `f_hz`
+/// in a record of `n` samples at rate `fs` (shortened to the whole periods
+/// that fit). Returns `None` if not even one period fits.
+pub fn whole_cycles(n: usize, fs: f64, f_hz: f64, cycles: usize) -> Option<std::ops::Range<usize>> {
+    let per = fs / f_hz;
+    let fit = ((n as f64 - 1.0) / per).floor() as usize;
+    let k = cycles.min(fit);
+    if k == 0 {
+        return None;
+    }
+    let len = (k as f64 * per).round() as usize + 1;
+    Some(n - len..n)
+}
