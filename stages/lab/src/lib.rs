@@ -1,1 +1,141 @@
-//! springwing-lab
+//! springwing's virtual lab: seeded digital twins of each rig that run an
+//! experiment's protocol (`data/protocols/*.toml`) and write the raw logs a
+//! real rig would (MCAP, via `springwing-ingest`).
+//!
+//! * [`load_protocol`] / [`load_all`]: typed protocols, `full` or `quick`;
+//! * [`plan`]: the trials of a protocol (ids + metadata), cheap;
+//! * [`run_trial`]: one trial's [`RawTrial`], a pure function of
+//!   (protocol, trial, seed);
+//! * [`run_protocol`]: every trial, in parallel (rayon), written to
+//!   `out_dir/<experiment>/<trial_id>.mcap`.
+//!
+//! Every trial's random stream is derived from (seed, experiment, trial id)
+//! only, so output does not depend on order or thread count.
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+use springwing_ingest::{IngestError, RawTrial, WriteConfig, write_log};
+
+pub mod daq;
+pub mod protocol;
+pub mod rng;
+pub mod spring;
+pub mod twins;
+
+pub use protocol::{Axis, Profile, Protocol, ProtocolError, load_all, load_protocol};
+
+/// Twin kinds a protocol's `experiment.kind` may name.
+pub const KINDS: &[&str] = &["spring_tester", "ch1_sweep", "ch2_step", "ch2_crossflow"];
+
+/// Errors of the lab.
+#[derive(Debug, thiserror::Error)]
+pub enum LabError {
+    #[error(transparent)]
+    Protocol(#[from] ProtocolError),
+    #[error(transparent)]
+    Ingest(#[from] IngestError),
+}
+
+/// One planned trial.
+#[derive(Debug, Clone)]
+pub struct TrialPlan {
+    pub id: String,
+    /// Trial metadata (protocol parameters of this trial, without the
+    /// protocol-wide keys of [`Protocol::base_metadata`]).
+    pub metadata: BTreeMap<String, String>,
+    pub(crate) job: twins::Job,
+}
+
+/// A file the lab wrote.
+#[derive(Debug, Clone)]
+pub struct WrittenFile {
+    pub path: PathBuf,
+    pub trial_id: String,
+    pub bytes: u64,
+    pub samples: usize,
+}
+
+/// Progress report passed to the callback after each trial.
+#[derive(Debug, Clone)]
+pub struct Progress<'a> {
+    pub experiment: &'a str,
+    pub trial_id: &'a str,
+    pub done: usize,
+    pub total: usize,
+}
+
+/// Checks a protocol's design and twin table for its kind.
+pub fn validate(p: &Protocol) -> Result<(), ProtocolError> {
+    twins::validate(p)
+}
+
+/// The trials of a protocol, in a fixed order.
+pub fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
+    twins::plan(p)
+}
+
+/// Runs one trial and returns its raw log (not written).
+pub fn run_trial(p: &Protocol, t: &TrialPlan, seed: u64) -> Result<RawTrial, LabError> {
+    let mut rng = rng::Rng::for_trial(seed, &p.experiment.id, &t.id);
+    let mut raw = twins::run(p, t, &mut rng)?;
+    let mut md = p.base_metadata(seed);
+    md.extend(t.metadata.clone());
+    md.extend(std::mem::take(&mut raw.metadata));
+    md.insert("trial_id".into(), t.id.clone());
+    raw.metadata = md;
+    raw.declare_channels();
+    // the protocol's declared channels must be what the twin logs
+    let logged = raw.metadata["channels"].clone();
+    let want = p.logging.channels.join(",");
+    if logged != want {
+        return Err(ProtocolError {
+            file: p.file.clone(),
+            key: "logging.channels".into(),
+            detail: format!("twin logs `{logged}` but the protocol declares `{want}`"),
+        }
+        .into());
+    }
+    Ok(raw)
+}
+
+/// The file a trial is written to.
+pub fn trial_path(out_dir: &Path, experiment: &str, trial_id: &str) -> PathBuf {
+    out_dir.join(experiment).join(format!("{trial_id}.mcap"))
+}
+
+/// Runs every trial of a protocol in parallel and writes the logs to
+/// `out_dir/<experiment>/<trial_id>.mcap`. Returns the files in plan order.
+pub fn run_protocol(
+    p: &Protocol,
+    seed: u64,
+    out_dir: &Path,
+    progress: &(dyn Fn(&Progress) + Sync),
+) -> Result<Vec<WrittenFile>, LabError> {
+    let trials = plan(p)?;
+    let done = AtomicUsize::new(0);
+    let total = trials.len();
+    trials
+        .par_iter()
+        .map(|t| {
+            let raw = run_trial(p, t, seed)?;
+            let path = trial_path(out_dir, &p.experiment.id, &t.id);
+            let bytes = write_log(&path, &raw, &WriteConfig::default())?;
+            let samples = raw.channels.iter().map(|c| c.time_ns.len()).sum();
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(&Progress {
+                experiment: &p.experiment.id,
+                trial_id: &t.id,
+                done: d,
+                total,
+            });
+            Ok(WrittenFile {
+                path,
+                trial_id: t.id.clone(),
+                bytes,
+                samples,
+            })
+        })
+        .collect()
+}

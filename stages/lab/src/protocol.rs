@@ -1,0 +1,337 @@
+//! Typed protocol loader for `data/protocols/*.toml`.
+//!
+//! A protocol file has five tables:
+//! * `[experiment]`: id, title, thesis source, rig, twin kind, decisions;
+//! * `[logging]`: sample rate (or samples per period) and logged channels;
+//! * `[design]`: the trials (grid axes, durations, repeats), typed per kind;
+//! * `[quick]`: keys of `[design]` overridden in the quick profile (a small
+//!   subset for tests and CI);
+//! * `[twin]`: every twin parameter as `{ value, unit, source }` (given by
+//!   the thesis) or `{ value, unit, why }` (a one-line justification).
+//!
+//! Unknown keys anywhere are errors naming the file and the key.
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use serde::de::DeserializeOwned;
+
+/// Which subset of a protocol runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Profile {
+    /// Everything the protocol describes.
+    Full,
+    /// `[design]` with `[quick]` merged over it.
+    Quick,
+}
+
+impl Profile {
+    pub fn name(self) -> &'static str {
+        match self {
+            Profile::Full => "full",
+            Profile::Quick => "quick",
+        }
+    }
+}
+
+impl std::str::FromStr for Profile {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "full" => Ok(Profile::Full),
+            "quick" => Ok(Profile::Quick),
+            _ => Err(format!("unknown profile `{s}` (full | quick)")),
+        }
+    }
+}
+
+/// A protocol error naming the file and the key.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: key `{key}`: {detail}", file.display())]
+pub struct ProtocolError {
+    pub file: PathBuf,
+    pub key: String,
+    pub detail: String,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Experiment id (= file stem), used in trial ids and output folders.
+    pub id: String,
+    pub title: String,
+    /// Thesis sections and figures.
+    pub source: String,
+    /// Rig name: first element of every channel topic.
+    pub rig: String,
+    /// Twin kind that runs it (see [`crate::KINDS`]).
+    pub kind: String,
+    /// Decisions taken where the thesis is ambiguous.
+    #[serde(default)]
+    pub decisions: Vec<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Logging {
+    /// Fixed DAQ rate.
+    pub rate_hz: Option<f64>,
+    /// Or a rate tied to the driving frequency.
+    pub samples_per_period: Option<f64>,
+    /// Channels written for every trial.
+    pub channels: Vec<String>,
+}
+
+/// One twin parameter.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Param {
+    pub value: f64,
+    pub unit: String,
+    /// Where the thesis gives it.
+    pub source: Option<String>,
+    /// One-line justification when the thesis does not give it.
+    pub why: Option<String>,
+}
+
+/// A grid axis: an explicit list or an inclusive range.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum Axis {
+    List(Vec<f64>),
+    Range(RangeAxis),
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RangeAxis {
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+}
+
+impl Axis {
+    /// The axis values (ranges inclusive of `stop`, rounded to 1e-9).
+    pub fn values(&self) -> Vec<f64> {
+        match self {
+            Axis::List(v) => v.clone(),
+            Axis::Range(r) => {
+                if r.step <= 0.0 || r.stop < r.start {
+                    return vec![];
+                }
+                let n = ((r.stop - r.start) / r.step + 1e-9).floor() as usize + 1;
+                (0..n)
+                    .map(|i| ((r.start + i as f64 * r.step) * 1e9).round() / 1e9)
+                    .collect()
+            }
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProtocolFile {
+    experiment: Experiment,
+    logging: Logging,
+    design: toml::Table,
+    #[serde(default)]
+    quick: toml::Table,
+    #[serde(default)]
+    twin: BTreeMap<String, Param>,
+}
+
+/// A loaded protocol (one profile).
+#[derive(Debug, Clone)]
+pub struct Protocol {
+    pub file: PathBuf,
+    pub profile: Profile,
+    pub experiment: Experiment,
+    pub logging: Logging,
+    /// `[design]`, with `[quick]` merged in for the quick profile.
+    pub design: toml::Table,
+    pub twin: BTreeMap<String, Param>,
+    /// The file's text hash (FNV-1a, hex), recorded in every trial.
+    pub hash: String,
+}
+
+impl Protocol {
+    fn err(&self, key: &str, detail: impl Into<String>) -> ProtocolError {
+        ProtocolError {
+            file: self.file.clone(),
+            key: key.to_string(),
+            detail: detail.into(),
+        }
+    }
+
+    /// The typed design of this protocol's kind.
+    pub fn design<T: DeserializeOwned>(&self) -> Result<T, ProtocolError> {
+        toml::Value::Table(self.design.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| {
+                let msg = e.message().to_string();
+                let key = msg
+                    .split('`')
+                    .nth(1)
+                    .map(|k| format!("design.{k}"))
+                    .unwrap_or_else(|| "design".into());
+                self.err(&key, msg)
+            })
+    }
+
+    /// A twin parameter's value.
+    pub fn param(&self, key: &str) -> Result<f64, ProtocolError> {
+        self.twin
+            .get(key)
+            .map(|p| p.value)
+            .ok_or_else(|| self.err(&format!("twin.{key}"), "missing twin parameter"))
+    }
+
+    /// Checks that the twin table has exactly the given keys.
+    pub fn expect_params(&self, keys: &[&str]) -> Result<(), ProtocolError> {
+        for k in keys {
+            self.param(k)?;
+        }
+        for k in self.twin.keys() {
+            if !keys.contains(&k.as_str()) {
+                return Err(self.err(
+                    &format!("twin.{k}"),
+                    format!(
+                        "unknown twin parameter for kind `{}` (expected: {})",
+                        self.experiment.kind,
+                        keys.join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Sample rate for a trial driven at `f_hz` (fixed rate or samples per period).
+    pub fn rate_hz(&self, f_hz: f64) -> Result<f64, ProtocolError> {
+        match (self.logging.rate_hz, self.logging.samples_per_period) {
+            (Some(r), None) => Ok(r),
+            (None, Some(n)) => Ok(n * f_hz),
+            _ => Err(self.err(
+                "logging.rate_hz",
+                "give exactly one of rate_hz and samples_per_period",
+            )),
+        }
+    }
+
+    /// Metadata every trial of this protocol carries.
+    pub fn base_metadata(&self, seed: u64) -> BTreeMap<String, String> {
+        let mut m = BTreeMap::new();
+        m.insert("experiment".into(), self.experiment.id.clone());
+        m.insert("rig".into(), self.experiment.rig.clone());
+        m.insert("source".into(), "twin".into());
+        m.insert("twin_seed".into(), seed.to_string());
+        m.insert("twin_kind".into(), self.experiment.kind.clone());
+        m.insert("profile".into(), self.profile.name().into());
+        m.insert(
+            "protocol_file".into(),
+            self.file
+                .file_name()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+        );
+        m.insert("protocol_hash".into(), self.hash.clone());
+        for (k, p) in &self.twin {
+            m.insert(format!("twin.{k}"), fmt_f(p.value));
+        }
+        m
+    }
+}
+
+/// Formats a float for metadata (shortest round-trip form).
+pub fn fmt_f(x: f64) -> String {
+    format!("{x}")
+}
+
+/// Loads one protocol file for a profile, checking every key.
+pub fn load_protocol(path: &Path, profile: Profile) -> Result<Protocol, ProtocolError> {
+    let err = |key: &str, detail: String| ProtocolError {
+        file: path.to_path_buf(),
+        key: key.to_string(),
+        detail,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| err("", e.to_string()))?;
+    let f: ProtocolFile = toml::from_str(&text).map_err(|e| {
+        let key = e
+            .span()
+            .and_then(|s| text.get(s))
+            .map(|s| s.lines().next().unwrap_or("").trim().to_string())
+            .unwrap_or_default();
+        let line = e
+            .span()
+            .map(|s| text[..s.start].lines().count().max(1))
+            .unwrap_or(0);
+        err(&key, format!("line {line}: {}", e.message()))
+    })?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if f.experiment.id != stem {
+        return Err(err(
+            "experiment.id",
+            format!("`{}` must equal the file stem `{stem}`", f.experiment.id),
+        ));
+    }
+    for (k, p) in &f.twin {
+        match (&p.source, &p.why) {
+            (Some(_), None) | (None, Some(_)) => {}
+            _ => {
+                return Err(err(
+                    &format!("twin.{k}"),
+                    "give exactly one of `source` (thesis) or `why` (justification)".into(),
+                ));
+            }
+        }
+    }
+    for c in &f.logging.channels {
+        if !c.starts_with(&format!("/{}/", f.experiment.rig)) {
+            return Err(err(
+                "logging.channels",
+                format!("`{c}` must start with `/{}/`", f.experiment.rig),
+            ));
+        }
+    }
+    let mut design = f.design;
+    if profile == Profile::Quick {
+        for (k, v) in f.quick {
+            if !design.contains_key(&k) {
+                return Err(err(
+                    &format!("quick.{k}"),
+                    "overrides a key that [design] does not have".into(),
+                ));
+            }
+            design.insert(k, v);
+        }
+    }
+    let p = Protocol {
+        file: path.to_path_buf(),
+        profile,
+        experiment: f.experiment,
+        logging: f.logging,
+        design,
+        twin: f.twin,
+        hash: format!("{:016x}", crate::rng::fnv1a(&text)),
+    };
+    crate::validate(&p)?;
+    Ok(p)
+}
+
+/// Loads every `*.toml` of a directory, sorted by file name.
+pub fn load_all(dir: &Path, profile: Profile) -> Result<Vec<Protocol>, ProtocolError> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| ProtocolError {
+            file: dir.to_path_buf(),
+            key: String::new(),
+            detail: e.to_string(),
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    files.iter().map(|f| load_protocol(f, profile)).collect()
+}

@@ -1,0 +1,392 @@
+//! Series-elastic roboflapper (Ch1, Ch2): a position-controlled servo drives
+//! the wing shaft through a silicone torsion spring; wing in water.
+//!
+//! Physics (all of it the twin's own, integrated with fixed-step RK4):
+//! * servo: step/direction command quantised to the servo's input
+//!   resolution, updated (zero-order hold) at each DAQ tick, smoothed by the
+//!   drive's command filter, tracked by a saturating PID on the rotor inertia
+//!   loaded by the spring torque (finite bandwidth);
+//! * spring: [`crate::spring::SpringModel`] (structural hysteresis, stiffening);
+//! * bearings: LuGre friction (Coulomb + stiction/Stribeck + presliding)
+//!   plus viscous drag;
+//! * fluid: quadratic drag split into an instantaneous part and a part that
+//!   follows the velocity with a wake/circulation lag, with a drag
+//!   coefficient that depends on the Reynolds number and on the stroke
+//!   amplitude in chords (Keulegan–Carpenter-like), constant added mass, and
+//!   an optional cross-flow jet that acts on part of the stroke;
+//! * sensing: two 4096-CPR quadrature encoders (motor, wing) with read-head
+//!   noise, sampled by a DAQ with timing jitter.
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+use crate::daq::{Encoder, hermite, rk4, sample_times};
+use crate::protocol::{Protocol, ProtocolError};
+use crate::rng::Rng;
+use crate::spring::{NB, SpringModel};
+
+/// Twin parameters this kind needs in `[twin]`.
+pub const PARAMS: &[&str] = &[
+    "drag_coefficient_gamma",
+    "added_mass",
+    "encoder_cpr",
+    "wing_span",
+    "wing_chord",
+    "servo_inertia",
+    "servo_bandwidth_hz",
+    "servo_damping_ratio",
+    "servo_integral_hz",
+    "servo_torque_limit",
+    "servo_steps_per_rev",
+    "servo_smoothing_hz",
+    "servo_viscous",
+    "coulomb_torque",
+    "stiction_ratio",
+    "stribeck_velocity",
+    "presliding_angle",
+    "bearing_viscous",
+    "spring_loss_factor",
+    "spring_stiffening",
+    "spring_viscous",
+    "wake_lag",
+    "wake_fraction",
+    "water_viscosity",
+    "drag_re_exponent",
+    "drag_re_ref",
+    "drag_kc_coeff",
+    "drag_kc_ref",
+    "amplitude_filter",
+    "jet_torque",
+    "jet_center_deg",
+    "jet_width_deg",
+    "encoder_noise_counts",
+    "daq_jitter",
+    "daq_tick_ns",
+    "sim_dt",
+    "trial_viscosity_cv",
+    "trial_stiffness_cv",
+    "trial_friction_cv",
+];
+
+/// The rig in one configuration (spring, inertia) for one trial.
+#[derive(Debug, Clone)]
+pub struct Rig {
+    pub gamma: f64,
+    pub added_mass: f64,
+    /// Total inertia I_t (system + added mass), kg m².
+    pub inertia_total: f64,
+    pub spring: SpringModel,
+    pub cpr: u32,
+    pub span: f64,
+    pub chord: f64,
+    pub i_m: f64,
+    pub kp: f64,
+    pub kd: f64,
+    pub ki: f64,
+    pub t_max: f64,
+    pub steps_per_rev: f64,
+    pub w_r: f64,
+    pub b_m: f64,
+    pub t_c: f64,
+    pub t_s: f64,
+    pub v_s: f64,
+    pub sigma0: f64,
+    pub sigma1: f64,
+    pub b_v: f64,
+    pub tau_w: f64,
+    pub alpha_w: f64,
+    pub nu: f64,
+    pub re_exp: f64,
+    pub re_ref: f64,
+    pub kc_c: f64,
+    pub kc_ref: f64,
+    pub tau_a: f64,
+    pub jet_v: f64,
+    pub jet_c: f64,
+    pub jet_w: f64,
+    pub enc_noise: f64,
+    pub jitter: f64,
+    pub tick_ns: u64,
+    pub dt: f64,
+}
+
+impl Rig {
+    /// Builds the rig from the protocol's twin table. With `rng`, applies the
+    /// per-trial variations (water temperature, spring temperature, bearing
+    /// state); without, the nominal rig (used by the calibration program).
+    pub fn new(
+        p: &Protocol,
+        k_s: f64,
+        inertia_total: f64,
+        rng: Option<&mut Rng>,
+    ) -> Result<Rig, ProtocolError> {
+        let g = |k: &str| p.param(k);
+        let (cv_nu, cv_k, cv_f) = (
+            g("trial_viscosity_cv")?,
+            g("trial_stiffness_cv")?,
+            g("trial_friction_cv")?,
+        );
+        let (m_nu, m_k, m_f) = match rng {
+            Some(r) => (r.vary(1.0, cv_nu), r.vary(1.0, cv_k), r.vary(1.0, cv_f)),
+            None => (1.0, 1.0, 1.0),
+        };
+        let gamma = g("drag_coefficient_gamma")?;
+        let added_mass = g("added_mass")?;
+        let i_m = g("servo_inertia")?;
+        let wn = TAU * g("servo_bandwidth_hz")?;
+        let zeta = g("servo_damping_ratio")?;
+        let kp = i_m * wn * wn;
+        let i_wing = (inertia_total - added_mass).max(1e-6);
+        let t_c = g("coulomb_torque")? * m_f;
+        let presl = g("presliding_angle")?;
+        let sigma0 = t_c / presl;
+        let jet_torque = g("jet_torque")?;
+        Ok(Rig {
+            gamma,
+            added_mass,
+            inertia_total,
+            spring: SpringModel::new(
+                k_s * m_k,
+                g("spring_loss_factor")?,
+                g("spring_stiffening")?,
+                g("spring_viscous")?,
+            ),
+            cpr: g("encoder_cpr")? as u32,
+            span: g("wing_span")?,
+            chord: g("wing_chord")?,
+            i_m,
+            kp,
+            kd: 2.0 * zeta * (kp * i_m).sqrt(),
+            ki: kp * TAU * g("servo_integral_hz")?,
+            t_max: g("servo_torque_limit")?,
+            steps_per_rev: g("servo_steps_per_rev")?,
+            w_r: TAU * g("servo_smoothing_hz")?,
+            b_m: g("servo_viscous")?,
+            t_c,
+            t_s: t_c * g("stiction_ratio")?,
+            v_s: g("stribeck_velocity")?,
+            sigma0,
+            sigma1: 0.5 * 2.0 * (sigma0 * i_wing).sqrt(),
+            b_v: g("bearing_viscous")?,
+            tau_w: g("wake_lag")?,
+            alpha_w: g("wake_fraction")?,
+            nu: g("water_viscosity")? * m_nu,
+            re_exp: g("drag_re_exponent")?,
+            re_ref: g("drag_re_ref")?,
+            kc_c: g("drag_kc_coeff")?,
+            kc_ref: g("drag_kc_ref")?,
+            tau_a: g("amplitude_filter")?,
+            jet_v: (jet_torque / gamma).sqrt(),
+            jet_c: g("jet_center_deg")?.to_radians(),
+            jet_w: g("jet_width_deg")?.to_radians(),
+            enc_noise: g("encoder_noise_counts")?,
+            jitter: g("daq_jitter")?,
+            tick_ns: g("daq_tick_ns")? as u64,
+            dt: g("sim_dt")?,
+        })
+    }
+}
+
+/// What the DAQ commands.
+#[derive(Debug, Clone)]
+pub struct Drive {
+    /// Motor amplitude, rad.
+    pub phi0: f64,
+    pub f_hz: f64,
+    /// (time, factor): multiply the amplitude by `factor` from `time` on.
+    pub step: Option<(f64, f64)>,
+    /// Cross-flow pump on.
+    pub jet: bool,
+}
+
+impl Drive {
+    fn command(&self, t: f64) -> f64 {
+        let a = match self.step {
+            Some((ts, fac)) if t >= ts => self.phi0 * fac,
+            _ => self.phi0,
+        };
+        a * (TAU * self.f_hz * t).sin()
+    }
+}
+
+/// Logged output of one run.
+pub struct Output {
+    pub time_ns: Vec<u64>,
+    pub motor_counts: Vec<i32>,
+    pub wing_counts: Vec<i32>,
+    /// True wing angle at the samples (for the calibration program only).
+    pub wing_true: Vec<f64>,
+}
+
+const N: usize = 10 + NB;
+
+/// Runs the rig: from rest, `duration` seconds, sampled at `rate_hz`.
+/// `rng = None` gives a noise-free, jitter-free run.
+pub fn simulate(
+    rig: &Rig,
+    drive: &Drive,
+    duration: f64,
+    rate_hz: f64,
+    mut rng: Option<&mut Rng>,
+) -> Output {
+    let (mut r_time, mut r_menc, mut r_wenc) = match rng.as_deref_mut() {
+        Some(r) => (
+            r.fork("daq"),
+            r.fork("motor_encoder"),
+            r.fork("wing_encoder"),
+        ),
+        None => (Rng::from_seed(0), Rng::from_seed(1), Rng::from_seed(2)),
+    };
+    let noisy = rng.is_some();
+    let jitter = if noisy { rig.jitter } else { 0.0 };
+    let (ts, time_ns) = sample_times(rate_hz, duration, jitter, rig.tick_ns, &mut r_time);
+    let menc = Encoder::new(
+        rig.cpr,
+        if noisy { rig.enc_noise } else { 0.0 },
+        &mut r_menc,
+    );
+    let wenc = Encoder::new(
+        rig.cpr,
+        if noisy { rig.enc_noise } else { 0.0 },
+        &mut r_wenc,
+    );
+    let n = ts.len();
+    let mut out = Output {
+        time_ns,
+        motor_counts: Vec::with_capacity(n),
+        wing_counts: Vec::with_capacity(n),
+        wing_true: Vec::with_capacity(n),
+    };
+    let step_rad = TAU / rig.steps_per_rev;
+    let i_w = rig.inertia_total; // wing + added mass
+    let r2 = 0.6 * rig.span;
+    let mut cmd = 0.0;
+    let mut next_tick = 0usize; // next DAQ tick at which the command updates
+    let mut x = [0.0f64; N];
+    let mut t = 0.0;
+    let h = rig.dt;
+    let mut k = 0usize; // next sample to emit
+    let dt_nom = 1.0 / rate_hz;
+    while k < n {
+        // Command update at DAQ ticks (value computed at the nominal time).
+        while next_tick < n && ts[next_tick] <= t + 0.5 * h {
+            let c = drive.command(next_tick as f64 * dt_nom);
+            cmd = (c / step_rad).round() * step_rad;
+            next_tick += 1;
+        }
+        let mut f = |_t: f64, s: &[f64; N], d: &mut [f64; N]| {
+            let (r, rd, phi, phid, ie, th, thd, z, wf, a) =
+                (s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9]);
+            // drive command filter
+            d[0] = rd;
+            d[1] = rig.w_r * rig.w_r * (cmd - r) - 2.0 * rig.w_r * rd;
+            // servo PID with saturation and anti-windup
+            let e = r - phi;
+            let u_raw = rig.kp * e + rig.ki * ie + rig.kd * (rd - phid);
+            let u = u_raw.clamp(-rig.t_max, rig.t_max);
+            d[4] = if u != u_raw && u_raw.signum() == e.signum() {
+                0.0
+            } else {
+                e
+            };
+            // spring
+            let tw = phi - th;
+            let twd = phid - thd;
+            let ts_ = rig.spring.torque(tw, twd, &s[10..]);
+            rig.spring.rates(tw, &s[10..], &mut d[10..]);
+            d[2] = phid;
+            d[3] = (u - ts_ - rig.b_m * phid) / rig.i_m;
+            // bearing friction (LuGre)
+            let g = rig.t_c + (rig.t_s - rig.t_c) * (-(thd / rig.v_s).powi(2)).exp();
+            let zd = thd - rig.sigma0 * thd.abs() * z / g;
+            let tf = rig.sigma0 * z + rig.sigma1 * zd + rig.b_v * thd;
+            d[7] = zd;
+            // fluid
+            let vj = if drive.jet {
+                let q = (th - rig.jet_c) / rig.jet_w;
+                rig.jet_v * (-0.5 * q * q).exp()
+            } else {
+                0.0
+            };
+            let u_i = thd - vj;
+            let u_l = wf - vj;
+            let re = (u_i.abs() * rig.span * rig.chord / rig.nu).max(50.0);
+            let m_re = (rig.re_ref / re).powf(rig.re_exp).clamp(0.85, 1.5);
+            let kc = (2.0 * a * r2 / rig.chord).max(0.3);
+            let m_kc = (1.0 + rig.kc_c / kc) / (1.0 + rig.kc_c / rig.kc_ref);
+            let gam = rig.gamma * m_re * m_kc;
+            let ta = gam * ((1.0 - rig.alpha_w) * u_i.abs() * u_i + rig.alpha_w * u_l.abs() * u_l);
+            d[8] = (thd - wf) / rig.tau_w;
+            d[9] = (FRAC_PI_2 * th.abs() - a) / rig.tau_a;
+            d[5] = thd;
+            d[6] = (ts_ - ta - tf) / i_w;
+        };
+        let x1 = rk4(&x, t, h, &mut f);
+        let t1 = t + h;
+        while k < n && ts[k] <= t1 {
+            let s = ((ts[k] - t) / h).clamp(0.0, 1.0);
+            let phi = hermite(x[2], x[3], x1[2], x1[3], h, s);
+            let th = hermite(x[5], x[6], x1[5], x1[6], h, s);
+            out.motor_counts.push(menc.count(phi, &mut r_menc));
+            out.wing_counts.push(wenc.count(th, &mut r_wenc));
+            out.wing_true.push(th);
+            k += 1;
+        }
+        x = x1;
+        t = t1;
+    }
+    out
+}
+
+/// Steady wing amplitude (half peak-to-peak) over the last `periods`.
+pub fn steady_amplitude(out: &Output, rate_hz: f64, f_hz: f64, periods: f64) -> f64 {
+    let n = out.wing_true.len();
+    let m = ((periods / f_hz) * rate_hz) as usize;
+    let s = &out.wing_true[n.saturating_sub(m)..];
+    let (lo, hi) = s
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    0.5 * (hi - lo)
+}
+
+/// The calibration program (E2.0): iterates the input amplitude on the
+/// nominal rig until the steady wing amplitude matches `target` (rad).
+/// Returns (motor amplitude, achieved wing amplitude, iterations).
+pub fn calibrate(
+    rig: &Rig,
+    f_hz: f64,
+    target: f64,
+    periods: f64,
+    tol: f64,
+    max_iter: usize,
+) -> (f64, f64, usize) {
+    let rate = 200.0 * f_hz;
+    let run = |phi0: f64| {
+        let d = Drive {
+            phi0,
+            f_hz,
+            step: None,
+            jet: false,
+        };
+        let o = simulate(rig, &d, periods / f_hz, rate, None);
+        steady_amplitude(&o, rate, f_hz, 5.0)
+    };
+    // First guess from the linear series resonance gain of the nominal rig.
+    let mut x0 = target * 0.5;
+    let mut y0 = run(x0) - target;
+    let mut x1 = target;
+    let mut y1 = run(x1) - target;
+    let mut it = 2;
+    while it < max_iter && y1.abs() > tol {
+        let slope = (y1 - y0) / (x1 - x0);
+        let x2 = if slope.abs() > 1e-9 {
+            (x1 - y1 / slope).clamp(0.05 * target, 4.0 * target)
+        } else {
+            x1 * 1.2
+        };
+        x0 = x1;
+        y0 = y1;
+        x1 = x2;
+        y1 = run(x1) - target;
+        it += 1;
+    }
+    (x1, y1 + target, it)
+}

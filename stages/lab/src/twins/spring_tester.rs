@@ -1,0 +1,186 @@
+//! Torsion-spring tester (E1.1): a stiff position servo twists one end of
+//! the silicone spring; a reaction torque sensor holds the other end.
+//! Physics: [`crate::spring::SpringModel`] (Maxwell branches = structural
+//! hysteresis, cubic stiffening, viscous part), servo tracking lag
+//! (second-order, finite bandwidth), encoder quantisation, torque-sensor
+//! noise and ADC quantisation, DAQ jitter.
+use std::collections::BTreeMap;
+use std::f64::consts::TAU;
+
+use springwing_ingest::{RawChannel, RawData, RawTrial};
+
+use super::Job;
+use crate::daq::{Adc, Encoder, rk4, sample_times};
+use crate::protocol::{Protocol, ProtocolError};
+use crate::rng::Rng;
+use crate::spring::{NB, SpringModel};
+
+pub const PARAMS: &[&str] = &[
+    "encoder_cpr",
+    "servo_bandwidth_hz",
+    "torque_range",
+    "torque_bits",
+    "torque_noise",
+    "spring_loss_factor",
+    "spring_stiffening",
+    "spring_viscous",
+    "daq_jitter",
+    "daq_tick_ns",
+    "sim_dt",
+    "trial_stiffness_cv",
+    "encoder_noise_counts",
+];
+
+const N: usize = 2 + NB;
+
+/// Twist command as a function of time.
+fn run_profile(
+    p: &Protocol,
+    k_s: f64,
+    duration: f64,
+    cmd: impl Fn(f64) -> f64,
+    rng: &mut Rng,
+) -> Result<RawTrial, ProtocolError> {
+    let g = |k: &str| p.param(k);
+    let spring = SpringModel::new(
+        rng.vary(k_s, g("trial_stiffness_cv")?),
+        g("spring_loss_factor")?,
+        g("spring_stiffening")?,
+        g("spring_viscous")?,
+    );
+    let rate = p.rate_hz(1.0)?;
+    let mut rt = rng.fork("daq");
+    let mut re = rng.fork("encoder");
+    let mut rq = rng.fork("torque");
+    let (ts, time_ns) = sample_times(
+        rate,
+        duration,
+        g("daq_jitter")?,
+        g("daq_tick_ns")? as u64,
+        &mut rt,
+    );
+    let cpr = g("encoder_cpr")? as u32;
+    let enc = Encoder::new(cpr, g("encoder_noise_counts")?, &mut re);
+    let adc = Adc {
+        range: g("torque_range")?,
+        bits: g("torque_bits")? as u32,
+        noise: g("torque_noise")?,
+    };
+    let w = TAU * g("servo_bandwidth_hz")?;
+    let h = g("sim_dt")?;
+    let mut x = [0.0; N];
+    let mut t = 0.0;
+    let mut counts = Vec::with_capacity(ts.len());
+    let mut torque = Vec::with_capacity(ts.len());
+    let mut k = 0;
+    while k < ts.len() {
+        let mut f = |tt: f64, s: &[f64; N], d: &mut [f64; N]| {
+            d[0] = s[1];
+            d[1] = w * w * (cmd(tt) - s[0]) - 2.0 * 0.9 * w * s[1];
+            spring.rates(s[0], &s[2..], &mut d[2..]);
+        };
+        let x1 = rk4(&x, t, h, &mut f);
+        while k < ts.len() && ts[k] <= t + h {
+            let s = ((ts[k] - t) / h).clamp(0.0, 1.0);
+            let mut xi = [0.0; N];
+            for i in 0..N {
+                xi[i] = x[i] + s * (x1[i] - x[i]);
+            }
+            let tq = spring.torque(xi[0], xi[1], &xi[2..]);
+            counts.push(enc.count(xi[0], &mut re));
+            torque.push(adc.read(tq, &mut rq));
+            k += 1;
+        }
+        x = x1;
+        t += h;
+    }
+    let rig = &p.experiment.rig;
+    Ok(RawTrial {
+        metadata: BTreeMap::new(),
+        channels: vec![
+            RawChannel {
+                topic: format!("/{rig}/angle_encoder"),
+                metadata: BTreeMap::from([(
+                    "sensor".into(),
+                    format!("optical quadrature encoder {cpr} CPR on the twisting shaft"),
+                )]),
+                time_ns: time_ns.clone(),
+                data: RawData::Encoder {
+                    counts_per_rev: cpr,
+                    counts,
+                },
+            },
+            RawChannel {
+                topic: format!("/{rig}/torque"),
+                metadata: BTreeMap::from([(
+                    "sensor".into(),
+                    "reaction torque sensor at the fixed end".into(),
+                )]),
+                time_ns,
+                data: RawData::Scalar {
+                    unit: "N m".into(),
+                    values: torque,
+                },
+            },
+        ],
+    })
+}
+
+pub(crate) fn run(p: &Protocol, job: &Job, rng: &mut Rng) -> Result<RawTrial, ProtocolError> {
+    match job {
+        Job::SpringStatic {
+            k_s,
+            angles,
+            hold,
+            ramp,
+        } => {
+            // piecewise: ramp at `ramp` deg/s to each level, hold `hold` s
+            let mut knots = vec![(0.0, 0.0)];
+            let mut t = 0.0;
+            let mut last = 0.0;
+            for &a in angles {
+                t += (a - last).abs() / ramp;
+                knots.push((t, a));
+                t += hold;
+                knots.push((t, a));
+                last = a;
+            }
+            t += last.abs() / ramp;
+            knots.push((t, 0.0));
+            let duration = t + 0.5;
+            let cmd = move |tt: f64| {
+                let i = knots.partition_point(|k| k.0 <= tt);
+                if i == 0 {
+                    return 0.0;
+                }
+                if i >= knots.len() {
+                    return 0.0;
+                }
+                let (t0, a0) = knots[i - 1];
+                let (t1, a1) = knots[i];
+                let s = if t1 > t0 { (tt - t0) / (t1 - t0) } else { 1.0 };
+                (a0 + s * (a1 - a0)).to_radians()
+            };
+            run_profile(p, *k_s, duration, cmd, rng)
+        }
+        Job::SpringCyclic {
+            k_s,
+            amp,
+            f,
+            cycles,
+            warmup,
+        } => {
+            let a = amp.to_radians();
+            let f = *f;
+            let w = *warmup;
+            let duration = (cycles + warmup) / f;
+            // amplitude ramps in over the warm-up cycles
+            let cmd = move |tt: f64| {
+                let ramp = (tt * f / w.max(1e-9)).min(1.0);
+                ramp * a * (TAU * f * tt).sin()
+            };
+            run_profile(p, *k_s, duration, cmd, rng)
+        }
+        _ => unreachable!("spring tester runs spring jobs only"),
+    }
+}

@@ -1,0 +1,136 @@
+use std::path::{Path, PathBuf};
+
+use springwing_ingest::{RawData, read_log};
+use springwing_lab::*;
+
+fn protocols() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/protocols")
+}
+
+#[test]
+fn all_protocols_load_in_both_profiles() {
+    for prof in [Profile::Full, Profile::Quick] {
+        let ps = load_all(&protocols(), prof).unwrap();
+        assert!(ps.len() >= 4);
+        for p in &ps {
+            let n = plan(p).unwrap().len();
+            println!("{} {}: {} trials", p.experiment.id, prof.name(), n);
+            if prof == Profile::Quick {
+                assert!(n <= 12, "{} quick has {n} trials", p.experiment.id);
+            }
+        }
+    }
+    let ch1 = load_protocol(&protocols().join("ch1_sweep.toml"), Profile::Full).unwrap();
+    assert_eq!(plan(&ch1).unwrap().len(), 3249);
+}
+
+fn with_text(name: &str, edit: impl Fn(String) -> String) -> Result<Protocol, ProtocolError> {
+    let text = std::fs::read_to_string(protocols().join(name)).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join(name);
+    std::fs::write(&f, edit(text)).unwrap();
+    load_protocol(&f, Profile::Quick)
+}
+
+#[test]
+fn unknown_and_missing_keys_name_file_and_key() {
+    let e = with_text("ch1_sweep.toml", |t| {
+        t.replace("duration_s = 30.0", "duration_s = 30.0\nduraton = 1")
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("ch1_sweep.toml"), "{e}");
+    assert!(e.to_string().contains("duraton"), "{e}");
+    let e = with_text("ch1_sweep.toml", |t| {
+        t.replace("rate_hz = 1000.0", "rate_hz = 1000.0\nrate = 3")
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("rate"), "{e}");
+    let e = with_text("ch1_sweep.toml", |t| {
+        t.lines()
+            .filter(|l| !l.starts_with("wake_lag"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    })
+    .unwrap_err();
+    assert_eq!(e.key, "twin.wake_lag", "{e}");
+    let e = with_text("ch1_sweep.toml", |t| {
+        t.replace("wake_lag = {", "wake_lagg = {")
+    })
+    .unwrap_err();
+    assert!(e.key.contains("wake_lag"), "{e}");
+    let e = with_text("ch1_sweep.toml", |t| {
+        t.replace("why = \"water at ~20 C\"", "")
+    })
+    .unwrap_err();
+    assert_eq!(e.key, "twin.water_viscosity", "{e}");
+    let e = with_text("ch1_sweep.toml", |t| {
+        t.replace("[quick]\n", "[quick]\nbogus = 2\n")
+    })
+    .unwrap_err();
+    assert_eq!(e.key, "quick.bogus", "{e}");
+}
+
+#[test]
+fn quick_profile_writes_readable_deterministic_logs() {
+    let dir = tempfile::tempdir().unwrap();
+    let seed = 20230601;
+    for p in load_all(&protocols(), Profile::Quick).unwrap() {
+        let files = run_protocol(&p, seed, dir.path(), &|_| {}).unwrap();
+        assert_eq!(files.len(), plan(&p).unwrap().len());
+        for f in &files {
+            let t = read_log(&f.path).unwrap();
+            assert_eq!(t.experiment, p.experiment.id);
+            assert_eq!(t.param_u64("twin_seed").unwrap(), seed);
+            for c in &p.logging.channels {
+                let ch = t.channel(c).unwrap();
+                assert!(ch.len() > 100);
+                assert!(ch.time_ns.windows(2).all(|w| w[0] < w[1]));
+            }
+        }
+        // one trial run alone (other order, other thread) gives the same log
+        let plans = plan(&p).unwrap();
+        let last = plans.last().unwrap();
+        let alone = run_trial(&p, last, seed).unwrap();
+        let back = springwing_ingest::read_raw(&files.last().unwrap().path).unwrap();
+        assert_eq!(alone, back);
+        let other = run_trial(&p, last, seed + 1).unwrap();
+        assert_ne!(alone.channels[0].time_ns, other.channels[0].time_ns);
+    }
+}
+
+fn amp(raw: &springwing_ingest::RawTrial, topic: &str, tail: usize) -> f64 {
+    let c = raw.channels.iter().find(|c| c.topic == topic).unwrap();
+    let RawData::Encoder {
+        counts,
+        counts_per_rev,
+    } = &c.data
+    else {
+        panic!()
+    };
+    let s = &counts[counts.len() - tail..];
+    let (lo, hi) = (*s.iter().min().unwrap(), *s.iter().max().unwrap());
+    0.5 * (hi - lo) as f64 * 360.0 / *counts_per_rev as f64
+}
+
+#[test]
+fn series_twin_shows_a_resonance_and_tracks_the_motor() {
+    let p = load_protocol(&protocols().join("ch1_sweep.toml"), Profile::Quick).unwrap();
+    let plans = plan(&p).unwrap();
+    // K2, I1 (10.5e-4): omega_n = sqrt(0.416/1.05e-3) = 19.9 rad/s = 3.2 Hz
+    let a = |id: &str| {
+        let t = plans.iter().find(|t| t.id == id).unwrap();
+        let r = run_trial(&p, t, 1).unwrap();
+        (
+            amp(&r, "/roboflapper/motor_encoder", 2000),
+            amp(&r, "/roboflapper/wing_encoder", 2000),
+        )
+    };
+    let (m1, w1) = a("K2_I1_a25_f1.70");
+    let (m2, w2) = a("K2_I1_a25_f2.90");
+    println!("f1.7: motor {m1:.2} wing {w1:.2}; f2.9: motor {m2:.2} wing {w2:.2}");
+    assert!(
+        (m1 - 25.0).abs() < 1.0 && (m2 - 25.0).abs() < 1.0,
+        "servo tracks the command"
+    );
+    assert!(w2 > w1, "gain rises towards resonance");
+}
