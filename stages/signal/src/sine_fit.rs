@@ -210,6 +210,10 @@ fn linear_sine(tau: &[f64], y: &[f64], omega: f64, offset: bool) -> Option<[f64;
     Some([sol[0], sol[1], if offset { sol[2] } else { 0.0 }])
 }
 
+/// Records longer than twice this are pre-fitted on a subsample of about
+/// this many points.
+const PRESOLVE_SAMPLES: usize = 2000;
+
 /// Free-phase model in (a, b, [ω], [c]) with τ = t − t̄.
 struct FreePhase<'a> {
     tau: &'a [f64],
@@ -435,6 +439,23 @@ pub fn sine_fit(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<SineFit, 
             }
             if opts.fit_offset {
                 p0.push(c0);
+            }
+            // Long records: converge first on every k-th sample, then solve the
+            // full problem from there (same optimum, far fewer full-size
+            // Jacobians and QR factorisations).
+            if n > 2 * PRESOLVE_SAMPLES {
+                let k = n.div_ceil(PRESOLVE_SAMPLES);
+                let tau_s: Vec<f64> = tau.iter().step_by(k).copied().collect();
+                let y_s: Vec<f64> = y.iter().step_by(k).copied().collect();
+                let sub = FreePhase {
+                    tau: &tau_s,
+                    y: &y_s,
+                    ..model
+                };
+                let pre = nls::solve(&sub, &p0, opts.max_evaluations, false);
+                if pre.converged() {
+                    p0 = pre.params;
+                }
             }
             let out = nls::solve(&model, &p0, opts.max_evaluations, false);
             let (a, b, w, c) = model.unpack(&out.params);
