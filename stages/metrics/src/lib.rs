@@ -13,6 +13,7 @@
 //! - [`geometry`]: added-mass inertia (App A.1) and drag-torque coefficient
 //!   (Eq 1.4, A.6–A.7) from wing geometry, with the text's quoted values
 //!   compared.
+//! - [`ch1`]: one-call per-trial analysis and per-curve resonance summary.
 //! - [`ch2`]: Table 2.2 configuration selection (§2.3.2), t̂95 (§2.3.3),
 //!   actual N (Table 2.3), normalised RMSE and amplitude change under crossflow
 //!   (§2.3.4).
@@ -20,6 +21,7 @@
 
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
+pub mod ch1;
 pub mod ch2;
 pub mod damping;
 pub mod dimensionless;
