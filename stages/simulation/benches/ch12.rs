@@ -2,8 +2,8 @@
 //! Prints seconds per simulation and whole-sweep times; no assertions.
 
 use springwing_simulation::spring_wing::sweep::{
-    Ch1Grid, FIG1_10A_GAMMAS, ch1_sweep_for_each, efficiency_map, fig1_10b_gammas, linspace,
-    resonance_efficiency, run_ch1_point,
+    Ch1Grid, FIG1_10A_GAMMAS, ch1_resonances, ch1_sweep, ch1_sweep_for_each, efficiency_map,
+    fig1_10b_gammas, linear_fit, linspace, resonance_efficiency, run_ch1_point,
 };
 use springwing_simulation::spring_wing::{Arrangement, NondimOptions};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -64,6 +64,53 @@ fn main() {
             steps.into_inner()
         );
     }
+
+    // Eq 1.24 from the simulated sweep (not timed).
+    let g = if quick {
+        Ch1Grid::quick()
+    } else {
+        Ch1Grid::thesis_3249()
+    };
+    let recs = ch1_sweep(&g);
+    let res = ch1_resonances(&g, &recs);
+    let n: Vec<f64> = res.iter().map(|r| r.weis_fogh).collect();
+    for (label, q) in [
+        (
+            "half maximum",
+            res.iter().map(|r| r.quality_factor).collect::<Vec<f64>>(),
+        ),
+        (
+            "upper half maximum x2",
+            res.iter().map(|r| r.quality_factor_upper).collect(),
+        ),
+        (
+            "half power",
+            res.iter().map(|r| r.quality_factor_half_power).collect(),
+        ),
+    ] {
+        let nq: Vec<f64> = n
+            .iter()
+            .zip(&q)
+            .filter(|(_, q)| q.is_finite())
+            .map(|(n, _)| *n)
+            .collect();
+        if let Some((c1, c2, m)) = linear_fit(&n, &q) {
+            let nmin = nq.iter().cloned().fold(f64::INFINITY, f64::min);
+            let nmax = nq.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            println!(
+                "eq1.24 from simulation ({label}): Q = {c1:.4} N + {c2:.4} over {m} of {} resonances (N {nmin:.2}..{nmax:.2}); thesis 0.18 N + 1.11",
+                res.len()
+            );
+        }
+    }
+    let worst = res
+        .iter()
+        .map(|r| {
+            (r.resonant_frequency_hz - r.closed_form_frequency_hz).abs()
+                / r.closed_form_frequency_hz
+        })
+        .fold(0.0f64, f64::max);
+    println!("simulated vs Eq A.15 resonance frequency: max relative difference {worst:.4}");
 
     let opts = NondimOptions::default();
     let (nn, nk) = if quick { (8, 8) } else { (40, 40) };

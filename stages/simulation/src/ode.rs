@@ -19,7 +19,7 @@
 //! vectors, which the slice-based models here would have to convert to on every
 //! call and which costs compile time on a 2-core builder.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// A first-order ODE system `dy/dt = f(t, y)`.
@@ -61,7 +61,8 @@ impl<F: Fn(f64, &[f64], &mut [f64])> System for FnSystem<F> {
 }
 
 /// Error tolerances of the adaptive integrator (`ode45`'s `AbsTol`, `RelTol`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Tolerances {
     pub abs: f64,
     pub rel: f64,
@@ -131,7 +132,8 @@ impl fmt::Display for OdeError {
 impl std::error::Error for OdeError {}
 
 /// Options of the adaptive integrator beyond the tolerances.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Dopri5Options {
     pub tol: Tolerances,
     /// Largest step; `None` = `ode45`'s default `0.1 |t1 - t0|`.
@@ -540,7 +542,7 @@ fn integrate<S: System>(
 }
 
 /// Fixed-step explicit Runge–Kutta methods.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FixedMethod {
     /// Forward Euler (Simulink `ode1`).
     Euler,

@@ -13,11 +13,12 @@
 //! response to `F_m sin ωt` is `R sin(ωt − Δ)`, which is what is used.
 
 use crate::ode::System;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// Forced linear oscillator of Eq 2.7/2.20.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct LinearOscillator {
     /// Natural angular frequency ω_n (rad/s).
     pub omega_n: f64,
@@ -29,6 +30,15 @@ pub struct LinearOscillator {
     pub omega: f64,
     /// Cross-flow velocity v of Eq 2.19 (0 = still fluid).
     pub flow: f64,
+}
+
+impl Default for LinearOscillator {
+    /// ω_n = 2π (time in natural periods), Q = 2, forced at resonance with unit
+    /// steady amplitude, no flow.
+    fn default() -> Self {
+        let omega_n = 2.0 * PI;
+        Self::at_resonance(omega_n, 2.0, omega_n * omega_n / 2.0)
+    }
 }
 
 impl LinearOscillator {
@@ -292,7 +302,7 @@ pub fn fit_rise_time(
 
 /// Parameters of a Fig 2.2a/b panel: start from rest to `amp1_deg`, then a step
 /// of the forcing to reach `amp2_deg`, forced at ω = ω_n.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StepResponseSpec {
     pub q: f64,
     /// Natural angular frequency; the default 2π makes time read in periods.

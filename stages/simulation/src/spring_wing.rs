@@ -26,7 +26,7 @@
 //! * Amplitudes are zero-to-peak (Eq 1.6, Table 2.2).
 
 use crate::ode::{Dopri5Options, OdeError, Stats, System, Tolerances, dopri5_dense};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 pub mod resonance;
@@ -164,7 +164,8 @@ pub trait DrivenWing: System {
 }
 
 /// Series-elastic spring-wing (Eq 1.2 + Eq 1.5), state `[θ, θ']`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct SeriesWing {
     /// Total inertia I_t (kg m²).
     pub inertia: f64,
@@ -178,6 +179,14 @@ pub struct SeriesWing {
     pub motor_amplitude: f64,
     /// Drive frequency f (Hz).
     pub frequency: f64,
+}
+
+impl Default for SeriesWing {
+    /// The Fig 1.4b configuration: K2 = 0.416 N m rad⁻¹, I_t = 10.5e-4 kg m²,
+    /// φ0 = 31°, f = 2.9 Hz, Γ = 1.07e-3, γ = 0.
+    fn default() -> Self {
+        Self::ch1(0.416, 10.5e-4, 31.0, 2.9)
+    }
 }
 
 impl SeriesWing {
@@ -257,7 +266,8 @@ impl DrivenWing for SeriesWing {
 }
 
 /// Parallel-elastic spring-wing driven by a torque (Eq 1.1/1.7), state `[θ, θ']`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ParallelWing {
     pub inertia: f64,
     /// Parallel stiffness k_p (N m rad⁻¹).
@@ -268,6 +278,22 @@ pub struct ParallelWing {
     pub torque_amplitude: f64,
     /// Drive frequency f (Hz).
     pub frequency: f64,
+}
+
+impl Default for ParallelWing {
+    /// K2 and I_t = 10.5e-4 driven at its natural frequency (K̂ = 1) with
+    /// T0 = 0.02 N m, γ = 0 [example values: the thesis runs no dimensional
+    /// parallel simulation].
+    fn default() -> Self {
+        Self {
+            inertia: 10.5e-4,
+            stiffness: 0.416,
+            drag: GAMMA_DRAG,
+            loss_factor: 0.0,
+            torque_amplitude: 0.02,
+            frequency: natural_frequency_hz(0.416, 10.5e-4),
+        }
+    }
 }
 
 impl ParallelWing {
@@ -326,7 +352,7 @@ impl DrivenWing for ParallelWing {
 }
 
 /// Series or parallel arrangement of the spring.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Arrangement {
     Series,
     Parallel,
@@ -336,7 +362,8 @@ pub enum Arrangement {
 /// state `[q, q']`. `n` is the N that appears in the equation; it equals the
 /// Weis-Fogh number of the motion only when the steady amplitude of q is 1
 /// (see [`solve_unit_amplitude`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct NondimWing {
     pub arrangement: Arrangement,
     pub n: f64,
@@ -344,6 +371,23 @@ pub struct NondimWing {
     pub gamma: f64,
     /// Series: â = φ0/θ0; parallel: T̂0 = T0/(I θ0 ω²).
     pub drive: f64,
+}
+
+impl Default for NondimWing {
+    /// Series wing on its undamped resonance at N = 3 with γ = 0.1 and the
+    /// harmonic-balance drive for unit amplitude.
+    fn default() -> Self {
+        let n = 3.0;
+        let khat = series_resonance_khat(n);
+        let gamma = GAMMA_HAWKMOTH;
+        Self {
+            arrangement: Arrangement::Series,
+            n,
+            khat,
+            gamma,
+            drive: harmonic_balance(Arrangement::Series, n, khat, gamma).0,
+        }
+    }
 }
 
 impl NondimWing {
@@ -426,7 +470,7 @@ impl DrivenWing for NondimWing {
 }
 
 /// How long to run and which cycles to analyse.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SteadyOptions {
     /// Whole drive cycles simulated from the initial state.
     pub total_cycles: usize,
@@ -698,7 +742,7 @@ pub struct NondimResult {
 }
 
 /// Options of [`solve_unit_amplitude`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct NondimOptions {
     /// First run.
     pub steady: SteadyOptions,

@@ -261,3 +261,40 @@ fn parallel_reference_trajectory() {
 }
 
 const PARALLEL_REF: [f64; 3] = [0.1922707661, -0.2085438045, 0.2089815724];
+
+#[test]
+fn ch1_resonances_follow_the_thesis_trends() {
+    use springwing_simulation::spring_wing::natural_frequency_hz;
+    use springwing_simulation::spring_wing::sweep::ch1_resonances;
+    let mut g = Ch1Grid::thesis_3249();
+    g.springs = vec![0.416];
+    g.inertias = vec![10.5e-4];
+    g.amplitudes_deg = vec![10.0, 31.0, 64.0];
+    g.duration_s = 20.0;
+    g.window_s = 5.0;
+    let recs = ch1_sweep(&g);
+    let res = ch1_resonances(&g, &recs);
+    assert_eq!(res.len(), 3);
+    let fnat = natural_frequency_hz(0.416, 10.5e-4);
+    for r in &res {
+        eprintln!(
+            "φ0={} f_r={:.3} (A.15 line {:.3}, f_n {fnat:.3}) G={:.3} N={:.2} K̂={:.3} η={:.3}",
+            r.motor_amplitude_deg,
+            r.resonant_frequency_hz,
+            r.closed_form_frequency_hz,
+            r.peak_gain,
+            r.weis_fogh,
+            r.reduced_stiffness,
+            r.efficiency
+        );
+        assert!(r.resonant_frequency_hz < fnat);
+        // The gain peak lies above Bennett's power-based resonance (Eq A.15).
+        assert!(r.resonant_frequency_hz > r.closed_form_frequency_hz);
+        // η ≈ 1 at resonance without structural damping.
+        assert!(r.efficiency > 0.97);
+    }
+    // Resonant frequency and peak gain fall as motor amplitude rises (Fig 1.5).
+    assert!(res[0].resonant_frequency_hz > res[1].resonant_frequency_hz);
+    assert!(res[1].resonant_frequency_hz > res[2].resonant_frequency_hz);
+    assert!(res[0].peak_gain > res[1].peak_gain && res[1].peak_gain > res[2].peak_gain);
+}

@@ -5,7 +5,7 @@
 //! relation between motor and wing amplitude) for Fig 1.5.
 
 use super::{GAMMA_DRAG, series_resonance_khat, series_resonant_omega, weis_fogh_number};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// Peak of a resonance curve.
@@ -135,32 +135,65 @@ pub fn resonance_peak(
     })
 }
 
-/// Quality factor Q = f_r / Δf (Eq 1.16) with Δf the full width at half
-/// maximum ("half maximum" of G_K, as written) found by linear interpolation
-/// of the sampled curve on both sides of the peak. `None` when the curve does
-/// not fall below half the peak on both sides within the sampled range.
-pub fn quality_factor_fwhm(freqs: &[f64], gains: &[f64], peak: &ResonancePeak) -> Option<f64> {
-    let half = 0.5 * peak.gain;
+/// How the width Δω of Eq 1.16 is measured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum QualityMethod {
+    /// Full width at half maximum of G_K (Eq 1.16 as written); needs both
+    /// crossings inside the swept band.
+    HalfMaximum,
+    /// Full width at 1/√2 of the peak (half power), both crossings.
+    HalfPower,
+    /// Twice the upper half-width at half maximum. A series wing's G_K tends
+    /// to 1 at low frequency, so the lower half-maximum crossing does not exist
+    /// whenever the peak gain is below 2.
+    UpperHalfMaximum,
+    /// Twice the upper half-width at 1/√2 of the peak.
+    UpperHalfPower,
+}
+
+/// Quality factor Q = f_r / Δf (Eq 1.16) by `method`, crossings found by
+/// linear interpolation of the sampled curve on each side of the peak;
+/// `None` when a needed crossing is outside the sampled range.
+pub fn quality_factor(
+    freqs: &[f64],
+    gains: &[f64],
+    peak: &ResonancePeak,
+    method: QualityMethod,
+) -> Option<f64> {
+    let level = match method {
+        QualityMethod::HalfMaximum | QualityMethod::UpperHalfMaximum => 0.5,
+        QualityMethod::HalfPower | QualityMethod::UpperHalfPower => std::f64::consts::FRAC_1_SQRT_2,
+    } * peak.gain;
     let n = freqs.len().min(gains.len());
     let i0 = peak.sample_index.min(n.checked_sub(1)?);
     let mut left = None;
     for i in (1..=i0).rev() {
-        if gains[i - 1] < half && gains[i] >= half {
-            let s = (half - gains[i - 1]) / (gains[i] - gains[i - 1]);
+        if gains[i - 1] < level && gains[i] >= level {
+            let s = (level - gains[i - 1]) / (gains[i] - gains[i - 1]);
             left = Some(freqs[i - 1] + s * (freqs[i] - freqs[i - 1]));
             break;
         }
     }
     let mut right = None;
     for i in i0..n.saturating_sub(1) {
-        if gains[i] >= half && gains[i + 1] < half {
-            let s = (gains[i] - half) / (gains[i] - gains[i + 1]);
+        if gains[i] >= level && gains[i + 1] < level {
+            let s = (gains[i] - level) / (gains[i] - gains[i + 1]);
             right = Some(freqs[i] + s * (freqs[i + 1] - freqs[i]));
             break;
         }
     }
-    let (l, r) = (left?, right?);
-    (r > l).then(|| peak.frequency / (r - l))
+    let width = match method {
+        QualityMethod::HalfMaximum | QualityMethod::HalfPower => right? - left?,
+        QualityMethod::UpperHalfMaximum | QualityMethod::UpperHalfPower => {
+            2.0 * (right? - peak.frequency)
+        }
+    };
+    (width > 0.0).then(|| peak.frequency / width)
+}
+
+/// Q by full width at half maximum ([`QualityMethod::HalfMaximum`]).
+pub fn quality_factor_fwhm(freqs: &[f64], gains: &[f64], peak: &ResonancePeak) -> Option<f64> {
+    quality_factor(freqs, gains, peak, QualityMethod::HalfMaximum)
 }
 
 /// A point of the closed-form series resonance line.

@@ -14,7 +14,7 @@ use super::{
 };
 use crate::ode::Tolerances;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// `start, start + step, ...` up to `stop` inclusive (rounded to the step).
 pub fn range_inclusive(start: f64, stop: f64, step: f64) -> Vec<f64> {
@@ -34,7 +34,8 @@ pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 }
 
 /// Grid and protocol of the Ch1 dimensional series-wing sweep.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Ch1Grid {
     /// Series stiffnesses (N m rad⁻¹).
     pub springs: Vec<f64>,
@@ -59,6 +60,13 @@ pub struct Ch1Grid {
     pub window_s: f64,
     pub samples_per_cycle: usize,
     pub tol: Tolerances,
+}
+
+impl Default for Ch1Grid {
+    /// [`Ch1Grid::thesis_3249`].
+    fn default() -> Self {
+        Self::thesis_3249()
+    }
 }
 
 impl Ch1Grid {
@@ -278,6 +286,131 @@ pub fn ch1_sweep(grid: &Ch1Grid) -> Vec<Ch1Record> {
         .into_par_iter()
         .map(|i| run_ch1_point(grid, i))
         .collect()
+}
+
+/// Resonance of one (spring, inertia, motor amplitude) frequency sweep, found
+/// as in §1.3.3 (5th-order polynomial on the 12 frequencies nearest the
+/// sampled peak G_K), with the quantities the thesis reports "on resonance"
+/// taken from the test closest in frequency (Fig 1.5–1.8).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Ch1Resonance {
+    pub spring_index: usize,
+    pub inertia_index: usize,
+    pub stiffness: f64,
+    pub inertia: f64,
+    pub motor_amplitude_deg: f64,
+    /// Polynomial-peak resonant frequency (Hz).
+    pub resonant_frequency_hz: f64,
+    /// Polynomial-peak kinematic gain.
+    pub peak_gain: f64,
+    /// Q = f_r/FWHM of G_K (Eq 1.16); NaN when the half-maximum is not
+    /// crossed on both sides inside the swept band.
+    pub quality_factor: f64,
+    /// Q from twice the upper half-width at half maximum (NaN if not crossed).
+    pub quality_factor_upper: f64,
+    /// Q from the full width at 1/√2 of the peak (half power).
+    pub quality_factor_half_power: f64,
+    /// Frequency of the test closest to f_r.
+    pub closest_frequency_hz: f64,
+    /// N = I_t/(Γ θ_o) of that test (Eq 1.6).
+    pub weis_fogh: f64,
+    /// K̂ = k/(I_t ω_r²) at the polynomial resonant frequency.
+    pub reduced_stiffness: f64,
+    /// η of the closest test.
+    pub efficiency: f64,
+    /// Wing amplitude of the closest test (deg).
+    pub wing_amplitude_deg: f64,
+    /// Closed-form resonance (Eq A.15 + first-harmonic balance) at this φ0 (Hz).
+    pub closed_form_frequency_hz: f64,
+}
+
+/// Per-amplitude resonances of a Ch1 sweep (`records` in any order, one per
+/// test of `grid`). Sweeps with fewer than 3 valid points are skipped.
+pub fn ch1_resonances(grid: &Ch1Grid, records: &[Ch1Record]) -> Vec<Ch1Resonance> {
+    use super::resonance::{QualityMethod, quality_factor, resonance_peak, series_resonance_line};
+    use std::collections::BTreeMap;
+    let mut groups: BTreeMap<(usize, usize, usize), Vec<&Ch1Record>> = BTreeMap::new();
+    for r in records.iter().filter(|r| r.ok && r.gain.is_finite()) {
+        let p = grid.point(r.index);
+        groups
+            .entry((p.spring_index, p.inertia_index, p.amplitude_index))
+            .or_default()
+            .push(r);
+    }
+    let mut out = vec![];
+    for ((si, ii, _ai), mut rs) in groups {
+        if rs.len() < 3 {
+            continue;
+        }
+        rs.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+        let f: Vec<f64> = rs.iter().map(|r| r.frequency_hz).collect();
+        let g: Vec<f64> = rs.iter().map(|r| r.gain).collect();
+        let Some(peak) = resonance_peak(&f, &g, 5, 12) else {
+            continue;
+        };
+        let qf = |m| quality_factor(&f, &g, &peak, m).unwrap_or(f64::NAN);
+        let q = qf(QualityMethod::HalfMaximum);
+        let closest = rs
+            .iter()
+            .min_by(|a, b| {
+                (a.frequency_hz - peak.frequency)
+                    .abs()
+                    .total_cmp(&(b.frequency_hz - peak.frequency).abs())
+            })
+            .unwrap();
+        let r0 = rs[0];
+        let wr = 2.0 * std::f64::consts::PI * peak.frequency;
+        let line = series_resonance_line(
+            r0.stiffness,
+            r0.inertia,
+            grid.drag,
+            &[r0.motor_amplitude_deg],
+        );
+        out.push(Ch1Resonance {
+            spring_index: si,
+            inertia_index: ii,
+            stiffness: r0.stiffness,
+            inertia: r0.inertia,
+            motor_amplitude_deg: r0.motor_amplitude_deg,
+            resonant_frequency_hz: peak.frequency,
+            peak_gain: peak.gain,
+            quality_factor: q,
+            quality_factor_upper: qf(QualityMethod::UpperHalfMaximum),
+            quality_factor_half_power: qf(QualityMethod::HalfPower),
+            closest_frequency_hz: closest.frequency_hz,
+            weis_fogh: closest.weis_fogh,
+            reduced_stiffness: r0.stiffness / (r0.inertia * wr * wr),
+            efficiency: closest.efficiency,
+            wing_amplitude_deg: closest.wing_amplitude_deg,
+            closed_form_frequency_hz: line[0].frequency_hz,
+        });
+    }
+    out
+}
+
+/// Ordinary least squares y = c1 x + c2 over finite pairs: (c1, c2, n).
+/// (For Eq 1.24 from [`ch1_resonances`]; confidence intervals are the
+/// analysis stage's job.)
+pub fn linear_fit(x: &[f64], y: &[f64]) -> Option<(f64, f64, usize)> {
+    let pts: Vec<(f64, f64)> = x
+        .iter()
+        .zip(y)
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    let n = pts.len();
+    if n < 2 {
+        return None;
+    }
+    let nf = n as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / nf;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / nf;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| {
+        let c1 = sxy / sxx;
+        (c1, my - c1 * mx, n)
+    })
 }
 
 /// One point of a non-dimensional sweep.
