@@ -459,3 +459,107 @@ pub fn crossflow(no_flow: &SineFit, flow: &SineFit) -> Crossflow {
         amplitude_change: r - 1.0,
     }
 }
+
+/// Options of [`analyze_transient`] (§2.3.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TransientOptions {
+    /// Drive periods before the input step (15) and after it (15).
+    pub periods_per_portion: f64,
+    /// Final amplitude θ0 of each portion: sine fit of its last periods (5).
+    pub fit_last_periods: f64,
+    /// Hold θ0 of the exponential at the sine-fit amplitude (the text fits the
+    /// sine first, then "an exponential curve f(t) = θ0(1 − e^(−λt))");
+    /// `false` fits θ0 too.
+    pub fix_theta0: bool,
+    pub sine: springwing_signal::sine_fit::SineFitOptions,
+}
+
+impl Default for TransientOptions {
+    fn default() -> Self {
+        Self {
+            periods_per_portion: 15.0,
+            fit_last_periods: 5.0,
+            fix_theta0: true,
+            sine: Default::default(),
+        }
+    }
+}
+
+/// One portion (start-up or after the step) of an Experiment 1 run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PortionResult {
+    /// Sine fit of the last periods of the portion.
+    pub sine: SineFit,
+    /// Envelope fit. For the step portion it is fitted to the growth above
+    /// the start-up amplitude, `|θ|peaks − θ0,start = Δθ0(1 − e^(−λt))` with
+    /// `Δθ0 = θ0,step − θ0,start` (the text writes the same θ0(1 − e^(−λt))
+    /// for both portions without saying how the non-zero initial amplitude is
+    /// handled).
+    pub envelope: ExpRiseFit,
+    /// Peak times (s, from the portion start) and |θ| values used.
+    pub peak_times: Vec<f64>,
+    pub peak_values: Vec<f64>,
+    /// t̂95 in wing strokes, `−ln(0.05) λ⁻¹ f_r`.
+    pub t95_strokes: f64,
+    /// N from the portion's final amplitude.
+    pub weis_fogh: f64,
+}
+
+/// Start-up and step portions of one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TransientResult {
+    pub start: PortionResult,
+    pub step: PortionResult,
+}
+
+/// Analyse one Experiment 1 run: uniformly sampled wing angle `theta` (rad)
+/// at rate `fs`, drive starting at sample 0 with frequency `f_hz` (the
+/// configuration's f_r), the step after `periods_per_portion` periods.
+pub fn analyze_transient(
+    theta: &[f64],
+    fs: f64,
+    f_hz: f64,
+    inertia: f64,
+    drag_coefficient: f64,
+    opts: &TransientOptions,
+) -> Result<TransientResult, crate::MetricError> {
+    use springwing_signal::peaks::{PeakOptions, abs_peaks, exp_rise_fit};
+    use springwing_signal::sine_fit::sine_fit_uniform;
+    let per = fs / f_hz;
+    let len = (opts.periods_per_portion * per).round() as usize;
+    if theta.len() < 2 * len {
+        return Err(springwing_signal::SignalError::TooShort {
+            needed: 2 * len,
+            got: theta.len(),
+        }
+        .into());
+    }
+    let tail = (opts.fit_last_periods * per).round() as usize;
+    let portion = |s: usize, base: f64| -> Result<PortionResult, crate::MetricError> {
+        let seg = &theta[s..s + len];
+        let sine = sine_fit_uniform(&seg[len - tail..], fs, 0.0, &opts.sine)?;
+        let t: Vec<f64> = (0..len).map(|i| i as f64 / fs).collect();
+        let (pt, pv) = abs_peaks(
+            &t,
+            seg,
+            &PeakOptions {
+                distance: Some((0.4 * per) as usize),
+                ..Default::default()
+            },
+        )?;
+        let y: Vec<f64> = pv.iter().map(|v| v - base).collect();
+        let target = sine.amplitude - base;
+        let envelope = exp_rise_fit(&pt, &y, opts.fix_theta0.then_some(target))?;
+        Ok(PortionResult {
+            t95_strokes: t95_from_fit(&envelope, f_hz),
+            weis_fogh: weis_fogh_number(inertia, drag_coefficient, sine.amplitude),
+            sine,
+            envelope,
+            peak_times: pt,
+            peak_values: pv,
+        })
+    };
+    let start = portion(0, 0.0)?;
+    let step = portion(len, start.sine.amplitude)?;
+    Ok(TransientResult { start, step })
+}

@@ -396,3 +396,82 @@ fn structural_damping_is_preferred_for_a_structural_spring() {
     assert!(cmp.structural.cv_percent < 1e-6 && (cmp.structural.mean - gamma).abs() < 1e-9);
     assert!(cmp.viscous.cv_percent > 50.0);
 }
+
+#[test]
+fn transient_analysis_of_a_linear_oscillator_run() {
+    // start from rest at resonance for 15 periods, then forcing ×1.5 for 15
+    let (q, f) = (3.0, 1.4);
+    let wn = 2.0 * PI * f;
+    let fs = 1000.0 * f; // 1000 samples per period, as §2.3.3
+    let dt = 1.0 / fs;
+    let n = (30.0 * fs / f) as usize;
+    let force = |t: f64| if t < 15.0 / f { 1.0 } else { 1.5 } * wn * wn * 0.1 * (wn * t).sin();
+    let rhs = |t: f64, x: f64, v: f64| (v, force(t) - wn / q * v - wn * wn * x);
+    let (mut x, mut v) = (0.0, 0.0);
+    let mut xs = Vec::with_capacity(n);
+    for i in 0..n {
+        let t = i as f64 * dt;
+        xs.push(x);
+        let k1 = rhs(t, x, v);
+        let k2 = rhs(t + dt / 2.0, x + dt / 2.0 * k1.0, v + dt / 2.0 * k1.1);
+        let k3 = rhs(t + dt / 2.0, x + dt / 2.0 * k2.0, v + dt / 2.0 * k2.1);
+        let k4 = rhs(t + dt, x + dt * k3.0, v + dt * k3.1);
+        x += dt / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+        v += dt / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+    }
+    let r =
+        ch2::analyze_transient(&xs, fs, f, 1e-3, 1e-3, &ch2::TransientOptions::default()).unwrap();
+    assert!(
+        (r.start.sine.amplitude - 0.1 * q).abs() < 0.01 * 0.1 * q,
+        "{:?}",
+        r.start.sine
+    );
+    assert!((r.step.sine.amplitude - 0.15 * q).abs() < 0.01 * 0.15 * q);
+    let want = ch2::linear_oscillator_rise_periods(q, 0.05);
+    assert!(
+        (r.start.t95_strokes - want).abs() < 0.1 * want,
+        "start {} vs {want}",
+        r.start.t95_strokes
+    );
+    assert!(
+        (r.step.t95_strokes - want).abs() < 0.1 * want,
+        "step {} vs {want}",
+        r.step.t95_strokes
+    );
+    assert!((r.start.weis_fogh - 1.0 / (0.1 * q)).abs() < 0.02 / (0.1 * q));
+}
+
+#[test]
+fn results_and_errors_serialize() {
+    use springwing_metrics::MetricError;
+    use springwing_signal::SignalError;
+    for e in [
+        MetricError::Signal(SignalError::NotConverged("LostPatience".into())),
+        MetricError::Signal(SignalError::Saturated {
+            plateau_samples: 90,
+            period_samples: 500.0,
+        }),
+        MetricError::HalfLevelNotReached {
+            side: "high-frequency",
+        },
+    ] {
+        let s = serde_json::to_string(&e).unwrap();
+        assert!(s.contains("reason"), "{s}");
+    }
+    let sel = select_configurations(
+        &[1.0, 2.0],
+        &table_2_1_inertias(),
+        &table_2_1_springs(),
+        &SelectionConstraints::default(),
+        SelectionPolicy::MinReynoldsRangeCentre,
+    );
+    assert!(
+        serde_json::to_string(&sel)
+            .unwrap()
+            .contains("reynolds_window")
+    );
+    let f: Vec<f64> = (0..19).map(|i| 0.5 + 0.2 * i as f64).collect();
+    let g: Vec<f64> = f.iter().map(|&f| lin_gain(f, 2.0, 1.5)).collect();
+    let pk = resonance_peak(&f, &g, &PeakFitOptions::default()).unwrap();
+    assert!(serde_json::to_string(&pk).unwrap().contains("f_r_hz"));
+}
