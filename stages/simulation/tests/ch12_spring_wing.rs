@@ -298,3 +298,30 @@ fn ch1_resonances_follow_the_thesis_trends() {
     assert!(res[1].resonant_frequency_hz > res[2].resonant_frequency_hz);
     assert!(res[0].peak_gain > res[1].peak_gain && res[1].peak_gain > res[2].peak_gain);
 }
+
+#[test]
+fn dimensional_parallel_at_natural_frequency_matches_eq_1_30() {
+    // Dimensional Eq 1.7 driven at ω = ω_n (K̂ = 1): N follows from the
+    // emergent amplitude, so no drive iteration is needed.
+    use springwing_simulation::spring_wing::natural_frequency_hz;
+    for (t0, gamma) in [(0.02, 0.1), (0.06, 0.2), (0.15, 0.3)] {
+        let p = ParallelWing {
+            inertia: 15.9e-4,
+            stiffness: 0.416,
+            drag: GAMMA_DRAG,
+            loss_factor: gamma,
+            torque_amplitude: t0,
+            frequency: natural_frequency_hz(0.416, 15.9e-4),
+        };
+        let mut o = SteadyOptions::for_duration(p.frequency, 40.0, 10.0);
+        o.ode = Dopri5Options::new(Tolerances::new(1e-9, 1e-9));
+        let s = steady_state(&p, &[0.0, 0.0], &o).unwrap();
+        let closed = parallel_efficiency(s.weis_fogh, gamma);
+        eprintln!(
+            "parallel T0={t0} γ={gamma}: N={:.3} K̂={:.4} η={:.5} Eq1.30={closed:.5}",
+            s.weis_fogh, s.reduced_stiffness, s.efficiency
+        );
+        assert!((s.reduced_stiffness - 1.0).abs() < 1e-12);
+        assert!((s.efficiency - closed).abs() < 0.01 * closed);
+    }
+}

@@ -563,6 +563,53 @@ pub fn parallel_efficiency_curves(n_values: &[f64], gammas: &[f64]) -> Vec<(f64,
         .collect()
 }
 
+/// Grids of the non-dimensional figures (Fig 1.9b, 1.10a–c). The text gives
+/// no N or K̂ ranges or spacing [inference: N ∈ [1, 10] (§1.5.4, Fig 1.11),
+/// K̂ ∈ [0.5, 2.5], which contains K̂ = √(1 + 4/N²) for N ≥ 0.9].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NondimFigureGrid {
+    /// N values of the Fig 1.10a maps.
+    pub map_n: Vec<f64>,
+    /// K̂ values of the Fig 1.10a maps.
+    pub map_khat: Vec<f64>,
+    /// γ of the four Fig 1.10a maps.
+    pub map_gammas: Vec<f64>,
+    /// N values along the resonance curve (Fig 1.10b, c) and of Fig 1.9b.
+    pub curve_n: Vec<f64>,
+    /// γ values of Fig 1.10b/c and Fig 1.9b (0 to 0.5 step 0.05).
+    pub curve_gammas: Vec<f64>,
+}
+
+impl NondimFigureGrid {
+    /// Full profile: maps 37 N (step 0.25) × 41 K̂ (step 0.05) × 4 γ; curves
+    /// 91 N (step 0.1) × 11 γ.
+    pub fn full() -> Self {
+        Self {
+            map_n: range_inclusive(1.0, 10.0, 0.25),
+            map_khat: range_inclusive(0.5, 2.5, 0.05),
+            map_gammas: FIG1_10A_GAMMAS.to_vec(),
+            curve_n: range_inclusive(1.0, 10.0, 0.1),
+            curve_gammas: fig1_10b_gammas(),
+        }
+    }
+    /// Quick profile: maps 7 × 9 × 4; curves 10 N × 11 γ.
+    pub fn quick() -> Self {
+        Self {
+            map_n: range_inclusive(1.0, 10.0, 1.5),
+            map_khat: range_inclusive(0.5, 2.5, 0.25),
+            map_gammas: FIG1_10A_GAMMAS.to_vec(),
+            curve_n: range_inclusive(1.0, 10.0, 1.0),
+            curve_gammas: fig1_10b_gammas(),
+        }
+    }
+}
+
+impl Default for NondimFigureGrid {
+    fn default() -> Self {
+        Self::full()
+    }
+}
+
 /// Default γ values of Fig 1.10b: 0 to 0.5 in steps of 0.05.
 pub fn fig1_10b_gammas() -> Vec<f64> {
     (0..=10).map(|i| i as f64 * 0.05).collect()
