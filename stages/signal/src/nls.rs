@@ -81,8 +81,8 @@ pub(crate) fn solve<M: Model>(
     };
     let lm = LevenbergMarquardt::new()
         .with_patience(patience)
-        .with_ftol(1e-12)
-        .with_xtol(1e-12)
+        .with_ftol(1e-10)
+        .with_xtol(1e-10)
         .with_gtol(1e-12);
     let (problem, report) = lm.minimize(problem);
     let params: Vec<f64> = problem.p.iter().copied().collect();

@@ -51,7 +51,14 @@ pub fn interp(tq: &[f64], t: &[f64], x: &[f64]) -> Result<Vec<f64>, SignalError>
             out.push(x[n - 1]);
             continue;
         }
-        // monotone queries advance j; otherwise binary search
+        // increasing queries walk j forward; otherwise binary search
+        if t[j] <= q {
+            let mut steps = 0;
+            while q >= t[j + 1] && steps < 8 {
+                j += 1;
+                steps += 1;
+            }
+        }
         if !(t[j] <= q && q < t[j + 1]) {
             j = match t.binary_search_by(|v| v.total_cmp(&q)) {
                 Ok(k) => k.min(n - 2),

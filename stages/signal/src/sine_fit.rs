@@ -49,7 +49,10 @@ impl Default for SaturationCheck {
 pub struct SineFitOptions {
     /// Fit the offset `c` (otherwise `c = 0`). Default true.
     pub fit_offset: bool,
-    /// Hold the frequency at this value (Hz) instead of fitting it.
+    /// Hold the frequency at this value (Hz) instead of fitting it. With a
+    /// free phase the model is then linear in its parameters and the fit is
+    /// the exact linear least-squares solution (no iterations, ~10× faster):
+    /// e.g. fit the motor with free frequency and the wing at the motor's.
     pub fixed_frequency_hz: Option<f64>,
     /// Hold the phase at this value (rad), e.g. `Some(0.0)` for Eq 1.13's
     /// `φ0 sin(ωt)`. If the fitted amplitude comes out negative the result is
@@ -208,6 +211,14 @@ fn linear_sine(tau: &[f64], y: &[f64], omega: f64, offset: bool) -> Option<[f64;
     }
     let sol = ata.cholesky()?.solve(&atb);
     Some([sol[0], sol[1], if offset { sol[2] } else { 0.0 }])
+}
+
+fn check_converged(out: &nls::NlsOutcome) -> Result<(), SignalError> {
+    if out.converged() {
+        Ok(())
+    } else {
+        Err(SignalError::NotConverged(format!("{:?}", out.termination)))
+    }
 }
 
 /// Records longer than twice this are pre-fitted on a subsample of about
@@ -425,7 +436,21 @@ pub fn sine_fit(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<SineFit, 
         offset: c0,
     };
     let fit_w = opts.fixed_frequency_hz.is_none();
-    let (amp, w, psi, c, outcome, k) = match opts.fixed_phase {
+    let (amp, w, psi, c, sse, evaluations, k) = match opts.fixed_phase {
+        // fixed frequency, free phase: the model is linear in (a, b, c) and the
+        // linear least-squares start is already the exact optimum
+        None if !fit_w => {
+            let k = 2 + usize::from(opts.fit_offset);
+            let sse: f64 = tau
+                .iter()
+                .zip(y)
+                .map(|(&t, &v)| {
+                    let (s, co) = (w0 * t).sin_cos();
+                    (a0 * s + b0 * co + c0 - v).powi(2)
+                })
+                .sum();
+            (amp0, w0, b0.atan2(a0) - w0 * tm, c0, sse, 0, k)
+        }
         None => {
             let model = FreePhase {
                 tau: &tau,
@@ -458,9 +483,18 @@ pub fn sine_fit(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<SineFit, 
                 }
             }
             let out = nls::solve(&model, &p0, opts.max_evaluations, false);
+            check_converged(&out)?;
             let (a, b, w, c) = model.unpack(&out.params);
             let psi = b.atan2(a) - w * tm;
-            (a.hypot(b), w, psi, c, out, model.n_params())
+            (
+                a.hypot(b),
+                w,
+                psi,
+                c,
+                out.sse,
+                out.evaluations,
+                model.n_params(),
+            )
         }
         Some(psi0) => {
             let model = FixedPhase {
@@ -481,20 +515,15 @@ pub fn sine_fit(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<SineFit, 
             }
             let out = nls::solve(&model, &p0, opts.max_evaluations, false);
             let (a, w, c) = model.unpack(&out.params);
+            check_converged(&out)?;
             let (amp, psi) = if a < 0.0 {
                 (-a, psi0 + std::f64::consts::PI)
             } else {
                 (a, psi0)
             };
-            (amp, w, psi, c, out, model.n_params())
+            (amp, w, psi, c, out.sse, out.evaluations, model.n_params())
         }
     };
-    if !outcome.converged() {
-        return Err(SignalError::NotConverged(format!(
-            "{:?}",
-            outcome.termination
-        )));
-    }
     if !(w > 0.0 && amp.is_finite()) {
         return Err(SignalError::NotConverged(format!(
             "degenerate optimum ω = {w}, A = {amp}"
@@ -502,7 +531,6 @@ pub fn sine_fit(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<SineFit, 
     }
     let mean = y.iter().sum::<f64>() / n as f64;
     let sst: f64 = y.iter().map(|v| (v - mean).powi(2)).sum();
-    let sse = outcome.sse;
     let rmse = (sse / n as f64).sqrt();
     Ok(SineFit {
         amplitude: amp,
@@ -520,7 +548,7 @@ pub fn sine_fit(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<SineFit, 
         r_squared: 1.0 - sse / sst,
         n,
         n_params: k,
-        evaluations: outcome.evaluations,
+        evaluations,
         start,
     })
 }

@@ -142,8 +142,20 @@ fn ch1_component_min_times() {
     let sf = min_ms(30, || {
         sine_fit_uniform(&x, fs, 0.0, &o).unwrap();
     });
+    let fixed = SineFitOptions {
+        fixed_frequency_hz: Some(2.3),
+        ..Default::default()
+    };
+    let sf_fixed = min_ms(30, || {
+        sine_fit_uniform(&x, fs, 0.0, &fixed).unwrap();
+    });
     println!(
-        "min wall per 30 s record: kinematics {k:.2} ms (filtfilt {ff:.2}), sine fit {sf:.2} ms (fft {fft:.2})"
+        "min wall per 30 s record: kinematics {k:.2} ms (filtfilt {ff:.2}), sine fit {sf:.2} ms (fft {fft:.2}), \
+         fixed-frequency sine fit {sf_fixed:.2} ms"
+    );
+    println!(
+        "→ per trial (2 encoders, motor free + wing at the motor frequency): {:.1} ms",
+        2.0 * k + sf + sf_fixed
     );
     println!(
         "→ {:.1} ms per encoder record, {:.2e} samples/s per core",
