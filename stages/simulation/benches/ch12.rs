@@ -2,8 +2,8 @@
 //! Prints seconds per simulation and whole-sweep times; no assertions.
 
 use springwing_simulation::spring_wing::sweep::{
-    Ch1Grid, FIG1_10A_GAMMAS, ch1_resonances, ch1_sweep, ch1_sweep_for_each, efficiency_map,
-    fig1_10b_gammas, linear_fit, linspace, resonance_efficiency, run_ch1_point,
+    Ch1Grid, NondimFigureGrid, ch1_resonances, ch1_sweep, ch1_sweep_for_each, efficiency_map,
+    linear_fit, resonance_efficiency, run_ch1_point, sum_sq_difference,
 };
 use springwing_simulation::spring_wing::{Arrangement, NondimOptions};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -113,24 +113,35 @@ fn main() {
     println!("simulated vs Eq A.15 resonance frequency: max relative difference {worst:.4}");
 
     let opts = NondimOptions::default();
-    let (nn, nk) = if quick { (8, 8) } else { (40, 40) };
-    let ns = linspace(1.0, 10.0, nn);
-    let ks = linspace(0.5, 2.5, nk);
+    let fg = if quick {
+        NondimFigureGrid::quick()
+    } else {
+        NondimFigureGrid::full()
+    };
     let t = Instant::now();
-    let mut pts = 0;
-    for g in FIG1_10A_GAMMAS {
-        pts += efficiency_map(Arrangement::Series, &ns, &ks, g, &opts).len();
+    let (mut pts, mut bad) = (0, 0);
+    for &g in &fg.map_gammas {
+        let m = efficiency_map(Arrangement::Series, &fg.map_n, &fg.map_khat, g, &opts);
+        pts += m.len();
+        bad += m.iter().filter(|r| !r.converged).count();
     }
     println!(
-        "fig1.10a maps: 4 x {nn} x {nk} = {pts} points in {:.3} s",
+        "fig1.10a maps: {} x {} x {} = {pts} points in {:.3} s ({bad} not converged)",
+        fg.map_gammas.len(),
+        fg.map_n.len(),
+        fg.map_khat.len(),
         t.elapsed().as_secs_f64()
     );
     let t = Instant::now();
-    let ns = linspace(1.0, 10.0, if quick { 10 } else { 91 });
-    let r = resonance_efficiency(&ns, &fig1_10b_gammas(), &opts);
+    let r = resonance_efficiency(&fg.curve_n, &fg.curve_gammas, &opts);
     println!(
         "fig1.10b resonance curves: {} points in {:.3} s",
         r.len(),
         t.elapsed().as_secs_f64()
     );
+    for (g, ssd, n) in sum_sq_difference(&r) {
+        println!(
+            "fig1.10c gamma {g:.2}: sum sq (eta_series - eta_parallel) = {ssd:.4e} over {n} N"
+        );
+    }
 }

@@ -546,6 +546,10 @@ pub struct SteadyState {
     pub energy_residual: f64,
     /// Dynamic efficiency η = W_aero / W_tot (Eq 1.21), W_tot rectified.
     pub efficiency: f64,
+    /// Eq 1.23 taken literally, W_tot = ∮ R(T_motor) dθ = ∮ R(T_motor θ') dt
+    /// (the actuator torque against the *wing* angle; equal to `efficiency`
+    /// for the parallel wing).
+    pub efficiency_wing_angle: f64,
     /// Mean actuator power (W_in × frequency).
     pub mean_power: f64,
     /// Cycles analysed.
@@ -582,7 +586,7 @@ pub fn steady_state<W: DrivenWing>(
         })
         .collect();
     let (mut sa, mut ca, mut sum) = (0.0, 0.0, 0.0);
-    let (mut wi, mut wip, mut wa, mut wd) = (0.0, 0.0, 0.0, 0.0);
+    let (mut wi, mut wip, mut wa, mut wd, mut wth) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut thetas = Vec::with_capacity(n_samples);
     let mut e_start = 0.0;
@@ -605,6 +609,7 @@ pub fn steady_state<W: DrivenWing>(
             let p = sys.powers(t, y);
             wi += p.input;
             wip += p.input.max(0.0);
+            wth += (sys.actuator_torque(t, y) * y[1]).max(0.0);
             wa += p.aero;
             wd += p.damping;
         } else {
@@ -666,6 +671,11 @@ pub fn steady_state<W: DrivenWing>(
         energy_residual,
         efficiency: if work_input_positive > 0.0 {
             work_aero / work_input_positive
+        } else {
+            0.0
+        },
+        efficiency_wing_angle: if wth > 0.0 {
+            work_aero / (wth * per_cycle)
         } else {
             0.0
         },

@@ -204,6 +204,8 @@ pub struct Ch1Record {
     pub reduced_stiffness: f64,
     /// Dynamic efficiency (Eq 1.21, rectified motor power).
     pub efficiency: f64,
+    /// Eq 1.23 taken literally (motor torque integrated over dθ).
+    pub efficiency_wing_angle: f64,
     /// Mean motor power (W).
     pub mean_power: f64,
     /// Works per cycle (J).
@@ -239,6 +241,7 @@ pub fn run_ch1_point(grid: &Ch1Grid, index: usize) -> Ch1Record {
         weis_fogh: f64::NAN,
         reduced_stiffness: f64::NAN,
         efficiency: f64::NAN,
+        efficiency_wing_angle: f64::NAN,
         mean_power: f64::NAN,
         work_input: f64::NAN,
         work_input_positive: f64::NAN,
@@ -257,6 +260,7 @@ pub fn run_ch1_point(grid: &Ch1Grid, index: usize) -> Ch1Record {
             weis_fogh: s.weis_fogh,
             reduced_stiffness: s.reduced_stiffness,
             efficiency: s.efficiency,
+            efficiency_wing_angle: s.efficiency_wing_angle,
             mean_power: s.mean_power,
             work_input: s.work_input,
             work_input_positive: s.work_input_positive,
