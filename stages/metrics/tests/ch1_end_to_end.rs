@@ -121,3 +121,45 @@ fn resonance_of_a_simulated_sweep_vs_eq_a15() {
     let g = eq125_goodness(&[s.weis_fogh], &[s.reduced_stiffness]).unwrap();
     assert!((g.rmse - (s.reduced_stiffness - s.reduced_stiffness_eq125).abs()).abs() < 1e-12);
 }
+
+/// Exploration (prints, asserts nothing): which width convention of Eq 1.16
+/// brings the quasi-steady model near Eq 1.24 `Q = 0.18N + 1.11`?
+/// `cargo test -p springwing-metrics --test ch1_end_to_end -- --ignored --nocapture`
+#[test]
+#[ignore]
+fn q_versus_n_in_the_quasi_steady_model() {
+    let freqs: Vec<f64> = (0..19).map(|i| 0.5 + 0.2 * i as f64).collect();
+    let opts = TrialOptions {
+        skip_s: 8.0,
+        ..Default::default()
+    };
+    println!("phi0_deg  N  Q_half_max  Q_half_power  Eq1.24  f_r  EqA.15");
+    for phi0_deg in [4.0, 7.0, 10.0, 19.0, 31.0, 46.0, 64.0] {
+        let phi0 = f64::to_radians(phi0_deg);
+        let mut gains = Vec::new();
+        let mut amps = Vec::new();
+        for &f in &freqs {
+            let (t, phi, theta) = simulate(phi0, f, 14.0);
+            let m = analyze_trial(&t, &phi, &theta, &P, &opts).unwrap();
+            gains.push(m.gain);
+            amps.push(m.wing.amplitude);
+        }
+        let s = resonance_summary(&freqs, &gains, &amps, &P, &PeakFitOptions::default()).unwrap();
+        let th_r = amps[s.peak.on_resonance_index];
+        let f_a15 =
+            series_resonance_omega(P.stiffness, P.inertia, P.drag_coefficient, th_r) / (2.0 * PI);
+        println!(
+            "{phi0_deg:5.1} {:6.2} {:>10} {:>10} {:6.2} {:6.3} {:6.3}",
+            s.weis_fogh,
+            s.q_half_maximum
+                .as_ref()
+                .map_or("-".into(), |q| format!("{:.2}", q.q)),
+            s.q_half_power
+                .as_ref()
+                .map_or("-".into(), |q| format!("{:.2}", q.q)),
+            0.18 * s.weis_fogh + 1.11,
+            s.peak.f_r_hz,
+            f_a15
+        );
+    }
+}
