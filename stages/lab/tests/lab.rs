@@ -134,3 +134,26 @@ fn series_twin_shows_a_resonance_and_tracks_the_motor() {
     );
     assert!(w2 > w1, "gain rises towards resonance");
 }
+
+#[test]
+fn series_integrator_step_is_converged() {
+    use springwing_lab::twins::series::{Drive, Rig, simulate, steady_amplitude};
+    let p = load_protocol(&protocols().join("ch1_sweep.toml"), Profile::Quick).unwrap();
+    // hardest corner: stiff spring, light wing, large fast stroke
+    let mut rig = Rig::new(&p, 0.632, 10.5e-4, None).unwrap();
+    let d = Drive {
+        phi0: 64f64.to_radians(),
+        f_hz: 4.1,
+        step: None,
+        jet: false,
+    };
+    let a = steady_amplitude(&simulate(&rig, &d, 4.0, 1000.0, None), 1000.0, 4.1, 3.0);
+    rig.dt = 5e-5;
+    let b = steady_amplitude(&simulate(&rig, &d, 4.0, 1000.0, None), 1000.0, 4.1, 3.0);
+    println!(
+        "amplitude dt=2.5e-4: {:.4} deg, dt=5e-5: {:.4} deg",
+        a.to_degrees(),
+        b.to_degrees()
+    );
+    assert!((a - b).abs() / b < 2e-3, "{a} vs {b}");
+}

@@ -272,6 +272,21 @@ pub fn simulate(
             cmd = (c / step_rad).round() * step_rad;
             next_tick += 1;
         }
+        // Drag-coefficient multipliers (Reynolds number, stroke amplitude in
+        // chords) change slowly: evaluated once per step.
+        let gam = {
+            let vj = if drive.jet {
+                let q = (x[5] - rig.jet_c) / rig.jet_w;
+                rig.jet_v * (-0.5 * q * q).exp()
+            } else {
+                0.0
+            };
+            let re = ((x[6] - vj).abs() * rig.span * rig.chord / rig.nu).max(50.0);
+            let m_re = (rig.re_ref / re).powf(rig.re_exp).clamp(0.85, 1.5);
+            let kc = (2.0 * x[9] * r2 / rig.chord).max(0.3);
+            let m_kc = (1.0 + rig.kc_c / kc) / (1.0 + rig.kc_c / rig.kc_ref);
+            rig.gamma * m_re * m_kc
+        };
         let mut f = |_t: f64, s: &[f64; N], d: &mut [f64; N]| {
             let (r, rd, phi, phid, ie, th, thd, z, wf, a) =
                 (s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9]);
@@ -308,11 +323,6 @@ pub fn simulate(
             };
             let u_i = thd - vj;
             let u_l = wf - vj;
-            let re = (u_i.abs() * rig.span * rig.chord / rig.nu).max(50.0);
-            let m_re = (rig.re_ref / re).powf(rig.re_exp).clamp(0.85, 1.5);
-            let kc = (2.0 * a * r2 / rig.chord).max(0.3);
-            let m_kc = (1.0 + rig.kc_c / kc) / (1.0 + rig.kc_c / rig.kc_ref);
-            let gam = rig.gamma * m_re * m_kc;
             let ta = gam * ((1.0 - rig.alpha_w) * u_i.abs() * u_i + rig.alpha_w * u_l.abs() * u_l);
             d[8] = (thd - wf) / rig.tau_w;
             d[9] = (FRAC_PI_2 * th.abs() - a) / rig.tau_a;
