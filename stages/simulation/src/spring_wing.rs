@@ -30,6 +30,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 pub mod resonance;
+pub mod startup;
 pub mod sweep;
 
 /// Drag torque coefficient of the Ch1 wing, Γ = 1.07e-3 kg m² (§1.3.1).

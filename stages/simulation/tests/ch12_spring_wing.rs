@@ -325,3 +325,47 @@ fn dimensional_parallel_at_natural_frequency_matches_eq_1_30() {
         assert!((s.efficiency - closed).abs() < 0.01 * closed);
     }
 }
+
+#[test]
+fn table_2_2_startups_rise_time_grows_with_n() {
+    use springwing_simulation::spring_wing::startup::{TABLE_2_2, startup, table_2_2_spec};
+    use springwing_simulation::spring_wing::sweep::linear_fit;
+    let (mut ns, mut ts) = (vec![], vec![]);
+    for r in TABLE_2_2.iter().filter(|r| [1, 3, 5, 8, 10].contains(&r.n)) {
+        let mut spec = table_2_2_spec(r, 0.0).unwrap();
+        spec.samples_per_period = 200;
+        let res = startup(&spec).unwrap();
+        eprintln!(
+            "N={} ({}+{} {:.2} Hz): φ0={:.2}°, start θ0={:.2}° N={:.2} t̂95={:.2} (direct {:.2}) strokes; step θ0={:.2}° N={:.2} t̂95={:.2}",
+            r.n,
+            r.spring,
+            r.inertia,
+            r.frequency_hz,
+            spec.wing.motor_amplitude.to_degrees(),
+            res.start.theta0.to_degrees(),
+            res.start.weis_fogh,
+            res.start.t95_strokes,
+            res.start.t95_direct_strokes,
+            res.step.theta0.to_degrees(),
+            res.step.weis_fogh,
+            res.step.t95_strokes
+        );
+        // The calibration reaches the Table 2.2 amplitude within 15 periods.
+        assert!((res.start.theta0.to_degrees() - r.amplitude_deg).abs() < 0.02 * r.amplitude_deg);
+        assert!(res.step.weis_fogh < res.start.weis_fogh);
+        assert!(res.start.t95_direct_strokes.is_finite());
+        if r.n == 1 {
+            // "N = 1 or 2 reach full amplitude within a single wingstroke".
+            assert!(res.start.t95_direct_strokes < 1.5);
+        }
+        if res.start.t95_strokes.is_finite() {
+            ns.push(res.start.weis_fogh);
+            ts.push(res.start.t95_strokes);
+        }
+    }
+    let (c1, c2, _) = linear_fit(&ns, &ts).unwrap();
+    eprintln!(
+        "simulated start-up t̂95 = {c1:.3} N + {c2:.3} (experiment 0.486 N − 0.243; linear theory 0.95 Q)"
+    );
+    assert!(c1 > 0.1, "{c1}");
+}
