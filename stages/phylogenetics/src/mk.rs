@@ -440,7 +440,8 @@ impl<'a> Problem<'a> {
             if np > 1 {
                 let mut best = nll(&best_theta);
                 let mut starts = vec![best_theta.clone()];
-                for d in [1.5, -1.5] {
+                let deltas: &[f64] = if np <= 3 { &[1.5, -1.5] } else { &[1.5] };
+                for &d in deltas {
                     for p in 0..np {
                         let mut t = best_theta.clone();
                         t[p] += d;
@@ -477,7 +478,10 @@ impl<'a> Problem<'a> {
         let ll = self.log_likelihood(&q, prior);
         let k = self.k;
         let (lo, hi) = self.rate_bounds();
-        let at_bound = rates.iter().any(|&r| r <= lo * 1.0001 || r >= hi * 0.9999);
+        // within a factor e of a bound: the likelihood is flat there (rate 0 or unbounded)
+        let at_bound = rates
+            .iter()
+            .any(|&r| r <= lo * std::f64::consts::E || r >= hi / std::f64::consts::E);
         MkFit {
             model: model.name.clone(),
             states: self.states.clone(),
@@ -578,7 +582,7 @@ pub(crate) fn nelder_mead_restarts<F: Fn(&[f64]) -> f64>(
     let mut x: Vec<f64> = x0.iter().map(|v| v.clamp(lo, hi)).collect();
     let mut fx = f(&x);
     let mut step = 1.0;
-    for _round in 0..8 {
+    for _round in 0..6 {
         let mut simplex = vec![x.clone()];
         for i in 0..n {
             let mut v = x.clone();
@@ -586,10 +590,10 @@ pub(crate) fn nelder_mead_restarts<F: Fn(&[f64]) -> f64>(
             simplex.push(v);
         }
         let solver = NelderMead::new(simplex)
-            .with_sd_tolerance(1e-12)
+            .with_sd_tolerance(1e-11)
             .map_err(opt_err)?;
         let res = Executor::new(FnN(f), solver)
-            .configure(|s| s.max_iters(3000 * n as u64))
+            .configure(|s| s.max_iters(300 * n as u64 + 200))
             .run()
             .map_err(opt_err)?;
         let st = res.state();
@@ -601,11 +605,13 @@ pub(crate) fn nelder_mead_restarts<F: Fn(&[f64]) -> f64>(
             x = bx.iter().map(|v| v.clamp(lo, hi)).collect();
             fx = fb;
         }
-        if improved.abs() < 1e-10 {
+        if improved.abs() < 1e-9 {
             if step < 0.05 {
                 break;
             }
             step *= 0.1;
+        } else {
+            step = (step * 0.5).max(0.05);
         }
     }
     Ok((x, fx))

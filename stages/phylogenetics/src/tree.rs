@@ -91,7 +91,17 @@ struct RawNode {
     children: Vec<RawNode>,
 }
 
-const MAX_DEPTH: usize = 100_000;
+// Iterative drop: a deeply nested tree must not overflow the stack.
+impl Drop for RawNode {
+    fn drop(&mut self) {
+        let mut st = std::mem::take(&mut self.children);
+        while let Some(mut n) = st.pop() {
+            st.append(&mut n.children);
+        }
+    }
+}
+
+const MAX_DEPTH: usize = 1_000_000;
 
 impl<'a> Parser<'a> {
     fn new(src: &'a str) -> Self {
@@ -592,7 +602,11 @@ impl Tree {
         let mut s = String::new();
         if let Some(n) = &self.name {
             // names that could not be read back unambiguously are not written
-            if !n.is_empty() && !n.chars().any(|c| "()[];=,'\"".contains(c)) {
+            // (and a one-tip tree cannot carry a name prefix)
+            if self.nodes.len() > 1
+                && !n.trim().is_empty()
+                && !n.chars().any(|c| "()[];=,'\"".contains(c))
+            {
                 s.push_str(n.trim());
                 s.push_str(" = ");
             }
@@ -661,4 +675,35 @@ impl fmt::Display for Tree {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.to_newick())
     }
+}
+
+/// A random rooted binary tree with `n_tips` tips (`t1`, `t2`, ...), built by
+/// joining random pairs of lineages with exponential branch lengths (mean 1);
+/// deterministic for a seed. For tests and benchmarks.
+pub fn random_tree(n_tips: usize, seed: u64) -> Tree {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+    let n = n_tips.max(1);
+    let mut pool: Vec<RawNode> = (0..n)
+        .map(|i| RawNode {
+            label: Some(format!("t{}", i + 1)),
+            length: None,
+            children: Vec::new(),
+        })
+        .collect();
+    while pool.len() > 1 {
+        let i = rng.random_range(0..pool.len());
+        let mut a = pool.swap_remove(i);
+        let j = rng.random_range(0..pool.len());
+        let mut b = pool.swap_remove(j);
+        a.length = Some(-(1.0 - rng.random::<f64>()).ln());
+        b.length = Some(-(1.0 - rng.random::<f64>()).ln());
+        pool.push(RawNode {
+            label: None,
+            length: None,
+            children: vec![a, b],
+        });
+    }
+    let root = pool.pop().expect("one node");
+    Tree::from_raw(None, root)
 }
