@@ -305,7 +305,8 @@ impl<'a> Parser<'a> {
             let rest: String = self.chars[self.pos..].iter().collect();
             let cut = rest.find(['(', ';']).unwrap_or(rest.len());
             if let Some(eq) = rest[..cut].find('=') {
-                if rest[eq + 1..].trim_start().starts_with('(') {
+                if rest[eq + 1..].trim_start().starts_with('(') && !rest[..eq].contains(['\'', '"'])
+                {
                     let mut n = rest[..eq].trim();
                     for q in ['\'', '"'] {
                         if n.len() >= 2 && n.starts_with(q) && n.ends_with(q) {
