@@ -598,6 +598,20 @@ pub fn steady_state<W: DrivenWing>(
         if idx == 0 {
             e_start = sys.stored_energy(t, y);
         }
+        // Works by the trapezoidal rule over the window (end samples weighted
+        // 1/2): exact to spectral accuracy for periodic motion and O(dt²) when
+        // a transient at another frequency remains.
+        let wt = if idx == 0 || idx == n_samples {
+            0.5
+        } else {
+            1.0
+        };
+        let p = sys.powers(t, y);
+        wi += wt * p.input;
+        wip += wt * p.input.max(0.0);
+        wth += wt * (sys.actuator_torque(t, y) * y[1]).max(0.0);
+        wa += wt * p.aero;
+        wd += wt * p.damping;
         if idx < n_samples {
             let ph = w * t;
             let (s, c) = ph.sin_cos();
@@ -607,12 +621,6 @@ pub fn steady_state<W: DrivenWing>(
             lo = lo.min(y[0]);
             hi = hi.max(y[0]);
             thetas.push((ph, y[0]));
-            let p = sys.powers(t, y);
-            wi += p.input;
-            wip += p.input.max(0.0);
-            wth += (sys.actuator_torque(t, y) * y[1]).max(0.0);
-            wa += p.aero;
-            wd += p.damping;
         } else {
             e_end = sys.stored_energy(t, y);
             final_state.copy_from_slice(y);
