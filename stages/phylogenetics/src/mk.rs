@@ -307,9 +307,44 @@ impl<'a> Problem<'a> {
     }
 
     /// Transition matrices of every branch (the root gets the identity).
+    ///
+    /// For k > 2 and a symmetric Q (ER, SYM) one symmetric eigendecomposition
+    /// serves every branch, `P(t) = V exp(Λt) Vᵀ`; otherwise (ARD, hidden-rates)
+    /// each branch gets a Padé scaling-and-squaring exponential.
     pub fn pmats(&self, q: &[f64]) -> Vec<f64> {
         let k = self.k;
         let mut out = vec![0.0; self.tree.n_nodes() * k * k];
+        let scale = q.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let symmetric = k > 2
+            && (0..k).all(|i| (0..i).all(|j| (q[i * k + j] - q[j * k + i]).abs() <= 1e-14 * scale));
+        if symmetric {
+            let eig = nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_row_slice(k, k, q));
+            let vecs = &eig.eigenvectors;
+            let mut e = vec![0.0; k];
+            for v in 0..self.tree.n_nodes() {
+                let t = self.lengths[v];
+                let o = &mut out[v * k * k..(v + 1) * k * k];
+                if t == 0.0 {
+                    for i in 0..k {
+                        o[i * k + i] = 1.0;
+                    }
+                    continue;
+                }
+                for (m, x) in e.iter_mut().enumerate() {
+                    *x = (eig.eigenvalues[m] * t).exp();
+                }
+                for i in 0..k {
+                    for j in 0..k {
+                        let mut acc = 0.0;
+                        for m in 0..k {
+                            acc += vecs[(i, m)] * e[m] * vecs[(j, m)];
+                        }
+                        o[i * k + j] = acc.max(0.0);
+                    }
+                }
+            }
+            return out;
+        }
         for v in 0..self.tree.n_nodes() {
             let p = transition_matrix(q, k, self.lengths[v]);
             out[v * k * k..(v + 1) * k * k].copy_from_slice(&p);
