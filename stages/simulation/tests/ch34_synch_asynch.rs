@@ -132,6 +132,8 @@ fn saturation_placement_does_not_change_net_force() {
         );
         let net = -0.4 * 2.72 * ph.sin() - 0.6 * 0.3 * z;
         assert!((a.net - net).abs() < 1e-12 && (b.net - net).abs() < 1e-12);
+        assert!((net_force(&f, ph.sin(), z) - a.net).abs() < 1e-14 * (1.0 + a.net.abs()));
+        assert!((a.net - b.net).abs() < 1e-14 * (1.0 + a.net.abs()));
     }
     // fully synchronous output is one sinusoid
     let f1 = Forcing { k_r: 1.0, ..f };

@@ -6,6 +6,10 @@ use super::model::{HybridModel, SimOptions};
 use realfft::RealFftPlanner;
 use serde::Serialize;
 
+thread_local! {
+    static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> = std::cell::RefCell::new(RealFftPlanner::new());
+}
+
 /// Summary of one run.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct SteadyState {
@@ -53,11 +57,22 @@ pub struct Spectrum {
     pub amplitude: Vec<f64>,
 }
 
-/// The retained analysis window.
-#[derive(Debug, Clone, Default)]
+thread_local! {
+    static POOL: std::cell::RefCell<Vec<Vec<f64>>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+fn take_buf(n: usize) -> Vec<f64> {
+    let mut v = POOL.with(|p| p.borrow_mut().pop()).unwrap_or_default();
+    v.clear();
+    v.reserve(n);
+    v
+}
+
+/// The retained analysis window (buffers are recycled per thread).
+#[derive(Debug, Default)]
 pub struct Window {
     dt: f64,
-    t: Vec<f64>,
+    t0: f64,
     phi: Vec<f64>,
     phi_dot: Vec<f64>,
     force: Vec<f64>,
@@ -68,15 +83,18 @@ impl Window {
     pub fn with_capacity(n: usize, dt: f64) -> Self {
         Self {
             dt,
-            t: Vec::with_capacity(n),
-            phi: Vec::with_capacity(n),
-            phi_dot: Vec::with_capacity(n),
-            force: Vec::with_capacity(n),
-            async_force: Vec::with_capacity(n),
+            t0: f64::NAN,
+            phi: take_buf(n),
+            phi_dot: take_buf(n),
+            force: take_buf(n),
+            async_force: take_buf(n),
         }
     }
+    /// Append a sample; samples are Δt apart, the first at `t`.
     pub fn push(&mut self, t: f64, phi: f64, phi_dot: f64, force: f64, async_force: f64) {
-        self.t.push(t);
+        if self.phi.is_empty() {
+            self.t0 = t;
+        }
         self.phi.push(phi);
         self.phi_dot.push(phi_dot);
         self.force.push(force);
@@ -86,12 +104,12 @@ impl Window {
     fn fft_mag(&self) -> (Vec<f64>, f64) {
         let n = self.phi.len();
         let mean = self.phi.iter().sum::<f64>() / n as f64;
-        let mut planner = RealFftPlanner::<f64>::new();
-        let r2c = planner.plan_fft_forward(n);
+        let r2c = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(n));
         let mut input: Vec<f64> = self.phi.iter().map(|v| v - mean).collect();
         let mut out = r2c.make_output_vec();
         r2c.process(&mut input, &mut out).expect("fft sizes");
-        let mag: Vec<f64> = out.iter().map(|c| 2.0 * c.norm() / n as f64).collect();
+        let sc = 2.0 / n as f64;
+        let mag: Vec<f64> = out.iter().map(|c| c.norm_sqr().sqrt() * sc).collect();
         (mag, 1.0 / (n as f64 * self.dt))
     }
 
@@ -207,7 +225,7 @@ impl Window {
                 let p = |j: usize| model.mech.gamma * self.phi_dot[j].abs().powi(3);
                 wa += 0.5 * (p(i) + p(i - 1)) * self.dt;
             }
-            let el = self.t[b] - self.t[a];
+            let el = (b - a) as f64 * self.dt;
             s.power_w = w / el;
             s.power_held_w = wh / el;
             s.aero_power_w = wa / el;
@@ -223,6 +241,24 @@ impl Window {
             .cloned()
             .fold(f64::NEG_INFINITY, f64::max);
         s
+    }
+}
+
+impl Drop for Window {
+    fn drop(&mut self) {
+        POOL.with(|p| {
+            let mut p = p.borrow_mut();
+            for v in [
+                std::mem::take(&mut self.phi),
+                std::mem::take(&mut self.phi_dot),
+                std::mem::take(&mut self.force),
+                std::mem::take(&mut self.async_force),
+            ] {
+                if v.capacity() > 0 && p.len() < 64 {
+                    p.push(v);
+                }
+            }
+        });
     }
 }
 

@@ -104,21 +104,17 @@ impl FirKernel {
         }
         match conv {
             FirConvention::Text => {
-                // area over the whole run (trapezoid, step dt), before truncation
-                let mut area = 0.0;
-                let mut prev = k.shape(0.0);
-                for i in 1..n_run {
-                    let v = k.shape(i as f64 * dt);
-                    area += 0.5 * (prev + v) * dt;
-                    prev = v;
-                }
-                // keep samples while g ≥ 1 % of peak: indices 0..i_cut
-                let amp = dt / area;
+                // area over the whole run (trapezoid, step dt), before
+                // truncation; closed form of the trapezoid sum of
+                // f_i = q4^i − q3^i, i = 0..n_run−1
                 let q3 = (-r3 * dt).exp();
                 let q4 = (-r4 * dt).exp();
-                let taps = (0..i_cut)
-                    .map(|i| amp * (q4.powi(i as i32) - q3.powi(i as i32)))
-                    .collect();
+                let geo = |q: f64| (1.0 - q.powi(n_run as i32)) / (1.0 - q);
+                let last = q4.powi(n_run as i32 - 1) - q3.powi(n_run as i32 - 1);
+                let area = (geo(q4) - geo(q3) - 0.5 * last) * dt;
+                // keep samples while g ≥ 1 % of peak: indices 0..i_cut
+                let amp = dt / area;
+                let taps = geometric_taps(amp, q3, q4, i_cut);
                 Self {
                     taps,
                     amp,
@@ -171,11 +167,40 @@ impl FirKernel {
     }
 }
 
+fn geometric_taps(amp: f64, q3: f64, q4: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| amp * (q4.powi(i as i32) - q3.powi(i as i32)))
+        .collect()
+}
+
 /// A causal discrete filter y_n = Σ_i w_i u_{n−i} fed one sample per step.
 pub trait DsaFilter: Send {
     /// Push input u_n and return y_n.
     fn push(&mut self, u: f64) -> f64;
     fn reset(&mut self);
+}
+
+/// Either filter form, dispatched without a virtual call.
+#[derive(Debug, Clone)]
+pub enum AnyFilter {
+    Direct(DirectFir),
+    Recursive(RecursiveFir),
+}
+
+impl DsaFilter for AnyFilter {
+    #[inline]
+    fn push(&mut self, u: f64) -> f64 {
+        match self {
+            AnyFilter::Direct(f) => f.push(u),
+            AnyFilter::Recursive(f) => f.push(u),
+        }
+    }
+    fn reset(&mut self) {
+        match self {
+            AnyFilter::Direct(f) => f.reset(),
+            AnyFilter::Recursive(f) => f.reset(),
+        }
+    }
 }
 
 /// Direct-form FIR (ring buffer, O(taps) per sample).
@@ -263,6 +288,7 @@ impl RecursiveFir {
 }
 
 impl DsaFilter for RecursiveFir {
+    #[inline]
     fn push(&mut self, u: f64) -> f64 {
         if self.truncate {
             let old = self.delay[self.pos];

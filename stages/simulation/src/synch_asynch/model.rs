@@ -3,7 +3,9 @@
 //! simulation in the manner of the Simulink model of §D.1.4.
 
 use super::analysis::{self, SteadyState};
-use super::kernel::{DirectFir, DsaFilter, FirConvention, FirKernel, Kernel, RecursiveFir};
+use super::kernel::{
+    AnyFilter, DirectFir, DsaFilter, FirConvention, FirKernel, Kernel, RecursiveFir,
+};
 use crate::ode::{self, FixedMethod};
 use serde::Serialize;
 
@@ -231,7 +233,7 @@ pub struct MuscleForces {
 /// −φ̇ and has phase π.
 pub fn muscle_forces(f: &Forcing, sync_phase: f64, filtered: f64, sat: Saturation) -> MuscleForces {
     let s_up = f.f_sync * sync_phase.sin();
-    let s_dn = f.f_sync * (sync_phase + std::f64::consts::PI).sin();
+    let s_dn = -s_up; // sin(θ + π) = −sin θ
     let a_up = f.async_gain * filtered;
     let a_dn = -a_up;
     let (kr, ka) = (f.k_r, 1.0 - f.k_r);
@@ -250,6 +252,14 @@ pub fn muscle_forces(f: &Forcing, sync_phase: f64, filtered: f64, sat: Saturatio
         downstroke: dn,
         net: dn - up,
     }
+}
+
+/// Net force on φ given s = sin(2π f_s t) and the filter output: equal (to
+/// rounding) to `muscle_forces(..).net` for either saturation placement,
+/// since max(0, x) − max(0, −x) = x.
+#[inline]
+pub fn net_force(f: &Forcing, sync_sin: f64, filtered: f64) -> f64 {
+    -(f.k_r * f.f_sync * sync_sin + (1.0 - f.k_r) * f.async_gain * filtered)
 }
 
 /// Optional recorded trajectory (decimated).
@@ -285,78 +295,226 @@ pub struct HybridRun {
 /// Simulate one configuration. Memory: the analysis window only (plus the
 /// optional decimated trajectory).
 pub fn simulate(model: &HybridModel, opt: &SimOptions, keep: &Keep) -> HybridRun {
-    let m = model.mech;
-    let f = model.forcing;
-    let fir = FirKernel::build(&f.kernel, opt.dt, opt.duration, opt.fir);
-    let mut filter: Box<dyn DsaFilter> = match opt.dsa {
-        DsaImpl::Fir => Box::new(DirectFir::new(&fir)),
-        DsaImpl::Recursive => Box::new(RecursiveFir::new(&fir, true)),
-        DsaImpl::RecursiveUntruncated => Box::new(RecursiveFir::new(&fir, false)),
-    };
+    simulate_batch(std::slice::from_ref(model), opt, keep)
+        .pop()
+        .expect("one run")
+}
+
+/// Largest batch advanced together (2 states each; 16 states keep the
+/// integrator's scratch on the stack).
+pub const MAX_BATCH: usize = 8;
+
+#[derive(Clone, Copy)]
+struct Hot {
+    bs: f64,
+    hold: f64,
+    i_inv: f64,
+    inv_t: f64,
+    gamma: f64,
+    k_rot: f64,
+    viscous: f64,
+    sines: [f64; 4],
+}
+
+/// Per-cell constants and state of a batch.
+struct Cell {
+    i_inv: f64,
+    gamma: f64,
+    k_rot: f64,
+    viscous: f64,
+    inv_t: f64,
+    /// −K_r F_s
+    bs: f64,
+    /// −(1−K_r)·gain
+    ba: f64,
+    w_s: f64,
+    rot: (f64, f64),
+    stage: [(f64, f64); 4],
+    sc: (f64, f64),
+    sines: [f64; 4],
+    hold: f64,
+    phi_prev: f64,
+    filter: AnyFilter,
+    win: analysis::Window,
+    traj: Option<Trajectory>,
+    ok: bool,
+    taps: usize,
+}
+
+/// Simulate several configurations in lock step as one system of dimension
+/// 2·len (same Δt, duration and options; any mechanics, forcing, kernel).
+/// Each cell's arithmetic is element-wise, so results are bit-identical to
+/// running the cells one by one; batching only interleaves the cells'
+/// dependency chains (≈3× throughput). Batches larger than [`MAX_BATCH`] are
+/// split.
+pub fn simulate_batch(models: &[HybridModel], opt: &SimOptions, keep: &Keep) -> Vec<HybridRun> {
+    if models.len() > MAX_BATCH {
+        return models
+            .chunks(MAX_BATCH)
+            .flat_map(|c| simulate_batch(c, opt, keep))
+            .collect();
+    }
+    let b = models.len();
     let n = opt.steps();
     let dt = opt.dt;
-    let w_s = 2.0 * std::f64::consts::PI * f.freq_sync;
-    let inv_t = 1.0 / m.transmission;
-    let (i_inv, g, kr, cv) = (1.0 / m.inertia, m.gamma, m.k_rot(), m.viscous);
     let n_win = ((opt.window * n as f64) as usize).clamp(2, n + 1);
     let start = n + 1 - n_win;
-    let mut win = analysis::Window::with_capacity(n_win, dt);
-    let mut traj = (keep.trajectory_every > 0).then(Trajectory::default);
-    let mut y = [opt.phi0, 0.0];
-    let mut phi_prev = opt.phi0;
-    let mut ok = true;
+    // stage offsets of the fixed-step method, in call order
+    let offsets: &[f64] = match opt.method {
+        FixedMethod::Euler => &[0.0],
+        FixedMethod::Ode3 => &[0.0, 0.5, 0.75],
+        FixedMethod::Rk4 => &[0.0, 0.5, 0.5, 1.0],
+    };
+    let _ = opt.saturation; // the net force is the same for both placements
+    let mut cells: Vec<Cell> = models
+        .iter()
+        .map(|model| {
+            let m = model.mech;
+            let f = model.forcing;
+            let fir = FirKernel::build(&f.kernel, dt, opt.duration, opt.fir);
+            let filter = match opt.dsa {
+                DsaImpl::Fir => AnyFilter::Direct(DirectFir::new(&fir)),
+                DsaImpl::Recursive => AnyFilter::Recursive(RecursiveFir::new(&fir, true)),
+                DsaImpl::RecursiveUntruncated => {
+                    AnyFilter::Recursive(RecursiveFir::new(&fir, false))
+                }
+            };
+            let w_s = 2.0 * std::f64::consts::PI * f.freq_sync;
+            let mut stage = [(0.0, 1.0); 4];
+            for (k, &o) in offsets.iter().enumerate() {
+                stage[k] = (w_s * o * dt).sin_cos();
+            }
+            Cell {
+                i_inv: 1.0 / m.inertia,
+                gamma: m.gamma,
+                k_rot: m.k_rot(),
+                viscous: m.viscous,
+                inv_t: 1.0 / m.transmission,
+                bs: -f.k_r * f.f_sync,
+                ba: -(1.0 - f.k_r) * f.async_gain,
+                w_s,
+                rot: (w_s * dt).sin_cos(),
+                stage,
+                sc: (0.0, 1.0),
+                sines: [0.0; 4],
+                hold: 0.0,
+                phi_prev: opt.phi0,
+                filter,
+                win: analysis::Window::with_capacity(n_win, dt),
+                traj: (keep.trajectory_every > 0).then(Trajectory::default),
+                ok: true,
+                taps: fir.len(),
+            }
+        })
+        .collect();
+    // compact per-cell constants read by the right-hand side
+    let mut hot: Vec<Hot> = cells
+        .iter()
+        .map(|c| Hot {
+            bs: c.bs,
+            hold: 0.0,
+            i_inv: c.i_inv,
+            inv_t: c.inv_t,
+            gamma: c.gamma,
+            k_rot: c.k_rot,
+            viscous: c.viscous,
+            sines: [0.0; 4],
+        })
+        .collect();
+    let mut y = vec![0.0; 2 * b];
+    for c in 0..b {
+        y[2 * c] = opt.phi0;
+    }
+    let call = &std::cell::Cell::new(0usize);
     for i in 0..=n {
         let t = i as f64 * dt;
-        let u = match opt.velocity {
-            VelocityInput::Exact => y[1],
-            VelocityInput::BackwardDifference => {
-                if i == 0 {
-                    0.0
-                } else {
-                    (y[0] - phi_prev) / dt
-                }
+        for (c, cell) in cells.iter_mut().enumerate() {
+            let (phi, vel) = (y[2 * c], y[2 * c + 1]);
+            // sin/cos(2π f_s t) by rotation, re-anchored every 1024 steps
+            if i % 1024 == 0 {
+                cell.sc = (cell.w_s * t).sin_cos();
             }
-        };
-        let z = filter.push(u);
-        let async_net = -(1.0 - f.k_r) * f.async_gain * z;
-        // net force at the sample time (for output / power)
-        let mf = muscle_forces(&f, w_s * t, z, opt.saturation);
-        if i >= start {
-            win.push(t, y[0], y[1], mf.net, async_net);
-        }
-        if let Some(tr) = traj.as_mut()
-            && i % keep.trajectory_every == 0
-        {
-            tr.t.push(t);
-            tr.phi.push(y[0]);
-            tr.phi_dot.push(y[1]);
-            tr.force.push(mf.net);
-            tr.async_force.push(async_net);
+            let u = match opt.velocity {
+                VelocityInput::Exact => vel,
+                VelocityInput::BackwardDifference => {
+                    if i == 0 {
+                        0.0
+                    } else {
+                        (phi - cell.phi_prev) / dt
+                    }
+                }
+            };
+            let z = cell.filter.push(u);
+            let async_net = cell.ba * z;
+            let net_now = cell.bs * cell.sc.0 + async_net;
+            if i >= start {
+                cell.win.push(t, phi, vel, net_now, async_net);
+            }
+            if let Some(tr) = cell.traj.as_mut()
+                && i % keep.trajectory_every == 0
+            {
+                tr.t.push(t);
+                tr.phi.push(phi);
+                tr.phi_dot.push(vel);
+                tr.force.push(net_now);
+                tr.async_force.push(async_net);
+            }
+            if !(phi.is_finite() && vel.is_finite()) {
+                cell.ok = false;
+            }
+            cell.phi_prev = phi;
+            cell.hold = async_net;
+            let (s0, c0) = cell.sc;
+            for k in 0..offsets.len() {
+                let (sd, cd) = cell.stage[k];
+                cell.sines[k] = s0 * cd + c0 * sd;
+            }
         }
         if i == n {
             break;
         }
-        if !(y[0].is_finite() && y[1].is_finite()) {
-            ok = false;
+        if cells.iter().all(|c| !c.ok) {
             break;
         }
-        phi_prev = y[0];
-        // integrate one step; the dSA output z is held (zero-order hold), the
-        // sine is evaluated at the stage times
-        let sat = opt.saturation;
-        let rhs = |tt: f64, s: &[f64], d: &mut [f64]| {
-            let net = muscle_forces(&f, w_s * tt, z, sat).net;
-            d[0] = s[1];
-            d[1] = i_inv * (net * inv_t - g * s[1].abs() * s[1] - kr * s[0] - cv * s[1]);
+        // one step of the whole batch: each cell's dSA output is held
+        // (zero-order hold); its sine is evaluated at the stage times by
+        // angle addition, stages counted by `call`
+        call.set(0);
+        for (h, cell) in hot.iter_mut().zip(&cells) {
+            h.sines = cell.sines;
+            h.hold = cell.hold;
+        }
+        let hot_ref = &hot;
+        let rhs = move |_tt: f64, st: &[f64], d: &mut [f64]| {
+            let k = call.get() & 3;
+            call.set(k + 1);
+            for (c, h) in hot_ref.iter().enumerate() {
+                let net = h.bs * h.sines[k] + h.hold;
+                let (x, v) = (st[2 * c], st[2 * c + 1]);
+                d[2 * c] = v;
+                d[2 * c + 1] =
+                    h.i_inv * (net * h.inv_t - h.gamma * v.abs() * v - h.k_rot * x - h.viscous * v);
+            }
         };
         ode::step_with(opt.method, rhs, t, &mut y, dt);
+        for cell in cells.iter_mut() {
+            let (s0, c0) = cell.sc;
+            let (rs, rc) = cell.rot;
+            cell.sc = (s0 * rc + c0 * rs, c0 * rc - s0 * rs);
+        }
     }
-    let summary = win.summarize(model, opt, ok);
-    let spectrum = keep.spectrum_max_hz.map(|fmax| win.spectrum(fmax));
-    HybridRun {
-        summary,
-        spectrum,
-        trajectory: traj,
-        fir_taps: fir.len(),
-    }
+    cells
+        .into_iter()
+        .zip(models)
+        .map(|(cell, model)| {
+            let summary = cell.win.summarize(model, opt, cell.ok);
+            let spectrum = keep.spectrum_max_hz.map(|fmax| cell.win.spectrum(fmax));
+            HybridRun {
+                summary,
+                spectrum,
+                trajectory: cell.traj,
+                fir_taps: cell.taps,
+            }
+        })
+        .collect()
 }

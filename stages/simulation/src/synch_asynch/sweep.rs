@@ -1,7 +1,7 @@
 //! K_r × t0/T_n sweeps (Fig 4.3b–c, 4.5, D.7, D.8), parallel, streaming.
 
 use super::analysis::{Spectrum, SteadyState};
-use super::model::{HybridModel, Keep, SimOptions, simulate};
+use super::model::{HybridModel, Keep, MAX_BATCH, SimOptions, simulate, simulate_batch};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -59,31 +59,64 @@ impl HybridGrid {
     }
 }
 
-/// Run every cell (ordered t0-major: index = j·n_kr + i) and keep only the
-/// summaries.
-pub fn sweep(base: &HybridModel, grid: &HybridGrid, opt: &SimOptions) -> Vec<SteadyState> {
-    (0..grid.len())
-        .into_par_iter()
+/// Batches of up to [`MAX_BATCH`] consecutive cells (same t0/T_n row).
+fn batches(grid: &HybridGrid) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for j in 0..grid.n_t0 {
+        let mut i = 0;
+        while i < grid.n_kr {
+            let len = MAX_BATCH.min(grid.n_kr - i);
+            out.push((j * grid.n_kr + i, len));
+            i += len;
+        }
+    }
+    out
+}
+
+fn run_batch(
+    base: &HybridModel,
+    grid: &HybridGrid,
+    opt: &SimOptions,
+    first: usize,
+    len: usize,
+) -> Vec<SteadyState> {
+    let models: Vec<HybridModel> = (first..first + len)
         .map(|c| {
             let (j, i) = (c / grid.n_kr, c % grid.n_kr);
-            let m = base.with_point(grid.k_r_at(i), grid.t0_at(j));
-            simulate(&m, opt, &Keep::default()).summary
+            base.with_point(grid.k_r_at(i), grid.t0_at(j))
         })
+        .collect();
+    simulate_batch(&models, opt, &Keep::default())
+        .into_iter()
+        .map(|r| r.summary)
         .collect()
 }
 
-/// Streaming variant: `sink` is called once per finished cell (any order,
-/// from worker threads).
+/// Run every cell (ordered t0-major: index = j·n_kr + i) and keep only the
+/// summaries. Cells of a row are advanced in lock-step batches
+/// ([`simulate_batch`]; results identical to one-by-one runs).
+pub fn sweep(base: &HybridModel, grid: &HybridGrid, opt: &SimOptions) -> Vec<SteadyState> {
+    batches(grid)
+        .into_par_iter()
+        .flat_map_iter(|(first, len)| run_batch(base, grid, opt, first, len))
+        .collect()
+}
+
+/// Streaming variant: `sink(index, summary)` is called once per finished
+/// cell (any order, from worker threads); nothing is retained.
 pub fn sweep_for_each(
     base: &HybridModel,
     grid: &HybridGrid,
     opt: &SimOptions,
     sink: impl Fn(usize, SteadyState) + Sync,
 ) {
-    (0..grid.len()).into_par_iter().for_each(|c| {
-        let (j, i) = (c / grid.n_kr, c % grid.n_kr);
-        let m = base.with_point(grid.k_r_at(i), grid.t0_at(j));
-        sink(c, simulate(&m, opt, &Keep::default()).summary);
+    batches(grid).into_par_iter().for_each(|(first, len)| {
+        for (k, s) in run_batch(base, grid, opt, first, len)
+            .into_iter()
+            .enumerate()
+        {
+            sink(first + k, s);
+        }
     });
 }
 
