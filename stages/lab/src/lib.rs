@@ -27,7 +27,16 @@ pub mod twins;
 pub use protocol::{Axis, Profile, Protocol, ProtocolError, load_all, load_protocol};
 
 /// Twin kinds a protocol's `experiment.kind` may name.
-pub const KINDS: &[&str] = &["spring_tester", "ch1_sweep", "ch2_step", "ch2_crossflow"];
+pub const KINDS: &[&str] = &[
+    "spring_tester",
+    "ch1_sweep",
+    "ch2_step",
+    "ch2_crossflow",
+    "ch3_async",
+    "ch4_grid",
+    "ch4_transitions",
+    "ch4_entrainment",
+];
 
 /// Errors of the lab.
 #[derive(Debug, thiserror::Error)]

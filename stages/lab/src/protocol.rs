@@ -100,6 +100,26 @@ pub struct Param {
 pub enum Axis {
     List(Vec<f64>),
     Range(RangeAxis),
+    Lin(LinAxis),
+    Log(LogAxis),
+}
+
+/// `n` points evenly spaced from `from` to `to` inclusive.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LinAxis {
+    pub from: f64,
+    pub to: f64,
+    pub n: usize,
+}
+
+/// `n` points log-spaced from `log_from` to `log_to` inclusive (both > 0).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LogAxis {
+    pub log_from: f64,
+    pub log_to: f64,
+    pub n: usize,
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -122,6 +142,32 @@ impl Axis {
                 let n = ((r.stop - r.start) / r.step + 1e-9).floor() as usize + 1;
                 (0..n)
                     .map(|i| ((r.start + i as f64 * r.step) * 1e9).round() / 1e9)
+                    .collect()
+            }
+            Axis::Lin(l) => (0..l.n)
+                .map(|i| {
+                    let s = if l.n > 1 {
+                        i as f64 / (l.n - 1) as f64
+                    } else {
+                        0.0
+                    };
+                    ((l.from + s * (l.to - l.from)) * 1e9).round() / 1e9
+                })
+                .collect(),
+            Axis::Log(l) => {
+                if l.log_from <= 0.0 || l.log_to <= 0.0 {
+                    return vec![];
+                }
+                let (a, b) = (l.log_from.ln(), l.log_to.ln());
+                (0..l.n)
+                    .map(|i| {
+                        let s = if l.n > 1 {
+                            i as f64 / (l.n - 1) as f64
+                        } else {
+                            0.0
+                        };
+                        (a + s * (b - a)).exp()
+                    })
                     .collect()
             }
         }

@@ -157,3 +157,70 @@ fn series_integrator_step_is_converged() {
     );
     assert!((a - b).abs() / b < 2e-3, "{a} vs {b}");
 }
+
+fn tail_amp(raw: &springwing_ingest::RawTrial, n: usize) -> f64 {
+    amp(raw, "/roboflapper/wing_encoder", n)
+}
+
+#[test]
+fn dsa_twin_self_excites_above_a_threshold() {
+    let p = load_protocol(&protocols().join("ch3_mu_sweep.toml"), Profile::Full).unwrap();
+    let mut amps = Vec::new();
+    for t in plan(&p).unwrap() {
+        let r = run_trial(&p, &t, 3).unwrap();
+        let a = tail_amp(&r, 3000);
+        println!("{}: tail amplitude {a:.2} deg", t.id);
+        amps.push(a);
+    }
+    assert!(amps[0] < 1.0, "mu = 1 decays");
+    assert!(amps[amps.len() - 1] > 10.0, "mu = 10 oscillates");
+}
+
+#[test]
+fn ch4_corners() {
+    let p = load_protocol(&protocols().join("ch4_grid.toml"), Profile::Quick).unwrap();
+    for t in plan(&p).unwrap() {
+        let r = run_trial(&p, &t, 3).unwrap();
+        println!("{}: tail amplitude {:.2} deg", t.id, tail_amp(&r, 3000));
+    }
+    for name in [
+        "ch3_collision.toml",
+        "ch3_inertia.toml",
+        "ch4_transitions.toml",
+        "ch4_entrainment.toml",
+    ] {
+        let p = load_protocol(&protocols().join(name), Profile::Quick).unwrap();
+        for t in plan(&p).unwrap() {
+            let r = run_trial(&p, &t, 3).unwrap();
+            println!(
+                "{name} {}: tail amplitude {:.2} deg",
+                t.id,
+                tail_amp(&r, 2000)
+            );
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn probe_ch4_async_gain() {
+    for a in ["0.06", "0.2", "0.6"] {
+        let p = with_text("ch4_grid.toml", |t| {
+            t.replace("async_gain = 0.2", &format!("async_gain = {a}"))
+                .replace(
+                    "t0_over_tn = [0.05, 0.5]",
+                    "t0_over_tn = [0.05, 0.1, 0.2, 0.3, 0.5]",
+                )
+                .replace("kr = [0.0, 1.0]", "kr = [0.0]")
+        })
+        .unwrap();
+        for t in plan(&p).unwrap() {
+            let r = run_trial(&p, &t, 3).unwrap();
+            println!(
+                "A={a} {}: tail amplitude {:.2} deg",
+                t.id,
+                tail_amp(&r, 3000)
+            );
+        }
+    }
+}

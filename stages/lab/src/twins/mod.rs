@@ -5,11 +5,16 @@ use serde::Deserialize;
 use springwing_ingest::{RawChannel, RawData, RawTrial};
 
 use crate::TrialPlan;
+use std::f64::consts::TAU;
+
 use crate::protocol::{Axis, Protocol, ProtocolError, fmt_f};
 use crate::rng::Rng;
 
 pub mod series;
 pub mod spring_tester;
+pub mod torque;
+
+use torque::{InertiaChange, Obstacle, Pulse};
 
 /// A named hardware value (spring K1, inertia IA, ...).
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -99,8 +104,98 @@ pub struct SpringDesign {
     pub cyclic_warmup_cycles: f64,
 }
 
+/// One explicit trial of a `ch3_async` design (unset fields: design defaults).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch3Trial {
+    pub id: String,
+    pub mu: f64,
+    pub inertia: Option<f64>,
+    pub duration_s: Option<f64>,
+    /// `dsa` (default) or `sync` (synchronous comparison forcing).
+    pub controller: Option<String>,
+    pub sync_torque: Option<f64>,
+    pub sync_f_hz: Option<f64>,
+    pub pulses: Option<Vec<Pulse>>,
+    pub inertia_change: Option<InertiaChange>,
+    pub obstacle: Option<Obstacle>,
+}
+
+/// `ch3_async` design (E3.1-E3.3).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch3Design {
+    pub stiffness: f64,
+    pub inertia: f64,
+    pub r3: f64,
+    pub kappa: f64,
+    pub duration_s: f64,
+    pub pulses: Vec<Pulse>,
+    /// Trials `mu_<value>` with the defaults.
+    #[serde(default)]
+    pub mu_sweep: Vec<f64>,
+    /// Inertias for trials `I_<value>` at `mu_fixed`.
+    #[serde(default)]
+    pub inertia_sweep: Vec<f64>,
+    pub mu_fixed: Option<f64>,
+    #[serde(default)]
+    pub trials: Vec<Ch3Trial>,
+}
+
+/// Shared part of the Ch4 designs (Table D.2 rig + dSA forcing).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch4Rig {
+    pub stiffness: f64,
+    pub inertia: f64,
+    pub r4_ratio: f64,
+    /// Asynchronous gain A (DC gain of the unit-area kernel), N m s/rad.
+    pub async_gain: f64,
+    /// Synchronous torque amplitude F_s, N m.
+    pub sync_torque: f64,
+    pub pulses: Vec<Pulse>,
+}
+
+/// `ch4_grid` design (E4.2).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch4GridDesign {
+    pub rig: Ch4Rig,
+    pub kr: Axis,
+    pub t0_over_tn: Axis,
+    pub f_s_hz: f64,
+    pub duration_s: f64,
+}
+
+/// `ch4_transitions` design (E4.4).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch4TransDesign {
+    pub rig: Ch4Rig,
+    pub t0_over_tn: f64,
+    pub f_a_hz: f64,
+    pub ratios: Vec<f64>,
+    pub hold_async_s: f64,
+    pub ramp_s: f64,
+    pub hold_sync_s: f64,
+    pub cycles: u32,
+}
+
+/// `ch4_entrainment` design (E4.3).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch4EntrainDesign {
+    pub rig: Ch4Rig,
+    pub t0_over_tn: f64,
+    pub f_s_hz: Axis,
+    /// F_s* as fractions of F_s.
+    pub levels: Vec<f64>,
+    pub duration_s: f64,
+}
+
 #[derive(Debug, Clone)]
 pub(crate) enum Job {
+    Torque(torque::Run),
     Series {
         k_s: f64,
         i_t: f64,
@@ -143,6 +238,9 @@ pub(crate) fn validate(p: &Protocol) -> Result<(), ProtocolError> {
     match p.experiment.kind.as_str() {
         "ch1_sweep" | "ch2_step" | "ch2_crossflow" => p.expect_params(series::PARAMS)?,
         "spring_tester" => p.expect_params(spring_tester::PARAMS)?,
+        "ch3_async" | "ch4_grid" | "ch4_transitions" | "ch4_entrainment" => {
+            p.expect_params(torque::PARAMS)?
+        }
         k => {
             return Err(err(
                 p,
@@ -378,6 +476,8 @@ pub(crate) fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
                 }
             }
         }
+        "ch3_async" => plan_ch3(p, &mut out)?,
+        "ch4_grid" | "ch4_transitions" | "ch4_entrainment" => plan_ch4(p, &mut out)?,
         k => {
             return Err(err(
                 p,
@@ -457,6 +557,294 @@ pub(crate) fn run(p: &Protocol, t: &TrialPlan, rng: &mut Rng) -> Result<RawTrial
                 channels,
             })
         }
+        Job::Torque(run) => {
+            let o = torque::simulate(p, run, rng)?;
+            let mut channels = Vec::new();
+            for topic in &p.logging.channels {
+                let sensor = topic.rsplit('/').next().unwrap_or("");
+                let scalar = |v: &[f32], unit: &str, what: &str| RawChannel {
+                    topic: topic.clone(),
+                    metadata: BTreeMap::from([("sensor".to_string(), what.to_string())]),
+                    time_ns: o.time_ns.clone(),
+                    data: RawData::Scalar {
+                        unit: unit.to_string(),
+                        values: v.to_vec(),
+                    },
+                };
+                channels.push(match sensor {
+                    "wing_encoder" => encoder_channel(
+                        topic,
+                        &format!("optical quadrature encoder {} CPR", o.cpr),
+                        &o.time_ns,
+                        o.cpr,
+                        o.wing_counts.clone(),
+                    ),
+                    "torque_command" => {
+                        scalar(&o.torque_cmd, "N m", "torque command sent to the drive")
+                    }
+                    "torque_sync" => {
+                        scalar(&o.torque_sync, "N m", "synchronous part of the command")
+                    }
+                    "torque_async" => scalar(
+                        &o.torque_async,
+                        "N m",
+                        "asynchronous (dSA) part of the command",
+                    ),
+                    "kr" => scalar(&o.kr, "1", "interpolation factor K_r"),
+                    other => {
+                        return Err(err(
+                            p,
+                            "logging.channels",
+                            format!("this twin cannot log `{other}`"),
+                        ));
+                    }
+                });
+            }
+            Ok(RawTrial {
+                metadata: BTreeMap::new(),
+                channels,
+            })
+        }
         Job::SpringStatic { .. } | Job::SpringCyclic { .. } => spring_tester::run(p, &t.job, rng),
     }
+}
+
+fn plan_ch3(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError> {
+    let d: Ch3Design = p.design()?;
+    let mut trials: Vec<Ch3Trial> = Vec::new();
+    let blank = |id: String, mu: f64| Ch3Trial {
+        id,
+        mu,
+        inertia: None,
+        duration_s: None,
+        controller: None,
+        sync_torque: None,
+        sync_f_hz: None,
+        pulses: None,
+        inertia_change: None,
+        obstacle: None,
+    };
+    for mu in &d.mu_sweep {
+        trials.push(blank(format!("mu_{mu:.2}"), *mu));
+    }
+    if !d.inertia_sweep.is_empty() {
+        let mu = d
+            .mu_fixed
+            .ok_or_else(|| err(p, "design.mu_fixed", "required with inertia_sweep"))?;
+        for i in &d.inertia_sweep {
+            let mut t = blank(format!("I_{:.2}e-3", i * 1e3), mu);
+            t.inertia = Some(*i);
+            trials.push(t);
+        }
+    }
+    trials.extend(d.trials.iter().cloned());
+    for t in trials {
+        let inertia = t.inertia.unwrap_or(d.inertia);
+        let duration = t.duration_s.unwrap_or(d.duration_s);
+        let controller = match t.controller.as_deref().unwrap_or("dsa") {
+            "dsa" => torque::Controller::Dsa {
+                mu: t.mu,
+                r3: d.r3,
+                kappa: d.kappa,
+            },
+            "sync" => torque::Controller::Sync {
+                torque: t
+                    .sync_torque
+                    .ok_or_else(|| err(p, "design.trials.sync_torque", "required for sync"))?,
+                f_hz: t
+                    .sync_f_hz
+                    .ok_or_else(|| err(p, "design.trials.sync_f_hz", "required for sync"))?,
+            },
+            x => {
+                return Err(err(
+                    p,
+                    "design.trials.controller",
+                    format!("`{x}` is not dsa/sync"),
+                ));
+            }
+        };
+        let mut m = md(&[
+            (
+                "controller",
+                t.controller.clone().unwrap_or_else(|| "dsa".into()),
+            ),
+            ("mu", fmt_f(t.mu)),
+            ("r3", fmt_f(d.r3)),
+            ("kappa", fmt_f(d.kappa)),
+            ("stiffness", fmt_f(d.stiffness)),
+            ("inertia", fmt_f(inertia)),
+            ("duration_s", fmt_f(duration)),
+        ]);
+        if let (Some(a), Some(f)) = (t.sync_torque, t.sync_f_hz) {
+            m.insert("sync_torque".into(), fmt_f(a));
+            m.insert("sync_f_hz".into(), fmt_f(f));
+        }
+        if let Some(ic) = &t.inertia_change {
+            m.insert("inertia_change_s".into(), fmt_f(ic.time_s));
+            m.insert("inertia_after".into(), fmt_f(ic.inertia));
+        }
+        if let Some(o) = &t.obstacle {
+            m.insert("obstacle_insert_s".into(), fmt_f(o.insert_s));
+            m.insert("obstacle_remove_s".into(), fmt_f(o.remove_s));
+            m.insert("obstacle_angle_deg".into(), fmt_f(o.angle_deg));
+        }
+        let pulses = t.pulses.clone().unwrap_or_else(|| d.pulses.clone());
+        m.insert(
+            "pulses".into(),
+            pulses
+                .iter()
+                .map(|q| format!("{}s:{}Nm:{}s", q.time_s, q.torque, q.width_s))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+        out.push(TrialPlan {
+            id: t.id.clone(),
+            metadata: m,
+            job: Job::Torque(torque::Run {
+                stiffness: d.stiffness,
+                inertia,
+                duration,
+                controller,
+                pulses,
+                inertia_change: t.inertia_change.clone(),
+                obstacle: t.obstacle.clone(),
+            }),
+        });
+    }
+    Ok(())
+}
+
+fn ch4_job(
+    rig: &Ch4Rig,
+    t0: f64,
+    f_s: f64,
+    kr: Vec<(f64, f64)>,
+    sync_fixed: f64,
+    duration: f64,
+) -> Job {
+    Job::Torque(torque::Run {
+        stiffness: rig.stiffness,
+        inertia: rig.inertia,
+        duration,
+        controller: torque::Controller::Combined {
+            t0,
+            r4_ratio: rig.r4_ratio,
+            async_gain: rig.async_gain,
+            sync_torque: rig.sync_torque,
+            f_s,
+            kr,
+            sync_fixed,
+        },
+        pulses: rig.pulses.clone(),
+        inertia_change: None,
+        obstacle: None,
+    })
+}
+
+fn rig_md(rig: &Ch4Rig, tn: f64) -> BTreeMap<String, String> {
+    md(&[
+        ("stiffness", fmt_f(rig.stiffness)),
+        ("inertia", fmt_f(rig.inertia)),
+        ("t_n", fmt_f(tn)),
+        ("r4_ratio", fmt_f(rig.r4_ratio)),
+        ("async_gain", fmt_f(rig.async_gain)),
+        ("sync_torque", fmt_f(rig.sync_torque)),
+    ])
+}
+
+fn plan_ch4(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError> {
+    let tn_of = |r: &Ch4Rig| TAU * (r.inertia / r.stiffness).sqrt();
+    match p.experiment.kind.as_str() {
+        "ch4_grid" => {
+            let d: Ch4GridDesign = p.design()?;
+            let tn = tn_of(&d.rig);
+            for kr in d.kr.values() {
+                for r in d.t0_over_tn.values() {
+                    let mut m = rig_md(&d.rig, tn);
+                    m.extend(md(&[
+                        ("kr", fmt_f(kr)),
+                        ("t0_over_tn", fmt_f(r)),
+                        ("t0_s", fmt_f(r * tn)),
+                        ("f_s_hz", fmt_f(d.f_s_hz)),
+                        ("duration_s", fmt_f(d.duration_s)),
+                    ]));
+                    out.push(TrialPlan {
+                        id: format!("kr{kr:.3}_t0r{r:.4}"),
+                        metadata: m,
+                        job: ch4_job(&d.rig, r * tn, d.f_s_hz, vec![(0.0, kr)], 0.0, d.duration_s),
+                    });
+                }
+            }
+        }
+        "ch4_transitions" => {
+            let d: Ch4TransDesign = p.design()?;
+            let tn = tn_of(&d.rig);
+            // K_r: 0 for hold_async, ramp to 1, hold_sync, ramp back; `cycles` times
+            let mut kr = vec![(0.0, 0.0)];
+            let mut t = 0.0;
+            for _ in 0..d.cycles {
+                t += d.hold_async_s;
+                kr.push((t, 0.0));
+                t += d.ramp_s;
+                kr.push((t, 1.0));
+                t += d.hold_sync_s;
+                kr.push((t, 1.0));
+                t += d.ramp_s;
+                kr.push((t, 0.0));
+            }
+            t += d.hold_async_s;
+            for ratio in &d.ratios {
+                let f_s = ratio * d.f_a_hz;
+                let mut m = rig_md(&d.rig, tn);
+                m.extend(md(&[
+                    ("fs_over_fa", fmt_f(*ratio)),
+                    ("f_a_hz", fmt_f(d.f_a_hz)),
+                    ("f_s_hz", fmt_f(f_s)),
+                    ("t0_over_tn", fmt_f(d.t0_over_tn)),
+                    (
+                        "kr_schedule",
+                        kr.iter()
+                            .map(|(a, b)| format!("{a}:{b}"))
+                            .collect::<Vec<_>>()
+                            .join(","),
+                    ),
+                    ("duration_s", fmt_f(t)),
+                ]));
+                out.push(TrialPlan {
+                    id: format!("ratio{ratio:.2}"),
+                    metadata: m,
+                    job: ch4_job(&d.rig, d.t0_over_tn * tn, f_s, kr.clone(), 0.0, t),
+                });
+            }
+        }
+        "ch4_entrainment" => {
+            let d: Ch4EntrainDesign = p.design()?;
+            let tn = tn_of(&d.rig);
+            for lv in &d.levels {
+                for f in d.f_s_hz.values() {
+                    let mut m = rig_md(&d.rig, tn);
+                    m.extend(md(&[
+                        ("fs_star_over_fs", fmt_f(*lv)),
+                        ("f_s_hz", fmt_f(f)),
+                        ("t0_over_tn", fmt_f(d.t0_over_tn)),
+                        ("duration_s", fmt_f(d.duration_s)),
+                    ]));
+                    out.push(TrialPlan {
+                        id: format!("F{lv:.1}_fs{f:.3}"),
+                        metadata: m,
+                        job: ch4_job(
+                            &d.rig,
+                            d.t0_over_tn * tn,
+                            f,
+                            vec![(0.0, 0.0)],
+                            lv * d.rig.sync_torque,
+                            d.duration_s,
+                        ),
+                    });
+                }
+            }
+        }
+        _ => unreachable!(),
+    }
+    Ok(())
 }

@@ -1,0 +1,378 @@
+//! Torque-controlled roboflapper (Ch3, Ch4): a brushless motor (ODrive
+//! D6374, closed-loop torque control) drives the wing shaft directly; the
+//! silicone spring acts in parallel (shaft to frame); wing in water. A
+//! real-time controller runs at its own rate (1 kHz, with tick jitter) on
+//! the quantised encoder angle, differentiates it (backward difference) and
+//! computes a torque command that reaches the motor after a USB latency and
+//! the drive's current-loop lag, saturated at the current limit.
+//!
+//! Physics beyond the analysis models: LuGre bearing friction, spring
+//! hysteresis ([`crate::spring::SpringModel`]), motor cogging, drag with a
+//! wake lag and Reynolds/amplitude-dependent coefficient, added mass, a
+//! Hunt–Crossley contact with an obstacle, a mid-run inertia change with
+//! conservation of angular momentum, encoder quantisation, DAQ jitter.
+use std::collections::VecDeque;
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+use serde::Deserialize;
+
+use crate::daq::{Encoder, hermite, rk4, sample_times};
+use crate::protocol::{Protocol, ProtocolError};
+use crate::rng::Rng;
+use crate::spring::{NB, SpringModel};
+
+pub const PARAMS: &[&str] = &[
+    "drag_coefficient_gamma",
+    "encoder_cpr",
+    "wing_span",
+    "wing_chord",
+    "control_rate_hz",
+    "usb_latency",
+    "current_loop_lag",
+    "torque_limit",
+    "cogging_torque",
+    "cogging_periods",
+    "coulomb_torque",
+    "stiction_ratio",
+    "stribeck_velocity",
+    "presliding_angle",
+    "bearing_viscous",
+    "spring_loss_factor",
+    "spring_stiffening",
+    "spring_viscous",
+    "wake_lag",
+    "wake_fraction",
+    "water_viscosity",
+    "drag_re_exponent",
+    "drag_re_ref",
+    "drag_kc_coeff",
+    "drag_kc_ref",
+    "amplitude_filter",
+    "contact_stiffness",
+    "contact_damping",
+    "encoder_noise_counts",
+    "daq_jitter",
+    "daq_tick_ns",
+    "sim_dt",
+    "trial_viscosity_cv",
+    "trial_stiffness_cv",
+    "trial_friction_cv",
+];
+
+/// A torque pulse that starts the oscillation.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Pulse {
+    pub time_s: f64,
+    pub torque: f64,
+    pub width_s: f64,
+}
+
+/// Extra inertia added at a time (mass placed on the inertia plate).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InertiaChange {
+    pub time_s: f64,
+    pub inertia: f64,
+}
+
+/// A rigid obstacle in the post's path between two times.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    pub insert_s: f64,
+    pub remove_s: f64,
+    pub angle_deg: f64,
+}
+
+/// The controller the real-time program runs.
+#[derive(Debug, Clone)]
+pub enum Controller {
+    /// Eq 3.15 on the differentiated encoder angle (Tustin biquad).
+    Dsa { mu: f64, r3: f64, kappa: f64 },
+    /// Pure synchronous torque.
+    Sync { torque: f64, f_hz: f64 },
+    /// Ch4 combined forcing: K_r·F_s·sin(2π f_s t) − (1 − K_r)·A·FIR(v),
+    /// kernel e^(−r4 t) − e^(−r3 t) (unit area), K_r piecewise linear in t.
+    Combined {
+        t0: f64,
+        r4_ratio: f64,
+        async_gain: f64,
+        sync_torque: f64,
+        f_s: f64,
+        kr: Vec<(f64, f64)>,
+        /// Synchronous torque added regardless of K_r (superposition).
+        sync_fixed: f64,
+    },
+}
+
+/// One run of the rig.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub stiffness: f64,
+    pub inertia: f64,
+    pub duration: f64,
+    pub controller: Controller,
+    pub pulses: Vec<Pulse>,
+    pub inertia_change: Option<InertiaChange>,
+    pub obstacle: Option<Obstacle>,
+}
+
+/// Logged output.
+pub struct Output {
+    pub time_ns: Vec<u64>,
+    pub wing_counts: Vec<i32>,
+    pub torque_cmd: Vec<f32>,
+    pub torque_sync: Vec<f32>,
+    pub torque_async: Vec<f32>,
+    pub kr: Vec<f32>,
+    pub cpr: u32,
+}
+
+fn kr_at(s: &[(f64, f64)], t: f64) -> f64 {
+    if s.is_empty() {
+        return 0.0;
+    }
+    let i = s.partition_point(|k| k.0 <= t);
+    if i == 0 {
+        return s[0].1;
+    }
+    if i >= s.len() {
+        return s[s.len() - 1].1;
+    }
+    let (t0, a) = s[i - 1];
+    let (t1, b) = s[i];
+    a + (b - a) * (t - t0) / (t1 - t0).max(1e-12)
+}
+
+/// The dSA kernel (unit area at step `dt`), cut after it falls below 1 % of
+/// its peak.
+pub fn kernel(t0: f64, r4_ratio: f64, dt: f64) -> Vec<f64> {
+    let r3 = (1.0 / r4_ratio).ln() / ((1.0 - r4_ratio) * t0);
+    let r4 = r4_ratio * r3;
+    let mut k = Vec::new();
+    let mut peak = 0.0f64;
+    for j in 0..200_000 {
+        let t = j as f64 * dt;
+        let v = (-r4 * t).exp() - (-r3 * t).exp();
+        peak = peak.max(v);
+        k.push(v);
+        if t > t0 && v < 0.01 * peak {
+            break;
+        }
+    }
+    let area: f64 = k.iter().sum::<f64>() * dt;
+    k.iter().map(|v| v / area).collect()
+}
+
+const N: usize = 6 + NB;
+
+pub fn simulate(p: &Protocol, run: &Run, rng: &mut Rng) -> Result<Output, ProtocolError> {
+    let g = |k: &str| p.param(k);
+    let m_nu = rng.vary(1.0, g("trial_viscosity_cv")?);
+    let m_k = rng.vary(1.0, g("trial_stiffness_cv")?);
+    let m_f = rng.vary(1.0, g("trial_friction_cv")?);
+    let mut r_t = rng.fork("daq");
+    let mut r_e = rng.fork("wing_encoder");
+    let spring = SpringModel::new(
+        run.stiffness * m_k,
+        g("spring_loss_factor")?,
+        g("spring_stiffening")?,
+        g("spring_viscous")?,
+    );
+    let gamma = g("drag_coefficient_gamma")?;
+    let span = g("wing_span")?;
+    let chord = g("wing_chord")?;
+    let rate = g("control_rate_hz")?;
+    let latency = g("usb_latency")?;
+    let tau_i = g("current_loop_lag")?;
+    let t_max = g("torque_limit")?;
+    let (cog_a, cog_n) = (g("cogging_torque")?, g("cogging_periods")?);
+    let t_c = g("coulomb_torque")? * m_f;
+    let t_s = t_c * g("stiction_ratio")?;
+    let v_s = g("stribeck_velocity")?;
+    let sigma0 = t_c / g("presliding_angle")?;
+    let b_v = g("bearing_viscous")?;
+    let (tau_w, alpha_w) = (g("wake_lag")?, g("wake_fraction")?);
+    let nu = g("water_viscosity")? * m_nu;
+    let (re_exp, re_ref) = (g("drag_re_exponent")?, g("drag_re_ref")?);
+    let (kc_c, kc_ref) = (g("drag_kc_coeff")?, g("drag_kc_ref")?);
+    let tau_a = g("amplitude_filter")?;
+    let (k_c, c_c) = (g("contact_stiffness")?, g("contact_damping")?);
+    let h = g("sim_dt")?;
+    let cpr = g("encoder_cpr")? as u32;
+    let enc = Encoder::new(cpr, g("encoder_noise_counts")?, &mut r_e);
+    let (ts, time_ns) = sample_times(
+        rate,
+        run.duration,
+        g("daq_jitter")?,
+        g("daq_tick_ns")? as u64,
+        &mut r_t,
+    );
+    let n = ts.len();
+    let dt_c = 1.0 / rate;
+    let r2 = 0.6 * span;
+    // controller state
+    let mut prev_angle = 0.0;
+    let (mut bq_x, mut bq_y) = ([0.0f64; 2], [0.0f64; 2]);
+    let biquad = match run.controller {
+        Controller::Dsa { mu, r3, kappa } => {
+            // Tustin: G(s) = b0 / (s² + a1 s + a0)
+            let (b0, a1, a0) = (
+                -mu * r3 * (1.0 - kappa),
+                r3 * (1.0 + kappa),
+                kappa * r3 * r3,
+            );
+            let c = 2.0 / dt_c;
+            let d0 = c * c + a1 * c + a0;
+            Some((
+                [b0 / d0, 2.0 * b0 / d0, b0 / d0],
+                [(2.0 * a0 - 2.0 * c * c) / d0, (c * c - a1 * c + a0) / d0],
+            ))
+        }
+        _ => None,
+    };
+    let (kern, mut vhist) = match &run.controller {
+        Controller::Combined { t0, r4_ratio, .. } => {
+            let k = kernel(*t0, *r4_ratio, dt_c);
+            let l = k.len();
+            (k, VecDeque::from(vec![0.0; l]))
+        }
+        _ => (Vec::new(), VecDeque::new()),
+    };
+    let mut queue: VecDeque<(f64, f64)> = VecDeque::new();
+    let mut cmd_applied = 0.0;
+    let mut inertia = run.inertia;
+    let mut changed = false;
+    let mut out = Output {
+        time_ns,
+        wing_counts: Vec::with_capacity(n),
+        torque_cmd: Vec::with_capacity(n),
+        torque_sync: Vec::with_capacity(n),
+        torque_async: Vec::with_capacity(n),
+        kr: Vec::with_capacity(n),
+        cpr,
+    };
+    let mut x = [0.0f64; N];
+    let mut t = 0.0;
+    let mut k = 0usize;
+    while k < n {
+        if let Some(ic) = &run.inertia_change {
+            if !changed && t >= ic.time_s {
+                x[1] *= inertia / ic.inertia;
+                inertia = ic.inertia;
+                changed = true;
+            }
+        }
+        while let Some(&(ta, v)) = queue.front() {
+            if ta <= t + 0.5 * h {
+                cmd_applied = v;
+                queue.pop_front();
+            } else {
+                break;
+            }
+        }
+        let obstacle = run
+            .obstacle
+            .as_ref()
+            .filter(|o| t >= o.insert_s && t < o.remove_s)
+            .map(|o| o.angle_deg.to_radians());
+        let pulse: f64 = run
+            .pulses
+            .iter()
+            .filter(|q| t >= q.time_s && t < q.time_s + q.width_s)
+            .map(|q| q.torque)
+            .sum();
+        let gam = {
+            let re = (x[1].abs() * span * chord / nu).max(50.0);
+            let m_re = (re_ref / re).powf(re_exp).clamp(0.85, 1.5);
+            let kc = (2.0 * x[4] * r2 / chord).max(0.3);
+            gamma * m_re * (1.0 + kc_c / kc) / (1.0 + kc_c / kc_ref)
+        };
+        let mut f = |_t: f64, s: &[f64; N], d: &mut [f64; N]| {
+            let (th, thd, z, wf, a, tm) = (s[0], s[1], s[2], s[3], s[4], s[5]);
+            let tsp = spring.torque(th, thd, &s[6..]);
+            spring.rates(th, &s[6..], &mut d[6..]);
+            let gf = t_c + (t_s - t_c) * (-(thd / v_s).powi(2)).exp();
+            let zd = thd - sigma0 * thd.abs() * z / gf;
+            let tf = sigma0 * z + 0.5 * 2.0 * (sigma0 * inertia).sqrt() * zd + b_v * thd;
+            let ta = gam * ((1.0 - alpha_w) * thd.abs() * thd + alpha_w * wf.abs() * wf);
+            let cog = cog_a * (cog_n * th).sin();
+            let contact = match obstacle {
+                Some(ob) if th > ob => {
+                    let dpen = th - ob;
+                    let p15 = dpen * dpen.sqrt();
+                    -(k_c * p15 + c_c * p15 * thd).max(0.0)
+                }
+                _ => 0.0,
+            };
+            d[0] = thd;
+            d[1] = (tm + pulse - tsp - tf - ta - cog + contact) / inertia;
+            d[2] = zd;
+            d[3] = (thd - wf) / tau_w;
+            d[4] = (FRAC_PI_2 * th.abs() - a) / tau_a;
+            d[5] = (cmd_applied.clamp(-t_max, t_max) - tm) / tau_i;
+        };
+        let x1 = rk4(&x, t, h, &mut f);
+        let t1 = t + h;
+        while k < n && ts[k] <= t1 {
+            let s = ((ts[k] - t) / h).clamp(0.0, 1.0);
+            let th = hermite(x[0], x[1], x1[0], x1[1], h, s);
+            let c = enc.count(th, &mut r_e);
+            let ang = springwing_ingest::counts_to_rad(c, cpr);
+            let vel = if k == 0 {
+                0.0
+            } else {
+                (ang - prev_angle) / dt_c
+            };
+            prev_angle = ang;
+            let tn = k as f64 * dt_c; // controller's model time
+            let (cmd, sync, asy, kr) = match &run.controller {
+                Controller::Dsa { .. } => {
+                    let (b, a) = biquad.unwrap_or(([0.0; 3], [0.0; 2]));
+                    let y = b[0] * vel + b[1] * bq_x[0] + b[2] * bq_x[1]
+                        - a[0] * bq_y[0]
+                        - a[1] * bq_y[1];
+                    bq_x = [vel, bq_x[0]];
+                    bq_y = [y, bq_y[0]];
+                    (y, 0.0, y, 0.0)
+                }
+                Controller::Sync { torque, f_hz } => {
+                    let y = torque * (TAU * f_hz * tn).sin();
+                    (y, y, 0.0, 1.0)
+                }
+                Controller::Combined {
+                    async_gain,
+                    sync_torque,
+                    f_s,
+                    kr,
+                    sync_fixed,
+                    ..
+                } => {
+                    vhist.pop_back();
+                    vhist.push_front(vel);
+                    let fir: f64 = kern
+                        .iter()
+                        .zip(vhist.iter())
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>()
+                        * dt_c;
+                    let krv = kr_at(kr, tn).clamp(0.0, 1.0);
+                    let sy = (krv * sync_torque + sync_fixed) * (TAU * f_s * tn).sin();
+                    let asy = -(1.0 - krv) * async_gain * fir;
+                    (sy + asy, sy, asy, krv)
+                }
+            };
+            queue.push_back((ts[k] + latency, cmd));
+            out.wing_counts.push(c);
+            out.torque_cmd.push(cmd as f32);
+            out.torque_sync.push(sync as f32);
+            out.torque_async.push(asy as f32);
+            out.kr.push(kr as f32);
+            k += 1;
+        }
+        x = x1;
+        t = t1;
+    }
+    Ok(out)
+}
