@@ -154,6 +154,24 @@ fn resonance_sweep_and_map_shapes() {
         map.iter()
             .all(|r| r.converged && r.efficiency > 0.0 && r.efficiency <= 1.0)
     );
+    // At γ = 0, η ≈ 1 on a band around K̂ = √(1 + 4/N²) (flat ridge); with
+    // structural damping the ridge moves to stiffer springs than the undamped
+    // resonance (the dashed lines of Fig 1.10a).
+    let ks: Vec<f64> = (0..17).map(|i| 0.9 + 0.1 * i as f64).collect();
+    for (g, ns) in [(0.0, [2.0, 4.0]), (0.2, [4.0, 7.0])] {
+        let m = efficiency_map(Arrangement::Series, &ns, &ks, g, &opts);
+        for (n, k, e) in springwing_simulation::spring_wing::sweep::efficiency_ridge(&m, ks.len()) {
+            eprintln!(
+                "γ={g} ridge: N={n} K̂={k:.3} (Eq 1.25: {:.3}) η={e:.4}",
+                series_resonance_khat(n)
+            );
+            if g == 0.0 {
+                assert!(e > 0.99);
+            } else {
+                assert!(k > series_resonance_khat(n) + 0.2, "N={n}: {k}");
+            }
+        }
+    }
 }
 
 #[test]

@@ -515,6 +515,46 @@ pub fn efficiency_map(
         .collect()
 }
 
+/// Fig 1.10a dashed lines: for each N row of an [`efficiency_map`] (N outer,
+/// K̂ inner, `nk` K̂ values), the K̂ where η is largest (parabolic refinement of
+/// the sampled maximum) and that η: the ridge along which ∇η = 0 across K̂.
+/// The thesis's lines are hand-drawn "estimates of the line of minimum
+/// gradient"; this is the computed counterpart [inference]. Returns
+/// (N, K̂_ridge, η_max sampled) per row.
+pub fn efficiency_ridge(map: &[NondimRecord], nk: usize) -> Vec<(f64, f64, f64)> {
+    map.chunks(nk)
+        .filter(|row| !row.is_empty())
+        .map(|row| {
+            let (j, best) = row
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| r.efficiency.is_finite())
+                .max_by(|a, b| a.1.efficiency.total_cmp(&b.1.efficiency))
+                .map(|(j, r)| (j, *r))
+                .unwrap_or((0, row[0]));
+            if j == 0 || j + 1 >= row.len() {
+                return (best.n, best.khat, best.efficiency);
+            }
+            let (x0, x1, x2) = (row[j - 1].khat, row[j].khat, row[j + 1].khat);
+            let (y0, y1, y2) = (
+                row[j - 1].efficiency,
+                row[j].efficiency,
+                row[j + 1].efficiency,
+            );
+            let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
+            let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
+            let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
+            if a >= 0.0 || !a.is_finite() {
+                return (best.n, best.khat, best.efficiency);
+            }
+            let xv = (-b / (2.0 * a)).clamp(x0, x2);
+            // η itself is reported at the sampled maximum: a parabola across
+            // the kink of a flat η ≈ 1 ridge (γ = 0) can overshoot 1.
+            (best.n, xv, best.efficiency)
+        })
+        .collect()
+}
+
 /// Fig 1.10b: η along the undamped series resonance K̂ = √(1 + 4/N²) for each
 /// γ (γ outer, N inner); each record carries Eq 1.30 for the dashed lines.
 pub fn resonance_efficiency(
