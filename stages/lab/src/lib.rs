@@ -36,6 +36,7 @@ pub const KINDS: &[&str] = &[
     "ch4_grid",
     "ch4_transitions",
     "ch4_entrainment",
+    "ergometer",
 ];
 
 /// Errors of the lab.

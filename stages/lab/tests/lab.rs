@@ -224,3 +224,28 @@ fn probe_ch4_async_gain() {
         }
     }
 }
+
+#[test]
+fn ergometer_shows_tetanus_and_delayed_stretch_activation() {
+    let p = load_protocol(&protocols().join("moth_ergometer.toml"), Profile::Quick).unwrap();
+    let t = &plan(&p).unwrap()[0];
+    let r = run_trial(&p, t, 5).unwrap();
+    let f = r
+        .channels
+        .iter()
+        .find(|c| c.topic == "/ergometer/force")
+        .unwrap();
+    let RawData::Scalar { values, .. } = &f.data else {
+        panic!()
+    };
+    let at = |s: f64| values[(s * 1e4) as usize] as f64;
+    let plateau = at(0.19);
+    let after = (0..150)
+        .map(|i| at(0.21 + i as f64 * 1e-3))
+        .fold(f64::MIN, f64::max);
+    println!(
+        "plateau {plateau:.3} N, peak after stretch {after:.3} N, end {:.3} N",
+        at(0.6)
+    );
+    assert!(plateau > 0.5 && after > plateau && at(0.6) < 0.2 * plateau);
+}

@@ -10,6 +10,7 @@ use std::f64::consts::TAU;
 use crate::protocol::{Axis, Protocol, ProtocolError, fmt_f};
 use crate::rng::Rng;
 
+pub mod ergometer;
 pub mod series;
 pub mod spring_tester;
 pub mod torque;
@@ -195,6 +196,7 @@ pub struct Ch4EntrainDesign {
 
 #[derive(Debug, Clone)]
 pub(crate) enum Job {
+    Ergometer(ergometer::ErgoDesign),
     Torque(torque::Run),
     Series {
         k_s: f64,
@@ -238,6 +240,7 @@ pub(crate) fn validate(p: &Protocol) -> Result<(), ProtocolError> {
     match p.experiment.kind.as_str() {
         "ch1_sweep" | "ch2_step" | "ch2_crossflow" => p.expect_params(series::PARAMS)?,
         "spring_tester" => p.expect_params(spring_tester::PARAMS)?,
+        "ergometer" => p.expect_params(ergometer::PARAMS)?,
         "ch3_async" | "ch4_grid" | "ch4_transitions" | "ch4_entrainment" => {
             p.expect_params(torque::PARAMS)?
         }
@@ -477,6 +480,16 @@ pub(crate) fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
             }
         }
         "ch3_async" => plan_ch3(p, &mut out)?,
+        "ergometer" => {
+            let d: ergometer::ErgoDesign = p.design()?;
+            for (id, m) in ergometer::plan(&d) {
+                out.push(TrialPlan {
+                    id,
+                    metadata: m,
+                    job: Job::Ergometer(d.clone()),
+                });
+            }
+        }
         "ch4_grid" | "ch4_transitions" | "ch4_entrainment" => plan_ch4(p, &mut out)?,
         k => {
             return Err(err(
@@ -557,6 +570,7 @@ pub(crate) fn run(p: &Protocol, t: &TrialPlan, rng: &mut Rng) -> Result<RawTrial
                 channels,
             })
         }
+        Job::Ergometer(d) => ergometer::run(p, d, rng),
         Job::Torque(run) => {
             let o = torque::simulate(p, run, rng)?;
             let mut channels = Vec::new();
