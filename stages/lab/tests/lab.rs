@@ -94,7 +94,10 @@ fn quick_profile_writes_readable_deterministic_logs() {
         let back = springwing_ingest::read_raw(&files.last().unwrap().path).unwrap();
         assert_eq!(alone, back);
         let other = run_trial(&p, last, seed + 1).unwrap();
-        assert_ne!(alone.channels[0].time_ns, other.channels[0].time_ns);
+        assert_ne!(
+            alone.channels, other.channels,
+            "another seed gives other noise"
+        );
     }
 }
 
