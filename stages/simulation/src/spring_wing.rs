@@ -497,14 +497,14 @@ impl SteadyOptions {
             ode: Dopri5Options::new(Tolerances::THESIS),
         }
     }
-    /// Default for the non-dimensional models: 60 cycles, last 4 analysed,
-    /// tolerances 1e-8 (the text states none for these runs).
+    /// Default for the non-dimensional models: up to 60 cycles, last 4 analysed,
+    /// tolerances 1e-7 (the text states none for these runs).
     pub fn nondim() -> Self {
         Self {
             total_cycles: 60,
             measure_cycles: 4,
             samples_per_cycle: 128,
-            ode: Dopri5Options::new(Tolerances::new(1e-8, 1e-8)),
+            ode: Dopri5Options::new(Tolerances::new(1e-7, 1e-7)),
         }
     }
 }
@@ -787,8 +787,8 @@ impl Default for NondimOptions {
             amplitude_tol: 1e-4,
             max_iterations: 12,
             adaptive: true,
-            settle_efolds: 16.0,
-            refine_efolds: 10.0,
+            settle_efolds: 12.0,
+            refine_efolds: 8.0,
         }
     }
 }
