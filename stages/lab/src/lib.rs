@@ -37,6 +37,8 @@ pub const KINDS: &[&str] = &[
     "ch4_transitions",
     "ch4_entrainment",
     "ergometer",
+    "robobee_dsa",
+    "robobee_transitions",
 ];
 
 /// Errors of the lab.

@@ -252,3 +252,40 @@ fn ergometer_shows_tetanus_and_delayed_stretch_activation() {
     );
     assert!(plateau > 0.5 && after > plateau && at(0.6) < 0.2 * plateau);
 }
+
+#[test]
+fn robobee_twin_has_a_mu_threshold() {
+    let mut pp = std::collections::HashMap::new();
+    for name in ["robobee_dsa.toml", "robobee_transitions.toml"] {
+        let p = load_protocol(&protocols().join(name), Profile::Full).unwrap();
+        for t in plan(&p).unwrap() {
+            let r = run_trial(&p, &t, 3).unwrap();
+            let c = &r.channels[0];
+            let RawData::Scalar { values, .. } = &c.data else {
+                panic!()
+            };
+            let n = values.len();
+            let span = |a: usize, b: usize| {
+                let s = &values[a..b];
+                s.iter().cloned().fold(f32::MIN, f32::max)
+                    - s.iter().cloned().fold(f32::MAX, f32::min)
+            };
+            let RawData::Scalar { values: dv, .. } = &r.channels[1].data else {
+                panic!()
+            };
+            let sat = dv.iter().filter(|v| **v <= 0.0 || **v >= 199.9).count();
+            println!(
+                "{name} {}: sensor p-p early {:.3} V, late {:.3} V, saturated {sat}/{n}",
+                t.id,
+                span(n / 10, n / 5),
+                span(n - n / 10, n)
+            );
+            pp.insert(t.id.clone(), span(n - n / 10, n));
+        }
+    }
+    assert!(
+        pp["mu_low"] < 0.1,
+        "below threshold the perturbation decays"
+    );
+    assert!(pp["mu_high"] > 0.3, "above threshold it oscillates");
+}

@@ -11,6 +11,7 @@ use crate::protocol::{Axis, Protocol, ProtocolError, fmt_f};
 use crate::rng::Rng;
 
 pub mod ergometer;
+pub mod robobee;
 pub mod series;
 pub mod spring_tester;
 pub mod torque;
@@ -194,8 +195,55 @@ pub struct Ch4EntrainDesign {
     pub duration_s: f64,
 }
 
+/// One `robobee_dsa` trial.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeeDsaTrial {
+    pub id: String,
+    /// mu / I (s^-2), so values carry over between rigs of different inertia.
+    pub mu_hat: f64,
+    /// Ramp mu_hat linearly to this value over the run.
+    pub mu_hat_end: Option<f64>,
+    pub vortices: Option<Vec<robobee::Vortex>>,
+    pub duration_s: Option<f64>,
+}
+
+/// `robobee_dsa` design (E3.4).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeeDsaDesign {
+    pub v_max: f64,
+    /// r3 in rad/s.
+    pub r3: f64,
+    pub kappa: f64,
+    pub duration_s: f64,
+    pub theta0_deg: f64,
+    pub vortices: Vec<robobee::Vortex>,
+    pub trials: Vec<BeeDsaTrial>,
+}
+
+/// `robobee_transitions` design (E4.5).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeeTransDesign {
+    pub v_max: f64,
+    /// r3 (s^-1) and r4/r3 of the dSA kernel.
+    pub r3: f64,
+    pub r4_ratio: f64,
+    /// N per (rad/s) of wing velocity.
+    pub async_gain: f64,
+    /// N.
+    pub sync_force: f64,
+    pub f_s_hz: Vec<f64>,
+    pub sync_s: f64,
+    pub ramp_s: f64,
+    pub async_s: f64,
+    pub theta0_deg: f64,
+}
+
 #[derive(Debug, Clone)]
 pub(crate) enum Job {
+    Bee(robobee::BeeRun),
     Ergometer(ergometer::ErgoDesign),
     Torque(torque::Run),
     Series {
@@ -241,6 +289,7 @@ pub(crate) fn validate(p: &Protocol) -> Result<(), ProtocolError> {
         "ch1_sweep" | "ch2_step" | "ch2_crossflow" => p.expect_params(series::PARAMS)?,
         "spring_tester" => p.expect_params(spring_tester::PARAMS)?,
         "ergometer" => p.expect_params(ergometer::PARAMS)?,
+        "robobee_dsa" | "robobee_transitions" => p.expect_params(robobee::PARAMS)?,
         "ch3_async" | "ch4_grid" | "ch4_transitions" | "ch4_entrainment" => {
             p.expect_params(torque::PARAMS)?
         }
@@ -480,6 +529,88 @@ pub(crate) fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
             }
         }
         "ch3_async" => plan_ch3(p, &mut out)?,
+        "robobee_dsa" => {
+            let d: BeeDsaDesign = p.design()?;
+            let inertia = p.param("inertia")?;
+            for t in &d.trials {
+                let dur = t.duration_s.unwrap_or(d.duration_s);
+                let end = t.mu_hat_end.unwrap_or(t.mu_hat);
+                let vort = t.vortices.clone().unwrap_or_else(|| d.vortices.clone());
+                out.push(TrialPlan {
+                    id: t.id.clone(),
+                    metadata: md(&[
+                        ("mu_hat", fmt_f(t.mu_hat)),
+                        ("mu_hat_end", fmt_f(end)),
+                        ("mu", fmt_f(t.mu_hat * inertia)),
+                        ("r3", fmt_f(d.r3)),
+                        ("kappa", fmt_f(d.kappa)),
+                        ("v_max", fmt_f(d.v_max)),
+                        ("duration_s", fmt_f(dur)),
+                        (
+                            "vortex_times_s",
+                            vort.iter()
+                                .map(|v| fmt_f(v.time_s))
+                                .collect::<Vec<_>>()
+                                .join(","),
+                        ),
+                    ]),
+                    job: Job::Bee(robobee::BeeRun {
+                        duration: dur,
+                        v_max: d.v_max,
+                        law: robobee::Law::Dsa {
+                            mu: t.mu_hat * inertia,
+                            mu_end: end * inertia,
+                            r3: d.r3,
+                            kappa: d.kappa,
+                        },
+                        vortices: vort,
+                        theta0: d.theta0_deg.to_radians(),
+                    }),
+                });
+            }
+        }
+        "robobee_transitions" => {
+            let d: BeeTransDesign = p.design()?;
+            let t0 = (1.0 / d.r4_ratio).ln() / ((1.0 - d.r4_ratio) * d.r3);
+            let kr = vec![(0.0, 1.0), (d.sync_s, 1.0), (d.sync_s + d.ramp_s, 0.0)];
+            let dur = d.sync_s + d.ramp_s + d.async_s;
+            for f in &d.f_s_hz {
+                out.push(TrialPlan {
+                    id: format!("fs{f:03.0}"),
+                    metadata: md(&[
+                        ("f_s_hz", fmt_f(*f)),
+                        ("r3", fmt_f(d.r3)),
+                        ("r4_ratio", fmt_f(d.r4_ratio)),
+                        ("t0_s", fmt_f(t0)),
+                        ("async_gain", fmt_f(d.async_gain)),
+                        ("sync_force", fmt_f(d.sync_force)),
+                        ("v_max", fmt_f(d.v_max)),
+                        (
+                            "kr_schedule",
+                            kr.iter()
+                                .map(|(a, b)| format!("{a}:{b}"))
+                                .collect::<Vec<_>>()
+                                .join(","),
+                        ),
+                        ("duration_s", fmt_f(dur)),
+                    ]),
+                    job: Job::Bee(robobee::BeeRun {
+                        duration: dur,
+                        v_max: d.v_max,
+                        law: robobee::Law::Combined {
+                            t0,
+                            r4_ratio: d.r4_ratio,
+                            async_gain: d.async_gain,
+                            sync_force: d.sync_force,
+                            f_s: *f,
+                            kr: kr.clone(),
+                        },
+                        vortices: vec![],
+                        theta0: d.theta0_deg.to_radians(),
+                    }),
+                });
+            }
+        }
         "ergometer" => {
             let d: ergometer::ErgoDesign = p.design()?;
             for (id, m) in ergometer::plan(&d) {
@@ -571,6 +702,43 @@ pub(crate) fn run(p: &Protocol, t: &TrialPlan, rng: &mut Rng) -> Result<RawTrial
             })
         }
         Job::Ergometer(d) => ergometer::run(p, d, rng),
+        Job::Bee(run) => {
+            let o = robobee::simulate(p, run, rng)?;
+            let mut channels = Vec::new();
+            for topic in &p.logging.channels {
+                let (v, unit, what) = match topic.rsplit('/').next().unwrap_or("") {
+                    "displacement_sensor" => {
+                        (&o.sensor_v, "V", "fibre-optic displacement sensor output")
+                    }
+                    "drive_voltage" => (
+                        &o.drive_v,
+                        "V",
+                        "PZT control signal (amplifier input scaled to output volts)",
+                    ),
+                    "kr" => (&o.kr, "1", "interpolation factor K_r"),
+                    other => {
+                        return Err(err(
+                            p,
+                            "logging.channels",
+                            format!("this twin cannot log `{other}`"),
+                        ));
+                    }
+                };
+                channels.push(RawChannel {
+                    topic: topic.clone(),
+                    metadata: BTreeMap::from([("sensor".to_string(), what.to_string())]),
+                    time_ns: o.time_ns.clone(),
+                    data: RawData::Scalar {
+                        unit: unit.to_string(),
+                        values: v.clone(),
+                    },
+                });
+            }
+            Ok(RawTrial {
+                metadata: BTreeMap::new(),
+                channels,
+            })
+        }
         Job::Torque(run) => {
             let o = torque::simulate(p, run, rng)?;
             let mut channels = Vec::new();
