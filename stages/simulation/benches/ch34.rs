@@ -8,14 +8,32 @@ use std::time::Instant;
 
 const TUNED_GAIN: f64 = 0.103368643590339;
 
+/// Process CPU time (user + system, all threads) from /proc/self/stat, in
+/// seconds; None off Linux. The machine is shared with other builders, so
+/// wall time alone overstates the cost when it is loaded.
+fn cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &s[s.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn time<R>(label: &str, reps: usize, mut f: impl FnMut() -> R) -> f64 {
-    let _ = f();
+    if reps > 1 {
+        let _ = f();
+    }
+    let c0 = cpu_seconds();
     let t = Instant::now();
     for _ in 0..reps {
         std::hint::black_box(f());
     }
     let s = t.elapsed().as_secs_f64() / reps as f64;
-    println!("{label:<58} {s:>10.4} s");
+    let cpu = match (c0, cpu_seconds()) {
+        (Some(a), Some(b)) => format!("{:>10.4} s CPU", (b - a) / reps as f64),
+        _ => String::new(),
+    };
+    println!("{label:<58} {s:>10.4} s wall {cpu}");
     s
 }
 
@@ -25,6 +43,9 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(100);
     println!("threads: {}", rayon::current_num_threads());
+    if let Ok(l) = std::fs::read_to_string("/proc/loadavg") {
+        println!("load average at start: {}", l.trim());
+    }
     let mut ref10 = SimOptions::thesis();
     ref10.duration = 10.0;
     let m = HybridModel::hawkmoth(0.5, 0.2, TUNED_GAIN);
@@ -43,6 +64,10 @@ fn main() {
             );
         }
     }
+    let ms: Vec<HybridModel> = (0..8).map(|i| m.with_point(i as f64 / 7.0, 0.2)).collect();
+    time("hawkmoth 10 s @ 10 kHz, batch of 8 (per batch)", 5, || {
+        model::simulate_batch(&ms, &ref10, &Keep::default())
+    });
     let g = HybridGrid::thesis(n);
     time(
         &format!("hawkmoth grid {n}x{n}, 10 s each, recursive"),

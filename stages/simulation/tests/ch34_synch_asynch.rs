@@ -334,3 +334,33 @@ fn small_sweep_streams_summaries() {
     assert_eq!(rows[0].spectra.len(), 2);
     assert!(rows[0].spectra[0].amplitude.len() > 10);
 }
+
+#[test]
+fn fig_d7_points() {
+    let m = HybridModel::hawkmoth(0.0, 0.2, TUNED_GAIN);
+    let mut o = SimOptions::thesis();
+    o.duration = 2.0;
+    let (pts, cp) = fig_d7(&m, &[0.02, 0.1, 0.3, 0.6], &o);
+    assert_eq!(pts.len(), 4);
+    // below the critical t0/T_n: no wingbeat; above: linear and simulated
+    // frequencies agree to ~10 % and fall with t0
+    assert!(
+        pts[0].t0_over_tn < cp.t0_over_tn && pts[0].sim_amplitude_pp_deg < 1.0,
+        "{:?}",
+        pts[0]
+    );
+    for w in pts[1..].windows(2) {
+        assert!(w[1].sim_frequency_hz < w[0].sim_frequency_hz);
+        assert!(w[1].linear_frequency_hz < w[0].linear_frequency_hz);
+    }
+    for p in &pts[1..] {
+        assert!(
+            (p.sim_frequency_hz / p.linear_frequency_hz - 1.0).abs() < 0.1,
+            "{p:?}"
+        );
+    }
+    assert!((effective_gain(&m, &o) / TUNED_GAIN - 1.0).abs() < 1e-3);
+    // headline: bridge origin at t0/T_n ≈ 0.2 (§4.5.2)
+    let b = bridge_origin(&m, &SimOptions::thesis(), 0.1, 0.4, 8).unwrap();
+    assert!((b - 0.2).abs() < 0.03, "{b}");
+}

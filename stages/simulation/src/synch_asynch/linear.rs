@@ -270,3 +270,95 @@ impl HawkmothMorphology {
         0.5 * self.transmission_pp()
     }
 }
+
+/// Continuous-equivalent gain of the model's discrete dSA filter:
+/// async_gain × DC gain of the untruncated sampled kernel (≈ async_gain for
+/// [`super::kernel::FirConvention::Text`], ≈ async_gain·fs for `Reference`).
+pub fn effective_gain(model: &super::model::HybridModel, opt: &super::model::SimOptions) -> f64 {
+    let fir = super::kernel::FirKernel::build(&model.forcing.kernel, opt.dt, opt.duration, opt.fir);
+    model.forcing.async_gain * fir.untruncated_dc_gain()
+}
+
+/// One point of Fig D.7: simulated K_r = 0 wingbeat vs the linearisation.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct FigD7Point {
+    pub t0_over_tn: f64,
+    pub sim_frequency_hz: f64,
+    pub sim_f_over_fs: f64,
+    pub sim_amplitude_pp_deg: f64,
+    pub linear_growth_rate: f64,
+    pub linear_frequency_hz: f64,
+    pub linear_f_over_fs: f64,
+}
+
+/// Fig D.7 data at K_r = 0 for the given t0/T_n values (simulations batched
+/// and run in parallel), plus the critical point of the linearisation.
+pub fn fig_d7(
+    base: &super::model::HybridModel,
+    t0s: &[f64],
+    opt: &super::model::SimOptions,
+) -> (Vec<FigD7Point>, CriticalPoint) {
+    use rayon::prelude::*;
+    let fs = base.forcing.freq_sync;
+    let kappa = base.forcing.kernel.kappa;
+    let g = effective_gain(base, opt);
+    let pts: Vec<FigD7Point> = t0s
+        .par_chunks(super::model::MAX_BATCH)
+        .flat_map_iter(|chunk| {
+            let models: Vec<_> = chunk.iter().map(|&x| base.with_point(0.0, x)).collect();
+            let runs = super::model::simulate_batch(&models, opt, &super::model::Keep::default());
+            chunk
+                .iter()
+                .zip(runs)
+                .map(|(&x, r)| {
+                    let lp = linear_point(&base.mech, kappa, g, x);
+                    FigD7Point {
+                        t0_over_tn: x,
+                        sim_frequency_hz: r.summary.frequency_refined_hz,
+                        sim_f_over_fs: r.summary.f_over_fs,
+                        sim_amplitude_pp_deg: r.summary.amplitude_pp_deg,
+                        linear_growth_rate: lp.growth_rate,
+                        linear_frequency_hz: lp.frequency_hz,
+                        linear_f_over_fs: lp.frequency_hz / fs,
+                    }
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    (pts, critical_point(&base.mech, kappa, g))
+}
+
+/// Bridge origin (§4.5.2): the t0/T_n on the K_r = 0 axis where the
+/// simulated emergent frequency equals f_s, by bisection (log t0/T_n) between
+/// `lo` (faster than f_s) and `hi` (slower); `iters` simulations.
+pub fn bridge_origin(
+    base: &super::model::HybridModel,
+    opt: &super::model::SimOptions,
+    lo: f64,
+    hi: f64,
+    iters: usize,
+) -> Option<f64> {
+    let fs = base.forcing.freq_sync;
+    let f = |x: f64| {
+        let r = super::model::simulate(
+            &base.with_point(0.0, x),
+            opt,
+            &super::model::Keep::default(),
+        );
+        r.summary.frequency_refined_hz - fs
+    };
+    let (mut a, mut b) = (lo, hi);
+    let (fa, fb) = (f(a), f(b));
+    if !(fa > 0.0 && fb < 0.0) {
+        return None;
+    }
+    for _ in 0..iters {
+        let m = (a * b).sqrt();
+        if f(m) > 0.0 {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    Some((a * b).sqrt())
+}

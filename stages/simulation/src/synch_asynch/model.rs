@@ -203,6 +203,30 @@ impl HybridModel {
             },
         }
     }
+    /// Any mechanics (e.g. [`Mechanics::roboflapper`], [`Mechanics::robobee`])
+    /// with synchronous amplitude/frequency, gain and κ given explicitly (the
+    /// text gives no F_s, f_s or gains for the robots' simulations).
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_mechanics(
+        mech: Mechanics,
+        k_r: f64,
+        t0_over_tn: f64,
+        f_sync: f64,
+        freq_sync: f64,
+        async_gain: f64,
+        kappa: f64,
+    ) -> Self {
+        Self {
+            mech,
+            forcing: Forcing {
+                k_r,
+                f_sync,
+                freq_sync,
+                async_gain,
+                kernel: Kernel::from_t0(t0_over_tn * mech.natural_period(), kappa),
+            },
+        }
+    }
     /// Same model with another K_r and t0/T_n.
     pub fn with_point(mut self, k_r: f64, t0_over_tn: f64) -> Self {
         self.forcing.k_r = k_r;
