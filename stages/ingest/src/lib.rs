@@ -31,7 +31,8 @@ pub use import::{
     load_mapping, parse_mapping,
 };
 pub use read::{
-    Channel, Trial, read_log, read_log_bytes, read_log_expect, read_logs, read_raw, read_raw_bytes,
+    Channel, Trial, list_logs, read_log, read_log_bytes, read_log_expect, read_logs, read_raw,
+    read_raw_bytes,
 };
 pub use write::{WriteConfig, write_log, write_log_to_vec};
 

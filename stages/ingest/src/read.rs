@@ -189,6 +189,25 @@ pub fn read_log_expect(file: &Path, required: &[&str]) -> Result<Trial, IngestEr
     Ok(t)
 }
 
+/// Every `.mcap` file under `dir` (recursively), sorted; e.g. `data/raw`
+/// gives `data/raw/<experiment>/<trial_id>.mcap` for all experiments.
+pub fn list_logs(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d)? {
+            let p = e?.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "mcap") {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
 /// Reads many files in parallel (rayon); one result per path, in order.
 pub fn read_logs(files: &[PathBuf]) -> Vec<Result<Trial, IngestError>> {
     files.par_iter().map(|f| read_log(f)).collect()

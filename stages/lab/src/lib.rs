@@ -151,3 +151,28 @@ pub fn run_protocol(
         })
         .collect()
 }
+
+/// Runs every protocol of `protocol_dir` (profile `profile`) and writes the
+/// logs under `out_dir`; returns the files written per experiment.
+pub fn run_all(
+    protocol_dir: &Path,
+    profile: Profile,
+    seed: u64,
+    out_dir: &Path,
+    progress: &(dyn Fn(&Progress) + Sync),
+) -> Result<Vec<(String, Vec<WrittenFile>)>, LabError> {
+    let mut out = Vec::new();
+    for p in load_all(protocol_dir, profile)? {
+        let files = run_protocol(&p, seed, out_dir, progress)?;
+        out.push((p.experiment.id.clone(), files));
+    }
+    Ok(out)
+}
+
+/// The files a protocol writes (for cache checks), in plan order.
+pub fn planned_paths(p: &Protocol, out_dir: &Path) -> Result<Vec<PathBuf>, ProtocolError> {
+    Ok(plan(p)?
+        .iter()
+        .map(|t| trial_path(out_dir, &p.experiment.id, &t.id))
+        .collect())
+}

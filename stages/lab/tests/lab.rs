@@ -289,3 +289,26 @@ fn robobee_twin_has_a_mu_threshold() {
     );
     assert!(pp["mu_high"] > 0.3, "above threshold it oscillates");
 }
+
+#[test]
+fn run_all_quick_then_list_and_read_everything() {
+    let dir = tempfile::tempdir().unwrap();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let res = run_all(&protocols(), Profile::Quick, 7, dir.path(), &|_| {
+        done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    })
+    .unwrap();
+    let n: usize = res.iter().map(|r| r.1.len()).sum();
+    assert_eq!(done.into_inner(), n);
+    let files = springwing_ingest::list_logs(dir.path()).unwrap();
+    assert_eq!(files.len(), n);
+    for (f, r) in files.iter().zip(springwing_ingest::read_logs(&files)) {
+        let t = r.unwrap();
+        assert_eq!(f.file_stem().unwrap().to_str().unwrap(), t.trial_id);
+    }
+    for p in load_all(&protocols(), Profile::Quick).unwrap() {
+        for f in planned_paths(&p, dir.path()).unwrap() {
+            assert!(f.exists(), "{}", f.display());
+        }
+    }
+}
