@@ -311,4 +311,26 @@ fn run_all_quick_then_list_and_read_everything() {
             assert!(f.exists(), "{}", f.display());
         }
     }
+    // the official Python reader decodes every experiment's logs
+    let probe = std::process::Command::new("python3")
+        .args(["-c", "import mcap, mcap_protobuf.decoder"])
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        println!("NOTE: skipped the Python reader check (pip install mcap mcap-protobuf-support)");
+        return;
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ingest/tests/python_reader.py");
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .args(&files)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(lines.lines().count(), files.len());
+    assert!(lines.lines().all(|l| l.contains("\"twin_seed\": \"7\"")));
 }
