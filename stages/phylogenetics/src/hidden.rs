@@ -113,7 +113,25 @@ pub fn fit_hidden(
         .collect();
     let liks = expand_tip_liks(&data.tip_liks, spec.n_classes);
     let problem = Problem::new(tree, labels, &liks, &[])?;
-    let fit = problem.fit(&model, prior)?;
+    // start from the single-class fit: both classes at its rates (one slower,
+    // one faster) and rare class switching, so the nested model is reachable
+    let single = Problem::new(tree, data.states.clone(), &data.tip_liks, &[])?
+        .fit(&RateModel::new(spec.within, k), prior)?;
+    let nb = single.rates.len();
+    let mean = single.rates.iter().sum::<f64>() / nb.max(1) as f64;
+    let mut starts = Vec::new();
+    for (f1, f2, sw) in [(1.0, 1.0, 0.01), (0.3, 3.0, 0.1), (0.1, 1.0, 1.0)] {
+        let mut r = Vec::with_capacity(model.n_params);
+        for c in 0..spec.n_classes {
+            let f = if c == 0 { f1 } else { f2 };
+            r.extend(single.rates.iter().map(|x| x * f));
+        }
+        while r.len() < model.n_params {
+            r.push(mean * sw);
+        }
+        starts.push(r);
+    }
+    let fit = problem.fit_with_starts(&model, prior, &starts)?;
     let m = problem.marginals(&fit.q_flat(), prior);
     let hidden_nodes = internal_marginals(tree, &m);
     let nodes = hidden_nodes

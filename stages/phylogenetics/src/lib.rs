@@ -19,10 +19,12 @@
 //! * [`hidden`]: corHMM-style hidden-rates (rate-class) models;
 //! * [`compare`]: AIC model comparison;
 //! * [`simmap`]: stochastic character mapping and analytic expected transitions;
+//! * [`dissertation`]: the whole §4.2 / D.1.1 analysis in one call;
 //! * [`run`]: one-call entry point for the CLI and a plain-text formatter.
 pub mod asr;
 pub mod compare;
 pub mod constraints;
+pub mod dissertation;
 pub mod hidden;
 pub mod mk;
 pub mod run;

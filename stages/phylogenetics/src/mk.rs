@@ -434,6 +434,17 @@ impl<'a> Problem<'a> {
 
     /// Maximum-likelihood fit of a rate model.
     pub fn fit(&self, model: &RateModel, prior: &RootPrior) -> Result<MkFit> {
+        self.fit_with_starts(model, prior, &[])
+    }
+
+    /// Maximum-likelihood fit with extra starting points (rate vectors, one
+    /// entry per parameter) besides the default multi-start scheme.
+    pub fn fit_with_starts(
+        &self,
+        model: &RateModel,
+        prior: &RootPrior,
+        extra_starts: &[Vec<f64>],
+    ) -> Result<MkFit> {
         if model.k != self.k {
             return Err(PhyloError::Model(format!(
                 "model has {} states, data {}",
@@ -476,16 +487,30 @@ impl<'a> Problem<'a> {
                 let mut best = nll(&best_theta);
                 let mut starts = vec![best_theta.clone()];
                 let deltas: &[f64] = if np <= 3 { &[1.5, -1.5] } else { &[1.5] };
+                // many parameters: two spread starts instead of one per parameter
+                let n_each = if np <= 6 { np } else { 2 };
                 for &d in deltas {
-                    for p in 0..np {
+                    for p in 0..n_each {
                         let mut t = best_theta.clone();
-                        t[p] += d;
-                        for (q, x) in t.iter_mut().enumerate() {
-                            if q != p {
-                                *x -= d / np as f64;
+                        if n_each == np {
+                            t[p] += d;
+                            for (q, x) in t.iter_mut().enumerate() {
+                                if q != p {
+                                    *x -= d / np as f64;
+                                }
+                            }
+                        } else {
+                            // alternate signs across parameters (two patterns)
+                            for (q, x) in t.iter_mut().enumerate() {
+                                *x += if (q + p) % 2 == 0 { d } else { -d };
                             }
                         }
                         starts.push(t);
+                    }
+                }
+                for r in extra_starts {
+                    if r.len() == np {
+                        starts.push(r.iter().map(|x| x.max(lo).ln()).collect());
                     }
                 }
                 for st in starts {
@@ -617,7 +642,8 @@ pub(crate) fn nelder_mead_restarts<F: Fn(&[f64]) -> f64>(
     let mut x: Vec<f64> = x0.iter().map(|v| v.clamp(lo, hi)).collect();
     let mut fx = f(&x);
     let mut step = 1.0;
-    for _round in 0..6 {
+    let rounds = if n <= 4 { 6 } else { 4 };
+    for _round in 0..rounds {
         let mut simplex = vec![x.clone()];
         for i in 0..n {
             let mut v = x.clone();
@@ -628,7 +654,7 @@ pub(crate) fn nelder_mead_restarts<F: Fn(&[f64]) -> f64>(
             .with_sd_tolerance(1e-11)
             .map_err(opt_err)?;
         let res = Executor::new(FnN(f), solver)
-            .configure(|s| s.max_iters(300 * n as u64 + 200))
+            .configure(|s| s.max_iters(200 * n as u64 + 200))
             .run()
             .map_err(opt_err)?;
         let st = res.state();
