@@ -118,12 +118,15 @@ fn main() {
     );
     for round in 0..3 {
         let t1 = Instant::now();
+        let c1 = cpu_s();
         let r = read_logs(&files);
         let s = t1.elapsed().as_secs_f64();
+        let cpu = cpu_s() - c1;
         let samples: usize = r.iter().map(|t| t.as_ref().unwrap().n_samples()).sum();
         println!(
-            "read_logs round {round}: {s:.2} s, {samples} samples, {:.1} M samples/s, {:.0} MiB/s",
+            "read_logs round {round}: {s:.2} s wall, {cpu:.2} s CPU, {samples} samples, {:.1} M samples/s wall, {:.1} M samples per CPU-second, {:.0} MiB/s",
             samples as f64 / s / 1e6,
+            samples as f64 / cpu.max(1e-9) / 1e6,
             bytes as f64 / s / (1 << 20) as f64
         );
     }
@@ -146,4 +149,15 @@ fn main() {
         raw_s * 1e3,
         log_s * 1e3
     );
+}
+
+/// CPU seconds this process has used (user + system), from /proc/self/stat.
+fn cpu_s() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = s.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let tick = 100.0;
+    let u: f64 = f.get(11).and_then(|x| x.parse().ok()).unwrap_or(0.0);
+    let k: f64 = f.get(12).and_then(|x| x.parse().ok()).unwrap_or(0.0);
+    (u + k) / tick
 }

@@ -23,6 +23,7 @@ pub mod proto {
 mod error;
 mod import;
 mod read;
+mod wire;
 mod write;
 
 pub use error::IngestError;

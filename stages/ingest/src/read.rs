@@ -4,11 +4,9 @@ use std::path::{Path, PathBuf};
 use mcap::McapError;
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-use prost::Message as _;
 use rayon::prelude::*;
 
 use crate::error::{IngestError, TrialName};
-use crate::proto::{EncoderSamples, ScalarSamples};
 use crate::{
     RawChannel, RawData, RawTrial, SCHEMA_ENCODER, SCHEMA_SCALAR, TRIAL_METADATA, counts_to_rad,
     keys,
@@ -488,44 +486,28 @@ fn decode_into(ch: &mut RawChannel, kind: &Kind, data: &[u8]) -> Result<(), Stri
                 counts,
             },
         ) => {
-            let m = EncoderSamples::decode(data).map_err(|e| e.to_string())?;
-            if m.time_ns.len() != m.counts.len() {
-                return Err(format!(
-                    "{} times but {} counts",
-                    m.time_ns.len(),
-                    m.counts.len()
-                ));
+            let (nt, nc, cpr) = crate::wire::decode_encoder(data, &mut ch.time_ns, counts)?;
+            if nt != nc {
+                return Err(format!("{nt} times but {nc} counts"));
             }
-            if m.counts_per_rev == 0 {
+            if cpr == 0 {
                 return Err("counts_per_rev is 0".into());
             }
-            if *counts_per_rev != 0 && *counts_per_rev != m.counts_per_rev {
+            if *counts_per_rev != 0 && *counts_per_rev != cpr {
                 return Err(format!(
-                    "counts_per_rev changed from {} to {}",
-                    counts_per_rev, m.counts_per_rev
+                    "counts_per_rev changed from {counts_per_rev} to {cpr}"
                 ));
             }
-            *counts_per_rev = m.counts_per_rev;
-            ch.time_ns.extend_from_slice(&m.time_ns);
-            counts.extend_from_slice(&m.counts);
+            *counts_per_rev = cpr;
         }
         (Kind::Scalar, RawData::Scalar { unit, values }) => {
-            let m = ScalarSamples::decode(data).map_err(|e| e.to_string())?;
-            if m.time_ns.len() != m.value.len() {
-                return Err(format!(
-                    "{} times but {} values",
-                    m.time_ns.len(),
-                    m.value.len()
-                ));
+            let (nt, nv, u) = crate::wire::decode_scalar(data, &mut ch.time_ns, values)?;
+            if nt != nv {
+                return Err(format!("{nt} times but {nv} values"));
             }
-            if m.unit != *unit {
-                return Err(format!(
-                    "unit `{}` differs from the channel's `{}`",
-                    m.unit, unit
-                ));
+            if u != *unit {
+                return Err(format!("unit `{u}` differs from the channel's `{unit}`"));
             }
-            ch.time_ns.extend_from_slice(&m.time_ns);
-            values.extend_from_slice(&m.value);
         }
         _ => return Err("schema/kind mismatch".into()),
     }
