@@ -171,6 +171,50 @@ pub fn quality_factor(
     peak: &ResonancePeak,
     level: WidthLevel,
 ) -> Result<QualityFactor, MetricError> {
+    let (lo, hi, lvl) = level_crossings(freqs_hz, gains, peak, level)?;
+    let lo = lo.ok_or(MetricError::HalfLevelNotReached {
+        side: "low-frequency",
+    })?;
+    let hi = hi.ok_or(MetricError::HalfLevelNotReached {
+        side: "high-frequency",
+    })?;
+    let w = hi - lo;
+    Ok(QualityFactor {
+        q: peak.f_r_hz / w,
+        f_lo_hz: lo,
+        f_hi_hz: hi,
+        width_hz: w,
+        level_gain: lvl,
+    })
+}
+
+/// Quality factor from twice the upper half-width at `level`,
+/// `Q = f_r / (2 (f_hi − f_r))`, with the upper crossing found as in
+/// [`quality_factor`]. A series wing's G_K tends to 1 at low frequency, so the
+/// lower half-maximum crossing does not exist whenever the peak gain is
+/// below 2; this width needs only the upper one.
+pub fn quality_factor_upper(
+    freqs_hz: &[f64],
+    gains: &[f64],
+    peak: &ResonancePeak,
+    level: WidthLevel,
+) -> Result<f64, MetricError> {
+    let (_, hi, _) = level_crossings(freqs_hz, gains, peak, level)?;
+    let hi = hi.ok_or(MetricError::HalfLevelNotReached {
+        side: "high-frequency",
+    })?;
+    Ok(peak.f_r_hz / (2.0 * (hi - peak.f_r_hz)))
+}
+
+/// Lower and upper crossings (Hz) of `level` × the fitted peak gain, walking
+/// outwards from the measured peak along the tested frequencies, and the gain
+/// level used.
+fn level_crossings(
+    freqs_hz: &[f64],
+    gains: &[f64],
+    peak: &ResonancePeak,
+    level: WidthLevel,
+) -> Result<(Option<f64>, Option<f64>, f64), MetricError> {
     check_len(freqs_hz.len(), gains.len())?;
     let mut order: Vec<usize> = (0..freqs_hz.len()).collect();
     order.sort_by(|&a, &b| freqs_hz[a].total_cmp(&freqs_hz[b]));
@@ -196,20 +240,7 @@ pub fn quality_factor(
             break;
         }
     }
-    let lo = lo.ok_or(MetricError::HalfLevelNotReached {
-        side: "low-frequency",
-    })?;
-    let hi = hi.ok_or(MetricError::HalfLevelNotReached {
-        side: "high-frequency",
-    })?;
-    let w = hi - lo;
-    Ok(QualityFactor {
-        q: peak.f_r_hz / w,
-        f_lo_hz: lo,
-        f_hi_hz: hi,
-        width_hz: w,
-        level_gain: lvl,
-    })
+    Ok((lo, hi, lvl))
 }
 
 /// Exact `ω_r/Δω` of the linear oscillator `|G(r)| = 1/√((1 − r²)² + (r/Q)²)`,

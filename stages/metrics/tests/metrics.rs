@@ -475,3 +475,34 @@ fn results_and_errors_serialize() {
     let pk = resonance_peak(&f, &g, &PeakFitOptions::default()).unwrap();
     assert!(serde_json::to_string(&pk).unwrap().contains("f_r_hz"));
 }
+
+#[test]
+fn upper_half_width_q_needs_only_the_upper_crossing() {
+    use springwing_metrics::resonance::quality_factor_upper;
+    // A symmetric peak: twice the upper half-width is the full width.
+    let f: Vec<f64> = (0..401).map(|i| 1.0 + i as f64 * 0.005).collect();
+    let g: Vec<f64> = f
+        .iter()
+        .map(|&x| 1.0 / (1.0 + ((x - 2.0) / 0.1f64).powi(2)))
+        .collect();
+    let pk = resonance_peak(&f, &g, &PeakFitOptions::default()).unwrap();
+    let full = quality_factor(&f, &g, &pk, WidthLevel::HalfMaximum).unwrap();
+    let upper = quality_factor_upper(&f, &g, &pk, WidthLevel::HalfMaximum).unwrap();
+    assert!(
+        (upper - full.q).abs() < 1e-3 * full.q,
+        "{upper} vs {}",
+        full.q
+    );
+    assert!((full.q - 10.0).abs() < 0.05, "{}", full.q);
+    // A series-wing-like curve that tends to 1 below resonance with a peak
+    // below 2 never crosses half maximum on the low side.
+    let g2: Vec<f64> = f
+        .iter()
+        .map(|&x| 1.0 + 0.8 / (1.0 + ((x - 2.0) / 0.1f64).powi(2)) - 0.4 * (x - 1.0))
+        .map(|v: f64| v.max(0.0))
+        .collect();
+    let pk2 = resonance_peak(&f, &g2, &PeakFitOptions::default()).unwrap();
+    assert!(quality_factor(&f, &g2, &pk2, WidthLevel::HalfMaximum).is_err());
+    let q2 = quality_factor_upper(&f, &g2, &pk2, WidthLevel::HalfMaximum).unwrap();
+    assert!(q2 > 0.0 && q2.is_finite());
+}

@@ -329,9 +329,16 @@ pub struct Ch1Resonance {
 }
 
 /// Per-amplitude resonances of a Ch1 sweep (`records` in any order, one per
-/// test of `grid`). Sweeps with fewer than 3 valid points are skipped.
+/// test of `grid`), analysed by [`springwing_metrics::resonance`] as the
+/// measured sweeps are: the quintic on the 12 (or, for shorter sweeps, all)
+/// valid frequencies nearest the sampled peak. Sweeps with fewer than 6 valid
+/// points (too few for the quintic) are skipped.
 pub fn ch1_resonances(grid: &Ch1Grid, records: &[Ch1Record]) -> Vec<Ch1Resonance> {
-    use super::resonance::{QualityMethod, quality_factor, resonance_peak, series_resonance_line};
+    use super::resonance::{
+        PeakFitOptions, WidthLevel, quality_factor, quality_factor_upper, resonance_peak,
+        series_resonance_line,
+    };
+    let thesis_fit = PeakFitOptions::default();
     use std::collections::BTreeMap;
     let mut groups: BTreeMap<(usize, usize, usize), Vec<&Ch1Record>> = BTreeMap::new();
     for r in records.iter().filter(|r| r.ok && r.gain.is_finite()) {
@@ -343,27 +350,41 @@ pub fn ch1_resonances(grid: &Ch1Grid, records: &[Ch1Record]) -> Vec<Ch1Resonance
     }
     let mut out = vec![];
     for ((si, ii, _ai), mut rs) in groups {
-        if rs.len() < 3 {
+        if rs.len() < thesis_fit.degree + 1 {
             continue;
         }
         rs.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
         let f: Vec<f64> = rs.iter().map(|r| r.frequency_hz).collect();
         let g: Vec<f64> = rs.iter().map(|r| r.gain).collect();
-        let Some(peak) = resonance_peak(&f, &g, 5, 12) else {
+        let fit = PeakFitOptions {
+            n_points: thesis_fit.n_points.min(f.len()),
+            ..thesis_fit
+        };
+        let Ok(peak) = resonance_peak(&f, &g, &fit) else {
             continue;
         };
-        let qf = |m| quality_factor(&f, &g, &peak, m).unwrap_or(f64::NAN);
-        let q = qf(QualityMethod::HalfMaximum);
+        // NaN when a needed crossing lies outside the swept band.
+        let positive = |q: f64| {
+            if q > 0.0 && q.is_finite() {
+                q
+            } else {
+                f64::NAN
+            }
+        };
+        let qf = |level| quality_factor(&f, &g, &peak, level).map_or(f64::NAN, |q| positive(q.q));
+        let q = qf(WidthLevel::HalfMaximum);
+        let q_upper =
+            quality_factor_upper(&f, &g, &peak, WidthLevel::HalfMaximum).map_or(f64::NAN, positive);
         let closest = rs
             .iter()
             .min_by(|a, b| {
-                (a.frequency_hz - peak.frequency)
+                (a.frequency_hz - peak.f_r_hz)
                     .abs()
-                    .total_cmp(&(b.frequency_hz - peak.frequency).abs())
+                    .total_cmp(&(b.frequency_hz - peak.f_r_hz).abs())
             })
             .unwrap();
         let r0 = rs[0];
-        let wr = 2.0 * std::f64::consts::PI * peak.frequency;
+        let wr = peak.omega_r;
         let line = series_resonance_line(
             r0.stiffness,
             r0.inertia,
@@ -376,11 +397,11 @@ pub fn ch1_resonances(grid: &Ch1Grid, records: &[Ch1Record]) -> Vec<Ch1Resonance
             stiffness: r0.stiffness,
             inertia: r0.inertia,
             motor_amplitude_deg: r0.motor_amplitude_deg,
-            resonant_frequency_hz: peak.frequency,
-            peak_gain: peak.gain,
+            resonant_frequency_hz: peak.f_r_hz,
+            peak_gain: peak.peak_gain,
             quality_factor: q,
-            quality_factor_upper: qf(QualityMethod::UpperHalfMaximum),
-            quality_factor_half_power: qf(QualityMethod::HalfPower),
+            quality_factor_upper: q_upper,
+            quality_factor_half_power: qf(WidthLevel::HalfPower),
             closest_frequency_hz: closest.frequency_hz,
             weis_fogh: closest.weis_fogh,
             reduced_stiffness: r0.stiffness / (r0.inertia * wr * wr),
