@@ -57,6 +57,19 @@ fn main() {
             o.node, o.tips, o.fraction, o.mean_age
         );
     }
+    println!("ARD fit: {:?}", a.ard_fit.q);
+    for c in &a.simmap_ard.counts {
+        println!(
+            "simmap ARD {}->{}: mean {:.3} (analytic {:.3})",
+            c.from, c.to, c.mean, c.expected_analytic
+        );
+    }
+    for o in a.simmap_ard.origin_branches.iter().take(5) {
+        println!(
+            "ARD single origin above node {} {:?}: {:.4}, age {:.1}",
+            o.node, o.tips, o.fraction, o.mean_age
+        );
+    }
     for s in &a.sensitivity {
         println!(
             "sensitivity {} {}: ll {:.4} AIC {:.3} origin {:?} lineage {:.4}",

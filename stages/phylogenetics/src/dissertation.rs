@@ -104,6 +104,11 @@ pub struct Headline {
     /// The branch most often carrying it (ape number of its lower node) and its share.
     pub single_origin_modal_node: Option<usize>,
     pub single_origin_modal_fraction: f64,
+    /// The same single-origin probability under the ARD model (primary coding),
+    /// the text's best-fit model ("100 % single asynchronous origin").
+    pub p_single_origin_ard: f64,
+    pub single_origin_ard_modal_node: Option<usize>,
+    pub single_origin_ard_mean_age: Option<f64>,
     /// ER marginal P(async) at the origin node (Eumetabola crown) — cf. the text's 86 %.
     pub origin_p_async: f64,
     pub origin_node: usize,
@@ -133,6 +138,9 @@ pub struct Analysis {
     pub comparison: Vec<ComparisonRow>,
     pub sensitivity: Vec<Sensitivity>,
     pub simmap: SimmapSummary,
+    /// Stochastic mapping under the ARD fit of the primary coding.
+    pub simmap_ard: SimmapSummary,
+    pub ard_fit: MkFit,
     pub headline: Headline,
     pub notes: Vec<String>,
 }
@@ -274,6 +282,19 @@ pub fn analyse(inp: &Inputs) -> Result<Analysis> {
             to: 1,
         },
     )?;
+    let ard = RateModel::new(ModelKind::ARD, pdata.k());
+    let ard_fit = problem.fit(&ard, &prior)?;
+    let simmap_ard = stochastic_map(
+        &problem,
+        &ard_fit.q_flat(),
+        &prior,
+        &SimmapOptions {
+            n_sims: inp.n_sims,
+            seed: inp.seed,
+            from: 0,
+            to: 1,
+        },
+    )?;
     let best_model_primary = comparison
         .iter()
         .filter(|r| &r.coding == pname)
@@ -286,6 +307,9 @@ pub fn analyse(inp: &Inputs) -> Result<Analysis> {
         single_origin_mean_age: simmap.mean_origin_age,
         single_origin_modal_node: modal.map(|o| o.node),
         single_origin_modal_fraction: modal.map_or(0.0, |o| o.fraction),
+        p_single_origin_ard: simmap_ard.p_single_origin,
+        single_origin_ard_modal_node: simmap_ard.origin_branches.first().map(|o| o.node),
+        single_origin_ard_mean_age: simmap_ard.mean_origin_age,
         origin_p_async: marg.probs[origin][1],
         origin_node: origin + 1,
         origin_age: height - depths[origin],
@@ -318,6 +342,8 @@ pub fn analyse(inp: &Inputs) -> Result<Analysis> {
         comparison,
         sensitivity,
         simmap,
+        simmap_ard,
+        ard_fit,
         headline,
         notes,
     })
