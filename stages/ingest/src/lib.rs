@@ -32,8 +32,8 @@ pub use import::{
     load_mapping, parse_mapping,
 };
 pub use read::{
-    Channel, Trial, list_logs, read_log, read_log_bytes, read_log_expect, read_logs, read_raw,
-    read_raw_bytes,
+    Channel, Exclusion, Trial, ingest_dir, list_logs, read_log, read_log_bytes, read_log_expect,
+    read_logs, read_raw, read_raw_bytes,
 };
 pub use write::{WriteConfig, write_log, write_log_to_vec};
 

@@ -206,6 +206,51 @@ pub fn list_logs(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(out)
 }
 
+/// A file left out of ingest, for the exclusions table.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Exclusion {
+    pub file: PathBuf,
+    /// Trial id when known (else the file stem, when the file names it).
+    pub trial: Option<String>,
+    /// [`IngestError::kind`].
+    pub kind: String,
+    /// Channel / metadata key / column, when the error is about one.
+    pub field: Option<String>,
+    /// The full error message.
+    pub message: String,
+}
+
+impl From<&IngestError> for Exclusion {
+    fn from(e: &IngestError) -> Self {
+        Exclusion {
+            file: e.file().to_path_buf(),
+            trial: e.trial().map(str::to_string),
+            kind: e.kind().to_string(),
+            field: e.field().map(str::to_string),
+            message: e.to_string(),
+        }
+    }
+}
+
+/// Reads every log under `dir` in parallel; good trials (file order) and
+/// exclusions. Never stops at a bad file.
+pub fn ingest_dir(dir: &Path) -> Result<(Vec<Trial>, Vec<Exclusion>), IngestError> {
+    let files = list_logs(dir).map_err(|source| IngestError::Io {
+        file: dir.to_path_buf(),
+        trial: TrialName(None),
+        source,
+    })?;
+    let mut good = Vec::new();
+    let mut bad = Vec::new();
+    for r in read_logs(&files) {
+        match r {
+            Ok(t) => good.push(t),
+            Err(e) => bad.push(Exclusion::from(&e)),
+        }
+    }
+    Ok((good, bad))
+}
+
 /// Reads many files in parallel (rayon); one result per path, in order.
 pub fn read_logs(files: &[PathBuf]) -> Vec<Result<Trial, IngestError>> {
     files.par_iter().map(|f| read_log(f)).collect()

@@ -228,4 +228,46 @@ mod tests {
             assert!(decode_encoder(b, &mut t, &mut c).is_err(), "{b:?}");
         }
     }
+
+    proptest::proptest! {
+        #[test]
+        fn agrees_with_prost(
+            t in proptest::collection::vec(proptest::prelude::any::<u64>(), 0..50),
+            c in proptest::collection::vec(proptest::prelude::any::<i32>(), 0..50),
+            v in proptest::collection::vec(proptest::prelude::any::<f32>(), 0..50),
+            cpr in proptest::prelude::any::<u32>(),
+            unit in "[a-zA-Z /]{0,8}",
+        ) {
+            let e = EncoderSamples { time_ns: t.clone(), counts: c.clone(), counts_per_rev: cpr };
+            let (mut tt, mut cc) = (vec![], vec![]);
+            let r = decode_encoder(&e.encode_to_vec(), &mut tt, &mut cc).unwrap();
+            proptest::prop_assert_eq!(r, (t.len(), c.len(), cpr));
+            proptest::prop_assert_eq!(&tt, &t);
+            proptest::prop_assert_eq!(&cc, &c);
+            let s = ScalarSamples { time_ns: t.clone(), value: v.clone(), unit: unit.clone() };
+            let (mut tt, mut vv) = (vec![], vec![]);
+            let r = decode_scalar(&s.encode_to_vec(), &mut tt, &mut vv).unwrap();
+            proptest::prop_assert_eq!(r.2, unit);
+            proptest::prop_assert_eq!(tt, t);
+            proptest::prop_assert_eq!(
+                vv.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            );
+        }
+
+        #[test]
+        fn never_panics(b in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..256)) {
+            let (mut t, mut c, mut v) = (vec![], vec![], vec![]);
+            let ours = decode_encoder(&b, &mut t, &mut c);
+            let _ = decode_scalar(&b, &mut vec![], &mut v);
+            // whenever prost accepts the bytes, we agree with it
+            if let Ok(m) = EncoderSamples::decode(&b[..]) {
+                if let Ok((_, _, cpr)) = ours {
+                    proptest::prop_assert_eq!(t, m.time_ns);
+                    proptest::prop_assert_eq!(c, m.counts);
+                    proptest::prop_assert_eq!(cpr, m.counts_per_rev);
+                }
+            }
+        }
+    }
 }

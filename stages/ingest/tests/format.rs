@@ -222,3 +222,25 @@ fn errors_name_file_on_disk() {
     assert_eq!(r[0].as_ref().unwrap_err().kind(), "truncated");
     assert_eq!(r[0].as_ref().unwrap_err().file(), g.as_path());
 }
+
+#[test]
+fn ingest_dir_keeps_going_and_lists_exclusions() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = sample_trial(1200);
+    write_log(
+        &dir.path().join("exp/a.mcap"),
+        &good,
+        &WriteConfig::default(),
+    )
+    .unwrap();
+    let bytes = write_log_to_vec(&good, &WriteConfig::default()).unwrap();
+    std::fs::create_dir_all(dir.path().join("exp")).unwrap();
+    std::fs::write(dir.path().join("exp/b.mcap"), &bytes[..bytes.len() - 40]).unwrap();
+    std::fs::write(dir.path().join("exp/notes.txt"), "ignored").unwrap();
+    let (trials, excl) = ingest_dir(dir.path()).unwrap();
+    assert_eq!(trials.len(), 1);
+    assert_eq!(excl.len(), 1);
+    assert_eq!(excl[0].kind, "truncated");
+    assert_eq!(excl[0].trial.as_deref(), Some("K2_I1_a040_f1.70"));
+    assert!(excl[0].file.ends_with("exp/b.mcap"));
+}
