@@ -314,10 +314,10 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "trial".into());
     let mut metadata = mapping.metadata.clone();
-    if let Some(fname) = file.file_name().map(|s| s.to_string_lossy().into_owned()) {
-        if let Some(extra) = mapping.files.get(&fname) {
-            metadata.extend(extra.clone());
-        }
+    if let Some(fname) = file.file_name().map(|s| s.to_string_lossy().into_owned())
+        && let Some(extra) = mapping.files.get(&fname)
+    {
+        metadata.extend(extra.clone());
     }
     metadata.insert(keys::EXPERIMENT.into(), mapping.experiment.clone());
     metadata.insert(keys::RIG.into(), mapping.rig.clone());

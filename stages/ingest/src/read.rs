@@ -421,13 +421,11 @@ pub fn read_raw_bytes(bytes: &[u8], file: &Path) -> Result<RawTrial, IngestError
             LinearReadEvent::Record { data, opcode } => {
                 let rec = mcap::parse_record(opcode, data).map_err(|e| classify(e, file, &name))?;
                 match rec {
-                    Record::Metadata(m) if m.name == TRIAL_METADATA => {
-                        if metadata.is_none() {
-                            if let Some(t) = m.metadata.get(keys::TRIAL_ID) {
-                                name = TrialName(Some(t.clone()));
-                            }
-                            metadata = Some(m.metadata);
+                    Record::Metadata(m) if m.name == TRIAL_METADATA && metadata.is_none() => {
+                        if let Some(t) = m.metadata.get(keys::TRIAL_ID) {
+                            name = TrialName(Some(t.clone()));
                         }
+                        metadata = Some(m.metadata);
                     }
                     Record::Schema { header, .. } => {
                         schemas.insert(header.id, (header.name, header.encoding));

@@ -261,13 +261,12 @@ mod tests {
             let ours = decode_encoder(&b, &mut t, &mut c);
             let _ = decode_scalar(&b, &mut vec![], &mut v);
             // whenever prost accepts the bytes, we agree with it
-            if let Ok(m) = EncoderSamples::decode(&b[..]) {
-                if let Ok((_, _, cpr)) = ours {
+            if let Ok(m) = EncoderSamples::decode(&b[..])
+                && let Ok((_, _, cpr)) = ours {
                     proptest::prop_assert_eq!(t, m.time_ns);
                     proptest::prop_assert_eq!(c, m.counts);
                     proptest::prop_assert_eq!(cpr, m.counts_per_rev);
                 }
-            }
         }
     }
 }

@@ -50,10 +50,10 @@ pub fn write_log(path: &Path, trial: &RawTrial, cfg: &WriteConfig) -> Result<u64
         trial: trial_name(trial),
         source,
     };
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(ioerr)?;
-        }
+    if let Some(dir) = path.parent()
+        && !dir.as_os_str().is_empty()
+    {
+        std::fs::create_dir_all(dir).map_err(ioerr)?;
     }
     let bytes = encode(trial, cfg).map_err(werr)?;
     let tmp = path.with_extension("mcap.tmp");

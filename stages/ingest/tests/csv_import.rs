@@ -43,8 +43,8 @@ fn imports_matlab_style_csv() {
         let t = 12.5 + k as f64 * 0.001;
         text.push_str(&format!(
             "{t:.6},{},{},{:.4}\n",
-            (k % 100) as i32 - 50,
-            -((k % 37) as i32),
+            (k % 100) - 50,
+            -(k % 37),
             k as f64 * 0.01
         ));
     }
@@ -53,7 +53,7 @@ fn imports_matlab_style_csv() {
     std::fs::write(&mpath, MAPPING).unwrap();
     let m = load_mapping(&mpath).unwrap();
     let out = dir.path().join("raw");
-    let files = import_csv(&m, &[csv.clone()], &out).unwrap();
+    let files = import_csv(&m, std::slice::from_ref(&csv), &out).unwrap();
     assert_eq!(files, vec![out.join("ch1_sweep/run_017.mcap")]);
     let t = read_log(&files[0]).unwrap();
     assert_eq!(t.trial_id, "run_017");

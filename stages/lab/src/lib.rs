@@ -47,7 +47,13 @@ pub enum LabError {
     #[error(transparent)]
     Protocol(#[from] ProtocolError),
     #[error(transparent)]
-    Ingest(#[from] IngestError),
+    Ingest(Box<IngestError>),
+}
+
+impl From<IngestError> for LabError {
+    fn from(e: IngestError) -> Self {
+        LabError::Ingest(Box::new(e))
+    }
 }
 
 /// One planned trial.

@@ -257,12 +257,13 @@ pub fn simulate(p: &Protocol, run: &Run, rng: &mut Rng) -> Result<Output, Protoc
     let mut t = 0.0;
     let mut k = 0usize;
     while k < n {
-        if let Some(ic) = &run.inertia_change {
-            if !changed && t >= ic.time_s {
-                x[1] *= inertia / ic.inertia;
-                inertia = ic.inertia;
-                changed = true;
-            }
+        if let Some(ic) = &run.inertia_change
+            && !changed
+            && t >= ic.time_s
+        {
+            x[1] *= inertia / ic.inertia;
+            inertia = ic.inertia;
+            changed = true;
         }
         while let Some(&(ta, v)) = queue.front() {
             if ta <= t + 0.5 * h {
