@@ -21,6 +21,8 @@
 //! * [`simmap`]: stochastic character mapping and analytic expected transitions;
 //! * [`dissertation`]: the whole §4.2 / D.1.1 analysis in one call;
 //! * [`run`]: one-call entry point for the CLI and a plain-text formatter.
+#![allow(clippy::needless_range_loop)] // index loops read clearer in the numerical kernels
+
 pub mod asr;
 pub mod compare;
 pub mod constraints;

@@ -124,11 +124,11 @@ impl RateModel {
         for i in 0..k {
             let mut s = 0.0;
             for j in 0..k {
-                if i != j {
-                    if let Some(p) = self.index[i * k + j] {
-                        q[i * k + j] = rates[p];
-                        s += rates[p];
-                    }
+                if i != j
+                    && let Some(p) = self.index[i * k + j]
+                {
+                    q[i * k + j] = rates[p];
+                    s += rates[p];
                 }
             }
             q[i * k + i] = -s;

@@ -304,18 +304,18 @@ impl<'a> Parser<'a> {
         if self.peek() != Some('(') {
             let rest: String = self.chars[self.pos..].iter().collect();
             let cut = rest.find(['(', ';']).unwrap_or(rest.len());
-            if let Some(eq) = rest[..cut].find('=') {
-                if rest[eq + 1..].trim_start().starts_with('(') && !rest[..eq].contains(['\'', '"'])
-                {
-                    let mut n = rest[..eq].trim();
-                    for q in ['\'', '"'] {
-                        if n.len() >= 2 && n.starts_with(q) && n.ends_with(q) {
-                            n = &n[1..n.len() - 1];
-                        }
+            if let Some(eq) = rest[..cut].find('=')
+                && rest[eq + 1..].trim_start().starts_with('(')
+                && !rest[..eq].contains(['\'', '"'])
+            {
+                let mut n = rest[..eq].trim();
+                for q in ['\'', '"'] {
+                    if n.len() >= 2 && n.starts_with(q) && n.ends_with(q) {
+                        n = &n[1..n.len() - 1];
                     }
-                    name = (!n.is_empty()).then(|| n.to_string());
-                    self.pos += rest[..eq + 1].chars().count();
                 }
+                name = (!n.is_empty()).then(|| n.to_string());
+                self.pos += rest[..eq + 1].chars().count();
             }
         }
         let root = self.subtree()?;

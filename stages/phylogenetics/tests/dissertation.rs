@@ -1,4 +1,5 @@
 //! The whole dissertation analysis on the shipped data.
+#![allow(clippy::needless_range_loop, clippy::identity_op, clippy::erasing_op)]
 use springwing_phylogenetics::dissertation::{Inputs, analyse};
 
 const DATED: &str =

@@ -1,5 +1,6 @@
 //! Mk likelihood, marginals (incl. ARD) and joint reconstruction against
 //! brute-force enumeration and closed forms; constraints; hidden rates.
+#![allow(clippy::needless_range_loop, clippy::identity_op, clippy::erasing_op)]
 use springwing_phylogenetics::constraints::{
     LineageOptions, fit_with_fixed, lineage_constraint_product,
 };

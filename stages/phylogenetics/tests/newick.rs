@@ -1,4 +1,5 @@
 //! Newick reader/writer: dialect, numbering, queries, errors, fuzzing.
+#![allow(clippy::needless_range_loop, clippy::identity_op, clippy::erasing_op)]
 use proptest::prelude::*;
 use springwing_phylogenetics::tree::{parse_newick, random_tree};
 

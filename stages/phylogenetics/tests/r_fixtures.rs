@@ -1,5 +1,6 @@
 //! Agreement with ape 5.7 / phytools 1.5-1 (fixtures made by
 //! `fixtures/make_fixtures.R`) for ER and SYM models.
+#![allow(clippy::needless_range_loop, clippy::identity_op, clippy::erasing_op)]
 use serde_json::Value;
 use springwing_phylogenetics::mk::{ModelKind, Problem, RateModel, RootPrior};
 use springwing_phylogenetics::parse_newick;

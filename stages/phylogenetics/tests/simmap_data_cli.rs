@@ -1,4 +1,5 @@
 //! Stochastic mapping, the shipped data files, bad input and the CLI entry point.
+#![allow(clippy::needless_range_loop, clippy::identity_op, clippy::erasing_op)]
 use springwing_phylogenetics::mk::{ModelKind, Problem, RateModel, RootPrior};
 use springwing_phylogenetics::run::{AsrOptions, NodeSelector, format_asr, parse_fix, run_asr};
 use springwing_phylogenetics::simmap::{
