@@ -450,12 +450,31 @@ pub fn simulate_batch(models: &[HybridModel], opt: &SimOptions, keep: &Keep) -> 
         y[2 * c] = opt.phi0;
     }
     let call = &std::cell::Cell::new(0usize);
+    let shared = cells.iter().all(|c| c.w_s == cells[0].w_s);
     for i in 0..=n {
         let t = i as f64 * dt;
+        if shared {
+            // one sine for the whole batch (same f_s): identical values to
+            // the per-cell computation
+            let c0 = &mut cells[0];
+            if i % 1024 == 0 {
+                c0.sc = (c0.w_s * t).sin_cos();
+            }
+            let (s0, co) = c0.sc;
+            for k in 0..offsets.len() {
+                let (sd, cd) = c0.stage[k];
+                c0.sines[k] = s0 * cd + co * sd;
+            }
+            let (sc, sines) = (c0.sc, c0.sines);
+            for cell in cells.iter_mut().skip(1) {
+                cell.sc = sc;
+                cell.sines = sines;
+            }
+        }
         for (c, cell) in cells.iter_mut().enumerate() {
             let (phi, vel) = (y[2 * c], y[2 * c + 1]);
             // sin/cos(2π f_s t) by rotation, re-anchored every 1024 steps
-            if i % 1024 == 0 {
+            if !shared && i % 1024 == 0 {
                 cell.sc = (cell.w_s * t).sin_cos();
             }
             let u = match opt.velocity {
@@ -488,10 +507,12 @@ pub fn simulate_batch(models: &[HybridModel], opt: &SimOptions, keep: &Keep) -> 
             }
             cell.phi_prev = phi;
             cell.hold = async_net;
-            let (s0, c0) = cell.sc;
-            for k in 0..offsets.len() {
-                let (sd, cd) = cell.stage[k];
-                cell.sines[k] = s0 * cd + c0 * sd;
+            if !shared {
+                let (s0, c0) = cell.sc;
+                for k in 0..offsets.len() {
+                    let (sd, cd) = cell.stage[k];
+                    cell.sines[k] = s0 * cd + c0 * sd;
+                }
             }
         }
         if i == n {
@@ -521,7 +542,7 @@ pub fn simulate_batch(models: &[HybridModel], opt: &SimOptions, keep: &Keep) -> 
             }
         };
         ode::step_with(opt.method, rhs, t, &mut y, dt);
-        for cell in cells.iter_mut() {
+        for cell in cells.iter_mut().take(if shared { 1 } else { b }) {
             let (s0, c0) = cell.sc;
             let (rs, rc) = cell.rot;
             cell.sc = (s0 * rc + c0 * rs, c0 * rc - s0 * rs);
