@@ -3,5 +3,6 @@ pub mod async_wing;
 pub mod dsa;
 pub mod ode;
 pub mod oscillator;
+pub mod single;
 pub mod spring_wing;
 pub mod synch_asynch;

@@ -166,7 +166,7 @@ pub trait DrivenWing: System {
 
 /// Series-elastic spring-wing (Eq 1.2 + Eq 1.5), state `[θ, θ']`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SeriesWing {
     /// Total inertia I_t (kg m²).
     pub inertia: f64,
@@ -268,7 +268,7 @@ impl DrivenWing for SeriesWing {
 
 /// Parallel-elastic spring-wing driven by a torque (Eq 1.1/1.7), state `[θ, θ']`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ParallelWing {
     pub inertia: f64,
     /// Parallel stiffness k_p (N m rad⁻¹).
@@ -355,7 +355,9 @@ impl DrivenWing for ParallelWing {
 /// Series or parallel arrangement of the spring.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Arrangement {
+    #[serde(alias = "series")]
     Series,
+    #[serde(alias = "parallel")]
     Parallel,
 }
 
@@ -364,7 +366,7 @@ pub enum Arrangement {
 /// Weis-Fogh number of the motion only when the steady amplitude of q is 1
 /// (see [`solve_unit_amplitude`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct NondimWing {
     pub arrangement: Arrangement,
     pub n: f64,
