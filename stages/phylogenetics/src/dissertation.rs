@@ -99,6 +99,11 @@ pub struct Sensitivity {
 pub struct Headline {
     /// Stochastic mapping (ER, primary): P(root sync and exactly one sync→async change).
     pub p_single_origin: f64,
+    /// P(exactly one sync→async change, whatever the root state), ER.
+    pub p_exactly_one_gain: f64,
+    /// Root-state frequency of `sync` in the ER and ARD mappings.
+    pub p_root_sync: f64,
+    pub p_root_sync_ard: f64,
     /// Mean age of that single origin (Myr).
     pub single_origin_mean_age: Option<f64>,
     /// The branch most often carrying it (ape number of its lower node) and its share.
@@ -304,6 +309,9 @@ pub fn analyse(inp: &Inputs) -> Result<Analysis> {
     let modal = simmap.origin_branches.first();
     let headline = Headline {
         p_single_origin: simmap.p_single_origin,
+        p_exactly_one_gain: simmap.p_exactly_one_gain,
+        p_root_sync: simmap.root_state[0],
+        p_root_sync_ard: simmap_ard.root_state[0],
         single_origin_mean_age: simmap.mean_origin_age,
         single_origin_modal_node: modal.map(|o| o.node),
         single_origin_modal_fraction: modal.map_or(0.0, |o| o.fraction),
