@@ -4,7 +4,8 @@
 //!
 //! Env: SPRINGWING_BENCH_OUT (keep the files there; default a temp dir),
 //! SPRINGWING_BENCH_LIMIT (only the first N trials, for a quick look),
-//! SPRINGWING_BENCH_PROFILE (full | quick).
+//! SPRINGWING_BENCH_PROFILE (full | quick), SPRINGWING_BENCH_PROTOCOL (another
+//! protocol's stem, e.g. ch4_grid).
 use std::path::Path;
 use std::time::Instant;
 
@@ -16,7 +17,8 @@ fn main() {
         .unwrap_or_else(|_| "full".into())
         .parse()
         .unwrap();
-    let p = load_protocol(&root.join("ch1_sweep.toml"), profile).expect("protocol");
+    let name = std::env::var("SPRINGWING_BENCH_PROTOCOL").unwrap_or_else(|_| "ch1_sweep".into());
+    let p = load_protocol(&root.join(format!("{name}.toml")), profile).expect("protocol");
     let tmp = tempfile::tempdir().unwrap();
     let out = std::env::var("SPRINGWING_BENCH_OUT")
         .map(std::path::PathBuf::from)
@@ -30,7 +32,7 @@ fn main() {
     }
     let n = trials.len();
     println!(
-        "ch1_sweep ({}): {n} trials, {} threads",
+        "{name} ({}): {n} trials, {} threads",
         profile.name(),
         rayon::current_num_threads()
     );
