@@ -346,10 +346,13 @@ fn dimensional_parallel_at_natural_frequency_matches_eq_1_30() {
 
 #[test]
 fn table_2_2_startups_rise_time_grows_with_n() {
-    use springwing_simulation::spring_wing::startup::{TABLE_2_2, startup, table_2_2_spec};
+    use springwing_simulation::spring_wing::startup::{startup, table_2_2, table_2_2_spec};
     use springwing_simulation::spring_wing::sweep::linear_fit;
     let (mut ns, mut ts) = (vec![], vec![]);
-    for r in TABLE_2_2.iter().filter(|r| [1, 3, 5, 8, 10].contains(&r.n)) {
+    for r in table_2_2()
+        .iter()
+        .filter(|r| [1.0, 3.0, 5.0, 8.0, 10.0].contains(&r.n))
+    {
         let mut spec = table_2_2_spec(r, 0.0).unwrap();
         spec.samples_per_period = 200;
         let res = startup(&spec).unwrap();
@@ -372,7 +375,7 @@ fn table_2_2_startups_rise_time_grows_with_n() {
         assert!((res.start.theta0.to_degrees() - r.amplitude_deg).abs() < 0.02 * r.amplitude_deg);
         assert!(res.step.weis_fogh < res.start.weis_fogh);
         assert!(res.start.t95_direct_strokes.is_finite());
-        if r.n == 1 {
+        if r.n == 1.0 {
             // "N = 1 or 2 reach full amplitude within a single wingstroke".
             assert!(res.start.t95_direct_strokes < 1.5);
         }

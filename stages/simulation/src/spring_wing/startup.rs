@@ -13,66 +13,19 @@ use crate::oscillator::fit_rise_time;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// Table 2.1 inertias (kg m²): IA–ID.
-pub const TABLE_2_1_INERTIAS: [(&str, f64); 4] = [
-    ("IA", 0.00105),
-    ("IB", 0.00149),
-    ("IC", 0.00233),
-    ("ID", 0.00476),
-];
-/// Table 2.1 springs (N m rad⁻¹): K1–K3 (K1 = 0.164 here, 0.163 in Ch1).
-pub const TABLE_2_1_SPRINGS: [(&str, f64); 3] = [("K1", 0.164), ("K2", 0.416), ("K3", 0.632)];
+/// Tables 2.1 and 2.2 as printed, from the metrics crate (one copy of the
+/// thesis's tables). Table 2.2 rows N = 6, 7 list K3 + ID at 1.45 Hz, which
+/// Eq A.15 gives for K2 + ID (see the report); K1 = 0.164 in Table 2.1,
+/// 0.163 in Ch1.
+pub use springwing_metrics::ch2::{
+    Labeled, Table22Row, table_2_1_inertias, table_2_1_springs, table_2_2,
+};
 
-/// One row of Table 2.2 (amplitude zero-to-peak).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Table22Row {
-    pub n: u32,
-    pub spring: &'static str,
-    pub inertia: &'static str,
-    pub amplitude_deg: f64,
-    pub frequency_hz: f64,
-}
-
-/// Table 2.2 as printed (rows N = 6, 7 list K3 + ID at 1.45 Hz, which Eq A.15
-/// gives for K2 + ID; see the report).
-pub const TABLE_2_2: [Table22Row; 10] = [
-    row(1, "K1", "IA", 56.2, 1.33),
-    row(2, "K1", "IB", 40.0, 1.40),
-    row(3, "K2", "IA", 18.7, 2.89),
-    row(4, "K2", "IB", 20.0, 2.51),
-    row(5, "K2", "IC", 25.0, 2.05),
-    row(6, "K3", "ID", 42.5, 1.45),
-    row(7, "K3", "ID", 36.8, 1.45),
-    row(8, "K3", "ID", 31.8, 1.80),
-    row(9, "K3", "ID", 28.3, 1.81),
-    row(10, "K3", "ID", 25.5, 1.82),
-];
-
-const fn row(n: u32, spring: &'static str, inertia: &'static str, a: f64, f: f64) -> Table22Row {
-    Table22Row {
-        n,
-        spring,
-        inertia,
-        amplitude_deg: a,
-        frequency_hz: f,
-    }
-}
-
-impl Table22Row {
-    pub fn stiffness(&self) -> f64 {
-        TABLE_2_1_SPRINGS
-            .iter()
-            .find(|s| s.0 == self.spring)
-            .map(|s| s.1)
-            .unwrap_or(f64::NAN)
-    }
-    pub fn inertia_value(&self) -> f64 {
-        TABLE_2_1_INERTIAS
-            .iter()
-            .find(|s| s.0 == self.inertia)
-            .map(|s| s.1)
-            .unwrap_or(f64::NAN)
-    }
+/// Value of the Table 2.1 entry `label` (NaN if absent).
+fn table_2_1_value(rows: &[Labeled], label: &str) -> f64 {
+    rows.iter()
+        .find(|r| r.label == label)
+        .map_or(f64::NAN, |r| r.value)
 }
 
 /// Motor amplitude φ0 (rad) that gives steady wing amplitude `theta0` (rad)
@@ -271,8 +224,8 @@ pub fn startup(spec: &StartupSpec) -> Result<StartupResult, OdeError> {
 /// amplitude at its frequency.
 pub fn table_2_2_spec(r: &Table22Row, gamma: f64) -> Result<StartupSpec, OdeError> {
     let mut wing = SeriesWing {
-        inertia: r.inertia_value(),
-        stiffness: r.stiffness(),
+        inertia: table_2_1_value(&table_2_1_inertias(), r.inertia),
+        stiffness: table_2_1_value(&table_2_1_springs(), r.spring),
         drag: GAMMA_DRAG,
         loss_factor: gamma,
         motor_amplitude: 0.0,
