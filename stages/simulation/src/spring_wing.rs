@@ -46,37 +46,32 @@ pub const GAMMA_HAWKMOTH: f64 = 0.1;
 /// Structural loss factor of cockroach legs (γ = 0.2, [86]).
 pub const GAMMA_COCKROACH: f64 = 0.2;
 
-/// Weis-Fogh number N = I/(Γ θ0) (Eq 1.6), θ0 zero-to-peak.
-pub fn weis_fogh_number(inertia: f64, gamma_drag: f64, theta0: f64) -> f64 {
-    inertia / (gamma_drag * theta0)
-}
-
-/// Reduced stiffness K̂ = k/(I ω²) (Eq 1.9).
-pub fn reduced_stiffness(stiffness: f64, inertia: f64, omega: f64) -> f64 {
-    stiffness / (inertia * omega * omega)
-}
+// The closed forms of Ch1 / App A.5 live in the metrics crate (the same
+// formulas serve measured and simulated data); re-exported or wrapped here
+// under the simulation's names and argument orders.
+/// Weis-Fogh number N = I/(Γ θ0) (Eq 1.6), reduced stiffness K̂ = k/(I ω²)
+/// (Eq 1.9), natural frequency f_n = √(k/I)/(2π) in Hz (Fig 1.6a).
+pub use springwing_metrics::dimensionless::{
+    natural_frequency_hz, reduced_stiffness, weis_fogh_number,
+};
 
 /// Series resonance relation K̂ = √(1 + 4/N²) (Eq 1.25/A.14).
 pub fn series_resonance_khat(n: f64) -> f64 {
-    (1.0 + 4.0 / (n * n)).sqrt()
+    springwing_metrics::dimensionless::optimal_reduced_stiffness(n)
 }
 
 /// Series resonant angular frequency for wing amplitude θ0 (Eq A.15):
 /// ω_r² = k/√(I² + 4Γ²θ0²) = ω_n²/√(1 + 4/N²).
 pub fn series_resonant_omega(stiffness: f64, inertia: f64, gamma_drag: f64, theta0: f64) -> f64 {
-    (stiffness / (inertia * inertia + 4.0 * gamma_drag * gamma_drag * theta0 * theta0).sqrt())
-        .sqrt()
-}
-
-/// Natural frequency f_n = √(k/I)/(2π) in Hz (Fig 1.6a).
-pub fn natural_frequency_hz(stiffness: f64, inertia: f64) -> f64 {
-    (stiffness / inertia).sqrt() / (2.0 * PI)
+    springwing_metrics::dimensionless::series_resonance_omega(
+        stiffness, inertia, gamma_drag, theta0,
+    )
 }
 
 /// Dynamic efficiency of a parallel spring-wing at resonance (K̂ = 1),
 /// η = 1/(1 + 3πγN/8) (Eq 1.30).
 pub fn parallel_efficiency(n: f64, gamma: f64) -> f64 {
-    1.0 / (1.0 + 3.0 * PI * gamma * n / 8.0)
+    springwing_metrics::dimensionless::parallel_efficiency(gamma, n)
 }
 
 /// Non-dimensional works over a half stroke at parallel resonance:
