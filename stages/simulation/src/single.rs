@@ -41,7 +41,7 @@ use crate::ode::{self, Dopri5Options, System, Tolerances};
 use crate::oscillator::LinearOscillator;
 use crate::spring_wing::{
     DrivenWing, NondimOptions, NondimWing, ParallelWing, Powers, SeriesWing, SteadyOptions,
-    solve_unit_amplitude, steady_state, trajectory,
+    SteadyState, solve_unit_amplitude, steady_state, trajectory,
 };
 use crate::synch_asynch::kernel::Kernel;
 use crate::synch_asynch::model::{Forcing, HybridModel, Keep, Mechanics, SimOptions};
@@ -756,6 +756,14 @@ pub fn models() -> Vec<ModelInfo> {
         .collect()
 }
 
+/// Split a `--set key=value` argument (the value may contain `=`).
+pub fn parse_set(arg: &str) -> Result<(String, String), String> {
+    match arg.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
+        _ => Err(format!("expected key=value, got `{arg}`")),
+    }
+}
+
 /// Model names accepted by [`simulate`] (`_` may stand for `-`).
 pub fn model_names() -> Vec<&'static str> {
     NAMES.to_vec()
@@ -856,7 +864,7 @@ pub fn simulate(
                     "duration",
                 ],
             )?;
-            if !(h.kappa < 1.0) {
+            if h.kappa.is_nan() || h.kappa >= 1.0 {
                 return Err(invalid(name, "kappa", h.kappa, "must be below 1"));
             }
             if !(r.window > 0.0 && r.window <= 1.0) {
@@ -905,6 +913,22 @@ fn wing_trajectory<W: DrivenWing>(
     })
 }
 
+/// Summary of a spring-wing steady state; the kinematic gain only for a
+/// series (motor-angle) drive.
+fn wing_summary(st: &SteadyState, series: bool, ok: bool, details: Value) -> Summary {
+    Summary {
+        amplitude: st.amplitude,
+        frequency_hz: Some(st.frequency),
+        phase: Some(st.phase),
+        kinematic_gain: series.then_some(st.gain),
+        power: Some(st.mean_power),
+        efficiency: Some(st.efficiency),
+        weis_fogh: Some(st.weis_fogh),
+        ok: ok && st.amplitude.is_finite(),
+        details,
+    }
+}
+
 fn run_dimensional<W: DrivenWing>(
     name: &str,
     w: &W,
@@ -916,17 +940,7 @@ fn run_dimensional<W: DrivenWing>(
     let opts = r.options(f);
     let y0 = [0.0, 0.0];
     let st = steady_state(w, &y0, &opts).map_err(|e| failed(name, e))?;
-    let summary = Summary {
-        amplitude: st.amplitude,
-        frequency_hz: Some(st.frequency),
-        phase: Some(st.phase),
-        kinematic_gain: series.then_some(st.gain),
-        power: Some(st.mean_power),
-        efficiency: Some(st.efficiency),
-        weis_fogh: Some(st.weis_fogh),
-        ok: st.amplitude.is_finite(),
-        details: details(&st, &["final_state"]),
-    };
+    let summary = wing_summary(&st, series, true, details(&st, &["final_state"]));
     let tr = if want_trajectory {
         let drive = if series {
             "motor_angle"
@@ -973,17 +987,7 @@ fn run_nondim(
         m.insert("drive_iterations".into(), Value::from(iterations));
     }
     let series = w.arrangement == crate::spring_wing::Arrangement::Series;
-    let summary = Summary {
-        amplitude: st.amplitude,
-        frequency_hz: Some(st.frequency),
-        phase: Some(st.phase),
-        kinematic_gain: series.then_some(st.gain),
-        power: Some(st.mean_power),
-        efficiency: Some(st.efficiency),
-        weis_fogh: Some(st.weis_fogh),
-        ok: converged && st.amplitude.is_finite(),
-        details: d,
-    };
+    let summary = wing_summary(&st, series, converged, d);
     let tr = if want_trajectory {
         // From rest with the final drive, as many cycles as the first run.
         Some(wing_trajectory(
@@ -1219,5 +1223,8 @@ mod tests {
         assert_eq!(parse_value("1e-3").unwrap(), Value::from(1e-3));
         assert_eq!(parse_value("Parallel").unwrap(), Value::from("Parallel"));
         assert!(parse_value("inf").is_err());
+        assert_eq!(parse_set(" q = 5").unwrap(), ("q".into(), "5".into()));
+        assert_eq!(parse_set("a=b=c").unwrap(), ("a".into(), "b=c".into()));
+        assert!(parse_set("q").is_err() && parse_set("=5").is_err());
     }
 }
