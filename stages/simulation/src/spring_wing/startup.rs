@@ -156,8 +156,8 @@ fn fit_portion(
     PortionFit {
         theta0,
         lambda,
-        t95_strokes: -(0.05f64).ln() * wing.frequency / lambda,
-        weis_fogh: wing.inertia / (wing.drag * theta0),
+        t95_strokes: springwing_metrics::ch2::t95_strokes(lambda, wing.frequency),
+        weis_fogh: super::weis_fogh_number(wing.inertia, wing.drag, theta0),
         n_peaks,
         t95_direct_strokes: t95_direct,
     }
