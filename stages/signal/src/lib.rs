@@ -8,6 +8,7 @@
 //! - [`gradient`]: `numpy.gradient`-compatible differentiation.
 //! - [`sine_fit`]: nonlinear least squares `A sin(ωt + ψ) + c`.
 //! - [`peaks`]: `find_peaks`-style detection and the `θ0(1 − e^(−λt))` fit.
+//! - [`curve_fit`]: bounded nonlinear least squares of any closure model with 95 % CIs.
 //! - [`fits`]: linear / polynomial / power-law regression with 95 % CIs.
 //! - [`pipeline`]: the §A.4.3 chain (resample → filter → differentiate).
 //!
@@ -19,6 +20,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 pub mod butterworth;
+pub mod curve_fit;
 pub mod filtfilt;
 pub mod fits;
 pub mod gradient;
