@@ -17,6 +17,10 @@
 //! - [`ch2`]: Table 2.2 configuration selection (§2.3.2), t̂95 (§2.3.3),
 //!   actual N (Table 2.3), normalised RMSE and amplitude change under crossflow
 //!   (§2.3.4).
+//! - [`oscillation`]: cycle amplitude/frequency, FFT frequency, onset/decay regime,
+//!   stop time after a collision, cycle-averaged power, entrained band (Ch3, Ch4 robots).
+//! - [`muscle`]: ergometer phases, F_a and delay, Eq D.1/C.1 and D.2 fits with 95 % CIs,
+//!   IIR factor (§D.1.2), Eq D.11.
 //! - [`damping`]: viscous vs structural damping model comparison (Fig 1.3e).
 
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
@@ -26,6 +30,8 @@ pub mod ch2;
 pub mod damping;
 pub mod dimensionless;
 pub mod geometry;
+pub mod muscle;
+pub mod oscillation;
 pub mod resonance;
 pub mod torques;
 

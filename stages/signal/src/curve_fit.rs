@@ -73,6 +73,8 @@ pub struct CurveFit {
     /// Parameters within 1e-6 (relative to the bound width or 1) of a bound.
     pub at_bound: Vec<bool>,
     pub evaluations: usize,
+    /// Parameter covariance `s²(JᵀJ)⁻¹` (row-major), `None` if singular.
+    pub covariance: Option<Vec<Vec<f64>>>,
 }
 
 impl CurveFit {
@@ -230,11 +232,17 @@ pub fn curve_fit(
                 || (b.hi.is_finite() && (b.hi - v).abs() <= 1e-6 * w)
         })
         .collect();
+    let covariance = cov.map(|c| {
+        (0..p.len())
+            .map(|i| (0..p.len()).map(|j| c[(i, j)]).collect())
+            .collect()
+    });
     Ok(CurveFit {
         params,
         gof,
         at_bound,
         evaluations: out.evaluations,
+        covariance,
     })
 }
 

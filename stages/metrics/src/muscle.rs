@@ -1,0 +1,551 @@
+//! Hawkmoth flight-muscle physiology (Ch4 §4.3, App D.1.2) and the Molloy
+//! stretch-hold fits (App C.1): stress normalised to tetanus, the phases of a
+//! stretch-hold-release-hold trial, the dSA magnitude F_a and its delay, the
+//! sum-of-exponentials fit (Eq D.1 = Eq C.1), the two-rate kernel fit
+//! (Eq D.2), the infinite-impulse-response correction (§D.1.2) and the
+//! asynchronous force ratio (Eq D.11).
+//!
+//! Definitions used (the text gives them in words):
+//! - Phases from the length record: the stretch starts where the length first
+//!   exceeds 2 % of its maximum and ends where it first reaches 98 %; the
+//!   release starts where it last is at 98 % and ends where it falls below 2 %.
+//! - Tetanic stress: mean stress over the `tetanus_window` seconds before the
+//!   stretch (constant activation at 0 % strain).
+//! - F_a: "the difference between the lowest force immediately following
+//!   stretch to the peak force during the plateau": lowest force in the first
+//!   `min_search` seconds after the end of the stretch, then the highest force
+//!   after it until the release; the delay is from the end of the stretch to
+//!   that peak.
+//! - Eq D.1 parameters `[K2, r2, K3, r3, K4, r4, c]`, fitted with r4 written
+//!   as κ r3 so κ can be bounded (§C.1.2: κ < 0.5 for Molloy's curves).
+
+use serde::Serialize;
+use springwing_signal::curve_fit::{Bound, CurveFit, curve_fit};
+use springwing_signal::fits::Estimate;
+
+use crate::MetricError;
+
+/// Sample indices of the phases of a stretch-hold-release-hold trial.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Phases {
+    pub stretch_start: usize,
+    pub stretch_end: usize,
+    pub release_start: usize,
+    pub release_end: usize,
+}
+
+/// Phases from the length change (lengthening positive).
+pub fn phases(length: &[f64]) -> Result<Phases, MetricError> {
+    let max = length.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !(max > 0.0) {
+        return Err(MetricError::Invalid(
+            "no stretch in the length record".into(),
+        ));
+    }
+    let lo = 0.02 * max;
+    let hi = 0.98 * max;
+    let find = |from: usize, f: &dyn Fn(f64) -> bool| (from..length.len()).find(|&i| f(length[i]));
+    let stretch_start = find(0, &|v| v > lo).ok_or(MetricError::Invalid("stretch start".into()))?;
+    let stretch_end =
+        find(stretch_start, &|v| v >= hi).ok_or(MetricError::Invalid("stretch end".into()))?;
+    let release_start = (stretch_end..length.len())
+        .rev()
+        .find(|&i| length[i] >= hi)
+        .unwrap();
+    let release_end = find(release_start, &|v| v < lo).ok_or(MetricError::Invalid(
+        "the muscle is not returned to rest length".into(),
+    ))?;
+    if release_start <= stretch_end + 2 {
+        return Err(MetricError::Invalid("no hold after the stretch".into()));
+    }
+    Ok(Phases {
+        stretch_start,
+        stretch_end,
+        release_start,
+        release_end,
+    })
+}
+
+/// The dSA response of one trial, in the units of the force signal given.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DsaResponse {
+    /// Mean over the window before the stretch (tetanic level).
+    pub tetanus: f64,
+    /// Lowest force just after the stretch.
+    pub minimum: f64,
+    /// Peak force during the hold, after the minimum.
+    pub peak: f64,
+    /// F_a = peak − minimum.
+    pub f_a: f64,
+    /// Time from the end of the stretch to the peak (s).
+    pub delay_s: f64,
+    /// Time from the end of the stretch to the minimum (s).
+    pub t_min_s: f64,
+}
+
+/// F_a, its delay and the tetanic level of a (filtered) force record.
+pub fn dsa_response(
+    t: &[f64],
+    force: &[f64],
+    ph: &Phases,
+    tetanus_window: f64,
+    min_search: f64,
+) -> Result<DsaResponse, MetricError> {
+    crate::check_len(t.len(), force.len())?;
+    let t_s = t[ph.stretch_start];
+    let a = t.partition_point(|&v| v < t_s - tetanus_window);
+    if ph.stretch_start <= a + 1 {
+        return Err(MetricError::Invalid("no record before the stretch".into()));
+    }
+    let tetanus = force[a..ph.stretch_start].iter().sum::<f64>() / (ph.stretch_start - a) as f64;
+    let t_e = t[ph.stretch_end];
+    let m_end = t
+        .partition_point(|&v| v < t_e + min_search)
+        .clamp(ph.stretch_end + 1, ph.release_start);
+    let imin = (ph.stretch_end..m_end)
+        .min_by(|&i, &j| force[i].total_cmp(&force[j]))
+        .unwrap();
+    let ipk = (imin..ph.release_start)
+        .max_by(|&i, &j| force[i].total_cmp(&force[j]))
+        .unwrap();
+    Ok(DsaResponse {
+        tetanus,
+        minimum: force[imin],
+        peak: force[ipk],
+        f_a: force[ipk] - force[imin],
+        delay_s: t[ipk] - t_e,
+        t_min_s: t[imin] - t_e,
+    })
+}
+
+/// Eq D.1 / C.1: `K2 e^(−r2 t) + K3 (1 − e^(−r3 t)) + K4 e^(−r4 t) + c`.
+pub fn sum_of_exponentials(t: f64, p: &[f64; 7]) -> f64 {
+    let [k2, r2, k3, r3, k4, r4, c] = *p;
+    k2 * (-r2 * t).exp() + k3 * (1.0 - (-r3 * t).exp()) + k4 * (-r4 * t).exp() + c
+}
+
+/// Options of the Eq D.1 / C.1 fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SumExpOptions {
+    /// Fit the phase-2 term (the waterbug curve of App C has K2 = 0).
+    pub phase2: bool,
+    /// Upper bound of κ = r4/r3 (§C.1.2: 0.5); 1 keeps r4 < r3 only.
+    pub kappa_max: f64,
+    /// Bound c below the last data point (§C.1.2).
+    pub c_below_last: bool,
+}
+
+impl Default for SumExpOptions {
+    fn default() -> Self {
+        Self {
+            phase2: true,
+            kappa_max: 1.0,
+            c_below_last: false,
+        }
+    }
+}
+
+/// A fitted Eq D.1 / C.1 with CIs; `r4` and its interval by the delta method
+/// from (r3, κ).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SumExpFit {
+    /// `[K2, r2, K3, r3, K4, r4, c]`.
+    pub params: [Estimate; 7],
+    pub kappa: Estimate,
+    pub r_squared: f64,
+    pub rmse: f64,
+    pub at_bound: bool,
+}
+
+impl SumExpFit {
+    pub fn values(&self) -> [f64; 7] {
+        std::array::from_fn(|i| self.params[i].value)
+    }
+    pub fn eval(&self, t: f64) -> f64 {
+        sum_of_exponentials(t, &self.values())
+    }
+}
+
+const NAN_EST: Estimate = Estimate {
+    value: 0.0,
+    se: f64::NAN,
+    ci95: [f64::NAN, f64::NAN],
+};
+
+/// Bounded fit of Eq D.1 / C.1 to `(t, y)` (t from the end of the stretch),
+/// several starts derived from the data, the best kept.
+pub fn fit_sum_of_exponentials(
+    t: &[f64],
+    y: &[f64],
+    o: &SumExpOptions,
+) -> Result<SumExpFit, MetricError> {
+    crate::check_len(t.len(), y.len())?;
+    if t.len() < 12 {
+        return Err(MetricError::TooFewPoints {
+            needed: 12,
+            got: t.len(),
+        });
+    }
+    let last = *y.last().unwrap();
+    let imin = (0..y.len() / 2)
+        .min_by(|&a, &b| y[a].total_cmp(&y[b]))
+        .unwrap();
+    let ipk = (imin..y.len())
+        .max_by(|&a, &b| y[a].total_cmp(&y[b]))
+        .unwrap();
+    let span = (t[t.len() - 1] - t[0]).max(1e-9);
+    let rise = (t[ipk] - t[imin]).max(span / 50.0);
+    let amp = (y[ipk] - y[imin])
+        .abs()
+        .max(1e-6 * y.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-12));
+    let c_hi = if o.c_below_last {
+        last.max(0.0)
+    } else {
+        f64::INFINITY
+    };
+    let with2 = o.phase2;
+    // Parameter vector: [K2, r2, K3, r3, K4, κ, c] (phase-2 pair dropped if not fitted).
+    let model = move |x: f64, q: &[f64]| {
+        let (k2, r2, rest) = if with2 {
+            (q[0], q[1], &q[2..])
+        } else {
+            (0.0, 0.0, q)
+        };
+        sum_of_exponentials(
+            x,
+            &[
+                k2,
+                r2,
+                rest[0],
+                rest[1],
+                rest[2],
+                rest[3] * rest[1],
+                rest[4],
+            ],
+        )
+    };
+    let mut bounds = vec![
+        Bound::positive(),
+        Bound::positive(),
+        Bound::positive(),
+        Bound::between(0.0, o.kappa_max),
+        Bound::between(0.0, c_hi.max(1e-12)),
+    ];
+    if with2 {
+        bounds.splice(0..0, [Bound::positive(), Bound::positive()]);
+    }
+    // Starts: a grid over the rates (r3, κ, λ = r2/r3) with the linear
+    // coefficients (K2, K3, K4, c) by least squares at each grid point
+    // (variable projection); the three best grid points start the bounded fit.
+    let mut grid: Vec<(f64, [f64; 7])> = Vec::new();
+    let lambdas: &[f64] = if with2 { &[3.0, 10.0, 30.0] } else { &[0.0] };
+    for i in 0..16 {
+        let r3 = (0.5 / rise) * 10f64.powf(i as f64 * 2.0 / 15.0 - 0.5);
+        for &kap in &[0.05, 0.1, 0.2, 0.3, 0.45, 0.6, 0.8, 0.95] {
+            if kap >= o.kappa_max {
+                continue;
+            }
+            for &lam in lambdas {
+                let (r2, r4) = (lam * r3, kap * r3);
+                let c3: Vec<f64> = t.iter().map(|&x| 1.0 - (-r3 * x).exp()).collect();
+                let c4: Vec<f64> = t.iter().map(|&x| (-r4 * x).exp()).collect();
+                let c2: Vec<f64> = t.iter().map(|&x| (-r2 * x).exp()).collect();
+                let ones = vec![1.0; t.len()];
+                let cols: Vec<&[f64]> = if with2 {
+                    vec![&c2, &c3, &c4, &ones]
+                } else {
+                    vec![&c3, &c4, &ones]
+                };
+                let Ok((est, gof)) = springwing_signal::fits::regress(&cols, y) else {
+                    continue;
+                };
+                let v: Vec<f64> = est.iter().map(|e| e.value.max(0.0)).collect();
+                let (k2, k3, k4, c) = if with2 {
+                    (v[0], v[1], v[2], v[3])
+                } else {
+                    (0.0, v[0], v[1], v[2])
+                };
+                grid.push((
+                    gof.sse,
+                    [k2, r2, k3, r3, k4, kap, c.min(0.99 * c_hi.max(1e-12))],
+                ));
+            }
+        }
+    }
+    grid.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let _ = amp;
+    let mut best: Option<CurveFit> = None;
+    for (_, g) in grid.iter().take(4) {
+        let [k2, r2, k3, r3, k4, kap, c] = *g;
+        let floor = 1e-9 * (1.0 + k3.abs() + k4.abs());
+        let mut p0 = vec![k3.max(floor), r3, k4.max(floor), kap, c.max(0.0)];
+        if with2 {
+            p0.splice(0..0, [k2.max(floor), r2]);
+        }
+        if let Ok(f) = curve_fit(&model, t, y, &p0, &bounds) {
+            if best.as_ref().is_none_or(|b| f.gof.sse < b.gof.sse) {
+                best = Some(f);
+            }
+        }
+    }
+    let f =
+        best.ok_or_else(|| MetricError::Invalid("Eq D.1 fit failed from every start".into()))?;
+    let off = if with2 { 2 } else { 0 };
+    let est = &f.params;
+    let (r3, kap) = (est[off + 1], est[off + 3]);
+    let r4_value = r3.value * kap.value;
+    let r4_se = f.covariance.as_ref().map_or(f64::NAN, |c| {
+        let (i, j) = (off + 1, off + 3);
+        (kap.value.powi(2) * c[i][i]
+            + r3.value.powi(2) * c[j][j]
+            + 2.0 * r3.value * kap.value * c[i][j])
+            .max(0.0)
+            .sqrt()
+    });
+    let tq = springwing_signal::fits::t_quantile(0.95, t.len() - est.len())?;
+    let r4 = Estimate {
+        value: r4_value,
+        se: r4_se,
+        ci95: [r4_value - tq * r4_se, r4_value + tq * r4_se],
+    };
+    let (k2, r2) = if with2 {
+        (est[0], est[1])
+    } else {
+        (NAN_EST, NAN_EST)
+    };
+    Ok(SumExpFit {
+        params: [k2, r2, est[off], r3, est[off + 2], r4, est[off + 4]],
+        kappa: kap,
+        r_squared: f.gof.r_squared,
+        rmse: f.gof.rmse,
+        at_bound: f.at_bound.iter().any(|&b| b),
+    })
+}
+
+/// Eq D.2 kernel `(e^(−r4 t) − e^(−r3 t)) / g0`, with g0 its peak value, so
+/// the kernel peaks at 1 at t0 = ln(r3/r4)/(r3 − r4).
+pub fn kernel(t: f64, r3: f64, r4: f64) -> f64 {
+    let t0 = kernel_peak_time(r3, r4);
+    let g0 = (-r4 * t0).exp() - (-r3 * t0).exp();
+    ((-r4 * t).exp() - (-r3 * t).exp()) / g0
+}
+
+pub fn kernel_peak_time(r3: f64, r4: f64) -> f64 {
+    (r3 / r4).ln() / (r3 - r4)
+}
+
+/// The two-rate fit of Eq D.2.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct KernelFit {
+    pub r3: Estimate,
+    pub r4: Estimate,
+    /// κ = r4/r3 and t0 (kernel peak time) at the fitted values.
+    pub kappa: f64,
+    pub t0_s: f64,
+    pub r_squared: f64,
+}
+
+/// Fit Eq D.2 to the phases 3–4 of a response: `y` normalised to 0 at its
+/// start (the minimum after the stretch) and 1 at its peak, `t` from the minimum.
+pub fn fit_kernel(t: &[f64], y: &[f64]) -> Result<KernelFit, MetricError> {
+    crate::check_len(t.len(), y.len())?;
+    if t.len() < 6 {
+        return Err(MetricError::TooFewPoints {
+            needed: 6,
+            got: t.len(),
+        });
+    }
+    let ipk = (0..y.len()).max_by(|&a, &b| y[a].total_cmp(&y[b])).unwrap();
+    let tpk = t[ipk].max(1e-6);
+    // Parameters (r3, κ) with κ in (0, 1) so r4 < r3.
+    let model = |x: f64, q: &[f64]| kernel(x, q[0], q[0] * q[1]);
+    let mut best: Option<CurveFit> = None;
+    for kap in [0.2, 0.5, 0.8] {
+        // Start with the kernel peak at the data's peak.
+        let r3 = (1.0f64 / kap).ln() / ((1.0 - kap) * tpk);
+        if let Ok(f) = curve_fit(
+            &model,
+            t,
+            y,
+            &[r3, kap],
+            &[Bound::positive(), Bound::between(1e-3, 0.999)],
+        ) {
+            if best.as_ref().is_none_or(|b| f.gof.sse < b.gof.sse) {
+                best = Some(f);
+            }
+        }
+    }
+    let f = best.ok_or_else(|| MetricError::Invalid("Eq D.2 fit failed".into()))?;
+    let (r3, kap) = (f.params[0], f.params[1]);
+    let r4v = r3.value * kap.value;
+    let se = f.covariance.as_ref().map_or(f64::NAN, |c| {
+        (kap.value.powi(2) * c[0][0]
+            + r3.value.powi(2) * c[1][1]
+            + 2.0 * r3.value * kap.value * c[0][1])
+            .max(0.0)
+            .sqrt()
+    });
+    let tq = springwing_signal::fits::t_quantile(0.95, t.len() - 2)?;
+    Ok(KernelFit {
+        r3,
+        r4: Estimate {
+            value: r4v,
+            se,
+            ci95: [r4v - tq * se, r4v + tq * se],
+        },
+        kappa: kap.value,
+        t0_s: kernel_peak_time(r3.value, r4v),
+        r_squared: f.gof.r_squared,
+    })
+}
+
+/// §D.1.2: the ratio of the peak response to an ideal impulse in strain rate
+/// to the peak response to the rectangular strain-rate pulse actually imposed
+/// (width `pulse_s`, same area), for the dSA kernel of rates (r3, r4). The
+/// pulse response is the kernel convolved with the pulse (evaluated by the
+/// closed-form integral of the exponentials), so the factor is ≥ 1 and → 1 as
+/// the pulse gets short compared with 1/r3.
+pub fn iir_factor(r3: f64, r4: f64, pulse_s: f64) -> Result<f64, MetricError> {
+    if !(r3 > 0.0 && r4 > 0.0 && pulse_s > 0.0) || r3 == r4 {
+        return Err(MetricError::Invalid(format!(
+            "r3 = {r3}, r4 = {r4}, pulse = {pulse_s}"
+        )));
+    }
+    // ∫_0^w e^{-r(t-s)} ds / w for t ≥ w, and ∫_0^t … for t < w.
+    let e = |r: f64, t: f64| -> f64 {
+        let w = pulse_s.min(t);
+        ((-r * (t - w)).exp() - (-r * t).exp()) / (r * pulse_s)
+    };
+    let resp = |t: f64| e(r4, t) - e(r3, t);
+    let horizon = 10.0 / r4.min(r3) + pulse_s;
+    let n = 20000;
+    let peak_pulse = (1..=n)
+        .map(|i| resp(horizon * i as f64 / n as f64))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let t0 = kernel_peak_time(r3, r4);
+    let peak_ideal = (-r4 * t0).exp() - (-r3 * t0).exp();
+    Ok(peak_ideal / peak_pulse)
+}
+
+/// Eq D.11: the asynchronous share of total force F_a/(F_a + F_tet).
+pub fn async_force_ratio(f_a: f64, f_tet: f64) -> f64 {
+    f_a / (f_a + f_tet)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn noise(i: usize) -> f64 {
+        ((i as f64 * 12.9898).sin() * 43758.5453).rem_euclid(1.0) - 0.5
+    }
+
+    #[test]
+    fn eq_d1_fit_recovers_known_parameters() {
+        let truth = [0.3, 600.0, 0.5, 120.0, 0.5, 20.0, 0.6];
+        let t: Vec<f64> = (0..1500).map(|i| i as f64 * 1e-4).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| sum_of_exponentials(s, &truth) + 0.002 * noise(i))
+            .collect();
+        let f = fit_sum_of_exponentials(&t, &y, &SumExpOptions::default()).unwrap();
+        assert!(f.r_squared > 0.999, "{f:?}");
+        let r3 = f.params[3];
+        assert!((r3.value - 120.0).abs() < 10.0, "{r3:?}");
+        assert!(r3.ci95[0] < 120.0 && 120.0 < r3.ci95[1], "{r3:?}");
+        assert!((f.params[5].value - 20.0).abs() < 4.0, "{:?}", f.params[5]);
+    }
+
+    #[test]
+    fn eq_c1_without_phase_two_and_with_kappa_bound() {
+        let truth = [0.0, 0.0, 1.0, 50.0, 0.8, 10.0, 0.2];
+        let t: Vec<f64> = (0..400).map(|i| i as f64 * 5e-4).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| sum_of_exponentials(s, &truth) + 0.001 * noise(i))
+            .collect();
+        let o = SumExpOptions {
+            phase2: false,
+            kappa_max: 0.5,
+            c_below_last: true,
+        };
+        let f = fit_sum_of_exponentials(&t, &y, &o).unwrap();
+        assert!(f.kappa.value <= 0.5 && f.params[6].value <= *y.last().unwrap());
+        assert!((f.params[3].value - 50.0).abs() < 5.0, "{f:?}");
+        assert!(f.params[0].se.is_nan());
+    }
+
+    #[test]
+    fn kernel_fit_recovers_rates_and_t0() {
+        let (r3, r4) = (123.4, 0.62 * 123.4);
+        let t: Vec<f64> = (0..600).map(|i| i as f64 * 1e-4).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| kernel(s, r3, r4) + 0.003 * noise(i))
+            .collect();
+        let f = fit_kernel(&t, &y).unwrap();
+        assert!((f.r3.value - r3).abs() / r3 < 0.05, "{f:?}");
+        assert!((f.kappa - 0.62).abs() < 0.05, "{f:?}");
+        assert!((f.t0_s - kernel_peak_time(r3, r4)).abs() < 3e-4);
+        // Eq D.5: r3 = ln(1/κ) / ((1 − κ) t0).
+        assert!(((1.0f64 / 0.62).ln() / (0.38 * kernel_peak_time(r3, r4)) - r3).abs() < 1e-9);
+    }
+
+    #[test]
+    fn phases_and_dsa_of_a_synthetic_trial() {
+        let fs = 10_000.0;
+        let t: Vec<f64> = (0..6000).map(|i| i as f64 / fs).collect();
+        let ramp = 0.00637;
+        let len: Vec<f64> = t
+            .iter()
+            .map(|&s| {
+                let x = if s < 0.2 {
+                    0.0
+                } else if s < 0.2 + ramp {
+                    (s - 0.2) / ramp
+                } else if s < 0.35 + ramp {
+                    1.0
+                } else if s < 0.35 + 2.0 * ramp {
+                    1.0 - (s - 0.35 - ramp) / ramp
+                } else {
+                    0.0
+                };
+                x * 1e-3
+            })
+            .collect();
+        let ph = phases(&len).unwrap();
+        assert!((t[ph.stretch_end] - (0.2 + ramp)).abs() < 2e-4);
+        let te = t[ph.stretch_end];
+        // Tetanus 1.0; after stretch: drop to 0.8 then a dSA bump of 0.2 peaking 20 ms later.
+        let force: Vec<f64> = t
+            .iter()
+            .map(|&s| {
+                if s < te {
+                    1.0
+                } else {
+                    0.8 + 0.2 * kernel(s - te, 100.0, 60.0)
+                }
+            })
+            .collect();
+        let d = dsa_response(&t, &force, &ph, 0.05, 0.01).unwrap();
+        assert!((d.tetanus - 1.0).abs() < 1e-12);
+        assert!((d.f_a - 0.2).abs() < 1e-3, "{d:?}");
+        assert!((d.delay_s - kernel_peak_time(100.0, 60.0)).abs() < 2e-4);
+        assert!((async_force_ratio(d.f_a, d.tetanus) - 0.2 / 1.2).abs() < 1e-3);
+        assert!(phases(&[0.0; 10]).is_err());
+    }
+
+    #[test]
+    fn iir_factor_limits() {
+        // A pulse much shorter than 1/r3 is an impulse.
+        assert!((iir_factor(100.0, 60.0, 1e-5).unwrap() - 1.0).abs() < 1e-3);
+        // A longer pulse spreads the response: factor > 1, growing with width.
+        let a = iir_factor(123.4, 76.5, 0.00637).unwrap();
+        let b = iir_factor(123.4, 76.5, 0.02).unwrap();
+        assert!(a > 1.0 && b > a, "{a} {b}");
+        assert!(iir_factor(1.0, 1.0, 0.1).is_err());
+    }
+}
