@@ -27,6 +27,7 @@
 
 pub mod ch1;
 pub mod ch2;
+pub mod comparison;
 pub mod damping;
 pub mod dimensionless;
 pub mod geometry;
