@@ -22,6 +22,8 @@
 //! - [`muscle`]: ergometer phases, F_a and delay, Eq D.1/C.1 and D.2 fits with 95 % CIs,
 //!   IIR factor (§D.1.2), Eq D.11.
 //! - [`damping`]: viscous vs structural damping model comparison (Fig 1.3e).
+//! - [`spring_tests`]: static-load plateaus and stiffness, cyclic loop fits
+//!   from raw spring-tester logs (Fig 1.3b–e).
 
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
@@ -34,6 +36,7 @@ pub mod geometry;
 pub mod muscle;
 pub mod oscillation;
 pub mod resonance;
+pub mod spring_tests;
 pub mod torques;
 
 use serde::Serialize;
