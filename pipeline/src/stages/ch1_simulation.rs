@@ -1116,3 +1116,36 @@ fn run_fig1_10c(ctx: &Ctx, _: &crate::stage::NoParams) -> Result<()> {
         ],
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_grid_is_the_experiments_3249() {
+        let g = Ch1Simulation::default().grid();
+        assert_eq!(g.len(), 3249);
+        assert_eq!(g.amplitudes_deg.len(), 19);
+        assert!((g.frequencies_hz[18] - 4.1).abs() < 1e-9);
+        assert_eq!(g.added_mass, 0.0);
+    }
+
+    #[test]
+    fn keys_match_values_that_differ_by_rounding_only() {
+        assert_eq!(key(0.163), key(0.163 + 1e-13));
+        assert_ne!(key(10.5e-4), key(15.9e-4));
+        assert_eq!(key(3.0 * 0.1 * 10.0), key(3.0));
+    }
+
+    #[test]
+    fn lists_print_without_float_noise() {
+        assert_eq!(list(&[0.0, 0.1 + 0.2, 0.5]), "0, 0.3, 0.5");
+    }
+
+    #[test]
+    fn axis_rejects_bad_steps() {
+        assert!(axis([1.0, 10.0, 0.0]).is_err());
+        assert!(axis([10.0, 1.0, 1.0]).is_err());
+        assert_eq!(axis([1.0, 10.0, 1.5]).unwrap().len(), 7);
+    }
+}

@@ -486,11 +486,7 @@ fn transient_of(path: &std::path::Path, rel: &str, p: &Ch2Analysis) -> Result<An
         // final-amplitude sine fit of the step portion); a larger shortfall
         // is reported as too short.
         let need = 2 * (before * kw.fs / m.f_hz).round() as usize;
-        let short = need.saturating_sub(kw.position.len());
-        if short > 0 && short <= MAX_PAD_SAMPLES {
-            let last = *kw.position.last().ok_or("empty wing record")?;
-            kw.position.extend(std::iter::repeat_n(last, short));
-        }
+        pad_end(&mut kw.position, need, MAX_PAD_SAMPLES);
         let km = kinematics(&motor.time_s(), &motor.values, &p.kinematics(m.rate_hz))
             .map_err(|e| e.to_string())?;
         let opts = TransientOptions {
@@ -534,6 +530,19 @@ fn transient_of(path: &std::path::Path, rel: &str, p: &Ch2Analysis) -> Result<An
             periods_per_portion: before,
         },
     })
+}
+
+/// Extend `v` to `need` samples with its last value if it lacks at most
+/// `max` of them; returns how many were added.
+fn pad_end(v: &mut Vec<f64>, need: usize, max: usize) -> usize {
+    let short = need.saturating_sub(v.len());
+    match v.last() {
+        Some(&last) if short > 0 && short <= max => {
+            v.extend(std::iter::repeat_n(last, short));
+            short
+        }
+        _ => 0,
+    }
 }
 
 fn run_transients(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
@@ -1723,4 +1732,53 @@ fn run_fig2_5d(ctx: &Ctx, _: &Ch2Analysis) -> Result<()> {
         &svg,
         vec![Col::f64("N", n), Col::f64("relative_amplitude", rel)],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pad_end_fills_only_small_shortfalls() {
+        let mut v = vec![1.0, 2.0, 3.0];
+        assert_eq!(pad_end(&mut v, 5, 2), 2);
+        assert_eq!(v, vec![1.0, 2.0, 3.0, 3.0, 3.0]);
+        let mut w = vec![1.0];
+        assert_eq!(pad_end(&mut w, 5, 2), 0);
+        assert_eq!(w.len(), 1);
+        assert_eq!(pad_end(&mut w, 1, 2), 0);
+        assert_eq!(pad_end(&mut Vec::new(), 1, 2), 0);
+    }
+
+    #[test]
+    fn table_2_3_goals_are_the_table_2_2_targets() {
+        let goals: Vec<f64> = TABLE_2_3.iter().map(|r| r.0).collect();
+        let targets: Vec<f64> = table_2_2().iter().map(|r| r.n).collect();
+        assert_eq!(goals, targets);
+        // the one goal the text reports missed: N = 7 measured 6.9
+        assert_eq!(TABLE_2_3[6], (7.0, 6.9, 0.02));
+    }
+
+    #[test]
+    fn table_2_2_defaults_are_the_metrics_defaults() {
+        let p = Table22Params::default();
+        let c = SelectionConstraints::default();
+        assert_eq!(p.tip_speed, c.tip_speed);
+        assert_eq!(p.kinematic_viscosity, c.kinematic_viscosity);
+        assert_eq!(Some(p.min_amplitude_deg), c.min_amplitude_deg);
+        // and the default policy reproduces 7 of the 10 printed rows (metrics report)
+        let ns: Vec<f64> = table_2_2().iter().map(|r| r.n).collect();
+        let sel = select_configurations(
+            &ns,
+            &table_2_1_inertias(),
+            &table_2_1_springs(),
+            &c,
+            p.policy,
+        );
+        let hits = check_table_2_2(&sel, &c)
+            .iter()
+            .filter(|k| k.policy_matches)
+            .count();
+        assert_eq!(hits, 7);
+    }
 }
