@@ -504,7 +504,7 @@ fn fig3_7_panel(ctx: &Ctx, p: &Fig37, amplitude: bool) -> Result<()> {
             &d.amp,
             "peak-to-peak amplitude (deg)",
             Some((0.0, 180.0)),
-            None,
+            Some("run failed".to_string()),
         )
     } else {
         (

@@ -299,7 +299,7 @@ impl Default for Ch4Sweep {
 
 pub fn fig4_3_sweep() -> Stage {
     with_tuning(Stage::new("fig4_3_sweep", file!(), run_sweep).section("ch4_sweep"))
-        .outputs(&["cells.parquet"])
+        .outputs(&["cells.parquet", "summary.json"])
 }
 
 fn run_sweep(ctx: &Ctx, p: &Ch4Sweep) -> Result<()> {
@@ -336,6 +336,11 @@ fn run_sweep(ctx: &Ctx, p: &Ch4Sweep) -> Result<()> {
         p.bridge_iterations,
     );
     ctx.metric("bridge_origin_t0_over_tn", origin.unwrap_or(f64::NAN))?;
+    let summary = serde_json::json!({ "bridge_origin_t0_over_tn": origin });
+    std::fs::write(
+        ctx.output("summary.json")?,
+        serde_json::to_string_pretty(&summary)?,
+    )?;
     ctx.metric("cells", cells.len())?;
     ctx.metric("cells_failed", cells.iter().filter(|c| !c.ok).count())?;
     ctx.metric(
@@ -491,6 +496,7 @@ fn run_fig4_3b(ctx: &Ctx, _: &NoParams) -> Result<()> {
 pub fn fig4_3c() -> Stage {
     with_tuning(Stage::new("fig4_3c", file!(), run_fig4_3c))
         .input("fig4_3_sweep", "cells.parquet")
+        .input("fig4_3_sweep", "summary.json")
         .input("ch4_estimates", "estimates.json")
         .outputs(&figure::OUTPUTS)
 }
@@ -499,15 +505,22 @@ fn run_fig4_3c(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let b = load(ctx)?;
     let c = read_cells(ctx)?;
     let (kr, t0) = msexta_point(ctx)?;
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(ctx.input("fig4_3_sweep", "summary.json")?)?)?;
+    let origin = summary["bridge_origin_t0_over_tn"].as_f64();
     let mut map = c.heatmap("f_over_fs", 1.0, "f / f_s")?;
     map.overlays.extend(marker(kr, t0.log10(), 0.03, 0.06));
+    if let Some(o) = origin {
+        map.overlays.extend(marker(0.0, o.log10(), 0.03, 0.06));
+    }
+    let origin_txt = origin.map_or("not bracketed".to_string(), |o| format!("t#sub[0]/T#sub[n] = {o:.3} (+ on the K#sub[r] = 0 edge; thesis ≈ 0.2), by bisection of K#sub[r] = 0 runs independent of the grid"));
     let svg = map.to_svg().map_err(anyhow::Error::msg)?;
     figure::publish(
         ctx,
         "Figure 4.3c",
         "Emergent frequency over K_r × t0/T_n (simulated hawkmoth)",
         &format!(
-            "Emergent wingbeat frequency (FFT peak of the last {} % of each run, refined by parabolic interpolation of the log magnitude) divided by the drive f#sub[s] = {} Hz; f/f#sub[s] = 1 is entrainment, the bridge runs from K#sub[r] = 0 at the bridge origin (metric of the sweep stage). The thesis's grey boundary line is not defined in the text and is not drawn. +: M. sexta (K#sub[r] = {kr:.2}, t#sub[0]/T#sub[n] = {t0:.2}). Grid: {}. {}",
+            "Emergent wingbeat frequency (FFT peak of the last {} % of each run, refined by parabolic interpolation of the log magnitude) divided by the drive f#sub[s] = {} Hz; f/f#sub[s] = 1 is entrainment, the bridge runs from K#sub[r] = 0 at the bridge origin, {origin_txt}. The thesis's grey boundary line is not defined in the text and is not drawn. +: M. sexta (K#sub[r] = {kr:.2}, t#sub[0]/T#sub[n] = {t0:.2}). Grid: {}. {}",
             b.tuned.sim.window * 100.0,
             b.tuned.sim.freq_sync,
             c.grid_note(),
@@ -952,7 +965,7 @@ fn run_fig_d8a(ctx: &Ctx, p: &FigD8) -> Result<()> {
             colour: Some(k),
         });
         series.push(Series {
-            label: String::new(),
+            label: format!("peaks ({label})"),
             x: peaks.iter().map(|&i| t[i]).collect(),
             y: peaks.iter().map(|&i| phi[i] + off).collect(),
             style: SeriesStyle::Points,
