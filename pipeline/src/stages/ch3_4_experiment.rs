@@ -883,19 +883,21 @@ fn run_fig3_11(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         let stop = t.n("stop_periods", i);
         let stop_txt = if stop.is_infinite() {
             "does not stop while the obstacle is in place".to_string()
+        } else if stop.is_nan() {
+            "stop time not measured (no steady oscillation before the collision)".to_string()
         } else {
             format!("stops {stop:.2} periods after the collision")
         };
-        if t.controller[i] == "sync" {
-            ctx.metric(
-                "sync_stop_periods",
-                if stop.is_finite() { stop } else { -1.0 },
-            )?;
+        let which = if t.controller[i] == "sync" {
+            "sync"
         } else {
-            ctx.metric(
-                "dsa_stop_periods",
-                if stop.is_finite() { stop } else { -1.0 },
-            )?;
+            "dsa"
+        };
+        ctx.metric(&format!("{which}_stopped"), stop.is_finite())?;
+        if stop.is_finite() {
+            ctx.metric(&format!("{which}_stop_periods"), stop)?;
+        }
+        if which == "dsa" {
             ctx.metric(
                 "dsa_restart_amplitude_ratio",
                 t.n("after_pp_deg", i) / t.n("before_pp_deg", i),
@@ -1799,4 +1801,33 @@ fn run_fig4_2(ctx: &Ctx, _: &MothAnalysis) -> Result<()> {
             Col::f64("f_a_pct_tetanus", ratio),
         ],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pulse_times_parse_the_lab_format() {
+        assert_eq!(
+            last_pulse_time("0.5s:0.1Nm:0.1s,13s:0.1Nm:0.1s"),
+            Some(13.0)
+        );
+        assert_eq!(last_pulse_time("0.2s:0.1Nm:0.1s"), Some(0.2));
+        assert_eq!(last_pulse_time(""), None);
+    }
+
+    #[test]
+    fn source_badge_needs_every_trial_from_the_twin() {
+        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        assert_eq!(
+            data_source(&s(&["twin", "twin"]), &s(&["7", "7"])),
+            Source::VirtualLab { seed: 7 }
+        );
+        assert!(matches!(
+            data_source(&s(&["twin", "import"]), &s(&["7", ""])),
+            Source::Recorded { .. }
+        ));
+        assert!(matches!(data_source(&[], &[]), Source::Recorded { .. }));
+    }
 }

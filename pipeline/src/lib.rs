@@ -1,0 +1,16 @@
+//! springwing: the cached DAG that regenerates *Springs and Wings* (Lynch, 2023).
+//!
+//! `engine` plans and runs stages against the `store`; `stage` is what a stage
+//! is; `registry` lists them; `stages/` defines them over the science crates.
+
+pub mod bundle;
+pub mod code_version;
+pub mod config;
+pub mod engine;
+pub mod project;
+pub mod registry;
+pub mod review;
+pub mod stage;
+pub mod stages;
+pub mod store;
+pub mod table;

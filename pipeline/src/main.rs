@@ -1,0 +1,430 @@
+//! The `springwing` command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand, ValueEnum};
+use springwing::engine::{RunOptions, Standing};
+use springwing::project;
+
+#[derive(Parser)]
+#[command(
+    name = "springwing",
+    version,
+    about = "Regenerate the figures and tables of Springs and Wings (Lynch, 2023)"
+)]
+struct Cli {
+    /// Project root (default: the nearest directory with pipeline.toml).
+    #[arg(long, global = true)]
+    root: Option<PathBuf>,
+    /// Configuration file (default: <root>/pipeline.toml).
+    #[arg(long, global = true)]
+    config: Option<PathBuf>,
+    /// Parameter profile: `full` (paper resolution) or `quick` (small grids).
+    #[arg(long, global = true)]
+    profile: Option<String>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run stages (default: everything the report needs), reusing cached results.
+    Run {
+        targets: Vec<String>,
+        /// Parallel stages (default: number of cores).
+        #[arg(long, short)]
+        jobs: Option<usize>,
+        /// Recompute these stages even if cached.
+        #[arg(long)]
+        force: Vec<String>,
+        /// Re-hash every cached file instead of trusting unchanged size and mtime.
+        #[arg(long)]
+        verify: bool,
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Run everything, then write the supplementary material (folder and zip).
+    Bundle {
+        #[arg(long, short)]
+        jobs: Option<usize>,
+    },
+    /// Whether each stage is fresh or stale, and why.
+    Status { targets: Vec<String> },
+    /// The stage graph.
+    Dag {
+        #[arg(long, value_enum, default_value_t = DagFormat::Text)]
+        format: DagFormat,
+    },
+    /// Effective parameters of every stage (defaults, pipeline.toml, profile).
+    Params { stages: Vec<String> },
+    /// Compare two runs: changed stages, metrics and figures.
+    Diff {
+        /// A run output directory or a git revision.
+        base: String,
+        /// Default: this project's output directory.
+        head: Option<String>,
+        /// Exit non-zero when a metric changes by more than the `[diff]` tolerances of this file.
+        #[arg(long)]
+        fail_on: Option<PathBuf>,
+        /// Also write the diff as a short PDF.
+        #[arg(long)]
+        pdf: Option<PathBuf>,
+    },
+    /// Run the virtual lab and write its logs to data/raw/ (or --out).
+    Lab {
+        #[arg(long, default_value = "data/raw")]
+        out: PathBuf,
+    },
+    /// Convert a lab's own CSV logs to springwing's MCAP layout.
+    Import {
+        /// Mapping of CSV columns to channels and units (see data/README.md).
+        #[arg(long)]
+        map: PathBuf,
+        files: Vec<PathBuf>,
+        #[arg(long, default_value = "data/raw/imported")]
+        out: PathBuf,
+    },
+    /// Remove the cache and published outputs.
+    Clean,
+    /// Run one simulation of any model outside the report (thesis defaults).
+    Simulate {
+        /// Model name; `--list` shows them with their parameters.
+        model: Option<String>,
+        /// Override a parameter: `key=value`.
+        #[arg(long = "set")]
+        sets: Vec<String>,
+        /// Print the result as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write the time series to this Parquet file.
+        #[arg(long)]
+        trajectory: Option<PathBuf>,
+        /// List the models and their parameters.
+        #[arg(long)]
+        list: bool,
+    },
+    /// Ancestral-state reconstruction on any Newick tree and tip-state table.
+    Asr {
+        tree: PathBuf,
+        states: PathBuf,
+        /// ER, SYM or ARD.
+        #[arg(long, default_value = "ER")]
+        model: String,
+        /// Fix a node's state: `TIP1,TIP2=STATE` (their MRCA) or `NODE=STATE` (ape number).
+        #[arg(long)]
+        fix: Vec<String>,
+        /// Root prior: `equal` (flat) or `fitzjohn`.
+        #[arg(long, default_value = "equal")]
+        root_prior: String,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum DagFormat {
+    Text,
+    Dot,
+}
+
+fn main() -> ExitCode {
+    match real_main() {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn default_jobs(jobs: Option<usize>) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(2, |n| n.get()))
+}
+
+fn real_main() -> Result<ExitCode> {
+    let cli = Cli::parse();
+    match &cli.command {
+        Command::Asr {
+            tree,
+            states,
+            model,
+            fix,
+            root_prior,
+            json,
+        } => return asr(tree, states, model, fix, root_prior, *json),
+        Command::Simulate {
+            model,
+            sets,
+            json,
+            trajectory,
+            list,
+        } => return simulate(model.as_deref(), sets, *json, trajectory.as_deref(), *list),
+        _ => {}
+    }
+    let root = match &cli.root {
+        Some(r) => r.clone(),
+        None => project::find_root(&std::env::current_dir()?)?,
+    };
+    let project = project::open(&root, cli.config.as_deref(), cli.profile.as_deref())?;
+    let everything = project.all_names();
+    let pick = |t: &Vec<String>| {
+        if t.is_empty() {
+            everything.clone()
+        } else {
+            t.clone()
+        }
+    };
+    match &cli.command {
+        Command::Run {
+            targets,
+            jobs,
+            force,
+            verify,
+            quiet,
+        } => {
+            project.run(
+                &pick(targets),
+                &RunOptions {
+                    jobs: default_jobs(*jobs),
+                    force: force.clone(),
+                    verify: *verify,
+                    quiet: *quiet,
+                },
+            )?;
+        }
+        Command::Bundle { jobs } => {
+            let outcomes = project.run(
+                &everything,
+                &RunOptions {
+                    jobs: default_jobs(*jobs),
+                    force: vec![],
+                    verify: false,
+                    quiet: false,
+                },
+            )?;
+            springwing::bundle::bundle(&project, &outcomes)?;
+        }
+        Command::Status { targets } => {
+            let mut stale = 0;
+            for (name, standing) in project.status(&pick(targets))? {
+                match standing {
+                    Standing::Fresh { key } => println!("fresh  {name:<28} {}", &key[..12]),
+                    Standing::Stale { reasons } => {
+                        stale += 1;
+                        println!("stale  {name:<28} {}", reasons.join("; "));
+                    }
+                }
+            }
+            println!("profile {}: {stale} stale", project.profile);
+        }
+        Command::Dag { format } => {
+            let order = project.topo_order(&everything)?;
+            match format {
+                DagFormat::Text => {
+                    for name in &order {
+                        let s = project.stage(name)?;
+                        let ins: Vec<String> = s.inputs.iter().map(|i| i.id()).collect();
+                        println!(
+                            "{name}\n    in:  {}\n    out: {}",
+                            ins.join(", "),
+                            s.outputs.join(", ")
+                        );
+                    }
+                }
+                DagFormat::Dot => {
+                    println!("digraph springwing {{\n  rankdir=LR;");
+                    for name in &order {
+                        let s = project.stage(name)?;
+                        for i in &s.inputs {
+                            match i {
+                                springwing::stage::Input::Stage { stage, output } => {
+                                    println!("  \"{stage}\" -> \"{name}\" [label=\"{output}\"];")
+                                }
+                                springwing::stage::Input::Path { path, .. } => println!(
+                                    "  \"{}\" [shape=note];\n  \"{}\" -> \"{name}\";",
+                                    path.display(),
+                                    path.display()
+                                ),
+                            }
+                        }
+                    }
+                    println!("}}");
+                }
+            }
+        }
+        Command::Params { stages } => {
+            for name in pick(stages) {
+                project.stage(&name)?;
+                println!("[stages.{name}]  # profile {}", project.profile);
+                let value = project.params_of(&name);
+                let toml = toml::to_string(value).unwrap_or_else(|_| value.to_string());
+                println!("{toml}");
+            }
+        }
+        Command::Diff {
+            base,
+            head,
+            fail_on,
+            pdf,
+        } => {
+            use springwing::review;
+            let base_dir = review::resolve_side(&root, base, &project.profile)?;
+            let head_dir = match head {
+                Some(h) => review::resolve_side(&root, h, &project.profile)?,
+                None => project.out_dir(),
+            };
+            let tol = match fail_on {
+                Some(f) => review::DiffTolerances::load(f)?,
+                None => review::DiffTolerances {
+                    default_abs: f64::INFINITY,
+                    ..Default::default()
+                },
+            };
+            let d = review::diff(&base_dir, &head_dir, &tol)?;
+            print!("{}", review::markdown(&d));
+            if let Some(path) = pdf {
+                std::fs::write(path, review::pdf(&root, &d)?)?;
+            }
+            let exceeded = d.exceeded();
+            if fail_on.is_some() && !exceeded.is_empty() {
+                eprintln!("{} metric change(s) exceed the tolerances", exceeded.len());
+                return Ok(ExitCode::from(3));
+            }
+        }
+        Command::Lab { out } => {
+            let outcomes = project.run(
+                &["lab".to_string()],
+                &RunOptions {
+                    jobs: default_jobs(None),
+                    force: vec![],
+                    verify: false,
+                    quiet: false,
+                },
+            )?;
+            let key = &outcomes
+                .iter()
+                .find(|o| o.stage == "lab")
+                .expect("lab ran")
+                .key;
+            let logs = project.store.outputs_dir(key).join("logs");
+            let dest = root.join(out);
+            let mut n = 0;
+            for rel in springwing::store::walk(&logs)? {
+                let target = dest.join(&rel);
+                std::fs::create_dir_all(target.parent().unwrap())?;
+                let _ = std::fs::remove_file(&target);
+                if std::fs::hard_link(logs.join(&rel), &target).is_err() {
+                    std::fs::copy(logs.join(&rel), &target)?;
+                }
+                n += 1;
+            }
+            println!("lab: {n} logs in {}", dest.display());
+        }
+        Command::Import { map, files, out } => {
+            let mapping = springwing_ingest::load_mapping(map)?;
+            let written = springwing_ingest::import_csv(&mapping, files, &root.join(out))?;
+            println!(
+                "import: {} logs in {}; set raw_data = {:?} in pipeline.toml to analyse them",
+                written.len(),
+                root.join(out).display(),
+                out
+            );
+        }
+        Command::Asr { .. } | Command::Simulate { .. } => {
+            unreachable!("handled before the project is opened")
+        }
+        Command::Clean => {
+            for dir in [project.store.root().to_path_buf(), project.out_dir()] {
+                if dir.exists() {
+                    std::fs::remove_dir_all(&dir)?;
+                    println!("removed {}", dir.display());
+                }
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn asr(
+    tree: &std::path::Path,
+    states: &std::path::Path,
+    model: &str,
+    fix: &[String],
+    root_prior: &str,
+    json: bool,
+) -> Result<ExitCode> {
+    use anyhow::Context;
+    use springwing_phylogenetics::mk::{ModelKind, RootPrior};
+    use springwing_phylogenetics::run::{AsrOptions, format_asr, parse_fix, run_asr};
+    let tree_text =
+        std::fs::read_to_string(tree).with_context(|| format!("reading {}", tree.display()))?;
+    let states_text =
+        std::fs::read_to_string(states).with_context(|| format!("reading {}", states.display()))?;
+    let mut opts = AsrOptions::new(ModelKind::parse(model)?);
+    opts.root_prior = match root_prior {
+        "equal" => RootPrior::Equal,
+        "fitzjohn" => RootPrior::FitzJohn,
+        other => anyhow::bail!("--root-prior `{other}`: expected `equal` or `fitzjohn`"),
+    };
+    for f in fix {
+        opts.fixed.push(parse_fix(f)?);
+    }
+    let result = run_asr(&tree_text, &states_text, &opts)
+        .with_context(|| format!("{} with {}", tree.display(), states.display()))?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+    } else {
+        print!("{}", format_asr(&result));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn simulate(
+    model: Option<&str>,
+    sets: &[String],
+    json: bool,
+    trajectory: Option<&std::path::Path>,
+    list: bool,
+) -> Result<ExitCode> {
+    use springwing_simulation::single;
+    if list || model.is_none() {
+        for m in single::models() {
+            println!("{}: {}", m.name, m.description);
+            for p in m.parameters {
+                println!(
+                    "    {:<20} = {:<14} {:<10} {}",
+                    p.name,
+                    p.default.to_string(),
+                    p.unit,
+                    p.doc
+                );
+            }
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let pairs = sets
+        .iter()
+        .map(|s| single::parse_set(s).map_err(anyhow::Error::msg))
+        .collect::<Result<Vec<_>>>()?;
+    let run = single::simulate(model.unwrap(), &pairs, trajectory.is_some())?;
+    if let (Some(path), Some(traj)) = (trajectory, &run.trajectory) {
+        let cols = traj
+            .columns
+            .iter()
+            .map(|(n, v)| springwing::table::Col::f64(n.clone(), v.clone()))
+            .collect();
+        springwing::table::write(path, cols)?;
+    }
+    let summary = serde_json::json!({"model": run.model, "parameters": run.parameters, "summary": run.summary});
+    if json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        println!(
+            "{}",
+            toml::to_string(&summary).unwrap_or_else(|_| summary.to_string())
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,212 @@
+//! Chapter 1: dimensional analysis of spring-wing systems.
+
+use anyhow::{Result, ensure};
+use serde::{Deserialize, Serialize};
+use springwing_figures::{LineChart, Series, SeriesStyle};
+use springwing_simulation::spring_wing::{parallel_efficiency, weis_fogh_diagram};
+
+use super::figure::{self, Source};
+use crate::stage::{Ctx, Stage};
+use crate::table::{self, Col};
+
+/// Eq 1.30 over a grid of N for each structural loss factor γ.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EfficiencyTheory {
+    /// γ from 0 to `gamma_max` in steps of `gamma_step` (thesis: 0 … 0.5 by 0.05).
+    pub gamma_max: f64,
+    pub gamma_step: f64,
+    /// N range: the thesis does not state it; 0 … 10 covers its example values.
+    pub n_min: f64,
+    pub n_max: f64,
+    pub n_points: usize,
+}
+
+impl Default for EfficiencyTheory {
+    fn default() -> Self {
+        Self {
+            gamma_max: 0.5,
+            gamma_step: 0.05,
+            n_min: 0.0,
+            n_max: 10.0,
+            n_points: 201,
+        }
+    }
+}
+
+pub fn efficiency_theory() -> Stage {
+    Stage::new("efficiency_theory", file!(), run_efficiency_theory).outputs(&["curves.parquet"])
+}
+
+fn run_efficiency_theory(ctx: &Ctx, p: &EfficiencyTheory) -> Result<()> {
+    ensure!(
+        p.gamma_step > 0.0 && p.gamma_max >= 0.0,
+        "gamma_step must be positive and gamma_max non-negative"
+    );
+    ensure!(
+        p.n_points >= 2 && p.n_max > p.n_min,
+        "need n_points >= 2 and n_max > n_min"
+    );
+    let steps = (p.gamma_max / p.gamma_step + 1e-9).floor() as usize;
+    let (mut gammas, mut ns, mut etas) = (Vec::new(), Vec::new(), Vec::new());
+    for g in 0..=steps {
+        let gamma = g as f64 * p.gamma_step;
+        for i in 0..p.n_points {
+            let n = p.n_min + (p.n_max - p.n_min) * i as f64 / (p.n_points - 1) as f64;
+            gammas.push(gamma);
+            ns.push(n);
+            etas.push(parallel_efficiency(n, gamma));
+        }
+    }
+    let undamped = etas
+        .iter()
+        .zip(&gammas)
+        .filter(|(_, g)| **g == 0.0)
+        .map(|(e, _)| *e);
+    ctx.metric("eta_gamma0_min", undamped.fold(f64::INFINITY, f64::min))?;
+    // Worked values of Eq 1.30 for review: η(N, γ = 0.1) at N = 1, 2, 5, 10.
+    for n in [1.0, 2.0, 5.0, 10.0] {
+        ctx.metric(&format!("eta_gamma0.1_N{n}"), parallel_efficiency(n, 0.1))?;
+    }
+    table::write(
+        &ctx.output("curves.parquet")?,
+        vec![
+            Col::f64("gamma", gammas),
+            Col::f64("N", ns),
+            Col::f64("eta", etas),
+        ],
+    )
+}
+
+pub fn fig1_9b() -> Stage {
+    Stage::new("fig1_9b", file!(), run_fig1_9b)
+        .input("efficiency_theory", "curves.parquet")
+        .outputs(&figure::OUTPUTS)
+}
+
+fn run_fig1_9b(ctx: &Ctx, _: &crate::stage::NoParams) -> Result<()> {
+    let path = ctx.input("efficiency_theory", "curves.parquet")?;
+    let df = table::read(path)?;
+    let (gamma, n, eta) = (
+        table::f64s(&df, "gamma", path)?,
+        table::f64s(&df, "N", path)?,
+        table::f64s(&df, "eta", path)?,
+    );
+    let mut series: Vec<Series> = Vec::new();
+    for i in 0..gamma.len() {
+        let label = format!("γ = {:.2}", gamma[i]);
+        if series.last().is_none_or(|s| s.label != label) {
+            series.push(Series::line(label, Vec::new(), Vec::new()));
+        }
+        let s = series.last_mut().unwrap();
+        s.x.push(n[i]);
+        s.y.push(eta[i]);
+    }
+    let count = series.len();
+    let chart = LineChart {
+        x_label: "Weis-Fogh number N".into(),
+        y_label: "dynamic efficiency η".into(),
+        series,
+        y_range: Some((0.0, 1.02)),
+        legend: count <= 12,
+        ..Default::default()
+    };
+    let svg = chart.to_svg().map_err(anyhow::Error::msg)?;
+    figure::publish(
+        ctx,
+        "Figure 1.9b",
+        "Theoretical dynamic efficiency of a parallel spring-wing at resonance",
+        "Dynamic efficiency $eta = 1 \\/ (1 + 3 pi gamma N \\/ 8)$ (Eq. 1.30) of a parallel elastic spring-wing driven at resonance ($hat(K) = 1$), against the Weis-Fogh number $N$. The top curve is undamped ($gamma = 0$, $eta = 1$); each curve below adds 0.05 to the structural loss factor $gamma$. The thesis does not state the range of $N$; we plot $0 <= N <= 10$.",
+        Source::Analytic {
+            equations: "Eq. 1.30".into(),
+        },
+        &svg,
+        vec![
+            Col::f64("gamma", gamma),
+            Col::f64("N", n),
+            Col::f64("eta", eta),
+        ],
+    )
+}
+
+/// Fig 1.9a: the non-dimensional torques of Eq 1.26 over a half stroke.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WeisFoghDiagram {
+    /// The thesis does not state the (N, K̂, γ) of the panel; these are our choice.
+    pub n: f64,
+    pub khat: f64,
+    pub gamma: f64,
+    pub points: usize,
+}
+
+impl Default for WeisFoghDiagram {
+    fn default() -> Self {
+        Self {
+            n: 2.0,
+            khat: 1.0,
+            gamma: 0.1,
+            points: 201,
+        }
+    }
+}
+
+pub fn fig1_9a() -> Stage {
+    Stage::new("fig1_9a", file!(), run_fig1_9a)
+        .section("weis_fogh_diagram")
+        .outputs(&figure::OUTPUTS)
+}
+
+fn run_fig1_9a(ctx: &Ctx, p: &WeisFoghDiagram) -> Result<()> {
+    let rows = weis_fogh_diagram(p.n, p.khat, p.gamma, 0.0, p.points);
+    let q: Vec<f64> = rows.iter().map(|r| r.q).collect();
+    let col = |f: fn(&springwing_simulation::spring_wing::WeisFoghTorques) -> f64| {
+        rows.iter().map(f).collect::<Vec<f64>>()
+    };
+    let (aero, inertial, elastic, structural) = (
+        col(|r| r.aero),
+        col(|r| r.inertial),
+        col(|r| r.elastic),
+        col(|r| r.structural),
+    );
+    let line = |label: &str, y: &Vec<f64>, style, c| Series {
+        label: label.into(),
+        x: q.clone(),
+        y: y.clone(),
+        style,
+        colour: Some(c),
+    };
+    let chart = LineChart {
+        x_label: "normalised wing angle q".into(),
+        y_label: "normalised torque".into(),
+        series: vec![
+            line("aerodynamic 1 − q²", &aero, SeriesStyle::Line, 0),
+            line("inertial −Nq", &inertial, SeriesStyle::Line, 1),
+            line("elastic K̂Nq", &elastic, SeriesStyle::Dashed, 2),
+            line("structural γK̂N√(1 − q²)", &structural, SeriesStyle::Line, 3),
+        ],
+        legend: true,
+        ..Default::default()
+    };
+    let svg = chart.to_svg().map_err(anyhow::Error::msg)?;
+    figure::publish(
+        ctx,
+        "Figure 1.9a",
+        "Non-dimensional torques on the wing hinge",
+        &format!(
+            "The torques of Eq. 1.26 over a half stroke of a parallel spring-wing, for N = {}, $hat(K)$ = {}, γ = {}: at resonance the elastic torque cancels the inertial one. The thesis does not state the values of its panel; these are our choice.",
+            p.n, p.khat, p.gamma
+        ),
+        Source::Analytic {
+            equations: "Eq. 1.26".into(),
+        },
+        &svg,
+        vec![
+            Col::f64("q", q),
+            Col::f64("aero", aero),
+            Col::f64("inertial", inertial),
+            Col::f64("elastic", elastic),
+            Col::f64("structural", structural),
+        ],
+    )
+}

@@ -1,0 +1,628 @@
+//! Chapter 1 experiments: the series-elastic resonance sweep analysed trial by
+//! trial (filter, sine fits, gain, N, K̂, efficiency), then per resonance
+//! curve (peak, Q), and the figures built on them (Figs 1.5, 1.7, 1.8).
+
+use std::collections::BTreeMap;
+
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
+use springwing_ingest::read_log_expect;
+use springwing_metrics::ch1::{TrialOptions, analyze_trial, eq125_goodness, resonance_summary};
+use springwing_metrics::dimensionless::optimal_reduced_stiffness;
+use springwing_metrics::resonance::PeakFitOptions;
+use springwing_metrics::torques::SeriesParams;
+use springwing_signal::fits::linear_fit;
+
+use super::figure::{self, Source};
+use crate::stage::{Ctx, Stage};
+use crate::table::{self, Col};
+
+const MOTOR: &str = "/roboflapper/motor_encoder";
+const WING: &str = "/roboflapper/wing_encoder";
+
+/// The analysis of §1.3.3 and its physical constants.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch1Analysis {
+    /// Butterworth low-pass: order and cutoff (Hz); thesis: 5th order, 10 Hz.
+    pub filter_order: usize,
+    pub cutoff_hz: f64,
+    /// Seconds skipped at the start of each 30 s trial (the text does not say).
+    pub skip_s: f64,
+    /// Drag-torque coefficient Γ (kg m²), §1.3.1.
+    pub drag_coefficient: f64,
+    /// Structural loss factor γ of the springs (Fig 1.3e prints no value).
+    pub loss_factor: f64,
+}
+
+impl Default for Ch1Analysis {
+    fn default() -> Self {
+        Self {
+            filter_order: 5,
+            cutoff_hz: 10.0,
+            skip_s: 10.0,
+            drag_coefficient: 1.07e-3,
+            loss_factor: 0.0,
+        }
+    }
+}
+
+pub fn ch1_trials() -> Stage {
+    Stage::new("ch1_trials", file!(), run_trials)
+        .section("ch1_analysis")
+        .input("ingest", "logs/")
+        .input("ingest", "trials.parquet")
+        .outputs(&["trials.parquet"])
+}
+
+/// One analysed trial (or the reason it was excluded).
+struct Row {
+    trial: String,
+    origin: String,
+    seed: String,
+    spring: String,
+    inertia: String,
+    k_s: f64,
+    i_t: f64,
+    phi0_deg: f64,
+    f_hz: f64,
+    status: String,
+    gain: f64,
+    wing_amp: f64,
+    n: f64,
+    khat: f64,
+    eta: f64,
+}
+
+fn run_trials(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
+    let index_path = ctx.input("ingest", "trials.parquet")?;
+    let index = table::read(index_path)?;
+    let files = table::strs(&index, "file", index_path)?;
+    let experiments = table::strs(&index, "experiment", index_path)?;
+    let logs = ctx.input("ingest", "logs/")?;
+    let chosen: Vec<&String> = files
+        .iter()
+        .zip(&experiments)
+        .filter(|(_, e)| *e == "ch1_sweep")
+        .map(|(f, _)| f)
+        .collect();
+    let bar = ctx.progress(chosen.len() as u64, "ch1 trials analysed");
+    let mut opts = TrialOptions::default();
+    opts.kinematics.order = p.filter_order;
+    opts.kinematics.cutoff_hz = p.cutoff_hz;
+    opts.skip_s = p.skip_s;
+    let rows: Vec<Result<Row>> = chosen
+        .par_iter()
+        .map(|rel| {
+            let path = logs.join(rel);
+            let trial = read_log_expect(&path, &[MOTOR, WING])?;
+            let num = |k: &str| trial.param_f64(k);
+            let (k_s, i_t, phi0_deg, f_hz) =
+                (num("k_s")?, num("i_t")?, num("phi0_deg")?, num("f_hz")?);
+            let motor = trial.channel(MOTOR)?;
+            let wing = trial.channel(WING)?;
+            let params = SeriesParams {
+                inertia: i_t,
+                drag_coefficient: p.drag_coefficient,
+                stiffness: k_s,
+                loss_factor: p.loss_factor,
+            };
+            let mut row = Row {
+                trial: trial.trial_id.clone(),
+                origin: trial.source.clone(),
+                seed: trial.metadata.get("twin_seed").cloned().unwrap_or_default(),
+                spring: trial.param("spring")?.to_string(),
+                inertia: trial.param("inertia")?.to_string(),
+                k_s,
+                i_t,
+                phi0_deg,
+                f_hz,
+                status: "ok".into(),
+                gain: f64::NAN,
+                wing_amp: f64::NAN,
+                n: f64::NAN,
+                khat: f64::NAN,
+                eta: f64::NAN,
+            };
+            match analyze_trial(&motor.time_s(), &motor.values, &wing.values, &params, &opts) {
+                Ok(m) => {
+                    row.gain = m.gain;
+                    row.wing_amp = m.wing.amplitude;
+                    row.n = m.weis_fogh;
+                    row.khat = m.reduced_stiffness;
+                    row.eta = m.efficiency.eta;
+                }
+                // A trial that cannot be analysed is kept, with the reason, and left out of fits.
+                Err(e) => row.status = format!("excluded: {e}"),
+            }
+            bar.inc(1);
+            Ok(row)
+        })
+        .collect();
+    bar.finish_and_clear();
+    let rows: Vec<Row> = rows.into_iter().collect::<Result<_>>()?;
+    ctx.metric("trials", rows.len())?;
+    ctx.metric("excluded", rows.iter().filter(|r| r.status != "ok").count())?;
+    table::write(
+        &ctx.output("trials.parquet")?,
+        vec![
+            Col::str("trial_id", rows.iter().map(|r| r.trial.clone()).collect()),
+            Col::str("source", rows.iter().map(|r| r.origin.clone()).collect()),
+            Col::str("twin_seed", rows.iter().map(|r| r.seed.clone()).collect()),
+            Col::str("spring", rows.iter().map(|r| r.spring.clone()).collect()),
+            Col::str("inertia", rows.iter().map(|r| r.inertia.clone()).collect()),
+            Col::f64("k_s", rows.iter().map(|r| r.k_s).collect()),
+            Col::f64("i_t", rows.iter().map(|r| r.i_t).collect()),
+            Col::f64("phi0_deg", rows.iter().map(|r| r.phi0_deg).collect()),
+            Col::f64("f_hz", rows.iter().map(|r| r.f_hz).collect()),
+            Col::str("status", rows.iter().map(|r| r.status.clone()).collect()),
+            Col::f64("gain", rows.iter().map(|r| r.gain).collect()),
+            Col::f64("wing_amplitude", rows.iter().map(|r| r.wing_amp).collect()),
+            Col::f64("N", rows.iter().map(|r| r.n).collect()),
+            Col::f64("khat", rows.iter().map(|r| r.khat).collect()),
+            Col::f64("eta", rows.iter().map(|r| r.eta).collect()),
+        ],
+    )
+}
+
+/// The analysed trials, grouped into resonance curves by (spring, inertia, amplitude).
+struct Trials {
+    source: Source,
+    spring: Vec<String>,
+    inertia: Vec<String>,
+    k_s: Vec<f64>,
+    i_t: Vec<f64>,
+    phi0: Vec<f64>,
+    f: Vec<f64>,
+    ok: Vec<bool>,
+    gain: Vec<f64>,
+    amp: Vec<f64>,
+    eta: Vec<f64>,
+}
+
+impl Trials {
+    fn read(ctx: &Ctx) -> Result<Self> {
+        let path = ctx.input("ch1_trials", "trials.parquet")?;
+        let df = table::read(path)?;
+        let f = |c| table::f64s(&df, c, path);
+        let s = |c| table::strs(&df, c, path);
+        Ok(Trials {
+            source: data_source(&s("source")?, &s("twin_seed")?),
+            spring: s("spring")?,
+            inertia: s("inertia")?,
+            k_s: f("k_s")?,
+            i_t: f("i_t")?,
+            phi0: f("phi0_deg")?,
+            f: f("f_hz")?,
+            ok: s("status")?.iter().map(|x| x == "ok").collect(),
+            gain: f("gain")?,
+            amp: f("wing_amplitude")?,
+            eta: f("eta")?,
+        })
+    }
+    /// Row indices per configuration "spring/inertia", sorted.
+    fn configs(&self) -> BTreeMap<(String, String), Vec<usize>> {
+        let mut m: BTreeMap<(String, String), Vec<usize>> = BTreeMap::new();
+        for i in 0..self.f.len() {
+            m.entry((self.spring[i].clone(), self.inertia[i].clone()))
+                .or_default()
+                .push(i);
+        }
+        m
+    }
+}
+
+fn sorted_unique(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut u: Vec<f64> = v.collect();
+    u.sort_by(|a, b| a.total_cmp(b));
+    u.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    u
+}
+
+pub fn ch1_resonance() -> Stage {
+    Stage::new("ch1_resonance", file!(), run_resonance)
+        .section("ch1_analysis")
+        .input("ch1_trials", "trials.parquet")
+        .outputs(&["resonances.parquet"])
+}
+
+fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
+    let t = Trials::read(ctx)?;
+    let mut out: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    let (mut springs, mut inertias, mut status) = (Vec::new(), Vec::new(), Vec::new());
+    for ((spring, inertia), rows) in t.configs() {
+        for phi0 in sorted_unique(rows.iter().map(|&i| t.phi0[i])) {
+            let mut curve: Vec<usize> = rows
+                .iter()
+                .copied()
+                .filter(|&i| (t.phi0[i] - phi0).abs() < 1e-9 && t.ok[i])
+                .collect();
+            curve.sort_by(|&a, &b| t.f[a].total_cmp(&t.f[b]));
+            let (fs, gs, amps): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+                curve.iter().map(|&i| t.f[i]).collect(),
+                curve.iter().map(|&i| t.gain[i]).collect(),
+                curve.iter().map(|&i| t.amp[i]).collect(),
+            );
+            let i0 = rows[0];
+            let params = SeriesParams {
+                inertia: t.i_t[i0],
+                drag_coefficient: p.drag_coefficient,
+                stiffness: t.k_s[i0],
+                loss_factor: p.loss_factor,
+            };
+            springs.push(spring.clone());
+            inertias.push(inertia.clone());
+            let mut push = |k: &'static str, v: f64| out.entry(k).or_default().push(v);
+            push("phi0_deg", phi0);
+            push("k_s", params.stiffness);
+            push("i_t", params.inertia);
+            match resonance_summary(&fs, &gs, &amps, &params, &PeakFitOptions::default()) {
+                Ok(r) => {
+                    let q = r.q_half_maximum.as_ref().map_or(f64::NAN, |q| q.q);
+                    let q_hp = r.q_half_power.as_ref().map_or(f64::NAN, |q| q.q);
+                    push("f_r_hz", r.peak.f_r_hz);
+                    push("peak_gain", r.peak.peak_gain);
+                    push("Q_half_maximum", q);
+                    push("Q_half_power", q_hp);
+                    push("N", r.weis_fogh);
+                    push("khat", r.reduced_stiffness);
+                    push("eta_on_resonance", t.eta[curve[r.peak.on_resonance_index]]);
+                    status.push(if r.peak.at_fit_edge {
+                        "peak at edge of tested range".to_string()
+                    } else {
+                        "ok".to_string()
+                    });
+                }
+                Err(e) => {
+                    for k in [
+                        "f_r_hz",
+                        "peak_gain",
+                        "Q_half_maximum",
+                        "Q_half_power",
+                        "N",
+                        "khat",
+                        "eta_on_resonance",
+                    ] {
+                        push(k, f64::NAN);
+                    }
+                    status.push(format!("excluded: {e}"));
+                }
+            }
+        }
+    }
+    ctx.metric("curves", status.len())?;
+    ctx.metric(
+        "curves excluded",
+        status.iter().filter(|s| s.starts_with("excluded")).count(),
+    )?;
+    let n_curves = status.len();
+    let (origin, seed) = match &t.source {
+        Source::VirtualLab { seed } => ("twin".to_string(), seed.to_string()),
+        _ => ("import".to_string(), String::new()),
+    };
+    let mut cols = vec![
+        Col::str("spring", springs),
+        Col::str("inertia", inertias),
+        Col::str("status", status),
+        Col::str("source", vec![origin; n_curves]),
+        Col::str("twin_seed", vec![seed; n_curves]),
+    ];
+    cols.extend(out.into_iter().map(|(k, v)| Col::f64(k, v)));
+    table::write(&ctx.output("resonances.parquet")?, cols)
+}
+
+/// Resonance curves read back.
+struct Resonances {
+    source: Source,
+    spring: Vec<String>,
+    inertia: Vec<String>,
+    status: Vec<String>,
+    cols: BTreeMap<String, Vec<f64>>,
+}
+
+impl Resonances {
+    fn read(ctx: &Ctx) -> Result<Self> {
+        let path = ctx.input("ch1_resonance", "resonances.parquet")?;
+        let df = table::read(path)?;
+        let mut cols = BTreeMap::new();
+        for c in [
+            "phi0_deg",
+            "f_r_hz",
+            "peak_gain",
+            "Q_half_maximum",
+            "N",
+            "khat",
+            "eta_on_resonance",
+        ] {
+            cols.insert(c.to_string(), table::f64s(&df, c, path)?);
+        }
+        Ok(Resonances {
+            source: data_source(
+                &table::strs(&df, "source", path)?,
+                &table::strs(&df, "twin_seed", path)?,
+            ),
+            spring: table::strs(&df, "spring", path)?,
+            inertia: table::strs(&df, "inertia", path)?,
+            status: table::strs(&df, "status", path)?,
+            cols,
+        })
+    }
+    fn col(&self, c: &str) -> &[f64] {
+        &self.cols[c]
+    }
+    /// Curves usable in fits: analysed, peak bracketed, all values finite.
+    fn usable(&self, cols: &[&str]) -> Vec<usize> {
+        (0..self.status.len())
+            .filter(|&i| self.status[i] == "ok" && cols.iter().all(|c| self.col(c)[i].is_finite()))
+            .collect()
+    }
+}
+
+/// Where the trials came from: the virtual lab (with its seed) or recorded logs.
+fn data_source(origin: &[String], seeds: &[String]) -> Source {
+    if !origin.is_empty() && origin.iter().all(|o| o == "twin") {
+        Source::VirtualLab {
+            seed: seeds[0].parse().unwrap_or(0),
+        }
+    } else {
+        Source::Recorded {
+            description: "imported lab logs".into(),
+        }
+    }
+}
+
+/// Heatmap panels (frequency × amplitude) of one trial quantity per configuration.
+fn sweep_panels(
+    t: &Trials,
+    value: &[f64],
+    res: Option<&Resonances>,
+    z_label: &str,
+) -> Vec<(String, Heatmap)> {
+    let mut panels = Vec::new();
+    for ((spring, inertia), rows) in t.configs() {
+        let fs = sorted_unique(rows.iter().map(|&i| t.f[i]));
+        let amps = sorted_unique(rows.iter().map(|&i| t.phi0[i]));
+        let mut z = vec![vec![f64::NAN; fs.len()]; amps.len()];
+        for &i in &rows {
+            let ix = fs.iter().position(|&f| (f - t.f[i]).abs() < 1e-9).unwrap();
+            let iy = amps
+                .iter()
+                .position(|&a| (a - t.phi0[i]).abs() < 1e-9)
+                .unwrap();
+            z[iy][ix] = if t.ok[i] { value[i] } else { f64::NAN };
+        }
+        let mut overlays = Vec::new();
+        if let Some(r) = res {
+            let idx: Vec<usize> = (0..r.spring.len())
+                .filter(|&j| {
+                    r.spring[j] == spring && r.inertia[j] == inertia && r.status[j] == "ok"
+                })
+                .collect();
+            overlays.push(Series {
+                label: "resonance (experiment)".into(),
+                x: idx.iter().map(|&j| r.col("f_r_hz")[j]).collect(),
+                y: idx.iter().map(|&j| r.col("phi0_deg")[j]).collect(),
+                style: SeriesStyle::Dashed,
+                colour: None,
+            });
+        }
+        panels.push((
+            format!("spring {spring}, inertia {inertia}"),
+            Heatmap {
+                x: fs,
+                y: amps,
+                z,
+                x_label: "frequency (Hz)".into(),
+                y_label: "motor amplitude (deg)".into(),
+                z_label: z_label.into(),
+                overlays,
+                missing_label: Some("excluded".into()),
+                ..Default::default()
+            },
+        ));
+    }
+    panels
+}
+
+pub fn fig1_5() -> Stage {
+    Stage::new("fig1_5", file!(), run_fig1_5)
+        .section("ch1_analysis")
+        .input("ch1_trials", "trials.parquet")
+        .input("ch1_resonance", "resonances.parquet")
+        .outputs(&figure::OUTPUTS)
+}
+
+fn run_fig1_5(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
+    let t = Trials::read(ctx)?;
+    let r = Resonances::read(ctx)?;
+    let svg = Heatmap::grid_svg(
+        &sweep_panels(&t, &t.gain, Some(&r), "kinematic gain G_K"),
+        3,
+    )
+    .map_err(anyhow::Error::msg)?;
+    let source = t.source.clone();
+    figure::publish(
+        ctx,
+        "Figure 1.5",
+        "Parameter sweep experiments: kinematic gain",
+        "Kinematic gain $G_K = theta_0 \\/ phi_0$ (Eq. 1.15) of every trial of the series-elastic sweep, one panel per spring and inertia, against driving frequency and motor amplitude; dashed: the resonant frequency of each amplitude's curve (5th-order polynomial on the 12 points nearest the peak). Grey cells are trials excluded by the analysis (the reason is in the data table). The simulated resonance line of the thesis is not drawn here yet.",
+        source,
+        &svg,
+        vec![
+            Col::f64("f_hz", t.f.clone()),
+            Col::f64("phi0_deg", t.phi0.clone()),
+            Col::f64("gain", t.gain.clone()),
+            Col::str("spring", t.spring.clone()),
+            Col::str("inertia", t.inertia.clone()),
+        ],
+    )
+}
+
+pub fn fig1_7() -> Stage {
+    Stage::new("fig1_7", file!(), run_fig1_7)
+        .section("ch1_analysis")
+        .input("ch1_trials", "trials.parquet")
+        .input("ch1_resonance", "resonances.parquet")
+        .outputs(&figure::OUTPUTS)
+}
+
+fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
+    let t = Trials::read(ctx)?;
+    let r = Resonances::read(ctx)?;
+    let svg = Heatmap::grid_svg(
+        &sweep_panels(&t, &t.eta, Some(&r), "dynamic efficiency η"),
+        3,
+    )
+    .map_err(anyhow::Error::msg)?;
+    figure::publish(
+        ctx,
+        "Figure 1.7",
+        "Dynamic efficiency of the experimental system",
+        "Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20), with the rectified actuator work taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance. The thesis's model lines are not drawn here yet.",
+        t.source.clone(),
+        &svg,
+        vec![
+            Col::f64("f_hz", t.f.clone()),
+            Col::f64("phi0_deg", t.phi0.clone()),
+            Col::f64("eta", t.eta.clone()),
+        ],
+    )
+}
+
+pub fn fig1_8a() -> Stage {
+    Stage::new("fig1_8a", file!(), run_fig1_8a)
+        .section("ch1_analysis")
+        .input("ch1_resonance", "resonances.parquet")
+        .outputs(&figure::OUTPUTS)
+}
+
+fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
+    let r = Resonances::read(ctx)?;
+    let use_ = r.usable(&["N", "Q_half_maximum"]);
+    let n: Vec<f64> = use_.iter().map(|&i| r.col("N")[i]).collect();
+    let q: Vec<f64> = use_.iter().map(|&i| r.col("Q_half_maximum")[i]).collect();
+    let fit = linear_fit(&n, &q).context("fitting Q = c1 N + c2 (Eq 1.24)")?;
+    ctx.metric("c1", fit.slope.value)?;
+    ctx.metric("c1_ci95", fit.slope.ci95)?;
+    ctx.metric("c2", fit.intercept.value)?;
+    ctx.metric("c2_ci95", fit.intercept.ci95)?;
+    ctx.metric("r_squared", fit.gof.r_squared)?;
+    ctx.metric("curves_used", n.len())?;
+    let (lo, hi) = n.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
+        (a.0.min(v), a.1.max(v))
+    });
+    let xs: Vec<f64> = (0..50).map(|i| lo + (hi - lo) * i as f64 / 49.0).collect();
+    let line = |c1: f64, c2: f64| xs.iter().map(|x| c1 * x + c2).collect::<Vec<f64>>();
+    let chart = LineChart {
+        x_label: "Weis-Fogh number N".into(),
+        y_label: "quality factor Q".into(),
+        series: vec![
+            Series {
+                label: "resonance curves".into(),
+                x: n.clone(),
+                y: q.clone(),
+                style: SeriesStyle::Points,
+                colour: Some(0),
+            },
+            Series {
+                label: format!(
+                    "fit: Q = {:.3} N + {:.3}",
+                    fit.slope.value, fit.intercept.value
+                ),
+                x: xs.clone(),
+                y: line(fit.slope.value, fit.intercept.value),
+                style: SeriesStyle::Line,
+                colour: Some(1),
+            },
+            Series {
+                label: "thesis: Q = 0.18 N + 1.11".into(),
+                x: xs.clone(),
+                y: line(0.18, 1.11),
+                style: SeriesStyle::Dashed,
+                colour: Some(7),
+            },
+        ],
+        legend: true,
+        ..Default::default()
+    };
+    let svg = chart.to_svg().map_err(anyhow::Error::msg)?;
+    figure::publish(
+        ctx,
+        "Figure 1.8a",
+        "Quality factor against Weis-Fogh number",
+        &format!(
+            "Q = ω#sub[r]/Δω with Δω the full width at half the peak gain (Eq. 1.16), against N of the test nearest resonance (Eq. 1.6), for the {} resonance curves whose peak lies inside the tested range and whose half-maximum crossings exist. Linear fit (Eq. 1.24): c#sub[1] = {:.3} [{:.3}, {:.3}], c#sub[2] = {:.3} [{:.3}, {:.3}] (95 % CI), R² = {:.3}; the thesis reports c#sub[1] = 0.18 ± 0.01, c#sub[2] = 1.11 ± 0.03. At half maximum a linear oscillator's width gives about Q/√3, not Q (see the data table for the half-power Q).",
+            n.len(),
+            fit.slope.value,
+            fit.slope.ci95[0],
+            fit.slope.ci95[1],
+            fit.intercept.value,
+            fit.intercept.ci95[0],
+            fit.intercept.ci95[1],
+            fit.gof.r_squared
+        ),
+        r.source.clone(),
+        &svg,
+        vec![Col::f64("N", n), Col::f64("Q", q)],
+    )
+}
+
+pub fn fig1_8b() -> Stage {
+    Stage::new("fig1_8b", file!(), run_fig1_8b)
+        .section("ch1_analysis")
+        .input("ch1_resonance", "resonances.parquet")
+        .outputs(&figure::OUTPUTS)
+}
+
+fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
+    let r = Resonances::read(ctx)?;
+    let use_ = r.usable(&["N", "khat"]);
+    let n: Vec<f64> = use_.iter().map(|&i| r.col("N")[i]).collect();
+    let k: Vec<f64> = use_.iter().map(|&i| r.col("khat")[i]).collect();
+    let gof = eq125_goodness(&n, &k)?;
+    ctx.metric("eq1_25_r_squared", gof.r_squared)?;
+    ctx.metric("eq1_25_rmse", gof.rmse)?;
+    let hi = n.iter().copied().fold(1.0, f64::max);
+    let xs: Vec<f64> = (0..100)
+        .map(|i| 0.5 + (hi - 0.5) * i as f64 / 99.0)
+        .collect();
+    let chart = LineChart {
+        x_label: "Weis-Fogh number N".into(),
+        y_label: "reduced stiffness K̂".into(),
+        series: vec![
+            Series {
+                label: "resonance curves".into(),
+                x: n.clone(),
+                y: k.clone(),
+                style: SeriesStyle::Points,
+                colour: Some(0),
+            },
+            Series {
+                label: "Eq 1.25: K̂ = √(1 + 4/N²)".into(),
+                x: xs.clone(),
+                y: xs.iter().map(|&x| optimal_reduced_stiffness(x)).collect(),
+                style: SeriesStyle::Line,
+                colour: Some(7),
+            },
+        ],
+        legend: true,
+        ..Default::default()
+    };
+    let svg = chart.to_svg().map_err(anyhow::Error::msg)?;
+    figure::publish(
+        ctx,
+        "Figure 1.8b",
+        "Reduced stiffness against Weis-Fogh number",
+        &format!(
+            "K̂ = k#sub[s]/(I#sub[t] ω#sub[r]²) at each curve's resonance against N, with the optimal stiffness–damping relation of Eq. 1.25. Agreement with Eq. 1.25: R² = {:.3}, RMSE = {:.3} over {} curves (thesis: R² = 0.868, RMSE = 0.22).",
+            gof.r_squared,
+            gof.rmse,
+            n.len()
+        ),
+        r.source.clone(),
+        &svg,
+        vec![Col::f64("N", n), Col::f64("khat", k)],
+    )
+}

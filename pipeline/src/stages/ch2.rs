@@ -1,0 +1,151 @@
+//! Chapter 2: energetic and control tradeoffs in spring-wing systems.
+
+use anyhow::Result;
+use serde::{Deserialize, Serialize};
+use springwing_figures::{LineChart, Series, SeriesStyle};
+use springwing_simulation::oscillator::{StepResponseSpec, rise_time_curves, step_response};
+
+use super::figure::{self, Source};
+use crate::stage::{Ctx, Stage};
+use crate::table::Col;
+
+/// Fig 2.2: transients of a linear spring-mass-damper forced at resonance.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RiseTime {
+    /// Quality factors of the two step-response panels (a, b).
+    pub q_panels: Vec<f64>,
+    /// Fractions p of the steady amplitude that define the rise time t_p (panel c).
+    pub p_values: Vec<f64>,
+    /// Q range of panel c.
+    pub q_min: f64,
+    pub q_max: f64,
+    pub q_points: usize,
+}
+
+impl Default for RiseTime {
+    fn default() -> Self {
+        // The thesis does not state the Q values or p values of Fig 2.2; these are our choice.
+        Self {
+            q_panels: vec![2.0, 10.0],
+            p_values: vec![0.9, 0.95, 0.99],
+            q_min: 0.5,
+            q_max: 20.0,
+            q_points: 80,
+        }
+    }
+}
+
+pub fn fig2_2ab() -> Stage {
+    Stage::new("fig2_2ab", file!(), run_fig2_2ab)
+        .section("rise_time")
+        .outputs(&figure::OUTPUTS)
+}
+
+fn run_fig2_2ab(ctx: &Ctx, p: &RiseTime) -> Result<()> {
+    let mut series = Vec::new();
+    let (mut qs, mut ts, mut xs) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, &q) in p.q_panels.iter().enumerate() {
+        let r = step_response(&StepResponseSpec::fig2_2(q));
+        series.push(Series {
+            label: format!("Q = {q}"),
+            x: r.t.clone(),
+            y: r.x_deg.clone(),
+            style: SeriesStyle::Line,
+            colour: Some(i),
+        });
+        series.push(Series {
+            label: format!("envelope, Q = {q}"),
+            x: r.t.clone(),
+            y: r.envelope_deg.clone(),
+            style: SeriesStyle::Dashed,
+            colour: Some(i),
+        });
+        qs.extend(std::iter::repeat_n(q, r.t.len()));
+        ts.extend(r.t);
+        xs.extend(r.x_deg);
+    }
+    let chart = LineChart {
+        x_label: "time (natural periods)".into(),
+        y_label: "displacement (deg)".into(),
+        series,
+        legend: true,
+        ..Default::default()
+    };
+    let svg = chart.to_svg().map_err(anyhow::Error::msg)?;
+    figure::publish(
+        ctx,
+        "Figure 2.2a–b",
+        "Start-up and step response of a linear spring-mass-damper at resonance",
+        &format!(
+            "Closed-form response (Eq. 2.8–2.13) of an oscillator forced at its natural frequency from rest to 45°, then stepped to 90°, for Q = {:?}; dashed: the exponential envelope with λ = ω#sub[n]/(2Q). The thesis does not state the Q values or durations of its panels; these are our choice.",
+            p.q_panels
+        ),
+        Source::Analytic {
+            equations: "Eq. 2.8–2.13".into(),
+        },
+        &svg,
+        vec![
+            Col::f64("Q", qs),
+            Col::f64("t_periods", ts),
+            Col::f64("x_deg", xs),
+        ],
+    )
+}
+
+pub fn fig2_2c() -> Stage {
+    Stage::new("fig2_2c", file!(), run_fig2_2c)
+        .section("rise_time")
+        .outputs(&figure::OUTPUTS)
+}
+
+fn run_fig2_2c(ctx: &Ctx, p: &RiseTime) -> Result<()> {
+    let q_values: Vec<f64> = (0..p.q_points)
+        .map(|i| p.q_min + (p.q_max - p.q_min) * i as f64 / (p.q_points - 1).max(1) as f64)
+        .collect();
+    let curves = rise_time_curves(&q_values, &p.p_values);
+    let series = curves
+        .iter()
+        .enumerate()
+        .map(|(i, c)| Series {
+            label: format!("p = {}", c.p),
+            x: c.q.clone(),
+            y: c.t_hat.clone(),
+            style: SeriesStyle::Line,
+            colour: Some(i),
+        })
+        .collect();
+    // Slope of t̂_p against Q for p = 0.95: Eq 2.18 gives −ln(0.05)/π.
+    if let Some(c) = curves.iter().find(|c| (c.p - 0.95).abs() < 1e-12) {
+        let n = c.q.len() - 1;
+        ctx.metric(
+            "t95_slope_per_Q",
+            (c.t_hat[n] - c.t_hat[0]) / (c.q[n] - c.q[0]),
+        )?;
+    }
+    let chart = LineChart {
+        x_label: "quality factor Q".into(),
+        y_label: "rise time t̂_p (periods)".into(),
+        series,
+        legend: true,
+        ..Default::default()
+    };
+    let svg = chart.to_svg().map_err(anyhow::Error::msg)?;
+    let (mut ps, mut q, mut t) = (Vec::new(), Vec::new(), Vec::new());
+    for c in &curves {
+        ps.extend(std::iter::repeat_n(c.p, c.q.len()));
+        q.extend(c.q.iter().copied());
+        t.extend(c.t_hat.iter().copied());
+    }
+    figure::publish(
+        ctx,
+        "Figure 2.2c",
+        "Rise time grows linearly with the quality factor",
+        "Normalised time to reach a fraction p of the steady amplitude, $hat(t)_p = -ln(1 - p) Q \\/ pi$ (Eq. 2.18), against Q. The thesis does not list its p values; we draw 0.9, 0.95 and 0.99.",
+        Source::Analytic {
+            equations: "Eq. 2.18".into(),
+        },
+        &svg,
+        vec![Col::f64("p", ps), Col::f64("Q", q), Col::f64("t_hat", t)],
+    )
+}

@@ -1,0 +1,145 @@
+//! What every figure stage publishes: the SVG, its plotted data, and a
+//! description the report lays out (thesis number, caption, data source,
+//! provenance).
+
+use std::collections::BTreeMap;
+
+use anyhow::Result;
+use serde::{Deserialize, Serialize};
+
+use crate::stage::Ctx;
+use crate::table::{self, Col};
+
+/// The outputs of a figure stage.
+pub const OUTPUTS: [&str; 3] = ["figure.svg", "figure.json", "data.parquet"];
+/// The outputs of a table stage (a thesis table, rendered by the report).
+pub const TABLE_OUTPUTS: [&str; 3] = ["table.json", "figure.json", "data.parquet"];
+
+/// Where the numbers in a figure come from.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Source {
+    /// Closed-form curves from equations of the thesis.
+    Analytic { equations: String },
+    /// Our numerical simulations of the thesis's models.
+    Simulation { model: String },
+    /// Logs of the virtual lab's digital twins (not the original recordings).
+    VirtualLab { seed: u64 },
+    /// Logs recorded on a real rig and imported.
+    Recorded { description: String },
+    /// Values taken from the literature.
+    Literature { citation: String },
+    /// A drawn schematic of a thesis diagram (no data).
+    Schematic,
+    /// A photo or diagram not regenerated here; says what the original shows.
+    Placeholder { original: String },
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Provenance {
+    pub stage: String,
+    pub key: String,
+    pub params_digest: String,
+    pub inputs: BTreeMap<String, String>,
+}
+
+/// A figure or table as the report sees it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FigureMeta {
+    /// "figure" or "table".
+    pub kind: String,
+    /// The thesis's label, e.g. "Figure 1.9b".
+    pub number: String,
+    /// Chapter or appendix it belongs to ("1".."4", "A".."D").
+    pub chapter: String,
+    pub title: String,
+    /// Our own words; Typst markup.
+    pub caption: String,
+    pub source: Source,
+    pub provenance: Provenance,
+}
+
+/// A rendered table: column headings and rows of cell text (Typst markup).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TableBody {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+/// Writes a figure stage's three outputs.
+pub fn publish(
+    ctx: &Ctx,
+    number: &str,
+    title: &str,
+    caption: &str,
+    source: Source,
+    svg: &str,
+    data: Vec<Col>,
+) -> Result<()> {
+    let meta = describe(ctx, "figure", number, title, caption, source);
+    std::fs::write(ctx.output("figure.svg")?, svg)?;
+    std::fs::write(
+        ctx.output("figure.json")?,
+        serde_json::to_string_pretty(&meta)?,
+    )?;
+    table::write(&ctx.output("data.parquet")?, data)
+}
+
+/// Writes a table stage's three outputs.
+pub fn publish_table(
+    ctx: &Ctx,
+    number: &str,
+    title: &str,
+    caption: &str,
+    source: Source,
+    body: &TableBody,
+    data: Vec<Col>,
+) -> Result<()> {
+    let meta = describe(ctx, "table", number, title, caption, source);
+    std::fs::write(
+        ctx.output("table.json")?,
+        serde_json::to_string_pretty(body)?,
+    )?;
+    std::fs::write(
+        ctx.output("figure.json")?,
+        serde_json::to_string_pretty(&meta)?,
+    )?;
+    table::write(&ctx.output("data.parquet")?, data)
+}
+
+fn describe(
+    ctx: &Ctx,
+    kind: &str,
+    number: &str,
+    title: &str,
+    caption: &str,
+    source: Source,
+) -> FigureMeta {
+    let chapter = number
+        .trim_start_matches("Figure ")
+        .trim_start_matches("Table ")
+        .split('.')
+        .next()
+        .unwrap_or("")
+        .to_string();
+    // Supplementary tables (S…) belong with Appendix D.
+    let chapter = if chapter.starts_with('S') {
+        "D".to_string()
+    } else {
+        chapter
+    };
+    FigureMeta {
+        kind: kind.into(),
+        number: number.into(),
+        chapter,
+        title: title.into(),
+        caption: caption.into(),
+        source,
+        provenance: Provenance {
+            stage: ctx.stage.clone(),
+            key: ctx.key.clone(),
+            params_digest: ctx.params_digest().into(),
+            inputs: ctx.input_digests(),
+        },
+    }
+}

@@ -1,0 +1,19 @@
+//! Stage definitions: how each piece of science becomes a cached stage.
+//! One file per family; `crate::registry` lists them all.
+
+pub mod ch1;
+pub mod ch1_experiment;
+pub mod ch1_simulation;
+pub mod ch1_springs;
+pub mod ch2;
+pub mod ch2_experiment;
+pub mod ch3;
+pub mod ch3_4_experiment;
+pub mod ch3_simulation;
+pub mod ch4_phylogeny;
+pub mod ch4_simulation;
+pub mod figure;
+pub mod lab;
+pub mod placeholders;
+pub mod report;
+pub mod scorecard;

@@ -1,0 +1,242 @@
+//! The report: every figure laid out by the Typst templates in `reports/`,
+//! compiled in-process to `springwing.pdf`.
+
+use std::collections::BTreeMap;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use springwing_report::{Document, check_markup, compile_pdf, escape_markup};
+
+use super::figure::FigureMeta;
+use crate::stage::{Ctx, NoParams, Stage};
+use crate::store::walk;
+
+/// Where the Typst sources live, relative to the project root.
+pub const TEMPLATES: &str = "reports";
+pub const MAIN: &str = "springwing.typ";
+
+/// Facts about the run printed on the title page; they are part of the key.
+pub struct RunFacts {
+    pub revision: String,
+    /// Date of the revision (YYYY-MM-DD), so the same revision gives the same PDF.
+    pub date: String,
+    pub profile: String,
+    /// Directory of real logs to analyse instead of the virtual lab's (`raw_data` in pipeline.toml).
+    pub raw_data: Option<std::path::PathBuf>,
+}
+
+/// The report stage reads the outputs of every figure stage in `stages`.
+pub fn report(stages: &[Stage], facts: &RunFacts) -> Stage {
+    let mut stage = Stage::new("report", file!(), run_report)
+        .path(TEMPLATES, &[".typ"])
+        .outputs(&["springwing.pdf", "report.json"])
+        .export("springwing.pdf", "springwing.pdf")
+        .seeded()
+        .context("revision", facts.revision.clone())
+        .context("date", facts.date.clone())
+        .context("profile", facts.profile.clone());
+    stage = stage.input("scorecard", "scorecard.json");
+    for s in stages
+        .iter()
+        .filter(|s| s.outputs.iter().any(|o| o == "figure.json"))
+    {
+        stage = stage.input(&s.name, "figure.json");
+        for body in ["figure.svg", "table.json"] {
+            if s.outputs.iter().any(|o| o == body) {
+                stage = stage.input(&s.name, body);
+            }
+        }
+    }
+    stage
+}
+
+#[derive(Serialize)]
+struct ReportData {
+    version: &'static str,
+    revision: String,
+    date: String,
+    seed: u64,
+    profile: String,
+    figures: Vec<FigureEntry>,
+    scorecard: serde_json::Value,
+}
+
+#[derive(Serialize)]
+struct FigureEntry {
+    #[serde(flatten)]
+    meta: FigureMeta,
+    /// The SVG of a figure, in the Typst file set.
+    file: Option<String>,
+    /// The body of a table.
+    table: Option<serde_json::Value>,
+}
+
+fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
+    let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
+    let templates = ctx.path(TEMPLATES)?;
+    for rel in walk(templates)? {
+        if rel.ends_with(".typ") && !rel.starts_with("out/") {
+            files.insert(rel.clone(), std::fs::read(templates.join(&rel))?);
+        }
+    }
+    let mut figures = Vec::new();
+    let mut warnings = Vec::new();
+    for id in ctx
+        .input_digests()
+        .keys()
+        .filter(|k| k.ends_with(":figure.json"))
+    {
+        let stage = id.trim_end_matches(":figure.json");
+        let meta: FigureMeta =
+            serde_json::from_slice(&std::fs::read(ctx.input(stage, "figure.json")?)?)
+                .with_context(|| format!("figure description of stage `{stage}`"))?;
+        let mut meta = meta;
+        // A caption that is not valid markup is shown as plain text, and said so.
+        if let Err(e) = check_markup(&meta.caption) {
+            warnings.push(format!("caption of {} (stage `{stage}`) is not valid Typst markup ({e}); shown as plain text", meta.number));
+            meta.caption = escape_markup(&meta.caption);
+        }
+        let (mut file, mut table) = (None, None);
+        if meta.kind == "table" {
+            table = Some(serde_json::from_slice(&std::fs::read(
+                ctx.input(stage, "table.json")?,
+            )?)?);
+        } else {
+            let name = format!("figures/{stage}.svg");
+            files.insert(
+                name.clone(),
+                std::fs::read(ctx.input(stage, "figure.svg")?)?,
+            );
+            // Rooted, so templates in subfolders resolve it too.
+            file = Some(format!("/{name}"));
+        }
+        figures.push(FigureEntry { meta, file, table });
+    }
+    figures.sort_by_key(|f| order_key(&f.meta.number));
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    ctx.metric("caption warnings", warnings.len())?;
+    let (y, m, d) = parse_date(ctx.context("date")?);
+    let data = ReportData {
+        version: env!("CARGO_PKG_VERSION"),
+        revision: ctx.context("revision")?.into(),
+        date: ctx.context("date")?.into(),
+        seed: ctx.seed()?,
+        profile: ctx.context("profile")?.into(),
+        figures,
+        scorecard: serde_json::from_slice(&std::fs::read(
+            ctx.input("scorecard", "scorecard.json")?,
+        )?)?,
+    };
+    let mut data = data;
+    let compile =
+        |data: &ReportData, files: &mut BTreeMap<String, Vec<u8>>| -> Result<(String, Vec<u8>)> {
+            let json = serde_json::to_string_pretty(data)?;
+            files.insert("data/report.json".into(), json.clone().into_bytes());
+            let doc = Document {
+                main: MAIN.into(),
+                files: files.clone(),
+                date: (y, m, d),
+                ident: "springwing-report".into(),
+            };
+            Ok((json, compile_pdf(&doc)?))
+        };
+    let (json, pdf) = match compile(&data, &mut files) {
+        Ok(done) => done,
+        Err(first) => {
+            // Find captions that fail when evaluated alone, show them as plain text, and retry.
+            let mut escaped = 0;
+            for f in &mut data.figures {
+                if caption_fails(&f.meta.caption) {
+                    eprintln!(
+                        "warning: caption of {} does not evaluate as Typst markup; shown as plain text",
+                        f.meta.number
+                    );
+                    f.meta.caption = escape_markup(&f.meta.caption);
+                    escaped += 1;
+                }
+            }
+            if escaped == 0 {
+                return Err(first);
+            }
+            ctx.metric("captions shown as plain text", escaped)?;
+            compile(&data, &mut files)?
+        }
+    };
+    std::fs::write(ctx.output("springwing.pdf")?, pdf)?;
+    std::fs::write(ctx.output("report.json")?, json)?;
+    Ok(())
+}
+
+/// Whether a caption fails to evaluate as markup on its own.
+fn caption_fails(caption: &str) -> bool {
+    let mut files = BTreeMap::new();
+    let json = serde_json::to_string(caption).unwrap_or_default();
+    files.insert(
+        "c.typ".to_string(),
+        format!("#eval(json(bytes({json:?})), mode: \"markup\")").into_bytes(),
+    );
+    compile_pdf(&Document {
+        main: "c.typ".into(),
+        files,
+        date: (2023, 6, 1),
+        ident: "caption".into(),
+    })
+    .is_err()
+}
+
+/// Thesis order: chapters 1–4, then appendices A–D; figures before tables; numbers naturally.
+fn order_key(number: &str) -> (u8, u32, u32, String) {
+    let (kind, rest) = number.split_once(' ').unwrap_or(("Figure", number));
+    let (chap, fig) = rest.split_once('.').unwrap_or((rest, ""));
+    let chap_rank = match chap.parse::<u8>() {
+        Ok(n) => n,
+        Err(_) => 10 + chap.bytes().next().unwrap_or(b'Z').saturating_sub(b'A'),
+    };
+    let digits: String = fig.chars().take_while(|c| c.is_ascii_digit()).collect();
+    let suffix: String = fig.chars().skip_while(|c| c.is_ascii_digit()).collect();
+    (
+        chap_rank,
+        (kind == "Table") as u32,
+        digits.parse().unwrap_or(0),
+        suffix,
+    )
+}
+
+fn parse_date(s: &str) -> (i32, u8, u8) {
+    let mut it = s.split('-').map(|p| p.parse::<i64>().unwrap_or(1));
+    let y = it.next().unwrap_or(1970) as i32;
+    let m = it.next().unwrap_or(1).clamp(1, 12) as u8;
+    let d = it.next().unwrap_or(1).clamp(1, 31) as u8;
+    (y, m, d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thesis_order() {
+        let mut v = vec![
+            "Figure D.1",
+            "Table 2.2",
+            "Figure 1.10a",
+            "Figure 1.9b",
+            "Figure 2.4",
+            "Figure A.1",
+        ];
+        v.sort_by_key(|n| order_key(n));
+        assert_eq!(
+            v,
+            [
+                "Figure 1.9b",
+                "Figure 1.10a",
+                "Figure 2.4",
+                "Table 2.2",
+                "Figure A.1",
+                "Figure D.1"
+            ]
+        );
+    }
+}

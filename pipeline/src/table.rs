@@ -1,0 +1,144 @@
+//! Tables between stages: Parquet files read and written with polars.
+
+use std::fs::File;
+use std::path::Path;
+
+use anyhow::{Result, anyhow};
+use polars::prelude::*;
+
+/// A named column of numbers or text, as a stage builds it.
+#[derive(Debug)]
+pub enum Col {
+    F64(String, Vec<f64>),
+    I64(String, Vec<i64>),
+    Str(String, Vec<String>),
+}
+
+impl Col {
+    pub fn f64(name: impl Into<String>, values: Vec<f64>) -> Self {
+        Col::F64(name.into(), values)
+    }
+    pub fn i64(name: impl Into<String>, values: Vec<i64>) -> Self {
+        Col::I64(name.into(), values)
+    }
+    pub fn str(name: impl Into<String>, values: Vec<String>) -> Self {
+        Col::Str(name.into(), values)
+    }
+}
+
+/// Writes columns as a Parquet table (zstd, deterministic bytes for equal data).
+pub fn write(path: &Path, cols: Vec<Col>) -> Result<()> {
+    let columns: Vec<Column> = cols
+        .into_iter()
+        .map(|c| match c {
+            Col::F64(n, v) => Column::new(n.into(), v),
+            Col::I64(n, v) => Column::new(n.into(), v),
+            Col::Str(n, v) => Column::new(n.into(), v),
+        })
+        .collect();
+    let mut df = DataFrame::new_infer_height(columns)
+        .map_err(|e| anyhow!("building table {}: {e}", path.display()))?;
+    let file = File::create(path).map_err(|e| anyhow!("creating {}: {e}", path.display()))?;
+    ParquetWriter::new(file)
+        .with_compression(ParquetCompression::Zstd(None))
+        .finish(&mut df)
+        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+    Ok(())
+}
+
+pub fn read(path: &Path) -> Result<DataFrame> {
+    let file = File::open(path).map_err(|e| anyhow!("opening {}: {e}", path.display()))?;
+    ParquetReader::new(file)
+        .finish()
+        .map_err(|e| anyhow!("reading table {}: {e}", path.display()))
+}
+
+/// A float column as a vector (nulls become NaN), with an error naming the table and column.
+pub fn f64s(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<f64>> {
+    let col = df.column(name).map_err(|_| {
+        anyhow!(
+            "table {} has no column `{name}` (columns: {:?})",
+            table.display(),
+            df.get_column_names()
+        )
+    })?;
+    let ca = col.f64().map_err(|_| {
+        anyhow!(
+            "column `{name}` of {} is not a float column",
+            table.display()
+        )
+    })?;
+    Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+}
+
+/// A text column as a vector (nulls become empty), with an error naming the table and column.
+pub fn strs(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<String>> {
+    let col = df.column(name).map_err(|_| {
+        anyhow!(
+            "table {} has no column `{name}` (columns: {:?})",
+            table.display(),
+            df.get_column_names()
+        )
+    })?;
+    let ca = col.str().map_err(|_| {
+        anyhow!(
+            "column `{name}` of {} is not a text column",
+            table.display()
+        )
+    })?;
+    Ok(ca.iter().map(|v| v.unwrap_or("").to_string()).collect())
+}
+
+/// A table as CSV (header row, then one line per row; text quoted).
+pub fn to_csv(df: &DataFrame) -> Result<String> {
+    let names: Vec<String> = df
+        .get_column_names()
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
+    let mut out = names.join(",");
+    out.push('\n');
+    let cols = df.columns();
+    for i in 0..df.height() {
+        let cells: Vec<String> = cols
+            .iter()
+            .map(|c| match c.get(i) {
+                Ok(AnyValue::Null) | Err(_) => String::new(),
+                Ok(AnyValue::String(s)) => format!("\"{}\"", s.replace('"', "\"\"")),
+                Ok(AnyValue::StringOwned(s)) => format!("\"{}\"", s.replace('"', "\"\"")),
+                Ok(v) => v.to_string(),
+            })
+            .collect();
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_named_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        write(
+            &path,
+            vec![
+                Col::f64("x", vec![1.0, 2.5]),
+                Col::str("s", vec!["a".into(), "b".into()]),
+            ],
+        )
+        .unwrap();
+        let df = read(&path).unwrap();
+        assert_eq!(f64s(&df, "x", &path).unwrap(), vec![1.0, 2.5]);
+        let err = f64s(&df, "y", &path).unwrap_err().to_string();
+        assert!(
+            err.contains("no column `y`") && err.contains("t.parquet"),
+            "{err}"
+        );
+        let err = f64s(&df, "s", &path).unwrap_err().to_string();
+        assert!(err.contains("not a float"), "{err}");
+    }
+}

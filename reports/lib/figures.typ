@@ -1,0 +1,62 @@
+// How one thesis figure is laid out: the image, its thesis number and
+// caption, a data-source badge and a provenance line.
+
+#let chapters = (
+  ("1", [Chapter 1 — Dimensional analysis of spring-wing systems]),
+  ("2", [Chapter 2 — Energetic and control tradeoffs in spring-wing systems]),
+  ("3", [Chapter 3 — Self-excited flapping in asynchronous spring-wings]),
+  ("4", [Chapter 4 — Transitions between synchronous and asynchronous flapping]),
+  ("A", [Appendix A — Supplementary to Chapter 1]),
+  ("B", [Appendix B — Supplementary to Chapter 2]),
+  ("C", [Appendix C — Supplementary to Chapter 3]),
+  ("D", [Appendix D — Supplementary to Chapter 4]),
+)
+
+#let badge(source, seed) = {
+  let (label, colour) = if source.kind == "virtual_lab" {
+    ([virtual lab · seed #source.seed], rgb("#D55E00"))
+  } else if source.kind == "recorded" {
+    ([recorded · #source.description], rgb("#CC79A7"))
+  } else if source.kind == "schematic" {
+    ([schematic], rgb("#56B4E9"))
+  } else if source.kind == "placeholder" {
+    ([not regenerated · #source.original], rgb("#999999"))
+  } else if source.kind == "simulation" {
+    ([simulation · #source.model], rgb("#0072B2"))
+  } else if source.kind == "literature" {
+    ([literature · #source.citation], rgb("#009E73"))
+  } else {
+    ([analytic · #source.equations], rgb("#555555"))
+  }
+  box(fill: colour.lighten(85%), stroke: 0.5pt + colour, inset: (x: 4pt, y: 2pt), radius: 2pt, text(8pt, fill: colour.darken(30%), label))
+}
+
+#let provenance(p) = {
+  let pairs = p.inputs.pairs().map(((k, v)) => k + " " + v.slice(0, 10))
+  let inputs = if pairs.len() == 0 { "none" } else { pairs.join(", ") }
+  text(7pt, fill: luma(100))[stage #raw(p.stage) · key #raw(p.key.slice(0, 12)) · parameters #raw(p.params_digest.slice(0, 10)) · inputs: #inputs]
+}
+
+#let body(f) = if f.kind == "table" {
+  set text(8.5pt)
+  table(
+    columns: f.table.header.len(),
+    stroke: 0.4pt + luma(180),
+    table.header(..f.table.header.map(h => strong(eval(h, mode: "markup")))),
+    ..f.table.rows.flatten().map(c => [#c]),
+  )
+} else {
+  image(f.file, width: 92%)
+}
+
+#let thesis-figure(f, seed) = [
+  #figure(
+    body(f),
+    kind: if f.kind == "table" { table } else { image },
+    caption: [*#f.number.* #f.title. #eval(f.caption, mode: "markup")],
+    supplement: none,
+    numbering: none,
+  )
+  #align(center)[#badge(f.source, seed) #h(0.5em) #provenance(f.provenance)]
+  #v(0.8em)
+]

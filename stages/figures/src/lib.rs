@@ -1,0 +1,18 @@
+//! Figures drawn as SVG with one consistent style.
+//!
+//! Each chart type takes plain data and returns an SVG string; stages decide
+//! what to plot, this crate only decides how it looks.
+
+pub mod errorbar;
+pub mod heatmap;
+pub mod line;
+pub mod panels;
+pub mod schematic;
+pub mod style;
+pub mod tree;
+
+pub use errorbar::{Arrow, ErrorBarChart, ErrorSeries};
+pub use heatmap::Heatmap;
+pub use line::{LineChart, Series, SeriesStyle};
+pub use schematic::{Arrangement, BlockDiagram, Edge, Node, Shape};
+pub use tree::{TreeChart, TreeNode};

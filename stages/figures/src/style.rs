@@ -1,0 +1,70 @@
+//! The look shared by every figure: font, sizes, colours.
+
+use plotters::style::RGBColor;
+
+/// A family bundled with the report's fonts, so text in figures matches the page.
+pub const FONT: &str = "Libertinus Serif";
+pub const LABEL_SIZE: u32 = 15;
+pub const TICK_SIZE: u32 = 12;
+pub const TITLE_SIZE: u32 = 16;
+
+/// Default figure size in SVG user units (about a text column wide).
+pub const WIDTH: u32 = 560;
+pub const HEIGHT: u32 = 380;
+
+/// Okabe–Ito palette: distinguishable under the common colour-vision deficiencies.
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(240, 228, 66),
+    RGBColor(0, 0, 0),
+];
+
+/// Colour of the i-th series (cycles through the palette).
+pub fn series_colour(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// A sequential colour for a value in [0, 1] (viridis, sampled at its anchors
+/// and interpolated linearly; perceptually uniform to the eye at this density).
+pub fn sequential(t: f64) -> RGBColor {
+    const VIRIDIS: [(u8, u8, u8); 9] = [
+        (68, 1, 84),
+        (71, 44, 122),
+        (59, 81, 139),
+        (44, 113, 142),
+        (33, 144, 141),
+        (39, 173, 129),
+        (92, 200, 99),
+        (170, 220, 50),
+        (253, 231, 37),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (VIRIDIS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
+    let f = x - i as f64;
+    let mix = |a: u8, b: u8| (a as f64 + f * (b as f64 - a as f64)).round() as u8;
+    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sequential_hits_its_ends_and_clamps() {
+        assert_eq!(sequential(0.0), RGBColor(68, 1, 84));
+        assert_eq!(sequential(1.0), RGBColor(253, 231, 37));
+        assert_eq!(sequential(7.0), sequential(1.0));
+        assert_eq!(sequential(f64::NAN), sequential(0.0));
+    }
+}

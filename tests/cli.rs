@@ -1,0 +1,272 @@
+//! The `springwing` command end to end on the real stages (quick profile):
+//! the report PDF, caching across runs, an interrupted run, bad configuration.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_springwing");
+
+/// A copy of the project's configuration and report templates in a temp dir.
+fn project() -> tempfile::TempDir {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    let dir = tempfile::tempdir().unwrap();
+    fs::copy(repo.join("pipeline.toml"), dir.path().join("pipeline.toml")).unwrap();
+    copy_dir(&repo.join("reports"), &dir.path().join("reports"));
+    if repo.join("data").is_dir() {
+        copy_dir(&repo.join("data"), &dir.path().join("data"));
+    }
+    dir
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    fs::create_dir_all(to).unwrap();
+    for e in fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap();
+        if name == "out" || name == "raw" {
+            continue;
+        }
+        if p.is_dir() {
+            copy_dir(&p, &to.join(name));
+        } else {
+            fs::copy(&p, to.join(name)).unwrap();
+        }
+    }
+}
+
+fn springwing(root: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut cmd = Command::new(BIN);
+    cmd.arg("--root")
+        .arg(root)
+        .arg("--profile")
+        .arg("quick")
+        .args(args);
+    cmd.env("SOURCE_DATE_EPOCH", "1685577600");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.output().unwrap()
+}
+
+fn ok(out: &Output) -> String {
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "springwing failed:\n{text}");
+    text
+}
+
+/// A stage's status in the run's closing summary table.
+fn summary_status(output: &str, stage: &str) -> String {
+    output
+        .lines()
+        .find_map(|l| {
+            let mut cols = l.split_whitespace();
+            (cols.next() == Some(stage)).then(|| cols.next().unwrap_or("").to_string())
+        })
+        .unwrap_or_default()
+}
+
+fn pdf(root: &Path) -> PathBuf {
+    root.join("reports/out/springwing.pdf")
+}
+
+fn pdf_text(path: &Path) -> String {
+    let out = Command::new("pdftotext")
+        .arg(path)
+        .arg("-")
+        .output()
+        .expect(
+            "pdftotext (poppler-utils) is needed to read the report's text; .ci/run installs it",
+        );
+    assert!(out.status.success());
+    String::from_utf8_lossy(&out.stdout).to_string()
+}
+
+#[test]
+fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
+    let dir = project();
+    let first = ok(&springwing(dir.path(), &["run"], &[]));
+    assert!(first.contains("ran"), "{first}");
+    let bytes = fs::read(pdf(dir.path())).unwrap();
+    assert!(bytes.starts_with(b"%PDF-") && bytes.trim_ascii_end().ends_with(b"%%EOF"));
+    let text = pdf_text(&pdf(dir.path()));
+    assert!(text.contains("Figure 1.9b"), "{text}");
+    assert!(
+        text.contains("Theoretical dynamic efficiency of a parallel spring-wing at resonance"),
+        "{text}"
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&fs::read(dir.path().join("reports/out/manifest.json")).unwrap())
+            .unwrap();
+    assert!(
+        manifest["stages"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|s| s["stage"] == "report")
+    );
+
+    let second = ok(&springwing(dir.path(), &["run"], &[]));
+    assert!(second.contains(" 0 ran,"), "{second}");
+    let status = ok(&springwing(dir.path(), &["status"], &[]));
+    assert!(status.contains(": 0 stale"), "{status}");
+}
+
+#[test]
+fn a_parameter_change_is_explained_by_status() {
+    let dir = project();
+    ok(&springwing(dir.path(), &["run"], &[]));
+    let cfg = dir.path().join("pipeline.toml");
+    let text = fs::read_to_string(&cfg)
+        .unwrap()
+        .replace("n_points = 41", "n_points = 51");
+    fs::write(&cfg, text).unwrap();
+    let status = ok(&springwing(dir.path(), &["status"], &[]));
+    assert!(
+        status.contains("stale  efficiency_theory")
+            && status.contains("parameter n_points: 41 → 51"),
+        "{status}"
+    );
+    assert!(
+        status.contains("stale  fig1_9b")
+            && status.contains("upstream `efficiency_theory` will rerun"),
+        "{status}"
+    );
+}
+
+#[test]
+fn an_interrupted_run_publishes_nothing_partial_and_the_next_run_matches_a_clean_one() {
+    let dir = project();
+    let killed = springwing(
+        dir.path(),
+        &["run", "fig1_9b", "--jobs", "1"],
+        &[("SPRINGWING_FAULT_ABORT", "fig1_9b")],
+    );
+    assert!(!killed.status.success());
+    // The stage that died has no entry; the one before it does.
+    let entries = dir.path().join(".springwing/cache/entries");
+    let stages: Vec<String> = fs::read_dir(&entries)
+        .unwrap()
+        .map(|e| {
+            let entry: serde_json::Value =
+                serde_json::from_slice(&fs::read(e.unwrap().path().join("entry.json")).unwrap())
+                    .unwrap();
+            entry["stage"].as_str().unwrap().to_string()
+        })
+        .collect();
+    assert_eq!(stages, ["efficiency_theory"]);
+    assert!(!pdf(dir.path()).exists());
+
+    let resumed = ok(&springwing(dir.path(), &["run"], &[]));
+    assert_eq!(
+        summary_status(&resumed, "efficiency_theory"),
+        "cached",
+        "{resumed}"
+    );
+    assert_eq!(summary_status(&resumed, "fig1_9b"), "ran", "{resumed}");
+    assert!(
+        fs::read_dir(dir.path().join(".springwing/cache/tmp"))
+            .unwrap()
+            .next()
+            .is_none()
+    );
+
+    let clean = project();
+    ok(&springwing(clean.path(), &["run"], &[]));
+    assert_eq!(
+        fs::read(pdf(dir.path())).unwrap(),
+        fs::read(pdf(clean.path())).unwrap()
+    );
+}
+
+#[test]
+fn an_unknown_key_in_pipeline_toml_is_named_with_the_valid_ones() {
+    let dir = project();
+    let cfg = dir.path().join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap() + "\n[stages.efficiency_theory]\ngama_max = 0.4\n";
+    fs::write(&cfg, text).unwrap();
+    let out = springwing(dir.path(), &["status"], &[]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("unknown field `gama_max`")
+            && err.contains("`gamma_max`")
+            && err.contains("efficiency_theory"),
+        "{err}"
+    );
+}
+
+fn copy_out(root: &Path, to: &Path) {
+    copy_dir(&root.join("reports/out"), to);
+}
+
+#[test]
+fn diff_reports_exactly_what_a_parameter_change_moved_and_gates_on_tolerances() {
+    let dir = project();
+    ok(&springwing(dir.path(), &["run"], &[]));
+    let base = dir.path().join("base-out");
+    copy_out(dir.path(), &base);
+    let same = springwing(
+        dir.path(),
+        &[
+            "diff",
+            base.to_str().unwrap(),
+            "--fail-on",
+            "reports/tolerances.toml",
+        ],
+        &[],
+    );
+    let text = ok(&same);
+    assert!(text.contains("Metrics that changed (0;"), "{text}");
+
+    let cfg = dir.path().join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap() + "\n[stages.dsa]\nr3 = 700.0\n";
+    fs::write(&cfg, text).unwrap();
+    ok(&springwing(dir.path(), &["run"], &[]));
+    let out = springwing(
+        dir.path(),
+        &[
+            "diff",
+            base.to_str().unwrap(),
+            "--fail-on",
+            "reports/tolerances.toml",
+        ],
+        &[],
+    );
+    let md = String::from_utf8_lossy(&out.stdout).to_string();
+    assert_eq!(out.status.code(), Some(3), "{md}");
+    assert!(md.contains("`fig3_3:t_peak_without_phase2_ms`"), "{md}");
+    assert!(md.contains("parameter r3: 628.0 → 700.0"), "{md}");
+    // Stages that do not read the dSA parameters are not reported.
+    assert!(!md.contains("`efficiency_theory"), "{md}");
+    assert!(!md.contains("`fig1_9b`"), "{md}");
+}
+
+#[test]
+fn bundles_of_two_clean_runs_are_byte_identical() {
+    let (a, b) = (project(), project());
+    ok(&springwing(a.path(), &["bundle"], &[]));
+    ok(&springwing(b.path(), &["bundle"], &[]));
+    let zip = |d: &Path| fs::read(d.join("reports/out/supplement.zip")).unwrap();
+    assert_eq!(zip(a.path()), zip(b.path()));
+    assert_eq!(
+        fs::read(pdf(a.path())).unwrap(),
+        fs::read(pdf(b.path())).unwrap()
+    );
+    let folder = a.path().join("reports/out/supplement");
+    assert!(folder.join("figures/fig1_9b/figure.pdf").is_file());
+    assert!(folder.join("figures/fig1_9b/data.csv").is_file());
+    let csv = fs::read_to_string(folder.join("figures/fig1_9b/data.csv")).unwrap();
+    assert!(
+        csv.starts_with("gamma,N,eta\n"),
+        "{}",
+        &csv[..40.min(csv.len())]
+    );
+}
