@@ -254,8 +254,8 @@ fn settings_note(t: &Tuned) -> String {
         t.sim.phi0,
         t.sim.method,
         t.sim.fir,
-        t.sim.dsa,
-        t.sim.velocity,
+        t.sim.dsa.replace('_', " "),
+        t.sim.velocity.replace('_', " "),
         t.sim.freq_sync,
         t.sim.kappa,
         t.f_sync,
@@ -627,7 +627,7 @@ fn run_fig4_4a(ctx: &Ctx, p: &Fig44a) -> Result<()> {
         "Figure 4.4a",
         "The one-parameter delayed-stretch-activation kernel",
         &format!(
-            "The reduced kernel g(t) = (−e#super[−r#sub[3]t] + e#super[−r#sub[4]t])/g#sub[0] (Eq. D.2) with r#sub[4] = κ r#sub[3], κ = {}, normalised to its peak at t#sub[0] = ln κ/(r#sub[3](κ − 1)) = {:.4}/r#sub[3] (Eq. D.4–D.5), and the {} taps of its FIR (sampled every {} s, unit area, truncated below 1 % of the peak; §D.1.3). The thesis fits r#sub[3] and r#sub[4] to the M. sexta stress trace; the fitted values are not printed, so we draw the kernel at the reported mean r#sub[3] = {} s#super[−1] (Fig. 4.2d) and do not show the data.",
+            "The reduced kernel g(t) = (−e#super[−r#sub[3]t] + e#super[−r#sub[4]t])/g#sub[0] (Eq. D.2) with r#sub[4] = κ r#sub[3], κ = {}, normalised to its peak at t#sub[0] = ln κ/(r#sub[3] (κ − 1)) = {:.4}/r#sub[3] (Eq. D.4–D.5), and the {} taps of its FIR (sampled every {} s, unit area, truncated below 1 % of the peak; §D.1.3). The thesis fits r#sub[3] and r#sub[4] to the M. sexta stress trace; the fitted values are not printed, so we draw the kernel at the reported mean r#sub[3] = {} s#super[−1] (Fig. 4.2d) and do not show the data.",
             p.kappa,
             t0_coefficient(p.kappa),
             fir.len(),
@@ -1232,38 +1232,130 @@ fn run_table_d1(ctx: &Ctx, _: &NoParams) -> Result<()> {
     ctx.metric("gamma_eq_d10", h.gamma())?;
     ctx.metric("transmission_pp", h.transmission_pp())?;
     ctx.metric("natural_period_s", m.natural_period())?;
-    let mut rows = mech_rows(&m, "N m#super[−1], thoracic", "kg m#super[2]");
-    let more: Vec<(String, String, String, f64)> = vec![
-        ("R#sub[2](m)".into(), format!("{}", h.r2_m), "radius of 2nd moment of wing mass".into(), h.r2_m),
-        ("R#sub[2](v)".into(), format!("{}", h.r2_v), "radius of 2nd moment of added mass".into(), h.r2_v),
-        ("R#sub[2](s)".into(), format!("{}", h.r2_s), "radius of 2nd moment of wing shape".into(), h.r2_s),
-        ("m#sub[w]".into(), format!("{} g", h.m_w * 1e3), "wing mass (both wings)".into(), h.m_w),
-        ("v̂".into(), format!("{}", h.v_hat), "non-dimensional added mass".into(), h.v_hat),
-        ("ρ".into(), format!("{} kg m#super[−3]", h.rho), "air density".into(), h.rho),
-        ("A#sub[w]".into(), format!("{} mm#super[2]", h.a_w * 1e6), "wing area (both)".into(), h.a_w),
-        ("AR".into(), format!("{}", h.aspect_ratio), "aspect ratio (both wings)".into(), h.aspect_ratio),
-        ("L#sub[w]".into(), format!("{} mm", h.l_w * 1e3), "wing length".into(), h.l_w),
-        ("C̃#sub[D]".into(), format!("{}", h.c_d), "drag coefficient".into(), h.c_d),
-        ("l#sub[cp]".into(), format!("{} mm", h.l_cp * 1e3), "aerodynamic centre of pressure".into(), h.l_cp),
-        ("φ#sub[0]".into(), format!("{}°", h.phi0_deg), "peak-to-peak stroke amplitude".into(), h.phi0_deg),
-        ("X#sub[0]".into(), format!("{} mm", h.x0 * 1e3), "peak-to-peak muscle displacement".into(), h.x0),
-        ("F#sub[s]".into(), "2.72 N".into(), "zero-to-peak muscle force amplitude (tuned value: stage ch4_tuning)".into(), 2.72),
-        ("I from Eq. D.8 (derived)".into(), format!("{:.3e}", h.inertia()), "R#sub[2]#super[2](m) m#sub[w] L#sub[w]#super[2] + R#sub[2]#super[2](v) v L#sub[w]#super[2]".into(), h.inertia()),
-        ("Γ from Eq. D.10 (derived)".into(), format!("{:.3e}", h.gamma()), "½ρ C̃#sub[D] A#sub[w] R#sub[2]#super[2](s) L#sub[w]#super[2] l#sub[cp]".into(), h.gamma()),
-        ("φ#sub[0]/X#sub[0] (derived)".into(), format!("{:.0}", h.transmission_pp()), "T from both peak-to-peak values (rad m#super[−1])".into(), h.transmission_pp()),
-    ];
-    rows.extend(more);
     publish_mech_table(
         ctx,
         "Table D.1",
         "Hawkmoth simulation variables and values",
-        "Table D.1 as printed (nominal values, ± omitted) with values we derive from it. Eq. D.8 and D.10 reproduce I and Γ; T = φ#sub[0]/X#sub[0] with both amplitudes peak-to-peak gives 4439 rad m#super[−1], twice the printed 2230 (which matches half the stroke over X#sub[0]); the simulations use the printed 2230 and the rotational stiffness k/T#super[2] for T#sub[n]. The resting muscle length L of Eq. D.7 is not listed; it is absorbed in the tuned asynchronous gain.",
+        TABLE_D1_CAPTION,
         Source::Literature {
             citation: "Table D.1: Willmott & Ellington; Gau et al.; Tu & Daniel; Han et al.".into(),
         },
-        rows,
+        table_d1_rows(&m, &h),
     )
 }
+
+/// Table D.1 as printed, then the values derived from it.
+fn table_d1_rows(m: &Mechanics, h: &HawkmothMorphology) -> Vec<(String, String, String, f64)> {
+    let mut rows = mech_rows(m, "N m#super[−1], thoracic", "kg m#super[2]");
+    let more: Vec<(String, String, String, f64)> = vec![
+        (
+            "$R_2(m)$".into(),
+            format!("{}", h.r2_m),
+            "radius of 2nd moment of wing mass".into(),
+            h.r2_m,
+        ),
+        (
+            "$R_2(v)$".into(),
+            format!("{}", h.r2_v),
+            "radius of 2nd moment of added mass".into(),
+            h.r2_v,
+        ),
+        (
+            "$R_2(s)$".into(),
+            format!("{}", h.r2_s),
+            "radius of 2nd moment of wing shape".into(),
+            h.r2_s,
+        ),
+        (
+            "m#sub[w]".into(),
+            format!("{} g", h.m_w * 1e3),
+            "wing mass (both wings)".into(),
+            h.m_w,
+        ),
+        (
+            "v̂".into(),
+            format!("{}", h.v_hat),
+            "non-dimensional added mass".into(),
+            h.v_hat,
+        ),
+        (
+            "ρ".into(),
+            format!("{} kg m#super[−3]", h.rho),
+            "air density".into(),
+            h.rho,
+        ),
+        (
+            "A#sub[w]".into(),
+            format!("{} mm#super[2]", h.a_w * 1e6),
+            "wing area (both)".into(),
+            h.a_w,
+        ),
+        (
+            "AR".into(),
+            format!("{}", h.aspect_ratio),
+            "aspect ratio (both wings)".into(),
+            h.aspect_ratio,
+        ),
+        (
+            "L#sub[w]".into(),
+            format!("{} mm", h.l_w * 1e3),
+            "wing length".into(),
+            h.l_w,
+        ),
+        (
+            "C̃#sub[D]".into(),
+            format!("{}", h.c_d),
+            "drag coefficient".into(),
+            h.c_d,
+        ),
+        (
+            "l#sub[cp]".into(),
+            format!("{} mm", h.l_cp * 1e3),
+            "aerodynamic centre of pressure".into(),
+            h.l_cp,
+        ),
+        (
+            "φ#sub[0]".into(),
+            format!("{}°", h.phi0_deg),
+            "peak-to-peak stroke amplitude".into(),
+            h.phi0_deg,
+        ),
+        (
+            "X#sub[0]".into(),
+            format!("{} mm", h.x0 * 1e3),
+            "peak-to-peak muscle displacement".into(),
+            h.x0,
+        ),
+        (
+            "F#sub[s]".into(),
+            "2.72 N".into(),
+            "zero-to-peak muscle force amplitude (tuned value: stage ch4_tuning)".into(),
+            2.72,
+        ),
+        (
+            "I from Eq. D.8 (derived)".into(),
+            format!("{:.3e}", h.inertia()),
+            "$R_2^2(m) m_w L_w^2 + R_2^2(v) v L_w^2$".into(),
+            h.inertia(),
+        ),
+        (
+            "Γ from Eq. D.10 (derived)".into(),
+            format!("{:.3e}", h.gamma()),
+            "$1/2 rho tilde(C)_D A_w R_2^2(s) L_w^2 l_(c p)$".into(),
+            h.gamma(),
+        ),
+        (
+            "φ#sub[0]/X#sub[0] (derived)".into(),
+            format!("{:.0}", h.transmission_pp()),
+            "T from both peak-to-peak values (rad m#super[−1])".into(),
+            h.transmission_pp(),
+        ),
+    ];
+    rows.extend(more);
+    rows
+}
+
+const TABLE_D1_CAPTION: &str = "Table D.1 as printed (nominal values, ± omitted) with values we derive from it. Eq. D.8 and D.10 reproduce I and Γ; T = φ#sub[0]/X#sub[0] with both amplitudes peak-to-peak gives 4439 rad m#super[−1], twice the printed 2230 (which matches half the stroke over X#sub[0]); the simulations use the printed 2230 and the rotational stiffness k/T#super[2] for T#sub[n]. The resting muscle length L of Eq. D.7 is not listed; it is absorbed in the tuned asynchronous gain.";
 
 pub fn table_d2() -> Stage {
     Stage::new("table_d2", file!(), run_table_d2).outputs(&figure::TABLE_OUTPUTS)
@@ -1373,5 +1465,51 @@ mod tests {
                     .unwrap_or_else(|e| panic!("{}: {e:#}", s.name));
             }
         }
+    }
+    #[test]
+    fn table_cells_evaluate_as_typst_markup() {
+        let mut cells: Vec<String> = vec![TABLE_D1_CAPTION.to_string()];
+        let h = HawkmothMorphology::table_d1();
+        let mut rows = table_d1_rows(&Mechanics::hawkmoth(), &h);
+        rows.extend(mech_rows(
+            &Mechanics::robobee(),
+            "N m#super[−1]",
+            "kg m#super[2]",
+        ));
+        for r in rows {
+            cells.extend([r.0, r.1, r.2]);
+        }
+        // one document, each cell evaluated on its own as the report does
+        let body: String = cells
+            .iter()
+            .map(|c| {
+                format!(
+                    "#eval({}, mode: \"markup\")\n\n",
+                    serde_json::to_string(c).unwrap()
+                )
+            })
+            .collect();
+        let mut files = std::collections::BTreeMap::new();
+        files.insert("c.typ".to_string(), body.into_bytes());
+        let doc = springwing_report::Document {
+            main: "c.typ".into(),
+            files,
+            date: (2023, 6, 1),
+            ident: "cells".into(),
+        };
+        springwing_report::compile_pdf(&doc).expect("every cell is valid markup");
+        // the check has teeth: an undefined function fails to evaluate
+        let mut bad = std::collections::BTreeMap::new();
+        bad.insert(
+            "c.typ".to_string(),
+            b"#eval(\"#subscript[2] x\", mode: \"markup\")".to_vec(),
+        );
+        let doc = springwing_report::Document {
+            main: "c.typ".into(),
+            files: bad,
+            date: (2023, 6, 1),
+            ident: "cells".into(),
+        };
+        assert!(springwing_report::compile_pdf(&doc).is_err());
     }
 }
