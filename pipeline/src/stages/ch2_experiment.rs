@@ -419,7 +419,7 @@ struct Meta {
 }
 
 fn meta(rel: &str, t: &springwing_ingest::Trial) -> Result<Meta> {
-    let num = |k: &str| t.param_f64(k);
+    let num = |k: &str| t.param_f64(k).map_err(anyhow::Error::from);
     Ok(Meta {
         file: rel.to_string(),
         trial: t.trial_id.clone(),
@@ -892,6 +892,7 @@ fn run_fig2_4a(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
 }
 
 /// Linear fit of t̂95 against N with the thesis's line; records the fit.
+#[allow(clippy::too_many_arguments)]
 fn t95_panel(
     ctx: &Ctx,
     number: &str,
@@ -1210,6 +1211,9 @@ pub fn ch2_crossflow() -> Stage {
         .outputs(&["trials.parquet", "pairs.parquet", "cycles.parquet"])
 }
 
+/// The pump-off and pump-on trials of one configuration and repeat.
+type PumpPair<'a> = (Option<&'a FlowTrial>, Option<&'a FlowTrial>);
+
 struct FlowTrial {
     m: Meta,
     pump: String,
@@ -1317,7 +1321,7 @@ fn run_crossflow(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
     cols.push(Col::f64("r_squared", get(|f| f.r_squared)));
     table::write(&ctx.output("trials.parquet")?, cols)?;
     // Pair pump off with pump on per (goal N, repeat).
-    let mut pairs: BTreeMap<(i64, i64), (Option<&FlowTrial>, Option<&FlowTrial>)> = BTreeMap::new();
+    let mut pairs: BTreeMap<(i64, i64), PumpPair> = BTreeMap::new();
     for t in &trials {
         let e = pairs
             .entry(((t.m.n_target * 1000.0).round() as i64, t.m.repeat as i64))

@@ -148,12 +148,9 @@ impl ErrorBarChart {
                     SeriesStyle::Line => {
                         chart.draw_series(LineSeries::new(pts, colour.stroke_width(2)))
                     }
-                    SeriesStyle::Dashed => chart.draw_series(DashedLineSeries::new(
-                        pts,
-                        6,
-                        4,
-                        colour.stroke_width(2).into(),
-                    )),
+                    SeriesStyle::Dashed => {
+                        chart.draw_series(DashedLineSeries::new(pts, 6, 4, colour.stroke_width(2)))
+                    }
                     SeriesStyle::Points => {
                         chart.draw_series(pts.map(|p| Circle::new(p, 3, colour.filled())))
                     }
@@ -223,7 +220,7 @@ impl ErrorBarChart {
 pub fn arrow_head(from: (f64, f64), to: (f64, f64), size: f64) -> Option<Vec<(i32, i32)>> {
     let (dx, dy) = (to.0 - from.0, to.1 - from.1);
     let len = (dx * dx + dy * dy).sqrt();
-    if !(len > 1e-9) {
+    if len.is_nan() || len <= 1e-9 {
         return None;
     }
     let (ux, uy) = (dx / len, dy / len);
