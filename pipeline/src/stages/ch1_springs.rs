@@ -86,6 +86,11 @@ pub fn spring_tests() -> Stage {
         ])
 }
 
+/// A fitted loop's (angle, torque, model torque).
+type Trace = (Vec<f64>, Vec<f64>, Vec<f64>);
+/// One cyclic test of a spring: amplitude (deg), frequency (Hz), its fit or why it failed.
+type CyclicTest = (f64, f64, Result<LoopFit, String>);
+
 /// What one log yields.
 enum Test {
     Static {
@@ -98,7 +103,7 @@ enum Test {
         amp_deg: f64,
         f_hz: f64,
         fit: Result<LoopFit, String>,
-        trace: Option<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+        trace: Option<Trace>,
     },
 }
 
@@ -180,8 +185,8 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
 
     // Static tests: every plateau, and one stiffness per spring.
     let mut plateaus: BTreeMap<String, (f64, Vec<Plateau>)> = BTreeMap::new();
-    let mut cyclic: BTreeMap<String, Vec<(f64, f64, Result<LoopFit, String>)>> = BTreeMap::new();
-    let mut loops: Vec<(String, f64, f64, (Vec<f64>, Vec<f64>, Vec<f64>))> = Vec::new();
+    let mut cyclic: BTreeMap<String, Vec<CyclicTest>> = BTreeMap::new();
+    let mut loops: Vec<(String, f64, f64, Trace)> = Vec::new();
     for t in tests {
         match t {
             Test::Static {
