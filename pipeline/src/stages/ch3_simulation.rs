@@ -81,10 +81,10 @@ fn run_fig3_6(ctx: &Ctx, p: &Fig36) -> Result<()> {
             .collect();
         let tag = format!("{k2}").replace('.', "p");
         ctx.metric(&format!("max_work_w_over_r3_k2_{tag}"), w_max_work)?;
-        ctx.metric(
-            &format!("work_crossings_w_over_r3_k2_{tag}"),
-            crossings.clone(),
-        )?;
+        // crossovers of the work sign (lower, upper; NaN where there is none)
+        let at = |i: usize| crossings.get(i).copied().unwrap_or(f64::NAN);
+        ctx.metric(&format!("work_crossover_lo_w_over_r3_k2_{tag}"), at(0))?;
+        ctx.metric(&format!("work_crossover_hi_w_over_r3_k2_{tag}"), at(1))?;
         curves.push((k2, w, work, power));
     }
     // One scale for all curves: the largest positive work (power) of any K2.
