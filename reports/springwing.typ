@@ -1,6 +1,6 @@
 // The springwing report. Stages hand this template its data in
 // data/report.json (figures, captions, provenance); edit the layout here.
-#import "lib/figures.typ": thesis-figure, chapters
+#import "lib/figures.typ": thesis-figure, chapters, in-outline
 
 #let data = json("data/report.json")
 
@@ -33,6 +33,7 @@
 ]
 
 #outline(title: [Contents], depth: 1)
+#show outline: it => { in-outline.update(true); it; in-outline.update(false) }
 #outline(title: [Figures and tables], target: figure)
 
 #for (chapter, title) in chapters {

@@ -7,6 +7,22 @@ use std::process::{Command, Output};
 
 const BIN: &str = env!("CARGO_BIN_EXE_springwing");
 
+/// A copy of the project whose store is shared by the tests that run the
+/// whole report: the store is content-addressed, so sharing it changes no
+/// result, and the quick report is computed once per test binary build.
+fn shared_project() -> tempfile::TempDir {
+    let dir = project();
+    let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join("springwing-shared-cache");
+    let cfg = dir.path().join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap();
+    fs::write(
+        &cfg,
+        format!("cache_dir = {:?}\n{text}", cache.display().to_string()),
+    )
+    .unwrap();
+    dir
+}
+
 /// A copy of the project's configuration and report templates in a temp dir.
 fn project() -> tempfile::TempDir {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -91,9 +107,8 @@ fn pdf_text(path: &Path) -> String {
 
 #[test]
 fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
-    let dir = project();
-    let first = ok(&springwing(dir.path(), &["run"], &[]));
-    assert!(first.contains("ran"), "{first}");
+    let dir = shared_project();
+    ok(&springwing(dir.path(), &["run"], &[]));
     let bytes = fs::read(pdf(dir.path())).unwrap();
     assert!(bytes.starts_with(b"%PDF-") && bytes.trim_ascii_end().ends_with(b"%%EOF"));
     let text = pdf_text(&pdf(dir.path()));
@@ -122,7 +137,7 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
 #[test]
 fn a_parameter_change_is_explained_by_status() {
     let dir = project();
-    ok(&springwing(dir.path(), &["run"], &[]));
+    ok(&springwing(dir.path(), &["run", "fig1_9b"], &[]));
     let cfg = dir.path().join("pipeline.toml");
     let text = fs::read_to_string(&cfg)
         .unwrap()
@@ -209,7 +224,7 @@ fn copy_out(root: &Path, to: &Path) {
 
 #[test]
 fn diff_reports_exactly_what_a_parameter_change_moved_and_gates_on_tolerances() {
-    let dir = project();
+    let dir = shared_project();
     ok(&springwing(dir.path(), &["run"], &[]));
     let base = dir.path().join("base-out");
     copy_out(dir.path(), &base);
@@ -250,8 +265,9 @@ fn diff_reports_exactly_what_a_parameter_change_moved_and_gates_on_tolerances() 
 }
 
 #[test]
-fn bundles_of_two_clean_runs_are_byte_identical() {
-    let (a, b) = (project(), project());
+fn bundles_of_two_runs_are_byte_identical() {
+    // One from the shared store, one computed from scratch in its own store.
+    let (a, b) = (shared_project(), project());
     ok(&springwing(a.path(), &["bundle"], &[]));
     ok(&springwing(b.path(), &["bundle"], &[]));
     let zip = |d: &Path| fs::read(d.join("reports/out/supplement.zip")).unwrap();

@@ -49,11 +49,15 @@
   image(f.file, width: 92%)
 }
 
+// The list of figures shows the number and title; the page, the whole caption.
+#let in-outline = state("in-outline", false)
+#let flex-caption(long, short) = context if in-outline.get() { short } else { long }
+
 #let thesis-figure(f, seed) = [
   #figure(
     body(f),
     kind: if f.kind == "table" { table } else { image },
-    caption: [*#f.number.* #f.title. #eval(f.caption, mode: "markup")],
+    caption: flex-caption([*#f.number.* #f.title. #eval(f.caption, mode: "markup")], [#f.number #f.title]),
     supplement: none,
     numbering: none,
   )

@@ -503,47 +503,75 @@ fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
     let use_ = r.usable(&["N", "Q_half_maximum"]);
     let n: Vec<f64> = use_.iter().map(|&i| r.col("N")[i]).collect();
     let q: Vec<f64> = use_.iter().map(|&i| r.col("Q_half_maximum")[i]).collect();
-    let fit = linear_fit(&n, &q).context("fitting Q = c1 N + c2 (Eq 1.24)")?;
-    ctx.metric("c1", fit.slope.value)?;
-    ctx.metric("c1_ci95", fit.slope.ci95)?;
-    ctx.metric("c2", fit.intercept.value)?;
-    ctx.metric("c2_ci95", fit.intercept.ci95)?;
-    ctx.metric("r_squared", fit.gof.r_squared)?;
-    ctx.metric("curves_used", n.len())?;
+    // Too few usable curves (e.g. the quick profile) gives the points and says so, no fit.
+    let fit = if n.len() >= 3 {
+        Some(linear_fit(&n, &q).context("fitting Q = c1 N + c2 (Eq 1.24)")?)
+    } else {
+        None
+    };
     let (lo, hi) = n.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
         (a.0.min(v), a.1.max(v))
     });
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (1.0, 5.0) };
     let xs: Vec<f64> = (0..50).map(|i| lo + (hi - lo) * i as f64 / 49.0).collect();
     let line = |c1: f64, c2: f64| xs.iter().map(|x| c1 * x + c2).collect::<Vec<f64>>();
+    let mut series = vec![
+        Series {
+            label: "resonance curves".into(),
+            x: n.clone(),
+            y: q.clone(),
+            style: SeriesStyle::Points,
+            colour: Some(0),
+        },
+        Series {
+            label: "thesis: Q = 0.18 N + 1.11".into(),
+            x: xs.clone(),
+            y: line(0.18, 1.11),
+            style: SeriesStyle::Dashed,
+            colour: Some(7),
+        },
+    ];
+    let fit_text = match &fit {
+        Some(fit) => {
+            ctx.metric("c1", fit.slope.value)?;
+            ctx.metric("c1_ci95", fit.slope.ci95)?;
+            ctx.metric("c2", fit.intercept.value)?;
+            ctx.metric("c2_ci95", fit.intercept.ci95)?;
+            ctx.metric("r_squared", fit.gof.r_squared)?;
+            series.insert(
+                1,
+                Series {
+                    label: format!(
+                        "fit: Q = {:.3} N + {:.3}",
+                        fit.slope.value, fit.intercept.value
+                    ),
+                    x: xs.clone(),
+                    y: line(fit.slope.value, fit.intercept.value),
+                    style: SeriesStyle::Line,
+                    colour: Some(1),
+                },
+            );
+            format!(
+                "Linear fit (Eq. 1.24): c#sub[1] = {:.3} [{:.3}, {:.3}], c#sub[2] = {:.3} [{:.3}, {:.3}] (95 % CI), R² = {:.3}",
+                fit.slope.value,
+                fit.slope.ci95[0],
+                fit.slope.ci95[1],
+                fit.intercept.value,
+                fit.intercept.ci95[0],
+                fit.intercept.ci95[1],
+                fit.gof.r_squared
+            )
+        }
+        None => format!(
+            "Only {} usable curves: too few for the fit of Eq. 1.24, which is not drawn",
+            n.len()
+        ),
+    };
+    ctx.metric("curves_used", n.len())?;
     let chart = LineChart {
         x_label: "Weis-Fogh number N".into(),
         y_label: "quality factor Q".into(),
-        series: vec![
-            Series {
-                label: "resonance curves".into(),
-                x: n.clone(),
-                y: q.clone(),
-                style: SeriesStyle::Points,
-                colour: Some(0),
-            },
-            Series {
-                label: format!(
-                    "fit: Q = {:.3} N + {:.3}",
-                    fit.slope.value, fit.intercept.value
-                ),
-                x: xs.clone(),
-                y: line(fit.slope.value, fit.intercept.value),
-                style: SeriesStyle::Line,
-                colour: Some(1),
-            },
-            Series {
-                label: "thesis: Q = 0.18 N + 1.11".into(),
-                x: xs.clone(),
-                y: line(0.18, 1.11),
-                style: SeriesStyle::Dashed,
-                colour: Some(7),
-            },
-        ],
+        series,
         legend: true,
         ..Default::default()
     };
@@ -553,15 +581,8 @@ fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         "Figure 1.8a",
         "Quality factor against Weis-Fogh number",
         &format!(
-            "Q = ω#sub[r]/Δω with Δω the full width at half the peak gain (Eq. 1.16), against N of the test nearest resonance (Eq. 1.6), for the {} resonance curves whose peak lies inside the tested range and whose half-maximum crossings exist. Linear fit (Eq. 1.24): c#sub[1] = {:.3} [{:.3}, {:.3}], c#sub[2] = {:.3} [{:.3}, {:.3}] (95 % CI), R² = {:.3}; the thesis reports c#sub[1] = 0.18 ± 0.01, c#sub[2] = 1.11 ± 0.03. At half maximum a linear oscillator's width gives about Q/√3, not Q (see the data table for the half-power Q).",
-            n.len(),
-            fit.slope.value,
-            fit.slope.ci95[0],
-            fit.slope.ci95[1],
-            fit.intercept.value,
-            fit.intercept.ci95[0],
-            fit.intercept.ci95[1],
-            fit.gof.r_squared
+            "Q = ω#sub[r]/Δω with Δω the full width at half the peak gain (Eq. 1.16), against N of the test nearest resonance (Eq. 1.6), for the {} resonance curves whose peak lies inside the tested range and whose half-maximum crossings exist. {fit_text}; the thesis reports c#sub[1] = 0.18 ± 0.01, c#sub[2] = 1.11 ± 0.03. At half maximum a linear oscillator's width gives about Q/√3, not Q (see the data table for the half-power Q).",
+            n.len()
         ),
         r.source.clone(),
         &svg,
@@ -581,9 +602,29 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
     let use_ = r.usable(&["N", "khat"]);
     let n: Vec<f64> = use_.iter().map(|&i| r.col("N")[i]).collect();
     let k: Vec<f64> = use_.iter().map(|&i| r.col("khat")[i]).collect();
-    let gof = eq125_goodness(&n, &k)?;
-    ctx.metric("eq1_25_r_squared", gof.r_squared)?;
-    ctx.metric("eq1_25_rmse", gof.rmse)?;
+    let gof = if n.len() >= 2 {
+        Some(eq125_goodness(&n, &k)?)
+    } else {
+        None
+    };
+    if let Some(gof) = &gof {
+        ctx.metric("eq1_25_r_squared", gof.r_squared)?;
+        ctx.metric("eq1_25_rmse", gof.rmse)?;
+    }
+    let agreement = gof.as_ref().map_or(
+        format!(
+            "Too few usable curves ({}) to measure the agreement with Eq. 1.25",
+            n.len()
+        ),
+        |g| {
+            format!(
+                "Agreement with Eq. 1.25: R² = {:.3}, RMSE = {:.3} over {} curves",
+                g.r_squared,
+                g.rmse,
+                n.len()
+            )
+        },
+    );
     let hi = n.iter().copied().fold(1.0, f64::max);
     let xs: Vec<f64> = (0..100)
         .map(|i| 0.5 + (hi - 0.5) * i as f64 / 99.0)
@@ -616,10 +657,7 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         "Figure 1.8b",
         "Reduced stiffness against Weis-Fogh number",
         &format!(
-            "K̂ = k#sub[s]/(I#sub[t] ω#sub[r]²) at each curve's resonance against N, with the optimal stiffness–damping relation of Eq. 1.25. Agreement with Eq. 1.25: R² = {:.3}, RMSE = {:.3} over {} curves (thesis: R² = 0.868, RMSE = 0.22).",
-            gof.r_squared,
-            gof.rmse,
-            n.len()
+            "K̂ = k#sub[s]/(I#sub[t] ω#sub[r]²) at each curve's resonance against N, with the optimal stiffness–damping relation of Eq. 1.25. {agreement} (thesis: R² = 0.868, RMSE = 0.22)."
         ),
         r.source.clone(),
         &svg,

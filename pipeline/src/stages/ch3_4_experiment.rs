@@ -849,7 +849,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         "Figure 3.10",
         "Adaptation to changes in natural frequency",
         &format!(
-            "(a) dSA roboflapper (μ = 5) with mass added to the inertia plate at t* (angular momentum conserved): wing angle, and each cycle's peak-to-peak amplitude and frequency; (b) steady amplitude, frequency and their product at each inertia of the sweep (same μ, r#sub[3], κ). Inertias, added mass, μ and t* are not in the thesis and were chosen (see the protocol).{text}{}",
+            "(a) dSA roboflapper (μ = 5) with mass added to the inertia plate at t#super[\\*] (angular momentum conserved): wing angle, and each cycle's peak-to-peak amplitude and frequency; (b) steady amplitude, frequency and their product at each inertia of the sweep (same μ, r#sub[3], κ). Inertias, added mass, μ and t#super[\\*] are not in the thesis and were chosen (see the protocol).{text}{}",
             t.failures("ch3_inertia")
         ),
         t.source.clone(),
@@ -921,7 +921,7 @@ fn run_fig3_11(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         "Figure 3.11",
         "Adaptation to collisions",
         &format!(
-            "Wing angle of the dSA roboflapper (μ = 5) meeting a rigid stop at +20° from t* until the stop is removed, then restarted by a second torque pulse; grey: the synchronous drive (0.1 N m at 2.3 Hz) against the same stop. Stop time = first time after t* from which the wing stays within 1° over every half-period window until the stop is removed, in periods of the oscillation before t*. {}. Obstacle, timings and the synchronous drive are our choices (not in the thesis).{}",
+            "Wing angle of the dSA roboflapper (μ = 5) meeting a rigid stop at +20° from t#super[\\*] until the stop is removed, then restarted by a second torque pulse; grey: the synchronous drive (0.1 N m at 2.3 Hz) against the same stop. Stop time = first time after t#super[\\*] from which the wing stays within 1° over every half-period window until the stop is removed, in periods of the oscillation before t#super[\\*]. {}. Obstacle, timings and the synchronous drive are our choices (not in the thesis).{}",
             text.join("; "),
             t.failures("ch3_collision")
         ),
@@ -1343,7 +1343,7 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         "Figure D.5",
         "Synchronous entrainment of asynchronous oscillations",
         &format!(
-            "Roboflapper under full asynchronous forcing plus F#sub[s]* sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (|f/f#sub[s] − 1| ≤ {}, our threshold): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn.{}",
+            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (|f/f#sub[s] − 1| ≤ {}, our threshold): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn.{}",
             p.entrain_tol,
             bands_txt.join("; "),
             t.failures("ch4_entrainment")

@@ -256,7 +256,10 @@ mod tests {
         assert!(svg.contains("#C8C8C8"), "missing cell not drawn");
         let grid =
             Heatmap::grid_svg(&[("a".into(), map.clone()), ("b".into(), map.clone())], 2).unwrap();
-        assert!(grid.contains(">a<") || grid.contains("a</text>"));
+        assert!(
+            crate::style::svg_texts(&grid).iter().any(|t| t == "a"),
+            "panel title missing"
+        );
         let bad = Heatmap {
             z: vec![vec![1.0]],
             ..map

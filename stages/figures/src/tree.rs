@@ -251,7 +251,10 @@ mod tests {
             ..Default::default()
         };
         let svg = chart.to_svg().unwrap();
-        assert!(svg.contains(">A<") || svg.contains("A</text>"));
+        assert!(
+            crate::style::svg_texts(&svg).iter().any(|t| t == "A"),
+            "tip label missing"
+        );
         assert!(svg.contains("asynchronous"));
         let mut two_roots = cherry();
         two_roots[4].parent = None;
