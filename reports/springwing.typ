@@ -62,3 +62,17 @@ Each headline number of the thesis beside springwing's value for this run. Toler
     [#r.status],
   )).flatten()
 )
+
+= Data exclusions
+Logs that could not be read are left out of every analysis and listed here with the file, the trial, the field and the reason. Trials that were read but could not be analysed (a fit that did not converge, a saturated or too short signal) are kept in each figure's data table with the reason, and named in its caption.
+
+#if data.exclusions.len() == 0 [
+  No log was excluded in this run.
+] else [
+  #table(
+    columns: (auto, auto, auto, auto, 1fr),
+    stroke: 0.4pt + luma(180),
+    table.header([*file*], [*trial*], [*kind*], [*field*], [*reason*]),
+    ..data.exclusions.map(e => ([#e.file], [#e.trial], [#e.kind], [#e.field], [#e.message])).flatten()
+  )
+]

@@ -275,8 +275,10 @@ fn real_main() -> Result<ExitCode> {
                 Some(h) => review::resolve_side(&root, h, &project.profile)?,
                 None => project.out_dir(),
             };
+            // Relative paths are taken from the working directory, else from the project root.
+            let near = |p: &PathBuf| if p.exists() { p.clone() } else { root.join(p) };
             let tol = match fail_on {
-                Some(f) => review::DiffTolerances::load(f)?,
+                Some(f) => review::DiffTolerances::load(&near(f))?,
                 None => review::DiffTolerances {
                     default_abs: f64::INFINITY,
                     ..Default::default()

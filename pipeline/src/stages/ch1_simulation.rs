@@ -108,11 +108,10 @@ pub fn ch1_sim_sweep() -> Stage {
 fn run_sweep(ctx: &Ctx, p: &Ch1Simulation) -> Result<()> {
     let grid = p.grid();
     ensure!(!grid.is_empty(), "the simulation grid is empty");
-    let started = std::time::Instant::now();
+    // Stage timings live in the run log, not in the metrics: metrics must be reproducible.
     let recs: Vec<Ch1Record> = ch1_sweep(&grid);
     ctx.metric("tests", recs.len())?;
     ctx.metric("failed", recs.iter().filter(|r| !r.ok).count())?;
-    ctx.metric("sweep_seconds", started.elapsed().as_secs_f64())?;
     let col = |f: fn(&Ch1Record) -> f64| recs.iter().map(f).collect::<Vec<f64>>();
     table::write(
         &ctx.output("sweep.parquet")?,

@@ -36,6 +36,9 @@ pub fn report(stages: &[Stage], facts: &RunFacts) -> Stage {
         .context("date", facts.date.clone())
         .context("profile", facts.profile.clone());
     stage = stage.input("scorecard", "scorecard.json");
+    if stages.iter().any(|s| s.name == "ingest") {
+        stage = stage.input("ingest", "exclusions.parquet");
+    }
     for s in stages
         .iter()
         .filter(|s| s.outputs.iter().any(|o| o == "figure.json"))
@@ -59,6 +62,8 @@ struct ReportData {
     profile: String,
     figures: Vec<FigureEntry>,
     scorecard: serde_json::Value,
+    /// Logs that ingest could not read, with the file, trial, field and reason.
+    exclusions: Vec<BTreeMap<String, String>>,
 }
 
 #[derive(Serialize)]
@@ -128,6 +133,7 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
         scorecard: serde_json::from_slice(&std::fs::read(
             ctx.input("scorecard", "scorecard.json")?,
         )?)?,
+        exclusions: read_exclusions(ctx)?,
     };
     let mut data = data;
     let compile =
@@ -167,6 +173,26 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
     std::fs::write(ctx.output("springwing.pdf")?, pdf)?;
     std::fs::write(ctx.output("report.json")?, json)?;
     Ok(())
+}
+
+fn read_exclusions(ctx: &Ctx) -> Result<Vec<BTreeMap<String, String>>> {
+    let Ok(path) = ctx.input("ingest", "exclusions.parquet") else {
+        return Ok(Vec::new());
+    };
+    let df = crate::table::read(path)?;
+    let cols = ["file", "trial", "kind", "field", "message"];
+    let values = cols
+        .iter()
+        .map(|c| crate::table::strs(&df, c, path))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((0..df.height())
+        .map(|i| {
+            cols.iter()
+                .zip(&values)
+                .map(|(c, v)| (c.to_string(), v[i].clone()))
+                .collect()
+        })
+        .collect())
 }
 
 /// Whether a caption fails to evaluate as markup on its own.
