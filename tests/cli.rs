@@ -128,6 +128,65 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
             .any(|s| s["stage"] == "report")
     );
 
+    // One page-referenced entry in the list of figures per figure and table of the run.
+    let report_key = manifest["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["stage"] == "report")
+        .unwrap()["key"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join("springwing-shared-cache");
+    let data: serde_json::Value = serde_json::from_slice(
+        &fs::read(
+            cache
+                .join("entries")
+                .join(&report_key)
+                .join("outputs/report.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let figures = data["figures"].as_array().unwrap();
+    assert!(figures.len() > 50, "only {} figures", figures.len());
+    // List entries read "Figure 1.9b Title . . . page"; captions read "Figure 1.9b. Title".
+    let list = text.as_str();
+    for f in figures {
+        let number = f["number"].as_str().unwrap();
+        // pdftotext starts each page with a form feed.
+        let lines: Vec<&str> = list
+            .lines()
+            .map(|l| l.trim_start_matches('\u{c}'))
+            .collect();
+        let at = lines
+            .iter()
+            .position(|l| l.starts_with(&format!("{number} ")))
+            .unwrap_or_else(|| {
+                panic!(
+                    "{number} is not in the list of figures: {:?}",
+                    lines
+                        .iter()
+                        .filter(|l| l.contains(number))
+                        .take(3)
+                        .collect::<Vec<_>>()
+                )
+            });
+        // A long title wraps: the page number ends the entry's first or second line.
+        let ends_in_page = |l: &str| {
+            l.trim_end()
+                .chars()
+                .last()
+                .is_some_and(|c| c.is_ascii_digit())
+        };
+        assert!(
+            ends_in_page(lines[at]) || lines.get(at + 1).is_some_and(|l| ends_in_page(l)),
+            "{number}: no page number in {:?}",
+            &lines[at..(at + 2).min(lines.len())]
+        );
+    }
+
     let second = ok(&springwing(dir.path(), &["run"], &[]));
     assert!(second.contains(" 0 ran,"), "{second}");
     let status = ok(&springwing(dir.path(), &["status"], &[]));

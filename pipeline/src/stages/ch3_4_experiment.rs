@@ -801,7 +801,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         ctx.metric("after_f_hz", a_f)?;
         ctx.metric("amp_freq_product_ratio", (a_pp * a_f) / (b_pp * b_f))?;
         text = format!(
-            " Before t*: {b_pp:.1}° at {b_f:.3} Hz; after: {a_pp:.1}° at {a_f:.3} Hz; amplitude × frequency changes by a factor {:.3}.",
+            " Before t#super[\\*]: {b_pp:.1}° at {b_f:.3} Hz; after: {a_pp:.1}° at {a_f:.3} Hz; amplitude × frequency changes by a factor {:.3}.",
             (a_pp * a_f) / (b_pp * b_f)
         );
     }
@@ -1280,7 +1280,7 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
             ctx.metric(&format!("band_hi_hz_level{lv}"), hi)?;
         }
         bands_txt.push(format!(
-            "F#sub[s]*/F#sub[s] = {lv}: {}",
+            "F#sub[s]#super[\\*]\\/F#sub[s] = {lv}: {}",
             if bands.is_empty() {
                 "no entrained point".to_string()
             } else {
