@@ -15,7 +15,7 @@ use springwing_metrics::resonance::PeakFitOptions;
 use springwing_metrics::torques::SeriesParams;
 use springwing_signal::fits::linear_fit;
 
-use super::figure::{self, Source};
+use super::figure::{self, Source, data_source};
 use crate::stage::{Ctx, Stage};
 use crate::table::{self, Col};
 
@@ -357,19 +357,6 @@ impl Resonances {
         (0..self.status.len())
             .filter(|&i| self.status[i] == "ok" && cols.iter().all(|c| self.col(c)[i].is_finite()))
             .collect()
-    }
-}
-
-/// Where the trials came from: the virtual lab (with its seed) or recorded logs.
-fn data_source(origin: &[String], seeds: &[String]) -> Source {
-    if !origin.is_empty() && origin.iter().all(|o| o == "twin") {
-        Source::VirtualLab {
-            seed: seeds[0].parse().unwrap_or(0),
-        }
-    } else {
-        Source::Recorded {
-            description: "imported lab logs".into(),
-        }
     }
 }
 

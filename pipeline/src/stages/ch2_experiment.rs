@@ -23,7 +23,7 @@ use springwing_signal::fits::{linear_fit, power_law, power_law_inverse};
 use springwing_signal::pipeline::{KinematicsOptions, kinematics};
 use springwing_signal::sine_fit::{SineFit, SineFitOptions, sine_fit_uniform};
 
-use super::figure::{self, Source, TableBody};
+use super::figure::{self, Source, TableBody, data_source};
 use crate::stage::{Ctx, NoParams, Stage};
 use crate::table::{self, Col};
 
@@ -111,19 +111,6 @@ fn experiment_files(ctx: &Ctx, experiment: &str) -> Result<(PathBuf, Vec<String>
             .map(|(f, _)| f)
             .collect(),
     ))
-}
-
-/// Where the trials came from: the virtual lab (with its seed) or recorded logs.
-fn data_source(origin: &[String], seeds: &[String]) -> Source {
-    if !origin.is_empty() && origin.iter().all(|o| o == "twin") {
-        Source::VirtualLab {
-            seed: seeds[0].parse().unwrap_or(0),
-        }
-    } else {
-        Source::Recorded {
-            description: "imported lab logs".into(),
-        }
-    }
 }
 
 fn fmt_opt(v: f64, digits: usize) -> String {

@@ -16,7 +16,7 @@ use springwing_metrics::oscillation::{self as osc, CycleOptions, RegimeOptions};
 use springwing_signal::butterworth::{FilterKind, butter};
 use springwing_signal::filtfilt::filtfilt;
 
-use super::figure::{self, Source};
+use super::figure::{self, Source, data_source};
 use crate::stage::{Ctx, Stage};
 use crate::table::{self, Col};
 
@@ -72,19 +72,6 @@ impl Default for Ch34Analysis {
             stop_tol_deg: 1.0,
             entrain_tol: 0.02,
             trace_rate_hz: 200.0,
-        }
-    }
-}
-
-/// Where the trials came from: the virtual lab (with its seed) or recorded logs.
-fn data_source(origin: &[String], seeds: &[String]) -> Source {
-    if !origin.is_empty() && origin.iter().all(|o| o == "twin") {
-        Source::VirtualLab {
-            seed: seeds[0].parse().unwrap_or(0),
-        }
-    } else {
-        Source::Recorded {
-            description: "imported lab logs".into(),
         }
     }
 }

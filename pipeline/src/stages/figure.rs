@@ -35,6 +35,20 @@ pub enum Source {
     Placeholder { original: String },
 }
 
+/// Where trials came from, from their `source` and `twin_seed` metadata:
+/// the virtual lab (with its seed) when every trial is a twin's, else recorded logs.
+pub fn data_source(origin: &[String], seeds: &[String]) -> Source {
+    if !origin.is_empty() && origin.iter().all(|o| o == "twin") {
+        Source::VirtualLab {
+            seed: seeds[0].parse().unwrap_or(0),
+        }
+    } else {
+        Source::Recorded {
+            description: "imported lab logs".into(),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Provenance {
     pub stage: String,
@@ -141,5 +155,24 @@ fn describe(
             params_digest: ctx.params_digest().into(),
             inputs: ctx.input_digests(),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trials_name_their_source() {
+        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        assert_eq!(
+            data_source(&s(&["twin", "twin"]), &s(&["7", "7"])),
+            Source::VirtualLab { seed: 7 }
+        );
+        assert!(matches!(
+            data_source(&s(&["twin", "import"]), &s(&["7", ""])),
+            Source::Recorded { .. }
+        ));
+        assert!(matches!(data_source(&[], &[]), Source::Recorded { .. }));
     }
 }
