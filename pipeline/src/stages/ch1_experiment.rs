@@ -254,42 +254,18 @@ fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
             };
             springs.push(spring.clone());
             inertias.push(inertia.clone());
-            let mut push = |k: &'static str, v: f64| out.entry(k).or_default().push(v);
-            push("phi0_deg", phi0);
-            push("k_s", params.stiffness);
-            push("i_t", params.inertia);
-            match resonance_summary(&fs, &gs, &amps, &params, &PeakFitOptions::default()) {
-                Ok(r) => {
-                    let q = r.q_half_maximum.as_ref().map_or(f64::NAN, |q| q.q);
-                    let q_hp = r.q_half_power.as_ref().map_or(f64::NAN, |q| q.q);
-                    push("f_r_hz", r.peak.f_r_hz);
-                    push("peak_gain", r.peak.peak_gain);
-                    push("Q_half_maximum", q);
-                    push("Q_half_power", q_hp);
-                    push("N", r.weis_fogh);
-                    push("khat", r.reduced_stiffness);
-                    push("eta_on_resonance", t.eta[curve[r.peak.on_resonance_index]]);
-                    status.push(if r.peak.at_fit_edge {
-                        "peak at edge of tested range".to_string()
-                    } else {
-                        "ok".to_string()
-                    });
-                }
-                Err(e) => {
-                    for k in [
-                        "f_r_hz",
-                        "peak_gain",
-                        "Q_half_maximum",
-                        "Q_half_power",
-                        "N",
-                        "khat",
-                        "eta_on_resonance",
-                    ] {
-                        push(k, f64::NAN);
-                    }
-                    status.push(format!("excluded: {e}"));
-                }
-            }
+            let etas: Vec<f64> = curve.iter().map(|&i| t.eta[i]).collect();
+            status.push(resonance_row(
+                &mut out,
+                &Curve {
+                    phi0_deg: phi0,
+                    params,
+                    f: &fs,
+                    gain: &gs,
+                    wing_amplitude: &amps,
+                    eta: &etas,
+                },
+            ));
         }
     }
     ctx.metric("curves", status.len())?;
@@ -311,6 +287,68 @@ fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
     ];
     cols.extend(out.into_iter().map(|(k, v)| Col::f64(k, v)));
     table::write(&ctx.output("resonances.parquet")?, cols)
+}
+
+/// One resonance curve of the sweep, measured or simulated, sorted by frequency.
+pub struct Curve<'a> {
+    pub phi0_deg: f64,
+    pub params: SeriesParams,
+    pub f: &'a [f64],
+    pub gain: &'a [f64],
+    /// Wing amplitude θ0 (rad) of each test.
+    pub wing_amplitude: &'a [f64],
+    pub eta: &'a [f64],
+}
+
+/// Analyses one curve as §1.3.3 does, identically for experiment and
+/// simulation: appends its row to `out` and returns its status.
+pub fn resonance_row(out: &mut BTreeMap<&'static str, Vec<f64>>, c: &Curve) -> String {
+    let mut push = |k: &'static str, v: f64| out.entry(k).or_default().push(v);
+    push("phi0_deg", c.phi0_deg);
+    push("k_s", c.params.stiffness);
+    push("i_t", c.params.inertia);
+    match resonance_summary(
+        c.f,
+        c.gain,
+        c.wing_amplitude,
+        &c.params,
+        &PeakFitOptions::default(),
+    ) {
+        Ok(r) => {
+            push("f_r_hz", r.peak.f_r_hz);
+            push("peak_gain", r.peak.peak_gain);
+            push(
+                "Q_half_maximum",
+                r.q_half_maximum.as_ref().map_or(f64::NAN, |q| q.q),
+            );
+            push(
+                "Q_half_power",
+                r.q_half_power.as_ref().map_or(f64::NAN, |q| q.q),
+            );
+            push("N", r.weis_fogh);
+            push("khat", r.reduced_stiffness);
+            push("eta_on_resonance", c.eta[r.peak.on_resonance_index]);
+            if r.peak.at_fit_edge {
+                "peak at edge of tested range".into()
+            } else {
+                "ok".into()
+            }
+        }
+        Err(e) => {
+            for k in [
+                "f_r_hz",
+                "peak_gain",
+                "Q_half_maximum",
+                "Q_half_power",
+                "N",
+                "khat",
+                "eta_on_resonance",
+            ] {
+                push(k, f64::NAN);
+            }
+            format!("excluded: {e}")
+        }
+    }
 }
 
 /// Resonance curves read back.

@@ -9,10 +9,8 @@ use std::collections::BTreeMap;
 use anyhow::{Result, ensure};
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
-use springwing_metrics::ch1::resonance_summary;
 use springwing_metrics::comparison::paired;
 use springwing_metrics::dimensionless::{natural_frequency_hz, optimal_reduced_stiffness};
-use springwing_metrics::resonance::PeakFitOptions;
 use springwing_metrics::torques::SeriesParams;
 use springwing_signal::fits::linear_fit;
 use springwing_simulation::spring_wing::sweep::{
@@ -21,6 +19,7 @@ use springwing_simulation::spring_wing::sweep::{
 };
 use springwing_simulation::spring_wing::{Arrangement, NondimOptions};
 
+use super::ch1_experiment::{Curve, resonance_row};
 use super::figure::{self, Source};
 use crate::stage::{Ctx, Stage};
 use crate::table::{self, Col};
@@ -227,46 +226,18 @@ fn run_sim_resonance(ctx: &Ctx, p: &Ch1Simulation) -> Result<()> {
                 stiffness: s.k[r0],
                 loss_factor: p.loss_factor,
             };
-            let mut push = |k: &'static str, v: f64| out.entry(k).or_default().push(v);
-            push("k_s", s.k[r0]);
-            push("i_t", s.i[r0]);
-            push("phi0_deg", phi0);
-            match resonance_summary(&fs, &gs, &amps, &params, &PeakFitOptions::default()) {
-                Ok(r) => {
-                    push("f_r_hz", r.peak.f_r_hz);
-                    push("peak_gain", r.peak.peak_gain);
-                    push(
-                        "Q_half_maximum",
-                        r.q_half_maximum.as_ref().map_or(f64::NAN, |q| q.q),
-                    );
-                    push(
-                        "Q_half_power",
-                        r.q_half_power.as_ref().map_or(f64::NAN, |q| q.q),
-                    );
-                    push("N", r.weis_fogh);
-                    push("khat", r.reduced_stiffness);
-                    push("eta_on_resonance", s.eta[curve[r.peak.on_resonance_index]]);
-                    status.push(if r.peak.at_fit_edge {
-                        "peak at edge of tested range".to_string()
-                    } else {
-                        "ok".to_string()
-                    });
-                }
-                Err(e) => {
-                    for k in [
-                        "f_r_hz",
-                        "peak_gain",
-                        "Q_half_maximum",
-                        "Q_half_power",
-                        "N",
-                        "khat",
-                        "eta_on_resonance",
-                    ] {
-                        push(k, f64::NAN);
-                    }
-                    status.push(format!("excluded: {e}"));
-                }
-            }
+            let etas: Vec<f64> = curve.iter().map(|&r| s.eta[r]).collect();
+            status.push(resonance_row(
+                &mut out,
+                &Curve {
+                    phi0_deg: phi0,
+                    params,
+                    f: &fs,
+                    gain: &gs,
+                    wing_amplitude: &amps,
+                    eta: &etas,
+                },
+            ));
         }
     }
     ctx.metric("curves", status.len())?;
