@@ -398,11 +398,49 @@ impl Resonances {
     }
 }
 
+/// The simulated resonance of each (k_s, I_t, amplitude) curve, for the solid lines.
+struct SimulatedLine {
+    k_s: Vec<f64>,
+    i_t: Vec<f64>,
+    phi0: Vec<f64>,
+    f_r: Vec<f64>,
+    ok: Vec<bool>,
+}
+
+impl SimulatedLine {
+    fn read(ctx: &Ctx) -> Result<Self> {
+        let path = ctx.input("ch1_sim_resonance", "resonances.parquet")?;
+        let df = table::read(path)?;
+        let f = |c| table::f64s(&df, c, path);
+        Ok(SimulatedLine {
+            k_s: f("k_s")?,
+            i_t: f("i_t")?,
+            phi0: f("phi0_deg")?,
+            f_r: f("f_r_hz")?,
+            ok: table::strs(&df, "status", path)?
+                .iter()
+                .map(|s| s == "ok")
+                .collect(),
+        })
+    }
+    /// (f_r, φ0) of the curves of one configuration, by amplitude.
+    fn of(&self, k_s: f64, i_t: f64) -> (Vec<f64>, Vec<f64>) {
+        let close = |a: f64, b: f64| (a - b).abs() <= 0.01 * b.abs();
+        let mut pts: Vec<(f64, f64)> = (0..self.k_s.len())
+            .filter(|&j| self.ok[j] && close(self.k_s[j], k_s) && close(self.i_t[j], i_t))
+            .map(|j| (self.f_r[j], self.phi0[j]))
+            .collect();
+        pts.sort_by(|a, b| a.1.total_cmp(&b.1));
+        pts.into_iter().unzip()
+    }
+}
+
 /// Heatmap panels (frequency × amplitude) of one trial quantity per configuration.
 fn sweep_panels(
     t: &Trials,
     value: &[f64],
     res: Option<&Resonances>,
+    sim: Option<&SimulatedLine>,
     z_label: &str,
 ) -> Vec<(String, Heatmap)> {
     let mut panels = Vec::new();
@@ -419,6 +457,17 @@ fn sweep_panels(
             z[iy][ix] = if t.ok[i] { value[i] } else { f64::NAN };
         }
         let mut overlays = Vec::new();
+        // The first overlay is drawn black: the simulation, as in the thesis.
+        if let Some(sim) = sim {
+            let (x, y) = sim.of(t.k_s[rows[0]], t.i_t[rows[0]]);
+            overlays.push(Series {
+                label: "resonance (simulation)".into(),
+                x,
+                y,
+                style: SeriesStyle::Line,
+                colour: None,
+            });
+        }
         if let Some(r) = res {
             let idx: Vec<usize> = (0..r.spring.len())
                 .filter(|&j| {
@@ -456,6 +505,7 @@ pub fn fig1_5() -> Stage {
         .section("ch1_analysis")
         .input("ch1_trials", "trials.parquet")
         .input("ch1_resonance", "resonances.parquet")
+        .input("ch1_sim_resonance", "resonances.parquet")
         .outputs(&figure::OUTPUTS)
 }
 
@@ -463,7 +513,13 @@ fn run_fig1_5(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
     let t = Trials::read(ctx)?;
     let r = Resonances::read(ctx)?;
     let svg = Heatmap::grid_svg(
-        &sweep_panels(&t, &t.gain, Some(&r), "kinematic gain G_K"),
+        &sweep_panels(
+            &t,
+            &t.gain,
+            Some(&r),
+            Some(&SimulatedLine::read(ctx)?),
+            "kinematic gain G_K",
+        ),
         3,
     )
     .map_err(anyhow::Error::msg)?;
@@ -472,7 +528,7 @@ fn run_fig1_5(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         ctx,
         "Figure 1.5",
         "Parameter sweep experiments: kinematic gain",
-        "Kinematic gain $G_K = theta_0 \\/ phi_0$ (Eq. 1.15) of every trial of the series-elastic sweep, one panel per spring and inertia, against driving frequency and motor amplitude; dashed: the resonant frequency of each amplitude's curve (5th-order polynomial on the 12 points nearest the peak). Grey cells are trials excluded by the analysis (the reason is in the data table). The simulated resonance line of the thesis is not drawn here yet.",
+        "Kinematic gain $G_K = theta_0 \\/ phi_0$ (Eq. 1.15) of every trial of the series-elastic sweep, one panel per spring and inertia, against driving frequency and motor amplitude; dashed: the resonant frequency of each amplitude's curve (5th-order polynomial on the 12 points nearest the peak). Solid black: the resonance of the same sweep simulated with the quasi-steady model (Eq. 1.2, Γ = 1.07 × 10#super[−3] kg m²) and analysed identically, where the simulated configuration matches. Grey cells are trials excluded by the analysis (the reason is in the data table).",
         source,
         &svg,
         vec![
@@ -490,6 +546,7 @@ pub fn fig1_7() -> Stage {
         .section("ch1_analysis")
         .input("ch1_trials", "trials.parquet")
         .input("ch1_resonance", "resonances.parquet")
+        .input("ch1_sim_resonance", "resonances.parquet")
         .outputs(&figure::OUTPUTS)
 }
 
@@ -497,7 +554,13 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
     let t = Trials::read(ctx)?;
     let r = Resonances::read(ctx)?;
     let svg = Heatmap::grid_svg(
-        &sweep_panels(&t, &t.eta, Some(&r), "dynamic efficiency η"),
+        &sweep_panels(
+            &t,
+            &t.eta,
+            Some(&r),
+            Some(&SimulatedLine::read(ctx)?),
+            "dynamic efficiency η",
+        ),
         3,
     )
     .map_err(anyhow::Error::msg)?;
@@ -505,7 +568,7 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         ctx,
         "Figure 1.7",
         "Dynamic efficiency of the experimental system",
-        "Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20), with the rectified actuator work taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance. The thesis's model lines are not drawn here yet.",
+        "Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20), with the rectified actuator work taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance; solid black: the simulated resonance (same model and analysis as Figure 1.5).",
         t.source.clone(),
         &svg,
         vec![
