@@ -214,11 +214,34 @@ impl Trials {
     }
 }
 
-fn sorted_unique(v: impl Iterator<Item = f64>) -> Vec<f64> {
+pub fn sorted_unique(v: impl Iterator<Item = f64>) -> Vec<f64> {
     let mut u: Vec<f64> = v.collect();
     u.sort_by(|a, b| a.total_cmp(b));
     u.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
     u
+}
+
+/// The frequency × amplitude grid of one configuration's tests: the tested
+/// frequencies, the amplitudes, and `value` per cell (NaN where a test failed).
+pub fn sweep_grid(
+    rows: &[usize],
+    f: &[f64],
+    phi0: &[f64],
+    ok: &[bool],
+    value: &[f64],
+) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+    let fs = sorted_unique(rows.iter().map(|&i| f[i]));
+    let amps = sorted_unique(rows.iter().map(|&i| phi0[i]));
+    let mut z = vec![vec![f64::NAN; fs.len()]; amps.len()];
+    for &i in rows {
+        let ix = fs.iter().position(|&x| (x - f[i]).abs() < 1e-9).unwrap();
+        let iy = amps
+            .iter()
+            .position(|&a| (a - phi0[i]).abs() < 1e-9)
+            .unwrap();
+        z[iy][ix] = if ok[i] { value[i] } else { f64::NAN };
+    }
+    (fs, amps, z)
 }
 
 pub fn ch1_resonance() -> Stage {
@@ -445,17 +468,7 @@ fn sweep_panels(
 ) -> Vec<(String, Heatmap)> {
     let mut panels = Vec::new();
     for ((spring, inertia), rows) in t.configs() {
-        let fs = sorted_unique(rows.iter().map(|&i| t.f[i]));
-        let amps = sorted_unique(rows.iter().map(|&i| t.phi0[i]));
-        let mut z = vec![vec![f64::NAN; fs.len()]; amps.len()];
-        for &i in &rows {
-            let ix = fs.iter().position(|&f| (f - t.f[i]).abs() < 1e-9).unwrap();
-            let iy = amps
-                .iter()
-                .position(|&a| (a - t.phi0[i]).abs() < 1e-9)
-                .unwrap();
-            z[iy][ix] = if t.ok[i] { value[i] } else { f64::NAN };
-        }
+        let (fs, amps, z) = sweep_grid(&rows, &t.f, &t.phi0, &t.ok, value);
         let mut overlays = Vec::new();
         // The first overlay is drawn black: the simulation, as in the thesis.
         if let Some(sim) = sim {

@@ -19,7 +19,7 @@ use springwing_simulation::spring_wing::sweep::{
 };
 use springwing_simulation::spring_wing::{Arrangement, NondimOptions};
 
-use super::ch1_experiment::{Curve, resonance_row};
+use super::ch1_experiment::{Curve, resonance_row, sorted_unique, sweep_grid};
 use super::figure::{self, Source};
 use crate::stage::{Ctx, Stage};
 use crate::table::{self, Col};
@@ -189,13 +189,6 @@ fn key(v: f64) -> Key {
     (v * 1e9).round() as i64
 }
 
-fn sorted_unique(v: impl Iterator<Item = f64>) -> Vec<f64> {
-    let mut u: Vec<f64> = v.collect();
-    u.sort_by(|a, b| a.total_cmp(b));
-    u.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-    u
-}
-
 pub fn ch1_sim_resonance() -> Stage {
     Stage::new("ch1_sim_resonance", file!(), run_sim_resonance)
         .section("ch1_simulation")
@@ -345,17 +338,7 @@ fn sim_panels(
 ) -> Vec<(String, Heatmap)> {
     let mut panels = Vec::new();
     for ((kk, ki), rows) in s.configs() {
-        let fs = sorted_unique(rows.iter().map(|&r| s.f[r]));
-        let amps = sorted_unique(rows.iter().map(|&r| s.phi0[r]));
-        let mut z = vec![vec![f64::NAN; fs.len()]; amps.len()];
-        for &r in &rows {
-            let ix = fs.iter().position(|&f| (f - s.f[r]).abs() < 1e-9).unwrap();
-            let iy = amps
-                .iter()
-                .position(|&a| (a - s.phi0[r]).abs() < 1e-9)
-                .unwrap();
-            z[iy][ix] = if s.ok[r] { value[r] } else { f64::NAN };
-        }
+        let (fs, amps, z) = sweep_grid(&rows, &s.f, &s.phi0, &s.ok, value);
         let line = |c: &Curves, label: &str, style, colour| {
             let idx: Vec<usize> = (0..c.status.len())
                 .filter(|&j| c.ok(j) && c.id(j).0 == kk && c.id(j).1 == ki)
