@@ -498,3 +498,60 @@ fn bundles_of_two_runs_are_byte_identical() {
         &csv[..40.min(csv.len())]
     );
 }
+
+#[test]
+fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
+    let dir = project();
+    let root = dir.path();
+    ok(&springwing(root, &["lab", "--out", "raw"], &[]));
+    let cfg = root.join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap();
+    fs::write(&cfg, format!("raw_data = \"raw\"\n{text}")).unwrap();
+    let sweep = root.join("raw/ch1_sweep");
+    let mut logs: Vec<PathBuf> = fs::read_dir(&sweep)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    logs.sort();
+    // one truncated log, one file that is no log at all
+    let cut = fs::read(&logs[0]).unwrap();
+    fs::write(&logs[0], &cut[..cut.len() / 2]).unwrap();
+    fs::write(sweep.join("notes.mcap"), b"not a log").unwrap();
+
+    ok(&springwing(root, &["run", "ingest"], &[]));
+    let status = ok(&springwing(root, &["status", "ingest", "--paths"], &[]));
+    let out = PathBuf::from(
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix("fresh  ingest"))
+            .unwrap()
+            .trim(),
+    );
+    let excl_path = out.join("exclusions.parquet");
+    let excl = springwing::table::read(&excl_path).unwrap();
+    let files = springwing::table::strs(&excl, "file", &excl_path).unwrap();
+    let kinds = springwing::table::strs(&excl, "kind", &excl_path).unwrap();
+    let cut_name = format!(
+        "ch1_sweep/{}",
+        logs[0].file_name().unwrap().to_string_lossy()
+    );
+    assert_eq!(files, [cut_name.as_str(), "ch1_sweep/notes.mcap"], "{excl}");
+    assert_eq!(kinds[0], "truncated", "{excl}");
+
+    // every other log is a table, and a table holds exactly what its log holds
+    let index_path = out.join("trials.parquet");
+    let index = springwing::table::read(&index_path).unwrap();
+    let tables = springwing::table::strs(&index, "file", &index_path).unwrap();
+    let all_logs = springwing_ingest::list_logs(&root.join("raw")).unwrap();
+    assert_eq!(tables.len(), all_logs.len() - 2);
+    let good = &logs[1];
+    let rel = good.strip_prefix(root.join("raw")).unwrap();
+    let table = out.join("samples").join(rel.with_extension("parquet"));
+    let from_table = springwing::samples::read(&table).unwrap();
+    let from_log = springwing_ingest::read_log(good).unwrap();
+    assert_eq!(from_table.channels, from_log.channels);
+    assert_eq!(from_table.metadata, from_log.metadata);
+
+    // the analyses run on the tables; the truncated trial is simply absent
+    ok(&springwing(root, &["run", "ch1_trials"], &[]));
+}

@@ -10,6 +10,7 @@ pub mod engine;
 pub mod project;
 pub mod registry;
 pub mod review;
+pub mod samples;
 pub mod source_tree;
 pub mod stage;
 pub mod stages;

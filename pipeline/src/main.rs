@@ -51,7 +51,12 @@ enum Command {
         jobs: Option<usize>,
     },
     /// Whether each stage is fresh or stale, and why.
-    Status { targets: Vec<String> },
+    Status {
+        targets: Vec<String>,
+        /// Also print where each fresh stage's outputs are (e.g. ingest's tables).
+        #[arg(long)]
+        paths: bool,
+    },
     /// The stage graph.
     Dag {
         #[arg(long, value_enum, default_value_t = DagFormat::Text)]
@@ -209,10 +214,14 @@ fn real_main() -> Result<ExitCode> {
             )?;
             springwing::bundle::bundle(&project, &outcomes)?;
         }
-        Command::Status { targets } => {
+        Command::Status { targets, paths } => {
             let mut stale = 0;
             for (name, standing) in project.status(&pick(targets))? {
                 match standing {
+                    Standing::Fresh { key } if *paths => println!(
+                        "fresh  {name:<28} {}",
+                        project.store.outputs_dir(&key).display()
+                    ),
                     Standing::Fresh { key } => println!("fresh  {name:<28} {}", &key[..12]),
                     Standing::Stale { reasons } => {
                         stale += 1;

@@ -5,14 +5,14 @@ use crate::stages::report::RunFacts;
 use crate::stages::{app_c, ch3_4_experiment};
 use crate::stages::{ch1, ch1_experiment, ch2, ch3, ch4_phylogeny, lab, report, scorecard};
 use crate::stages::{ch1_simulation, ch2_experiment};
-use crate::stages::{ch1_springs, placeholders};
+use crate::stages::{ch1_springs, ingest, placeholders};
 use crate::stages::{ch3_simulation, ch4_simulation};
 
 pub fn stages(facts: &RunFacts) -> Vec<Stage> {
     let all = vec![
         // Raw data: the virtual lab's logs (or real ones), read and checked
         lab::lab(),
-        lab::ingest(facts.raw_data.as_deref()),
+        ingest::ingest(facts.raw_data.as_deref()),
         // Chapter 1 — dimensional analysis of spring-wing systems
         ch1::efficiency_theory(),
         // Chapter 1 — photo/diagram figures, spring characterisation (Figs 1.1a–1.3)

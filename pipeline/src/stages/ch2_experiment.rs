@@ -8,11 +8,11 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+use crate::samples;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Arrow, ErrorBarChart, ErrorSeries, LineChart, Series, SeriesStyle};
-use springwing_ingest::read_log_expect;
 use springwing_metrics::ch2::{
     Exclusion, SelectionConstraints, SelectionPolicy, TipSpeed, TransientOptions, TransientResult,
     actual_n, analyze_transient, check_table_2_2, crossflow, select_configurations,
@@ -101,7 +101,7 @@ fn experiment_files(ctx: &Ctx, experiment: &str) -> Result<(PathBuf, Vec<String>
     let index = table::read(index_path)?;
     let files = table::strs(&index, "file", index_path)?;
     let experiments = table::strs(&index, "experiment", index_path)?;
-    let logs = ctx.input("ingest", "logs/")?.to_path_buf();
+    let logs = ctx.input("ingest", "samples/")?.to_path_buf();
     Ok((
         logs,
         files
@@ -385,7 +385,7 @@ fn run_table2_2(ctx: &Ctx, p: &Table22Params) -> Result<()> {
 pub fn ch2_transients() -> Stage {
     Stage::new("ch2_transients", file!(), run_transients)
         .section("ch2_analysis")
-        .input("ingest", "logs/")
+        .input("ingest", "samples/")
         .input("ingest", "trials.parquet")
         .outputs(&["trials.parquet"])
 }
@@ -453,7 +453,7 @@ struct Analysed {
 }
 
 fn transient_of(path: &std::path::Path, rel: &str, p: &Ch2Analysis) -> Result<Analysed> {
-    let trial = read_log_expect(path, &[MOTOR, WING])?;
+    let trial = samples::read_expect(path, &[MOTOR, WING])?;
     let m = meta(rel, &trial)?;
     let before = trial.param_f64("periods_before")?;
     let after = trial.param_f64("periods_after")?;
@@ -751,7 +751,7 @@ fn run_table2_3(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
 pub fn fig2_4a() -> Stage {
     Stage::new("fig2_4a", file!(), run_fig2_4a)
         .section("ch2_analysis")
-        .input("ingest", "logs/")
+        .input("ingest", "samples/")
         .input("ch2_transients", "trials.parquet")
         .outputs(&figure::OUTPUTS)
 }
@@ -769,7 +769,7 @@ fn run_fig2_4a(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         })
         .context("no analysed Experiment 1 trial to draw")?;
     let rel = t.file[i].clone();
-    let a = transient_of(&ctx.input("ingest", "logs/")?.join(&rel), &rel, p)?;
+    let a = transient_of(&ctx.input("ingest", "samples/")?.join(&rel), &rel, p)?;
     let (m, wing, motor, fs) = (&a.m, &a.wing, &a.motor, a.fs);
     let r = a.r.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
     let every = (wing.len() / 3000).max(1);
@@ -1187,7 +1187,7 @@ fn run_fig_b1(ctx: &Ctx, _: &Ch2Analysis) -> Result<()> {
 pub fn ch2_crossflow() -> Stage {
     Stage::new("ch2_crossflow", file!(), run_crossflow)
         .section("ch2_analysis")
-        .input("ingest", "logs/")
+        .input("ingest", "samples/")
         .input("ingest", "trials.parquet")
         .outputs(&["trials.parquet", "pairs.parquet", "cycles.parquet"])
 }
@@ -1205,7 +1205,7 @@ struct FlowTrial {
 }
 
 fn flow_trial(path: &std::path::Path, rel: &str, p: &Ch2Analysis) -> Result<FlowTrial> {
-    let trial = read_log_expect(path, &[MOTOR, WING])?;
+    let trial = samples::read_expect(path, &[MOTOR, WING])?;
     let m = meta(rel, &trial)?;
     let pump = trial.param("pump")?.to_string();
     let periods = trial.param_f64("periods")?;

@@ -6,11 +6,12 @@
 
 use std::collections::BTreeMap;
 
+use crate::samples;
 use anyhow::{Context, Result, anyhow};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle, panels};
-use springwing_ingest::{Trial, read_log};
+use springwing_ingest::Trial;
 use springwing_metrics::muscle;
 use springwing_metrics::oscillation::{self as osc, CycleOptions, RegimeOptions};
 use springwing_signal::moving_average::moving_average;
@@ -90,7 +91,7 @@ fn index_files(ctx: &Ctx, wanted: &[&str]) -> Result<Vec<(String, String)>> {
 pub fn ch3_4_trials() -> Stage {
     Stage::new("ch3_4_trials", file!(), run_trials)
         .section("ch3_4_analysis")
-        .input("ingest", "logs/")
+        .input("ingest", "samples/")
         .input("ingest", "trials.parquet")
         .outputs(&["trials.parquet", "cycles.parquet", "traces.parquet"])
 }
@@ -375,13 +376,13 @@ fn last_pulse_time(s: &str) -> Option<f64> {
 
 fn run_trials(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
     let chosen = index_files(ctx, &EXPERIMENTS)?;
-    let logs = ctx.input("ingest", "logs/")?;
+    let logs = ctx.input("ingest", "samples/")?;
     let bar = ctx.progress(chosen.len() as u64, "ch3/ch4 robot trials analysed");
     let rows: Vec<Row> = chosen
         .par_iter()
         .map(|(rel, exp)| {
             let path = logs.join(rel);
-            let row = match read_log(&path) {
+            let row = match samples::read(&path) {
                 Ok(trial) => analyse(&trial, p).unwrap_or_else(|e| Row {
                     trial: trial.trial_id.clone(),
                     experiment: trial.experiment.clone(),
@@ -1451,7 +1452,7 @@ impl Default for MothAnalysis {
 pub fn moth_trials() -> Stage {
     Stage::new("moth_trials", file!(), run_moth)
         .section("moth_analysis")
-        .input("ingest", "logs/")
+        .input("ingest", "samples/")
         .input("ingest", "trials.parquet")
         .outputs(&["trials.parquet", "traces.parquet"])
 }
@@ -1513,7 +1514,7 @@ fn moth_one(trial: &Trial, p: &MothAnalysis) -> Result<Moth> {
 
 fn run_moth(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
     let chosen = index_files(ctx, &["moth_ergometer"])?;
-    let logs = ctx.input("ingest", "logs/")?;
+    let logs = ctx.input("ingest", "samples/")?;
     let rows: Vec<Moth> = chosen
         .par_iter()
         .map(|(rel, _)| {
@@ -1531,7 +1532,7 @@ fn run_moth(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
                 strain: vec![],
                 norm: vec![],
             };
-            match read_log(&logs.join(rel)) {
+            match samples::read(&logs.join(rel)) {
                 Ok(trial) => moth_one(&trial, p).unwrap_or_else(|e| {
                     fail(
                         trial.trial_id.clone(),

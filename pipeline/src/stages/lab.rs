@@ -1,16 +1,11 @@
-//! Raw data: the virtual lab writes every experiment's logs; ingest reads
-//! them (or a lab's own imported logs), checks each file, and lists the
-//! trials and the exclusions.
+//! The virtual lab: its twins run every experiment's protocol and write the
+//! raw logs a real rig would write.
 
-use std::path::{Path, PathBuf};
-
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde::{Deserialize, Serialize};
-use springwing_ingest::{Exclusion, list_logs, read_logs};
 use springwing_lab::{Profile, load_all, plan, run_protocol};
 
 use crate::stage::{Ctx, Stage};
-use crate::table::{self, Col};
 
 pub const PROTOCOLS: &str = "data/protocols";
 
@@ -63,138 +58,4 @@ fn run_lab(ctx: &Ctx, p: &Lab) -> Result<()> {
     ctx.metric("trials", files)?;
     ctx.metric("bytes", bytes)?;
     Ok(())
-}
-
-/// Where ingest reads logs from: the virtual lab's output, or a directory of
-/// real (imported) logs given as `raw_data` in pipeline.toml.
-pub fn ingest(raw_data: Option<&Path>) -> Stage {
-    let stage = Stage::new("ingest", file!(), run_ingest).outputs(&[
-        "logs/",
-        "trials.parquet",
-        "exclusions.parquet",
-    ]);
-    match raw_data {
-        Some(dir) => stage
-            .path(&dir.to_string_lossy(), &[".mcap"])
-            .context("raw_data", dir.to_string_lossy()),
-        None => stage
-            .input("lab", "logs/")
-            .context("raw_data", "virtual lab"),
-    }
-}
-
-#[derive(Debug, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Ingest {}
-
-fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
-    let source = ctx.context("raw_data")?;
-    let dir: PathBuf = if source == "virtual lab" {
-        ctx.input("lab", "logs/")?.to_path_buf()
-    } else {
-        ctx.path(source)?.to_path_buf()
-    };
-    let files = list_logs(&dir).with_context(|| format!("listing logs in {}", dir.display()))?;
-    let bar = ctx.progress(files.len() as u64, "logs read");
-    let out = ctx.output("logs/")?;
-    let mut index = TrialIndex::default();
-    let mut excluded: Vec<Exclusion> = Vec::new();
-    // Read in batches so memory stays bounded by one batch of trials.
-    for batch in files.chunks(64) {
-        for (file, result) in batch.iter().zip(read_logs(batch)) {
-            bar.inc(1);
-            let rel = file.strip_prefix(&dir).unwrap_or(file).to_path_buf();
-            match result {
-                Ok(trial) => {
-                    let dest = out.join(&rel);
-                    std::fs::create_dir_all(dest.parent().unwrap())?;
-                    // A hard link shares the bytes; a copy where links cannot cross devices.
-                    if std::fs::hard_link(file, &dest).is_err() {
-                        std::fs::copy(file, &dest)?;
-                    }
-                    index.push(&rel, &trial);
-                }
-                Err(e) => excluded.push(Exclusion::from(&e)),
-            }
-        }
-    }
-    bar.finish_and_clear();
-    ctx.metric("trials", index.file.len())?;
-    ctx.metric("excluded", excluded.len())?;
-    ctx.metric("samples", index.samples.iter().sum::<i64>())?;
-    table::write(&ctx.output("trials.parquet")?, index.columns())?;
-    table::write(
-        &ctx.output("exclusions.parquet")?,
-        vec![
-            Col::str(
-                "file",
-                excluded
-                    .iter()
-                    .map(|e| {
-                        e.file
-                            .strip_prefix(&dir)
-                            .unwrap_or(&e.file)
-                            .display()
-                            .to_string()
-                    })
-                    .collect(),
-            ),
-            Col::str(
-                "trial",
-                excluded
-                    .iter()
-                    .map(|e| e.trial.clone().unwrap_or_default())
-                    .collect(),
-            ),
-            Col::str("kind", excluded.iter().map(|e| e.kind.clone()).collect()),
-            Col::str(
-                "field",
-                excluded
-                    .iter()
-                    .map(|e| e.field.clone().unwrap_or_default())
-                    .collect(),
-            ),
-            Col::str(
-                "message",
-                excluded.iter().map(|e| e.message.clone()).collect(),
-            ),
-        ],
-    )?;
-    Ok(())
-}
-
-/// One row per readable trial: where it is, what it is, and its metadata.
-#[derive(Default)]
-struct TrialIndex {
-    file: Vec<String>,
-    experiment: Vec<String>,
-    trial: Vec<String>,
-    rig: Vec<String>,
-    source: Vec<String>,
-    samples: Vec<i64>,
-    metadata: Vec<String>,
-}
-
-impl TrialIndex {
-    fn push(&mut self, rel: &Path, t: &springwing_ingest::Trial) {
-        self.file.push(rel.to_string_lossy().replace('\\', "/"));
-        self.experiment.push(t.experiment.clone());
-        self.trial.push(t.trial_id.clone());
-        self.rig.push(t.rig.clone());
-        self.source.push(t.source.clone());
-        self.samples.push(t.n_samples() as i64);
-        self.metadata
-            .push(serde_json::to_string(&t.metadata).unwrap_or_default());
-    }
-    fn columns(self) -> Vec<Col> {
-        vec![
-            Col::str("file", self.file),
-            Col::str("experiment", self.experiment),
-            Col::str("trial_id", self.trial),
-            Col::str("rig", self.rig),
-            Col::str("source", self.source),
-            Col::i64("samples", self.samples),
-            Col::str("metadata", self.metadata),
-        ]
-    }
 }

@@ -14,6 +14,7 @@ pub mod ch3_simulation;
 pub mod ch4_phylogeny;
 pub mod ch4_simulation;
 pub mod figure;
+pub mod ingest;
 pub mod lab;
 pub mod placeholders;
 pub mod report;

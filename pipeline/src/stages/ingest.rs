@@ -1,0 +1,162 @@
+//! Ingest: reads every raw log (the virtual lab's, or a lab's own imported
+//! logs), checks each file, turns each trial into a table in physical units,
+//! and lists the trials and the files left out.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use springwing_ingest::{Exclusion, list_logs, read_log};
+
+use crate::samples;
+use crate::stage::{Ctx, Stage};
+use crate::table::{self, Col};
+
+/// Where ingest reads logs from: the virtual lab's output, or a directory of
+/// real (imported) logs given as `raw_data` in pipeline.toml.
+pub fn ingest(raw_data: Option<&Path>) -> Stage {
+    let stage = Stage::new("ingest", file!(), run_ingest).outputs(&[
+        "samples/",
+        "trials.parquet",
+        "exclusions.parquet",
+    ]);
+    match raw_data {
+        Some(dir) => stage
+            .path(&dir.to_string_lossy(), &[".mcap"])
+            .context("raw_data", dir.to_string_lossy()),
+        None => stage
+            .input("lab", "logs/")
+            .context("raw_data", "virtual lab"),
+    }
+}
+
+#[derive(Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ingest {}
+
+/// Reads every log into a table in physical units (`samples/`, one Parquet
+/// file per trial, see [`crate::samples`]), lists the trials and the files
+/// left out.
+fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
+    let source = ctx.context("raw_data")?;
+    let dir: PathBuf = if source == "virtual lab" {
+        ctx.input("lab", "logs/")?.to_path_buf()
+    } else {
+        ctx.path(source)?.to_path_buf()
+    };
+    let files = list_logs(&dir).with_context(|| format!("listing logs in {}", dir.display()))?;
+    let bar = ctx.progress(files.len() as u64, "logs read");
+    let out = ctx.output("samples/")?;
+    let mut index = TrialIndex::default();
+    let mut excluded: Vec<Exclusion> = Vec::new();
+    // In batches, so memory stays bounded by one batch of trials.
+    for batch in files.chunks(64) {
+        // a bad log is an exclusion; a failed write stops the stage
+        let read: Vec<Result<Result<springwing_ingest::Trial, Exclusion>>> = batch
+            .par_iter()
+            .map(|file| {
+                bar.inc(1);
+                let trial = match read_log(file) {
+                    Ok(trial) => trial,
+                    Err(e) => return Ok(Err(Exclusion::from(&e))),
+                };
+                let rel = file.strip_prefix(&dir).unwrap_or(file);
+                samples::write(&out.join(samples::table_path(rel)), &trial)?;
+                Ok(Ok(trial))
+            })
+            .collect();
+        for (file, result) in batch.iter().zip(read) {
+            match result? {
+                Ok(trial) => {
+                    let rel = file.strip_prefix(&dir).unwrap_or(file);
+                    index.push(rel, &trial);
+                }
+                Err(e) => excluded.push(e),
+            }
+        }
+    }
+    bar.finish_and_clear();
+    ctx.metric("trials", index.file.len())?;
+    ctx.metric("excluded", excluded.len())?;
+    ctx.metric("samples", index.samples.iter().sum::<i64>())?;
+    table::write(&ctx.output("trials.parquet")?, index.columns())?;
+    table::write(
+        &ctx.output("exclusions.parquet")?,
+        vec![
+            Col::str(
+                "file",
+                excluded
+                    .iter()
+                    .map(|e| {
+                        e.file
+                            .strip_prefix(&dir)
+                            .unwrap_or(&e.file)
+                            .display()
+                            .to_string()
+                    })
+                    .collect(),
+            ),
+            Col::str(
+                "trial",
+                excluded
+                    .iter()
+                    .map(|e| e.trial.clone().unwrap_or_default())
+                    .collect(),
+            ),
+            Col::str("kind", excluded.iter().map(|e| e.kind.clone()).collect()),
+            Col::str(
+                "field",
+                excluded
+                    .iter()
+                    .map(|e| e.field.clone().unwrap_or_default())
+                    .collect(),
+            ),
+            Col::str(
+                "message",
+                excluded.iter().map(|e| e.message.clone()).collect(),
+            ),
+        ],
+    )?;
+    Ok(())
+}
+
+/// One row per readable trial: its table, its log, what it is, and its metadata.
+#[derive(Default)]
+struct TrialIndex {
+    file: Vec<String>,
+    log: Vec<String>,
+    experiment: Vec<String>,
+    trial: Vec<String>,
+    rig: Vec<String>,
+    source: Vec<String>,
+    samples: Vec<i64>,
+    metadata: Vec<String>,
+}
+
+impl TrialIndex {
+    fn push(&mut self, log: &Path, t: &springwing_ingest::Trial) {
+        let slashed = |p: &Path| p.to_string_lossy().replace('\\', "/");
+        self.file.push(slashed(&samples::table_path(log)));
+        self.log.push(slashed(log));
+        self.experiment.push(t.experiment.clone());
+        self.trial.push(t.trial_id.clone());
+        self.rig.push(t.rig.clone());
+        self.source.push(t.source.clone());
+        self.samples.push(t.n_samples() as i64);
+        self.metadata
+            .push(serde_json::to_string(&t.metadata).unwrap_or_default());
+    }
+    fn columns(self) -> Vec<Col> {
+        vec![
+            Col::str("file", self.file),
+            Col::str("log", self.log),
+            Col::str("experiment", self.experiment),
+            Col::str("trial_id", self.trial),
+            Col::str("rig", self.rig),
+            Col::str("source", self.source),
+            Col::i64("samples", self.samples),
+            Col::str("metadata", self.metadata),
+        ]
+    }
+}
