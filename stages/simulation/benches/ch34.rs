@@ -43,6 +43,15 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(100);
     println!("threads: {}", rayon::current_num_threads());
+    #[cfg(target_arch = "x86_64")]
+    println!(
+        "lane loop: {}",
+        if std::is_x86_feature_detected!("avx2") {
+            "AVX2"
+        } else {
+            "SSE2"
+        }
+    );
     if let Ok(l) = std::fs::read_to_string("/proc/loadavg") {
         println!("load average at start: {}", l.trim());
     }

@@ -6,7 +6,7 @@ use super::analysis::{self, SteadyState};
 use super::kernel::{
     AnyFilter, DirectFir, DsaFilter, FirConvention, FirKernel, Kernel, RecursiveFir,
 };
-use crate::ode::{self, FixedMethod};
+use crate::ode::FixedMethod;
 use serde::Serialize;
 
 /// Spring-wing mechanics of Eq 4.2: F_m/T = Iφ̈ + Γ|φ̇|φ̇ + (k/T²)φ (+ c_v φ̇).
@@ -324,53 +324,17 @@ pub fn simulate(model: &HybridModel, opt: &SimOptions, keep: &Keep) -> HybridRun
         .expect("one run")
 }
 
-/// Largest batch advanced together (2 states each; 16 states keep the
-/// integrator's scratch on the stack).
+/// Largest batch advanced together (lanes of one lock-step integration).
 pub const MAX_BATCH: usize = 8;
 
-#[derive(Clone, Copy)]
-struct Hot {
-    bs: f64,
-    hold: f64,
-    i_inv: f64,
-    inv_t: f64,
-    gamma: f64,
-    k_rot: f64,
-    viscous: f64,
-    sines: [f64; 4],
-}
-
-/// Per-cell constants and state of a batch.
-struct Cell {
-    i_inv: f64,
-    gamma: f64,
-    k_rot: f64,
-    viscous: f64,
-    inv_t: f64,
-    /// −K_r F_s
-    bs: f64,
-    /// −(1−K_r)·gain
-    ba: f64,
-    w_s: f64,
-    rot: (f64, f64),
-    stage: [(f64, f64); 4],
-    sc: (f64, f64),
-    sines: [f64; 4],
-    hold: f64,
-    phi_prev: f64,
-    filter: AnyFilter,
-    win: analysis::Window,
-    traj: Option<Trajectory>,
-    ok: bool,
-    taps: usize,
-}
-
-/// Simulate several configurations in lock step as one system of dimension
-/// 2·len (same Δt, duration and options; any mechanics, forcing, kernel).
-/// Each cell's arithmetic is element-wise, so results are bit-identical to
+/// Simulate several configurations in lock step (same Δt, duration and
+/// options; any mechanics, forcing, kernel). The state is kept as
+/// struct-of-arrays lanes and every operation is element-wise per lane, in
+/// the same order as a one-cell run, so results are bit-identical to
 /// running the cells one by one; batching only interleaves the cells'
-/// dependency chains (≈3× throughput). Batches larger than [`MAX_BATCH`] are
-/// split.
+/// dependency chains (and lets the lanes share vector instructions).
+/// Batches larger than [`MAX_BATCH`] are split; smaller ones are padded with
+/// copies of the last model, whose results are discarded.
 pub fn simulate_batch(models: &[HybridModel], opt: &SimOptions, keep: &Keep) -> Vec<HybridRun> {
     if models.len() > MAX_BATCH {
         return models
@@ -378,7 +342,534 @@ pub fn simulate_batch(models: &[HybridModel], opt: &SimOptions, keep: &Keep) -> 
             .flat_map(|c| simulate_batch(c, opt, keep))
             .collect();
     }
+    match models.len() {
+        0 => Vec::new(),
+        1 => run_lanes::<1>(models, opt, keep),
+        2..=4 => run_lanes::<4>(models, opt, keep),
+        _ => run_lanes::<MAX_BATCH>(models, opt, keep),
+    }
+}
+
+/// The dSA filters of all lanes, fed one sample per lane and step: for
+/// lane `c`, `z = filter.lane(c, u, old[c])` with `old = filter.old()` read
+/// before the step's lane loop and `filter.advance(&u)` after it.
+trait LaneDsa<const B: usize> {
+    /// The inputs leaving the truncated kernel at this step (0 if none).
+    fn old(&self) -> [f64; B];
+    fn lane(&mut self, c: usize, u: f64, old: f64) -> f64;
+    fn advance(&mut self, u: &[f64; B]);
+}
+
+/// Truncated recursion (the same arithmetic as [`RecursiveFir::push`]) with
+/// one tap count for every lane (the lanes of a sweep row share their
+/// kernel): one ring of lane rows, one position.
+struct RecursiveLanes<const B: usize> {
+    amp: [f64; B],
+    q3: [f64; B],
+    q4: [f64; B],
+    q3m: [f64; B],
+    q4m: [f64; B],
+    s3: [f64; B],
+    s4: [f64; B],
+    delay: Vec<[f64; B]>,
+    pos: usize,
+}
+
+impl<const B: usize> RecursiveLanes<B> {
+    /// None unless every lane has the same tap count.
+    fn new(firs: &[&FirKernel]) -> Option<Self> {
+        let m = firs[0].len();
+        if firs.iter().any(|f| f.len() != m) {
+            return None;
+        }
+        let col =
+            |g: &dyn Fn(&FirKernel) -> f64| -> [f64; B] { std::array::from_fn(|c| g(firs[c])) };
+        Some(Self {
+            amp: col(&|f| f.amp),
+            q3: col(&|f| f.q3),
+            q4: col(&|f| f.q4),
+            // as RecursiveFir: q^M with M the tap count
+            q3m: col(&|f| f.q3.powi(f.len() as i32)),
+            q4m: col(&|f| f.q4.powi(f.len() as i32)),
+            s3: [0.0; B],
+            s4: [0.0; B],
+            delay: vec![[0.0; B]; m.max(1)],
+            pos: 0,
+        })
+    }
+}
+
+impl<const B: usize> LaneDsa<B> for RecursiveLanes<B> {
+    #[inline(always)]
+    fn old(&self) -> [f64; B] {
+        self.delay[self.pos]
+    }
+    #[inline(always)]
+    fn lane(&mut self, c: usize, u: f64, old: f64) -> f64 {
+        self.s3[c] = self.q3[c] * self.s3[c] + u - self.q3m[c] * old;
+        self.s4[c] = self.q4[c] * self.s4[c] + u - self.q4m[c] * old;
+        self.amp[c] * (self.s4[c] - self.s3[c])
+    }
+    #[inline(always)]
+    fn advance(&mut self, u: &[f64; B]) {
+        self.delay[self.pos] = *u;
+        self.pos += 1;
+        if self.pos == self.delay.len() {
+            self.pos = 0;
+        }
+    }
+}
+
+/// Untruncated recursion ([`RecursiveFir`] with `truncate = false`).
+struct UntruncatedLanes<const B: usize> {
+    amp: [f64; B],
+    q3: [f64; B],
+    q4: [f64; B],
+    s3: [f64; B],
+    s4: [f64; B],
+}
+
+impl<const B: usize> LaneDsa<B> for UntruncatedLanes<B> {
+    #[inline(always)]
+    fn old(&self) -> [f64; B] {
+        [0.0; B]
+    }
+    #[inline(always)]
+    fn lane(&mut self, c: usize, u: f64, _old: f64) -> f64 {
+        self.s3[c] = self.q3[c] * self.s3[c] + u;
+        self.s4[c] = self.q4[c] * self.s4[c] + u;
+        self.amp[c] * (self.s4[c] - self.s3[c])
+    }
+    #[inline(always)]
+    fn advance(&mut self, _u: &[f64; B]) {}
+}
+
+/// One filter per lane (direct FIR, or truncated recursions of different
+/// lengths).
+struct PerLane(Vec<AnyFilter>);
+
+impl<const B: usize> LaneDsa<B> for PerLane {
+    #[inline(always)]
+    fn old(&self) -> [f64; B] {
+        [0.0; B]
+    }
+    #[inline(always)]
+    fn lane(&mut self, c: usize, u: f64, _old: f64) -> f64 {
+        self.0[c].push(u)
+    }
+    #[inline(always)]
+    fn advance(&mut self, _u: &[f64; B]) {}
+}
+
+/// Per-lane constants of the right-hand side and the sine rotation.
+struct LaneConsts<const B: usize> {
+    /// −K_r F_s
+    bs: [f64; B],
+    /// −(1−K_r)·gain
+    ba: [f64; B],
+    i_inv: [f64; B],
+    inv_t: [f64; B],
+    gamma: [f64; B],
+    k_rot: [f64; B],
+    viscous: [f64; B],
+    w_s: [f64; B],
+    /// sin/cos of one step's phase advance.
+    rot_s: [f64; B],
+    rot_c: [f64; B],
+    /// sin/cos of the phase advance to each stage of the method.
+    stage_s: [[f64; B]; 4],
+    stage_c: [[f64; B]; 4],
+}
+
+/// Eq 4.2 for lane `c` at one stage: the held dSA force `hold`, the sine
+/// of the stage time `sine`, state (x, v) → φ̈ (φ̇ is v itself).
+#[inline(always)]
+fn accel<const B: usize>(k: &LaneConsts<B>, c: usize, sine: f64, hold: f64, x: f64, v: f64) -> f64 {
+    let net = k.bs[c] * sine + hold;
+    k.i_inv[c] * (net * k.inv_t[c] - k.gamma[c] * v.abs() * v - k.k_rot[c] * x - k.viscous[c] * v)
+}
+
+// One step of lane `c` from (x0, v0) with the stage sines `sn` and the held
+// dSA force: the stages and coefficients of `ode::euler_step`,
+// `ode::ode3_step` and `ode::rk4_step`.
+
+#[inline(always)]
+fn euler_lane<const B: usize>(
+    k: &LaneConsts<B>,
+    c: usize,
+    sn: &[f64; 4],
+    hold: f64,
+    x0: f64,
+    v0: f64,
+    dt: f64,
+) -> (f64, f64) {
+    let k1v = accel(k, c, sn[0], hold, x0, v0);
+    (x0 + dt * v0, v0 + dt * k1v)
+}
+
+#[inline(always)]
+fn ode3_lane<const B: usize>(
+    k: &LaneConsts<B>,
+    c: usize,
+    sn: &[f64; 4],
+    hold: f64,
+    x0: f64,
+    v0: f64,
+    dt: f64,
+) -> (f64, f64) {
+    let (h1, h2) = (0.5 * dt, 0.75 * dt);
+    let k1x = v0;
+    let k1v = accel(k, c, sn[0], hold, x0, v0);
+    let (tx, tv) = (x0 + h1 * k1x, v0 + h1 * k1v);
+    let k2x = tv;
+    let k2v = accel(k, c, sn[1], hold, tx, tv);
+    let (tx, tv) = (x0 + h2 * k2x, v0 + h2 * k2v);
+    let k3x = tv;
+    let k3v = accel(k, c, sn[2], hold, tx, tv);
+    (
+        x0 + dt * (2.0 / 9.0 * k1x + 1.0 / 3.0 * k2x + 4.0 / 9.0 * k3x),
+        v0 + dt * (2.0 / 9.0 * k1v + 1.0 / 3.0 * k2v + 4.0 / 9.0 * k3v),
+    )
+}
+
+#[inline(always)]
+fn rk4_lane<const B: usize>(
+    k: &LaneConsts<B>,
+    c: usize,
+    sn: &[f64; 4],
+    hold: f64,
+    x0: f64,
+    v0: f64,
+    dt: f64,
+) -> (f64, f64) {
+    let h1 = 0.5 * dt;
+    let k1x = v0;
+    let k1v = accel(k, c, sn[0], hold, x0, v0);
+    let (tx, tv) = (x0 + h1 * k1x, v0 + h1 * k1v);
+    let k2x = tv;
+    let k2v = accel(k, c, sn[1], hold, tx, tv);
+    let (tx, tv) = (x0 + h1 * k2x, v0 + h1 * k2v);
+    let k3x = tv;
+    let k3v = accel(k, c, sn[2], hold, tx, tv);
+    let (tx, tv) = (x0 + dt * k3x, v0 + dt * k3v);
+    let k4x = tv;
+    let k4v = accel(k, c, sn[3], hold, tx, tv);
+    let h6 = dt / 6.0;
+    (
+        x0 + h6 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
+        v0 + h6 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+    )
+}
+
+/// `METHOD` of [`sample_and_step`].
+const EULER: u8 = 0;
+const ODE3: u8 = 1;
+const RK4: u8 = 2;
+
+/// Rows φ, φ̇, dSA force, sine of one sample of every lane.
+type Row<const B: usize> = [[f64; B]; 4];
+
+/// One sample and one step of every lane, as one loop over the lanes (so it
+/// is vectorised across them): filter input u → dSA force (held over the
+/// step) → the sample's row → the method's step → the sine rotated by Δt.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn sample_and_step<const B: usize, const METHOD: u8, F: LaneDsa<B>>(
+    k: &LaneConsts<B>,
+    filter: &mut F,
+    u: &[f64; B],
+    x: &mut [f64; B],
+    v: &mut [f64; B],
+    sin_t: &mut [f64; B],
+    cos_t: &mut [f64; B],
+    row: &mut Row<B>,
+    dt: f64,
+) {
+    let old = filter.old();
+    for c in 0..B {
+        let (x0, v0, s0, c0) = (x[c], v[c], sin_t[c], cos_t[c]);
+        let z = filter.lane(c, u[c], old[c]);
+        let hold = k.ba[c] * z;
+        row[0][c] = x0;
+        row[1][c] = v0;
+        row[2][c] = hold;
+        row[3][c] = s0;
+        let sn: [f64; 4] = std::array::from_fn(|j| s0 * k.stage_c[j][c] + c0 * k.stage_s[j][c]);
+        (x[c], v[c]) = match METHOD {
+            EULER => euler_lane(k, c, &sn, hold, x0, v0, dt),
+            ODE3 => ode3_lane(k, c, &sn, hold, x0, v0, dt),
+            _ => rk4_lane(k, c, &sn, hold, x0, v0, dt),
+        };
+        sin_t[c] = s0 * k.rot_c[c] + c0 * k.rot_s[c];
+        cos_t[c] = c0 * k.rot_c[c] - s0 * k.rot_s[c];
+    }
+    filter.advance(u);
+}
+
+/// The analysis window of the real lanes: φ, φ̇ and the dSA force per lane,
+/// and the sine of the synchronous drive (one for the batch when every lane
+/// has the same f_s); the net force is recomputed from them exactly.
+struct LaneWindows {
+    phi: Vec<Vec<f64>>,
+    phi_dot: Vec<Vec<f64>>,
+    async_force: Vec<Vec<f64>>,
+    sine: Vec<Vec<f64>>,
+    /// Σφ in sample order, max/min φ and max dSA force, kept as the
+    /// samples arrive.
+    stats: Vec<analysis::WindowStats>,
+}
+
+impl LaneWindows {
+    fn new(lanes: usize, sines: usize, n: usize) -> Self {
+        let bufs = |k: usize| (0..k).map(|_| analysis::take_buf(n)).collect();
+        Self {
+            phi: bufs(lanes),
+            phi_dot: bufs(lanes),
+            async_force: bufs(lanes),
+            sine: bufs(sines),
+            stats: vec![analysis::WindowStats::default(); lanes],
+        }
+    }
+    fn view(&self, c: usize, sync_amp: f64, dt: f64) -> analysis::WindowView<'_> {
+        analysis::WindowView {
+            dt,
+            phi: &self.phi[c],
+            phi_dot: &self.phi_dot[c],
+            async_force: &self.async_force[c],
+            force: analysis::ForceSamples::SyncPlusAsync {
+                sync_amp,
+                sine: &self.sine[c.min(self.sine.len() - 1)],
+            },
+            stats: Some(self.stats[c]),
+        }
+    }
+}
+
+impl Drop for LaneWindows {
+    fn drop(&mut self) {
+        for set in [
+            &mut self.phi,
+            &mut self.phi_dot,
+            &mut self.async_force,
+            &mut self.sine,
+        ] {
+            for v in set.drain(..) {
+                analysis::give_buf(v);
+            }
+        }
+    }
+}
+
+/// Everything [`integrate`] reads.
+struct LaneRun<'a, const B: usize> {
+    k: &'a LaneConsts<B>,
+    /// Real lanes (the rest are padding).
+    lanes: usize,
+    steps: usize,
+    /// First step stored in the analysis window.
+    start: usize,
+    dt: f64,
+    opt: &'a SimOptions,
+    keep: &'a Keep,
+}
+
+/// Samples buffered as lane rows before they are appended to the per-lane
+/// windows (a few kB, stays in L1).
+const CHUNK: usize = 64;
+
+fn flush<const B: usize>(rows: &[Row<B>], win: &mut LaneWindows) {
+    let lanes = win.phi.len();
+    let mut st: [analysis::WindowStats; B] = std::array::from_fn(|c| win.stats[c.min(lanes - 1)]);
+    for r in rows {
+        for c in 0..B {
+            st[c].push(r[0][c], r[2][c]);
+        }
+    }
+    win.stats.copy_from_slice(&st[..lanes]);
+    for c in 0..win.phi.len() {
+        win.phi[c].extend(rows.iter().map(|r| r[0][c]));
+        win.phi_dot[c].extend(rows.iter().map(|r| r[1][c]));
+        win.async_force[c].extend(rows.iter().map(|r| r[2][c]));
+    }
+    for (c, s) in win.sine.iter_mut().enumerate() {
+        s.extend(rows.iter().map(|r| r[3][c]));
+    }
+}
+
+/// The filter of every lane, by kind (each kind gets its own loop).
+enum Filters<const B: usize> {
+    Recursive(RecursiveLanes<B>),
+    Untruncated(UntruncatedLanes<B>),
+    PerLane(PerLane),
+}
+
+impl<const B: usize> Filters<B> {
+    fn new(dsa: DsaImpl, firs: &[&FirKernel]) -> Self {
+        let col =
+            |g: &dyn Fn(&FirKernel) -> f64| -> [f64; B] { std::array::from_fn(|c| g(firs[c])) };
+        match dsa {
+            DsaImpl::Recursive => match RecursiveLanes::new(firs) {
+                Some(r) => Filters::Recursive(r),
+                None => Filters::PerLane(PerLane(
+                    firs.iter()
+                        .map(|f| AnyFilter::Recursive(RecursiveFir::new(f, true)))
+                        .collect(),
+                )),
+            },
+            DsaImpl::RecursiveUntruncated => Filters::Untruncated(UntruncatedLanes {
+                amp: col(&|f| f.amp),
+                q3: col(&|f| f.q3),
+                q4: col(&|f| f.q4),
+                s3: [0.0; B],
+                s4: [0.0; B],
+            }),
+            DsaImpl::Fir => Filters::PerLane(PerLane(
+                firs.iter()
+                    .map(|f| AnyFilter::Direct(DirectFir::new(f)))
+                    .collect(),
+            )),
+        }
+    }
+}
+
+/// Run the lanes with the widest vector instructions the CPU has. Only the
+/// instruction encoding differs: every operation is the same IEEE
+/// operation in the same order (no fused multiply-add is ever formed), so
+/// the results are bit-identical either way.
+fn integrate_dispatch<const B: usize>(
+    run: &LaneRun<'_, B>,
+    filters: Filters<B>,
+    win: &mut LaneWindows,
+    traj: &mut [Option<Trajectory>],
+) -> [bool; B] {
+    #[cfg(target_arch = "x86_64")]
+    if B >= 4 && std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { integrate_avx2(run, filters, win, traj) };
+    }
+    match filters {
+        Filters::Recursive(mut f) => integrate(run, &mut f, win, traj),
+        Filters::Untruncated(mut f) => integrate(run, &mut f, win, traj),
+        Filters::PerLane(mut f) => integrate(run, &mut f, win, traj),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn integrate_avx2<const B: usize>(
+    run: &LaneRun<'_, B>,
+    filters: Filters<B>,
+    win: &mut LaneWindows,
+    traj: &mut [Option<Trajectory>],
+) -> [bool; B] {
+    match filters {
+        Filters::Recursive(mut f) => integrate(run, &mut f, win, traj),
+        Filters::Untruncated(mut f) => integrate(run, &mut f, win, traj),
+        Filters::PerLane(mut f) => integrate(run, &mut f, win, traj),
+    }
+}
+
+/// The fixed-step loop of all lanes; returns which lanes stayed finite.
+#[inline(always)]
+fn integrate<const B: usize, F: LaneDsa<B>>(
+    run: &LaneRun<'_, B>,
+    filter: &mut F,
+    win: &mut LaneWindows,
+    traj: &mut [Option<Trajectory>],
+) -> [bool; B] {
+    let &LaneRun {
+        k,
+        lanes: b,
+        steps: n,
+        start,
+        dt,
+        opt,
+        keep,
+    } = run;
+    let every = keep.trajectory_every;
+    let mut x = [opt.phi0; B];
+    let mut v = [0.0; B];
+    let mut phi_prev = [opt.phi0; B];
+    let (mut sin_t, mut cos_t) = ([0.0; B], [1.0; B]);
+    let mut ok = [true; B];
+    let exact_velocity = opt.velocity == VelocityInput::Exact;
+    let mut rows: [Row<B>; CHUNK] = [[[0.0; B]; 4]; CHUNK];
+    let mut n_rows = 0;
+    for i in 0..=n {
+        let t = i as f64 * dt;
+        // sin/cos(2π f_s t) by rotation, re-anchored every 1024 steps
+        if i % 1024 == 0 {
+            for c in 0..B {
+                (sin_t[c], cos_t[c]) = (k.w_s[c] * t).sin_cos();
+            }
+        }
+        let u: [f64; B] = if exact_velocity {
+            v
+        } else if i == 0 {
+            [0.0; B]
+        } else {
+            std::array::from_fn(|c| (x[c] - phi_prev[c]) / dt)
+        };
+        phi_prev = x;
+        // sample i (into `row`) and the step to i + 1; after the last
+        // sample, or a break, the step's result is simply not used
+        let row = &mut rows[n_rows];
+        match opt.method {
+            FixedMethod::Euler => sample_and_step::<B, EULER, F>(
+                k, filter, &u, &mut x, &mut v, &mut sin_t, &mut cos_t, row, dt,
+            ),
+            FixedMethod::Ode3 => sample_and_step::<B, ODE3, F>(
+                k, filter, &u, &mut x, &mut v, &mut sin_t, &mut cos_t, row, dt,
+            ),
+            FixedMethod::Rk4 => sample_and_step::<B, RK4, F>(
+                k, filter, &u, &mut x, &mut v, &mut sin_t, &mut cos_t, row, dt,
+            ),
+        }
+        let row = *row;
+        if every > 0 && i % every == 0 {
+            for (c, tr) in traj.iter_mut().enumerate() {
+                let tr = tr.as_mut().expect("trajectory requested");
+                tr.t.push(t);
+                tr.phi.push(row[0][c]);
+                tr.phi_dot.push(row[1][c]);
+                tr.force.push(k.bs[c] * row[3][c] + row[2][c]);
+                tr.async_force.push(row[2][c]);
+            }
+        }
+        if i >= start {
+            n_rows += 1;
+            if n_rows == CHUNK {
+                flush(&rows, win);
+                n_rows = 0;
+            }
+        }
+        // A non-finite state stays non-finite (every later value depends
+        // on it through products and sums only), so checking every 1024
+        // samples and the last one flags the same lanes as checking every
+        // sample; with a trajectory every sample is checked, so that the
+        // run stops at the same sample.
+        if every > 0 || i % 1024 == 0 || i == n {
+            for c in 0..B {
+                ok[c] &= row[0][c].is_finite() & row[1][c].is_finite();
+            }
+            if i == n || !ok[..b].iter().any(|&o| o) {
+                break;
+            }
+        }
+    }
+    flush(&rows[..n_rows], win);
+    ok
+}
+
+/// [`simulate_batch`] with `B` lanes (`models.len() ≤ B`).
+fn run_lanes<const B: usize>(
+    models: &[HybridModel],
+    opt: &SimOptions,
+    keep: &Keep,
+) -> Vec<HybridRun> {
     let b = models.len();
+    debug_assert!(b >= 1 && b <= B);
+    let lane_model = |c: usize| &models[c.min(b - 1)];
     let n = opt.steps();
     let dt = opt.dt;
     let n_win = ((opt.window * n as f64) as usize).clamp(2, n + 1);
@@ -390,175 +881,73 @@ pub fn simulate_batch(models: &[HybridModel], opt: &SimOptions, keep: &Keep) -> 
         FixedMethod::Rk4 => &[0.0, 0.5, 0.5, 1.0],
     };
     let _ = opt.saturation; // the net force is the same for both placements
-    let mut cells: Vec<Cell> = models
-        .iter()
-        .map(|model| {
-            let m = model.mech;
-            let f = model.forcing;
-            let fir = FirKernel::build(&f.kernel, dt, opt.duration, opt.fir);
-            let filter = match opt.dsa {
-                DsaImpl::Fir => AnyFilter::Direct(DirectFir::new(&fir)),
-                DsaImpl::Recursive => AnyFilter::Recursive(RecursiveFir::new(&fir, true)),
-                DsaImpl::RecursiveUntruncated => {
-                    AnyFilter::Recursive(RecursiveFir::new(&fir, false))
-                }
-            };
-            let w_s = 2.0 * std::f64::consts::PI * f.freq_sync;
-            let mut stage = [(0.0, 1.0); 4];
-            for (k, &o) in offsets.iter().enumerate() {
-                stage[k] = (w_s * o * dt).sin_cos();
-            }
-            Cell {
-                i_inv: 1.0 / m.inertia,
-                gamma: m.gamma,
-                k_rot: m.k_rot(),
-                viscous: m.viscous,
-                inv_t: 1.0 / m.transmission,
-                bs: -f.k_r * f.f_sync,
-                ba: -(1.0 - f.k_r) * f.async_gain,
-                w_s,
-                rot: (w_s * dt).sin_cos(),
-                stage,
-                sc: (0.0, 1.0),
-                sines: [0.0; 4],
-                hold: 0.0,
-                phi_prev: opt.phi0,
-                filter,
-                win: analysis::Window::with_capacity(n_win, dt),
-                traj: (keep.trajectory_every > 0).then(Trajectory::default),
-                ok: true,
-                taps: fir.len(),
-            }
-        })
-        .collect();
-    // compact per-cell constants read by the right-hand side
-    let mut hot: Vec<Hot> = cells
-        .iter()
-        .map(|c| Hot {
-            bs: c.bs,
-            hold: 0.0,
-            i_inv: c.i_inv,
-            inv_t: c.inv_t,
-            gamma: c.gamma,
-            k_rot: c.k_rot,
-            viscous: c.viscous,
-            sines: [0.0; 4],
-        })
-        .collect();
-    let mut y = vec![0.0; 2 * b];
-    for c in 0..b {
-        y[2 * c] = opt.phi0;
-    }
-    let call = &std::cell::Cell::new(0usize);
-    let shared = cells.iter().all(|c| c.w_s == cells[0].w_s);
-    for i in 0..=n {
-        let t = i as f64 * dt;
-        if shared {
-            // one sine for the whole batch (same f_s): identical values to
-            // the per-cell computation
-            let c0 = &mut cells[0];
-            if i % 1024 == 0 {
-                c0.sc = (c0.w_s * t).sin_cos();
-            }
-            let (s0, co) = c0.sc;
-            for k in 0..offsets.len() {
-                let (sd, cd) = c0.stage[k];
-                c0.sines[k] = s0 * cd + co * sd;
-            }
-            let (sc, sines) = (c0.sc, c0.sines);
-            for cell in cells.iter_mut().skip(1) {
-                cell.sc = sc;
-                cell.sines = sines;
-            }
-        }
-        for (c, cell) in cells.iter_mut().enumerate() {
-            let (phi, vel) = (y[2 * c], y[2 * c + 1]);
-            // sin/cos(2π f_s t) by rotation, re-anchored every 1024 steps
-            if !shared && i % 1024 == 0 {
-                cell.sc = (cell.w_s * t).sin_cos();
-            }
-            let u = match opt.velocity {
-                VelocityInput::Exact => vel,
-                VelocityInput::BackwardDifference => {
-                    if i == 0 {
-                        0.0
-                    } else {
-                        (phi - cell.phi_prev) / dt
-                    }
-                }
-            };
-            let z = cell.filter.push(u);
-            let async_net = cell.ba * z;
-            let net_now = cell.bs * cell.sc.0 + async_net;
-            if i >= start {
-                cell.win.push(t, phi, vel, net_now, async_net);
-            }
-            if let Some(tr) = cell.traj.as_mut()
-                && i % keep.trajectory_every == 0
-            {
-                tr.t.push(t);
-                tr.phi.push(phi);
-                tr.phi_dot.push(vel);
-                tr.force.push(net_now);
-                tr.async_force.push(async_net);
-            }
-            if !(phi.is_finite() && vel.is_finite()) {
-                cell.ok = false;
-            }
-            cell.phi_prev = phi;
-            cell.hold = async_net;
-            if !shared {
-                let (s0, c0) = cell.sc;
-                for k in 0..offsets.len() {
-                    let (sd, cd) = cell.stage[k];
-                    cell.sines[k] = s0 * cd + c0 * sd;
-                }
-            }
-        }
-        if i == n {
-            break;
-        }
-        if cells.iter().all(|c| !c.ok) {
-            break;
-        }
-        // one step of the whole batch: each cell's dSA output is held
-        // (zero-order hold); its sine is evaluated at the stage times by
-        // angle addition, stages counted by `call`
-        call.set(0);
-        for (h, cell) in hot.iter_mut().zip(&cells) {
-            h.sines = cell.sines;
-            h.hold = cell.hold;
-        }
-        let hot_ref = &hot;
-        let rhs = move |_tt: f64, st: &[f64], d: &mut [f64]| {
-            let k = call.get() & 3;
-            call.set(k + 1);
-            for (c, h) in hot_ref.iter().enumerate() {
-                let net = h.bs * h.sines[k] + h.hold;
-                let (x, v) = (st[2 * c], st[2 * c + 1]);
-                d[2 * c] = v;
-                d[2 * c + 1] =
-                    h.i_inv * (net * h.inv_t - h.gamma * v.abs() * v - h.k_rot * x - h.viscous * v);
-            }
-        };
-        ode::step_with(opt.method, rhs, t, &mut y, dt);
-        for cell in cells.iter_mut().take(if shared { 1 } else { b }) {
-            let (s0, c0) = cell.sc;
-            let (rs, rc) = cell.rot;
-            cell.sc = (s0 * rc + c0 * rs, c0 * rc - s0 * rs);
+    // FIR of each real lane (lanes with the same kernel share one build)
+    let mut firs: Vec<FirKernel> = Vec::with_capacity(b);
+    let mut fir_of: Vec<usize> = Vec::with_capacity(b);
+    for (c, m) in models.iter().enumerate() {
+        if c > 0 && m.forcing.kernel == models[c - 1].forcing.kernel {
+            fir_of.push(fir_of[c - 1]);
+        } else {
+            firs.push(FirKernel::build(
+                &m.forcing.kernel,
+                dt,
+                opt.duration,
+                opt.fir,
+            ));
+            fir_of.push(firs.len() - 1);
         }
     }
-    cells
-        .into_iter()
-        .zip(models)
-        .map(|(cell, model)| {
-            let summary = cell.win.summarize(model, opt, cell.ok);
-            let spectrum = keep.spectrum_max_hz.map(|fmax| cell.win.spectrum(fmax));
+    let lane_fir = |c: usize| &firs[fir_of[c.min(b - 1)]];
+    let lane_firs: Vec<&FirKernel> = (0..B).map(lane_fir).collect();
+    let filters = Filters::<B>::new(opt.dsa, &lane_firs);
+    let col =
+        |g: &dyn Fn(&HybridModel) -> f64| -> [f64; B] { std::array::from_fn(|c| g(lane_model(c))) };
+    let w_s = col(&|m| 2.0 * std::f64::consts::PI * m.forcing.freq_sync);
+    let mut stage_s = [[0.0; B]; 4];
+    let mut stage_c = [[1.0; B]; 4];
+    for (j, &o) in offsets.iter().enumerate() {
+        for c in 0..B {
+            (stage_s[j][c], stage_c[j][c]) = (w_s[c] * o * dt).sin_cos();
+        }
+    }
+    let k = LaneConsts::<B> {
+        bs: col(&|m| -m.forcing.k_r * m.forcing.f_sync),
+        ba: col(&|m| -(1.0 - m.forcing.k_r) * m.forcing.async_gain),
+        i_inv: col(&|m| 1.0 / m.mech.inertia),
+        inv_t: col(&|m| 1.0 / m.mech.transmission),
+        gamma: col(&|m| m.mech.gamma),
+        k_rot: col(&|m| m.mech.k_rot()),
+        viscous: col(&|m| m.mech.viscous),
+        w_s,
+        rot_s: std::array::from_fn(|c| (w_s[c] * dt).sin()),
+        rot_c: std::array::from_fn(|c| (w_s[c] * dt).cos()),
+        stage_s,
+        stage_c,
+    };
+    let shared = (0..b).all(|c| w_s[c] == w_s[0]);
+    let mut win = LaneWindows::new(b, if shared { 1 } else { b }, n_win);
+    let mut traj: Vec<Option<Trajectory>> = (0..b)
+        .map(|_| (keep.trajectory_every > 0).then(Trajectory::default))
+        .collect();
+    let run = LaneRun {
+        k: &k,
+        lanes: b,
+        steps: n,
+        start,
+        dt,
+        opt,
+        keep,
+    };
+    let ok = integrate_dispatch(&run, filters, &mut win, &mut traj);
+    (0..b)
+        .map(|c| {
+            let model = &models[c];
+            let view = win.view(c, k.bs[c], dt);
             HybridRun {
-                summary,
-                spectrum,
-                trajectory: cell.traj,
-                fir_taps: cell.taps,
+                summary: view.summarize(model, opt, ok[c]),
+                spectrum: keep.spectrum_max_hz.map(|fmax| view.spectrum(fmax)),
+                trajectory: traj[c].take(),
+                fir_taps: lane_fir(c).len(),
             }
         })
         .collect()
