@@ -547,7 +547,7 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
     let good = &logs[1];
     let rel = good.strip_prefix(root.join("raw")).unwrap();
     let table = out.join("samples").join(rel.with_extension("parquet"));
-    let from_table = springwing::samples::read(&table).unwrap();
+    let from_table = springwing_ingest::read_table(&table).unwrap();
     let from_log = springwing_ingest::read_log(good).unwrap();
     assert_eq!(from_table.channels, from_log.channels);
     assert_eq!(from_table.metadata, from_log.metadata);

@@ -10,7 +10,6 @@ pub mod engine;
 pub mod project;
 pub mod registry;
 pub mod review;
-pub mod samples;
 pub mod source_tree;
 pub mod stage;
 pub mod stages;

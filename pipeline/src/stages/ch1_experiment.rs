@@ -4,11 +4,11 @@
 
 use std::collections::BTreeMap;
 
-use crate::samples;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
+use springwing_ingest::read_table_expect;
 use springwing_metrics::ch1::{TrialOptions, analyze_trial, eq125_goodness, resonance_summary};
 use springwing_metrics::dimensionless::optimal_reduced_stiffness;
 use springwing_metrics::resonance::PeakFitOptions;
@@ -81,7 +81,7 @@ fn run_trials(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
     let index = table::read(index_path)?;
     let files = table::strs(&index, "file", index_path)?;
     let experiments = table::strs(&index, "experiment", index_path)?;
-    let logs = ctx.input("ingest", "samples/")?;
+    let tables = ctx.input("ingest", "samples/")?;
     let chosen: Vec<&String> = files
         .iter()
         .zip(&experiments)
@@ -96,8 +96,8 @@ fn run_trials(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
     let rows: Vec<Result<Row>> = chosen
         .par_iter()
         .map(|rel| {
-            let path = logs.join(rel);
-            let trial = samples::read_expect(&path, &[MOTOR, WING])?;
+            let path = tables.join(rel);
+            let trial = read_table_expect(&path, &[MOTOR, WING])?;
             let num = |k: &str| trial.param_f64(k);
             let (k_s, i_t, phi0_deg, f_hz) =
                 (num("k_s")?, num("i_t")?, num("phi0_deg")?, num("f_hz")?);

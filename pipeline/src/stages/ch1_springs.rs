@@ -4,13 +4,13 @@
 
 use std::collections::BTreeMap;
 
-use crate::samples;
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{
     ErrorBarChart, Heatmap, LineChart, Series, SeriesStyle, errorbar::ErrorSeries, panels,
 };
+use springwing_ingest::read_table_expect;
 use springwing_metrics::ch1::{TrialOptions, analyze_trial, resonance_summary};
 use springwing_metrics::damping::{LoopFit, compare_models};
 use springwing_metrics::resonance::PeakFitOptions;
@@ -121,7 +121,7 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
     if chosen.is_empty() {
         bail!("no spring_characterization logs among the ingested trials");
     }
-    let logs = ctx.input("ingest", "samples/")?;
+    let tables = ctx.input("ingest", "samples/")?;
     let bar = ctx.progress(chosen.len() as u64, "spring tests analysed");
     let copts = CyclicOptions {
         fs: p.cyclic_fs,
@@ -131,7 +131,7 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
     let tests: Vec<Result<Test>> = chosen
         .par_iter()
         .map(|rel| {
-            let trial = samples::read_expect(&logs.join(rel), &[ANGLE, TORQUE])?;
+            let trial = read_table_expect(&tables.join(rel), &[ANGLE, TORQUE])?;
             let angle = trial.channel(ANGLE)?;
             let torque = trial.channel(TORQUE)?;
             let t = angle.time_s();
@@ -851,7 +851,7 @@ fn run_fig1_4(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
         table::strs(&index, "trial_id", index_path)?,
         table::strs(&index, "experiment", index_path)?,
     );
-    let logs = ctx.input("ingest", "samples/")?;
+    let tables = ctx.input("ingest", "samples/")?;
     let mut opts = TrialOptions::default();
     opts.kinematics.order = p.filter_order;
     opts.kinematics.cutoff_hz = p.cutoff_hz;
@@ -863,7 +863,7 @@ fn run_fig1_4(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
         let row = (0..files.len())
             .find(|&j| tids[j] == ids[i] && exps[j] == "ch1_sweep")
             .with_context(|| format!("trial {} not in the ingest index", ids[i]))?;
-        let trial = samples::read_expect(&logs.join(&files[row]), &[MOTOR, WING])?;
+        let trial = read_table_expect(&tables.join(&files[row]), &[MOTOR, WING])?;
         let (m, w) = (trial.channel(MOTOR)?, trial.channel(WING)?);
         let t = m.time_s();
         let km = kinematics(&t, &m.values, &opts.kinematics)?;

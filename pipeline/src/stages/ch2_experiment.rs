@@ -8,11 +8,11 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use crate::samples;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Arrow, ErrorBarChart, ErrorSeries, LineChart, Series, SeriesStyle};
+use springwing_ingest::read_table_expect;
 use springwing_metrics::ch2::{
     Exclusion, SelectionConstraints, SelectionPolicy, TipSpeed, TransientOptions, TransientResult,
     actual_n, analyze_transient, check_table_2_2, crossflow, select_configurations,
@@ -95,15 +95,15 @@ impl Ch2Analysis {
     }
 }
 
-/// Log files of one experiment, relative to the ingest's `logs/`.
+/// The trial tables of one experiment, relative to ingest's `samples/`.
 fn experiment_files(ctx: &Ctx, experiment: &str) -> Result<(PathBuf, Vec<String>)> {
     let index_path = ctx.input("ingest", "trials.parquet")?;
     let index = table::read(index_path)?;
     let files = table::strs(&index, "file", index_path)?;
     let experiments = table::strs(&index, "experiment", index_path)?;
-    let logs = ctx.input("ingest", "samples/")?.to_path_buf();
+    let tables = ctx.input("ingest", "samples/")?.to_path_buf();
     Ok((
-        logs,
+        tables,
         files
             .into_iter()
             .zip(experiments)
@@ -453,7 +453,7 @@ struct Analysed {
 }
 
 fn transient_of(path: &std::path::Path, rel: &str, p: &Ch2Analysis) -> Result<Analysed> {
-    let trial = samples::read_expect(path, &[MOTOR, WING])?;
+    let trial = read_table_expect(path, &[MOTOR, WING])?;
     let m = meta(rel, &trial)?;
     let before = trial.param_f64("periods_before")?;
     let after = trial.param_f64("periods_after")?;
@@ -533,13 +533,13 @@ fn pad_end(v: &mut Vec<f64>, need: usize, max: usize) -> usize {
 }
 
 fn run_transients(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
-    let (logs, files) = experiment_files(ctx, "ch2_step")?;
+    let (tables, files) = experiment_files(ctx, "ch2_step")?;
     let bar = ctx.progress(files.len() as u64, "ch2 step trials analysed");
     let rows: Vec<Result<(Meta, Result<TransientResult, String>)>> = files
         .par_iter()
         .map(|rel| {
-            let a =
-                transient_of(&logs.join(rel), rel, p).with_context(|| format!("reading {rel}"))?;
+            let a = transient_of(&tables.join(rel), rel, p)
+                .with_context(|| format!("reading {rel}"))?;
             bar.inc(1);
             Ok((a.m, a.r))
         })
@@ -1205,7 +1205,7 @@ struct FlowTrial {
 }
 
 fn flow_trial(path: &std::path::Path, rel: &str, p: &Ch2Analysis) -> Result<FlowTrial> {
-    let trial = samples::read_expect(path, &[MOTOR, WING])?;
+    let trial = read_table_expect(path, &[MOTOR, WING])?;
     let m = meta(rel, &trial)?;
     let pump = trial.param("pump")?.to_string();
     let periods = trial.param_f64("periods")?;
@@ -1253,12 +1253,12 @@ fn flow_trial(path: &std::path::Path, rel: &str, p: &Ch2Analysis) -> Result<Flow
 }
 
 fn run_crossflow(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
-    let (logs, files) = experiment_files(ctx, "ch2_crossflow")?;
+    let (tables, files) = experiment_files(ctx, "ch2_crossflow")?;
     let bar = ctx.progress(files.len() as u64, "ch2 cross-flow trials analysed");
     let trials: Vec<Result<FlowTrial>> = files
         .par_iter()
         .map(|rel| {
-            let r = flow_trial(&logs.join(rel), rel, p).with_context(|| format!("reading {rel}"));
+            let r = flow_trial(&tables.join(rel), rel, p).with_context(|| format!("reading {rel}"));
             bar.inc(1);
             r
         })

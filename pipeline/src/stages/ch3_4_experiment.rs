@@ -6,12 +6,11 @@
 
 use std::collections::BTreeMap;
 
-use crate::samples;
 use anyhow::{Context, Result, anyhow};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle, panels};
-use springwing_ingest::Trial;
+use springwing_ingest::{Trial, read_table};
 use springwing_metrics::muscle;
 use springwing_metrics::oscillation::{self as osc, CycleOptions, RegimeOptions};
 use springwing_signal::moving_average::moving_average;
@@ -376,13 +375,13 @@ fn last_pulse_time(s: &str) -> Option<f64> {
 
 fn run_trials(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
     let chosen = index_files(ctx, &EXPERIMENTS)?;
-    let logs = ctx.input("ingest", "samples/")?;
+    let tables = ctx.input("ingest", "samples/")?;
     let bar = ctx.progress(chosen.len() as u64, "ch3/ch4 robot trials analysed");
     let rows: Vec<Row> = chosen
         .par_iter()
         .map(|(rel, exp)| {
-            let path = logs.join(rel);
-            let row = match samples::read(&path) {
+            let path = tables.join(rel);
+            let row = match read_table(&path) {
                 Ok(trial) => analyse(&trial, p).unwrap_or_else(|e| Row {
                     trial: trial.trial_id.clone(),
                     experiment: trial.experiment.clone(),
@@ -1514,7 +1513,7 @@ fn moth_one(trial: &Trial, p: &MothAnalysis) -> Result<Moth> {
 
 fn run_moth(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
     let chosen = index_files(ctx, &["moth_ergometer"])?;
-    let logs = ctx.input("ingest", "samples/")?;
+    let tables = ctx.input("ingest", "samples/")?;
     let rows: Vec<Moth> = chosen
         .par_iter()
         .map(|(rel, _)| {
@@ -1532,7 +1531,7 @@ fn run_moth(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
                 strain: vec![],
                 norm: vec![],
             };
-            match samples::read(&logs.join(rel)) {
+            match read_table(&tables.join(rel)) {
                 Ok(trial) => moth_one(&trial, p).unwrap_or_else(|e| {
                     fail(
                         trial.trial_id.clone(),

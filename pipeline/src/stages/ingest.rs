@@ -7,9 +7,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use springwing_ingest::{Exclusion, list_logs, read_log};
+use springwing_ingest::{Exclusion, list_logs, read_log, table_path, write_table};
 
-use crate::samples;
 use crate::stage::{Ctx, Stage};
 use crate::table::{self, Col};
 
@@ -36,7 +35,8 @@ pub fn ingest(raw_data: Option<&Path>) -> Stage {
 pub struct Ingest {}
 
 /// Reads every log into a table in physical units (`samples/`, one Parquet
-/// file per trial, see [`crate::samples`]), lists the trials and the files
+/// file per trial, see [`springwing_ingest::write_table`]), lists the trials
+/// and the files
 /// left out.
 fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
     let source = ctx.context("raw_data")?;
@@ -62,7 +62,7 @@ fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
                     Err(e) => return Ok(Err(Exclusion::from(&e))),
                 };
                 let rel = file.strip_prefix(&dir).unwrap_or(file);
-                samples::write(&out.join(samples::table_path(rel)), &trial)?;
+                write_table(&out.join(table_path(rel)), &trial)?;
                 Ok(Ok(trial))
             })
             .collect();
@@ -137,7 +137,7 @@ struct TrialIndex {
 impl TrialIndex {
     fn push(&mut self, log: &Path, t: &springwing_ingest::Trial) {
         let slashed = |p: &Path| p.to_string_lossy().replace('\\', "/");
-        self.file.push(slashed(&samples::table_path(log)));
+        self.file.push(slashed(&table_path(log)));
         self.log.push(slashed(log));
         self.experiment.push(t.experiment.clone());
         self.trial.push(t.trial_id.clone());

@@ -1,6 +1,7 @@
 //! Ingest throughput on Ch1-shaped logs (two 4096-CPR encoders, 1 kHz with
 //! timing jitter, 30 s): writes SPRINGWING_BENCH_FILES files (default 3249,
-//! the full Ch1 set), then reads them all with `read_logs` (parallel).
+//! the full Ch1 set), then reads them all with `read_logs` (parallel), then
+//! does what the ingest stage does: reads each and writes its table.
 //! With SPRINGWING_RAW=<dir>, reads the `.mcap` files under that directory
 //! instead (e.g. data/raw/ch1_sweep written by the lab).
 //! `cargo bench -p springwing-ingest --bench ingest`.
@@ -130,6 +131,33 @@ fn main() {
             bytes as f64 / s / (1 << 20) as f64
         );
     }
+    // the ingest stage's work: read every log and write its table, in parallel
+    let tables = tmp.path().join("tables");
+    for round in 0..2 {
+        use rayon::prelude::*;
+        let t1 = Instant::now();
+        let c1 = cpu_s();
+        let samples: usize = files
+            .par_iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let trial = read_log(f).unwrap();
+                write_table(&tables.join(format!("t{i:04}.parquet")), &trial).unwrap();
+                trial.n_samples()
+            })
+            .sum();
+        let s = t1.elapsed().as_secs_f64();
+        let cpu = cpu_s() - c1;
+        let table_bytes: u64 = std::fs::read_dir(&tables)
+            .unwrap()
+            .map(|e| e.unwrap().metadata().unwrap().len())
+            .sum();
+        println!(
+            "read + write_table round {round}: {s:.2} s wall, {cpu:.2} s CPU, {:.1} M samples/s wall, tables {:.1} MiB",
+            samples as f64 / s / 1e6,
+            table_bytes as f64 / (1 << 20) as f64
+        );
+    }
     // single-thread breakdown on one file
     let f = &files[0];
     let b = std::fs::read(f).unwrap();
@@ -144,10 +172,24 @@ fn main() {
         std::hint::black_box(read_log_bytes(&b, f).unwrap());
     }
     let log_s = t3.elapsed().as_secs_f64() / reps as f64;
+    let trial = read_log_bytes(&b, f).unwrap();
+    let table = tmp.path().join("one.parquet");
+    let t4 = Instant::now();
+    for _ in 0..reps {
+        write_table(&table, &trial).unwrap();
+    }
+    let write_s = t4.elapsed().as_secs_f64() / reps as f64;
+    let t5 = Instant::now();
+    for _ in 0..reps {
+        std::hint::black_box(read_table(&table).unwrap());
+    }
+    let table_s = t5.elapsed().as_secs_f64() / reps as f64;
     println!(
-        "one file, one thread: read_raw {:.2} ms, read_log {:.2} ms",
+        "one file, one thread: read_raw {:.2} ms, read_log {:.2} ms, write_table {:.2} ms, read_table {:.2} ms",
         raw_s * 1e3,
-        log_s * 1e3
+        log_s * 1e3,
+        write_s * 1e3,
+        table_s * 1e3
     );
 }
 

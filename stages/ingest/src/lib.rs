@@ -11,7 +11,9 @@
 //! * [`write_log`] writes a [`RawTrial`] (raw counts / readings);
 //! * [`read_raw`] reads it back exactly; [`read_log`] returns a [`Trial`] in
 //!   physical units (rad, N m, N, m, V, s);
-//! * [`import_csv`] converts a lab's own CSV logs into the same layout.
+//! * [`import_csv`] converts a lab's own CSV logs into the same layout;
+//! * [`write_table`] / [`read_table`] store a [`Trial`] as a polars
+//!   DataFrame in Parquet, the form every analysis reads.
 //!
 //! Every error names the file, the trial (when known) and the field.
 
@@ -23,6 +25,7 @@ pub mod proto {
 mod error;
 mod import;
 mod read;
+mod table;
 mod wire;
 mod write;
 
@@ -35,6 +38,7 @@ pub use read::{
     Channel, Exclusion, Trial, ingest_dir, list_logs, read_log, read_log_bytes, read_log_expect,
     read_logs, read_raw, read_raw_bytes,
 };
+pub use table::{read_table, read_table_expect, table_path, write_table};
 pub use write::{WriteConfig, write_log, write_log_to_vec};
 
 use std::collections::BTreeMap;

@@ -58,7 +58,7 @@ pub struct Trial {
 }
 
 impl Trial {
-    fn name(&self) -> TrialName {
+    pub(crate) fn name(&self) -> TrialName {
         TrialName(Some(self.trial_id.clone()))
     }
 

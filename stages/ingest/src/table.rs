@@ -1,5 +1,5 @@
 //! Trials as polars DataFrames in physical units: what ingest makes of each
-//! raw log and what every analysis reads.
+//! raw log, and what every analysis reads.
 //!
 //! One Parquet file per trial. Channels that share their acquisition times
 //! (one DAQ clock, as on every rig here) share one `time_s` column; a channel
@@ -11,12 +11,13 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, anyhow, bail};
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
-use springwing_ingest::{Channel, IngestError, Trial};
+
+use crate::error::TrialName;
+use crate::{Channel, IngestError, Trial, keys};
 
 /// Key of the trial's metadata record (JSON object of strings).
 const TRIAL_KEY: &str = "springwing.trial";
@@ -38,26 +39,29 @@ struct ChannelInfo {
 
 /// The trial as a DataFrame (seconds and the channels' physical units), and
 /// the channel descriptions that go with it.
-fn frame(trial: &Trial) -> Result<(DataFrame, Vec<ChannelInfo>)> {
+fn frame(trial: &Trial) -> Result<(DataFrame, Vec<ChannelInfo>), IngestError> {
+    let fail = |detail: String| IngestError::Write {
+        file: trial.file.clone(),
+        trial: trial.name(),
+        detail,
+    };
     let shared = trial
         .channels
         .windows(2)
         .all(|w| w[0].time_ns == w[1].time_ns);
     let rows = trial.channels.iter().map(Channel::len).max().unwrap_or(0);
     let mut columns: Vec<Column> = Vec::new();
-    let mut infos = Vec::new();
+    let mut infos: Vec<ChannelInfo> = Vec::new();
     if shared && let Some(first) = trial.channels.first() {
         columns.push(Column::new(TIME.into(), first.time_s()));
     }
     for ch in &trial.channels {
         let sensor = ch.topic.rsplit('/').next().unwrap_or(&ch.topic).to_string();
-        if infos.iter().any(|i: &ChannelInfo| i.column == sensor) || sensor == TIME {
-            bail!(
-                "file {}, trial {}: channel {} gives the column name `{sensor}` twice",
-                trial.file.display(),
-                trial.trial_id,
+        if sensor == TIME || infos.iter().any(|i| i.column == sensor) {
+            return Err(fail(format!(
+                "channel `{}` gives the column name `{sensor}` twice",
                 ch.topic
-            );
+            )));
         }
         let time_column = if shared {
             TIME.to_string()
@@ -76,13 +80,7 @@ fn frame(trial: &Trial) -> Result<(DataFrame, Vec<ChannelInfo>)> {
             metadata: ch.metadata.clone(),
         });
     }
-    let df = DataFrame::new_infer_height(columns).map_err(|e| {
-        anyhow!(
-            "file {}, trial {}: {e}",
-            trial.file.display(),
-            trial.trial_id
-        )
-    })?;
+    let df = DataFrame::new_infer_height(columns).map_err(|e| fail(e.to_string()))?;
     Ok((df, infos))
 }
 
@@ -100,97 +98,110 @@ fn padded(name: &str, values: Vec<f64>, rows: usize) -> Column {
     ca.with_name(name.into()).into_column()
 }
 
-/// Writes one trial's table (into a stage's output, which the store
-/// publishes whole or not at all).
-pub fn write(path: &Path, trial: &Trial) -> Result<()> {
+/// Writes one trial's table to `path` (the caller publishes it atomically,
+/// as a stage's output is).
+pub fn write_table(path: &Path, trial: &Trial) -> Result<(), IngestError> {
+    let fail = |detail: String| IngestError::Write {
+        file: path.to_path_buf(),
+        trial: trial.name(),
+        detail,
+    };
     let (mut df, infos) = frame(trial)?;
+    let json = |r: serde_json::Result<String>| r.map_err(|e| fail(e.to_string()));
     let metadata = vec![
         (
             TRIAL_KEY.to_string(),
-            serde_json::to_string(&trial.metadata)?,
+            json(serde_json::to_string(&trial.metadata))?,
         ),
-        (CHANNELS_KEY.to_string(), serde_json::to_string(&infos)?),
+        (
+            CHANNELS_KEY.to_string(),
+            json(serde_json::to_string(&infos))?,
+        ),
     ];
-    let dir = path
-        .parent()
-        .ok_or_else(|| anyhow!("no directory for {}", path.display()))?;
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| fail(e.to_string()))?;
+    }
+    let file = File::create(path).map_err(|e| fail(e.to_string()))?;
     ParquetWriter::new(file)
         .with_compression(ParquetCompression::Zstd(None))
         .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
         .set_parallel(false)
         .finish(&mut df)
-        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+        .map_err(|e| fail(e.to_string()))?;
     Ok(())
 }
 
 /// Reads one trial's table back into a [`Trial`] (times rounded to the ns
-/// they were logged at; values exactly as ingest computed them).
-pub fn read(path: &Path) -> Result<Trial> {
-    let file = File::open(path).with_context(|| format!("opening {}", path.display()))?;
+/// they were logged at; values exactly as ingest computed them). Errors name
+/// the file, the trial and the field or column.
+pub fn read_table(path: &Path) -> Result<Trial, IngestError> {
+    let stem = TrialName(path.file_stem().map(|s| s.to_string_lossy().into_owned()));
+    let corrupt = |trial: &TrialName, detail: String| IngestError::Corrupt {
+        file: path.to_path_buf(),
+        trial: trial.clone(),
+        detail,
+    };
+    let file = File::open(path).map_err(|source| IngestError::Io {
+        file: path.to_path_buf(),
+        trial: stem.clone(),
+        source,
+    })?;
     let mut reader = ParquetReader::new(file);
     let kv: BTreeMap<String, String> = reader
         .get_metadata()
-        .map_err(|e| anyhow!("file {}: not a trial table: {e}", path.display()))?
+        .map_err(|e| corrupt(&stem, format!("not a trial table: {e}")))?
         .key_value_metadata()
         .iter()
         .flatten()
         .filter_map(|kv| kv.value.clone().map(|v| (kv.key.clone(), v)))
         .collect();
-    let stem = path.file_stem().unwrap_or_default().to_string_lossy();
     let field = |key: &str| {
-        kv.get(key).ok_or_else(|| {
-            anyhow!(
-                "file {}, trial {stem}: field {key} missing from the table's metadata",
-                path.display()
-            )
+        kv.get(key).ok_or_else(|| IngestError::MissingMetadata {
+            file: path.to_path_buf(),
+            trial: stem.clone(),
+            key: key.to_string(),
         })
     };
     let metadata: BTreeMap<String, String> = serde_json::from_str(field(TRIAL_KEY)?)
-        .with_context(|| format!("file {}, trial {stem}: field {TRIAL_KEY}", path.display()))?;
-    let infos: Vec<ChannelInfo> =
-        serde_json::from_str(field(CHANNELS_KEY)?).with_context(|| {
-            format!(
-                "file {}, trial {stem}: field {CHANNELS_KEY}",
-                path.display()
-            )
-        })?;
-    let df = reader
-        .finish()
-        .map_err(|e| anyhow!("file {}, trial {stem}: {e}", path.display()))?;
+        .map_err(|e| corrupt(&stem, format!("field {TRIAL_KEY}: {e}")))?;
+    let infos: Vec<ChannelInfo> = serde_json::from_str(field(CHANNELS_KEY)?)
+        .map_err(|e| corrupt(&stem, format!("field {CHANNELS_KEY}: {e}")))?;
     let key = |k: &str| metadata.get(k).cloned().unwrap_or_default();
-    let trial_id = key(springwing_ingest::keys::TRIAL_ID);
-    let column = |name: &str| -> Result<Vec<f64>> {
+    let trial_id = key(keys::TRIAL_ID);
+    let name = TrialName(Some(trial_id.clone()));
+    let df = reader.finish().map_err(|e| corrupt(&name, e.to_string()))?;
+    let column = |info: &ChannelInfo, name_of: &str| -> Result<Vec<f64>, IngestError> {
         let ca = df
-            .column(name)
+            .column(name_of)
             .and_then(|c| c.f64().cloned())
-            .map_err(|e| {
-                anyhow!(
-                    "file {}, trial {trial_id}: column {name}: {e}",
-                    path.display()
-                )
+            .map_err(|e| IngestError::Decode {
+                file: path.to_path_buf(),
+                trial: name.clone(),
+                channel: info.topic.clone(),
+                detail: format!("column `{name_of}`: {e}"),
             })?;
         // a channel ends at its first null (the padding)
         Ok(ca.iter().map_while(|v| v).collect())
     };
     let mut channels = Vec::with_capacity(infos.len());
     for info in infos {
-        let values = column(&info.column)?;
-        let time_ns: Vec<u64> = column(&info.time_column)?
+        let values = column(&info, &info.column)?;
+        let time_ns: Vec<u64> = column(&info, &info.time_column)?
             .into_iter()
             .take(values.len())
             .map(|t| (t * 1e9).round() as u64)
             .collect();
         if time_ns.len() != values.len() {
-            bail!(
-                "file {}, trial {trial_id}: column {} has {} samples but {} has {}",
-                path.display(),
-                info.column,
-                values.len(),
-                info.time_column,
-                time_ns.len()
-            );
+            return Err(corrupt(
+                &name,
+                format!(
+                    "column `{}` has {} samples but `{}` has {}",
+                    info.column,
+                    values.len(),
+                    info.time_column,
+                    time_ns.len()
+                ),
+            ));
         }
         channels.push(Channel {
             topic: info.topic,
@@ -203,27 +214,27 @@ pub fn read(path: &Path) -> Result<Trial> {
     }
     Ok(Trial {
         file: path.to_path_buf(),
-        experiment: key(springwing_ingest::keys::EXPERIMENT),
-        rig: key(springwing_ingest::keys::RIG),
-        source: key(springwing_ingest::keys::SOURCE),
+        experiment: key(keys::EXPERIMENT),
+        rig: key(keys::RIG),
+        source: key(keys::SOURCE),
         trial_id,
         metadata,
         channels,
     })
 }
 
-/// Like [`read`], additionally requiring the given channels.
-pub fn read_expect(path: &Path, required: &[&str]) -> Result<Trial> {
-    let trial = read(path)?;
+/// Like [`read_table`], additionally requiring the given channels.
+pub fn read_table_expect(path: &Path, required: &[&str]) -> Result<Trial, IngestError> {
+    let trial = read_table(path)?;
     for topic in required {
-        trial.channel(topic).map_err(|e: IngestError| anyhow!(e))?;
+        trial.channel(topic)?;
     }
     Ok(trial)
 }
 
 /// Where a trial's table goes, relative to the tables directory, for a log
 /// at `log` relative to the logs directory.
-pub fn table_path(log: &Path) -> std::path::PathBuf {
+pub fn table_path(log: &Path) -> PathBuf {
     log.with_extension("parquet")
 }
 
@@ -277,8 +288,8 @@ mod tests {
         ]);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("ch1_sweep/K2_I3_a040_f1.70.parquet");
-        write(&path, &t).unwrap();
-        let back = read(&path).unwrap();
+        write_table(&path, &t).unwrap();
+        let back = read_table(&path).unwrap();
         assert_eq!(back.channels, t.channels);
         assert_eq!(back.metadata, t.metadata);
         assert_eq!(back.trial_id, t.trial_id);
@@ -308,9 +319,11 @@ mod tests {
         ]);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.parquet");
-        write(&path, &t).unwrap();
-        assert_eq!(read(&path).unwrap().channels, t.channels);
-        let err = read_expect(&path, &["/bee/force"]).unwrap_err().to_string();
+        write_table(&path, &t).unwrap();
+        assert_eq!(read_table(&path).unwrap().channels, t.channels);
+        let err = read_table_expect(&path, &["/bee/force"])
+            .unwrap_err()
+            .to_string();
         assert!(
             err.contains("/bee/force") && err.contains("K2_I3_a040_f1.70"),
             "{err}"
@@ -321,14 +334,17 @@ mod tests {
     fn a_table_without_trial_metadata_is_named_in_the_error() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("plain.parquet");
-        crate::table::write(&path, vec![crate::table::Col::f64("x", vec![1.0])]).unwrap();
-        let err = read(&path).unwrap_err().to_string();
+        let mut df = df!("x" => [1.0]).unwrap();
+        ParquetWriter::new(File::create(&path).unwrap())
+            .finish(&mut df)
+            .unwrap();
+        let err = read_table(&path).unwrap_err().to_string();
         assert!(
             err.contains("plain.parquet") && err.contains(TRIAL_KEY),
             "{err}"
         );
         std::fs::write(&path, b"PAR1 truncated").unwrap();
-        let err = read(&path).unwrap_err().to_string();
+        let err = read_table(&path).unwrap_err().to_string();
         assert!(err.contains("plain.parquet"), "{err}");
     }
 }
