@@ -146,7 +146,10 @@ pub fn read_table(path: &Path) -> Result<Trial, IngestError> {
         trial: stem.clone(),
         source,
     })?;
-    let mut reader = ParquetReader::new(file);
+    // Sequential: analyses read many tables from rayon workers, and polars'
+    // own pool, entered from there, lets each waiting worker steal the next
+    // read until the stack overflows.
+    let mut reader = ParquetReader::new(file).read_parallel(ParallelStrategy::None);
     let kv: BTreeMap<String, String> = reader
         .get_metadata()
         .map_err(|e| corrupt(&stem, format!("not a trial table: {e}")))?
@@ -304,6 +307,30 @@ mod tests {
             .map(|n| n.to_string())
             .collect();
         assert_eq!(names, ["time_s", "motor_encoder", "wing_encoder"]);
+    }
+
+    #[test]
+    fn many_tables_read_from_rayon_workers() {
+        use rayon::prelude::*;
+        let times: Vec<u64> = (0..30_000u64).map(|i| i * 1_000_000).collect();
+        let values: Vec<f64> = (0..30_000).map(|i| (i % 4096) as f64 * 1e-3).collect();
+        let t = trial(vec![
+            channel(
+                "/roboflapper/motor_encoder",
+                "rad",
+                times.clone(),
+                values.clone(),
+            ),
+            channel("/roboflapper/wing_encoder", "rad", times, values),
+        ]);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        write_table(&path, &t).unwrap();
+        let n: usize = (0..3000)
+            .into_par_iter()
+            .map(|_| read_table(&path).unwrap().n_samples())
+            .sum();
+        assert_eq!(n, 3000 * 60_000);
     }
 
     #[test]
