@@ -311,6 +311,13 @@ fn ch4_calibration_meets_its_targets_and_the_protocols_use_it() {
             assert!((v / w - 1.0).abs() < 0.005, "{name}: {v} vs calibrated {w}");
         }
     }
+    // F_a is tuned once per system (§D.1.3): the K_r x t0/T_n grid uses it too
+    let a = rig_value(&load("ch4_grid.toml", Profile::Full), "async_gain");
+    assert!(
+        (a / c.async_gain - 1.0).abs() < 0.005,
+        "ch4_grid: {a} vs calibrated {}",
+        c.async_gain
+    );
     let tn = std::f64::consts::TAU * (rig.inertia / rig.stiffness).sqrt();
     for seed in [1u64, 2, 3] {
         let run = Run {
