@@ -8,6 +8,7 @@ use crate::hidden::{HiddenRatesSpec, fit_hidden};
 use crate::mk::{ModelKind, Problem, RateModel, RootPrior};
 use crate::states::CharacterData;
 use crate::tree::{NodeId, Tree};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// A model to compare.
@@ -75,47 +76,17 @@ pub fn compare_models(
     prior: &RootPrior,
     focus: Option<NodeId>,
 ) -> Result<Vec<ComparisonRow>> {
-    let mut rows = Vec::new();
-    for (name, data) in codings {
-        let start = rows.len();
-        for spec in models {
-            let (fit, focus_probs) = match spec {
-                ModelSpec::Mk(kind) => {
-                    let problem = Problem::new(tree, data.states.clone(), &data.tip_liks, &[])?;
-                    let model = RateModel::new(*kind, data.k());
-                    let fit = problem.fit(&model, prior)?;
-                    let fp =
-                        focus.map(|v| problem.marginals(&fit.q_flat(), prior).probs[v].clone());
-                    (fit, fp)
-                }
-                ModelSpec::Hidden(h) => {
-                    let hf = fit_hidden(tree, data, h, prior)?;
-                    let fp = focus.and_then(|v| {
-                        hf.nodes
-                            .iter()
-                            .find(|n| n.node == v + 1)
-                            .map(|n| n.probs.clone())
-                    });
-                    (hf.fit, fp)
-                }
-            };
-            rows.push(ComparisonRow {
-                coding: name.clone(),
-                model: spec.name(),
-                states: data.states.clone(),
-                n_params: fit.n_params,
-                log_likelihood: fit.log_likelihood,
-                aic: fit.aic,
-                aicc: fit.aicc,
-                delta_aic: 0.0,
-                akaike_weight: 0.0,
-                rates: fit.rates.clone(),
-                q: fit.q.clone(),
-                rate_at_bound: fit.rate_at_bound,
-                focus_probs,
-            });
-        }
-        let group = &mut rows[start..];
+    // Every (coding, model) fit is independent: fit them in parallel, keep
+    // the table's order.
+    let jobs: Vec<(&String, &CharacterData, &ModelSpec)> = codings
+        .iter()
+        .flat_map(|(name, data)| models.iter().map(move |spec| (name, data, spec)))
+        .collect();
+    let mut rows = jobs
+        .par_iter()
+        .map(|&(name, data, spec)| fit_row(tree, name, data, spec, prior, focus))
+        .collect::<Result<Vec<ComparisonRow>>>()?;
+    for group in rows.chunks_mut(models.len().max(1)) {
         let best = group.iter().map(|r| r.aic).fold(f64::INFINITY, f64::min);
         let tot: f64 = group.iter().map(|r| (-(r.aic - best) / 2.0).exp()).sum();
         for r in group.iter_mut() {
@@ -124,4 +95,49 @@ pub fn compare_models(
         }
     }
     Ok(rows)
+}
+
+/// One model fitted to one coding, with the focus node's marginal probabilities.
+fn fit_row(
+    tree: &Tree,
+    name: &str,
+    data: &CharacterData,
+    spec: &ModelSpec,
+    prior: &RootPrior,
+    focus: Option<NodeId>,
+) -> Result<ComparisonRow> {
+    let (fit, focus_probs) = match spec {
+        ModelSpec::Mk(kind) => {
+            let problem = Problem::new(tree, data.states.clone(), &data.tip_liks, &[])?;
+            let model = RateModel::new(*kind, data.k());
+            let fit = problem.fit(&model, prior)?;
+            let fp = focus.map(|v| problem.marginals(&fit.q_flat(), prior).probs[v].clone());
+            (fit, fp)
+        }
+        ModelSpec::Hidden(h) => {
+            let hf = fit_hidden(tree, data, h, prior)?;
+            let fp = focus.and_then(|v| {
+                hf.nodes
+                    .iter()
+                    .find(|n| n.node == v + 1)
+                    .map(|n| n.probs.clone())
+            });
+            (hf.fit, fp)
+        }
+    };
+    Ok(ComparisonRow {
+        coding: name.to_string(),
+        model: spec.name(),
+        states: data.states.clone(),
+        n_params: fit.n_params,
+        log_likelihood: fit.log_likelihood,
+        aic: fit.aic,
+        aicc: fit.aicc,
+        delta_aic: 0.0,
+        akaike_weight: 0.0,
+        rates: fit.rates.clone(),
+        q: fit.q.clone(),
+        rate_at_bound: fit.rate_at_bound,
+        focus_probs,
+    })
 }

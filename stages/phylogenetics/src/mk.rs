@@ -12,6 +12,7 @@ use crate::{PhyloError, Result};
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::brent::BrentOpt;
 use argmin::solver::neldermead::NelderMead;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// The standard rate-matrix families.
@@ -179,7 +180,10 @@ impl RootPrior {
 }
 
 /// exp(Q t) for a row-major k×k rate matrix. Closed form for k = 2, Padé
-/// scaling-and-squaring (nalgebra) otherwise; tiny negative round-off is clamped.
+/// scaling-and-squaring (nalgebra) otherwise, on a fixed-size matrix for the
+/// sizes the models here have (a dynamic one spends most of its time packing
+/// tiny operands for a general matrix product); tiny negative round-off is
+/// clamped.
 pub fn transition_matrix(q: &[f64], k: usize, t: f64) -> Vec<f64> {
     if t == 0.0 {
         let mut p = vec![0.0; k * k];
@@ -199,15 +203,31 @@ pub fn transition_matrix(q: &[f64], k: usize, t: f64) -> Vec<f64> {
         let em1 = -(-s * t).exp_m1(); // 1 - e, accurate for small s t
         return vec![(b + a * e) / s, a * em1 / s, b * em1 / s, (a + b * e) / s];
     }
-    let m = nalgebra::DMatrix::from_row_slice(k, k, q) * t;
-    let e = m.exp();
-    let mut p = vec![0.0; k * k];
-    for i in 0..k {
-        for j in 0..k {
-            p[i * k + j] = e[(i, j)].max(0.0);
-        }
+    // (nalgebra's exp needs a concrete size, hence one arm per size)
+    macro_rules! fixed {
+        ($n:literal) => {
+            clamped(
+                &(nalgebra::SMatrix::<f64, $n, $n>::from_row_slice(q) * t).exp(),
+                $n,
+            )
+        };
     }
-    p
+    match k {
+        3 => fixed!(3),
+        4 => fixed!(4),
+        5 => fixed!(5),
+        6 => fixed!(6),
+        8 => fixed!(8),
+        _ => clamped(&(nalgebra::DMatrix::from_row_slice(k, k, q) * t).exp(), k),
+    }
+}
+
+/// Row-major entries of a transition matrix, negative round-off set to 0.
+fn clamped<S: nalgebra::RawStorage<f64, R, C>, R: nalgebra::Dim, C: nalgebra::Dim>(
+    e: &nalgebra::Matrix<f64, R, C, S>,
+    k: usize,
+) -> Vec<f64> {
+    (0..k * k).map(|i| e[(i / k, i % k)].max(0.0)).collect()
 }
 
 /// A tree with per-node observation vectors: the likelihood engine.
@@ -454,9 +474,9 @@ impl<'a> Problem<'a> {
         let (lo, hi) = self.rate_bounds();
         let (llo, lhi) = (lo.ln(), hi.ln());
         let np = model.n_params;
-        let evals = std::cell::Cell::new(0usize);
+        let evals = std::sync::atomic::AtomicUsize::new(0);
         let nll = |theta: &[f64]| -> f64 {
-            evals.set(evals.get() + 1);
+            evals.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             let rates: Vec<f64> = theta.iter().map(|t| t.clamp(llo, lhi).exp()).collect();
             let ll = self.log_likelihood(&model.q_matrix(&rates), prior);
             if ll.is_finite() { -ll } else { 1e300 }
@@ -513,8 +533,13 @@ impl<'a> Problem<'a> {
                         starts.push(r.iter().map(|x| x.max(lo).ln()).collect());
                     }
                 }
-                for st in starts {
-                    let (t, v) = nelder_mead_restarts(&nll, &st, llo, lhi)?;
+                // the starts are independent: search from each in parallel,
+                // then take the best in start order (the same pick as in turn)
+                let found = starts
+                    .par_iter()
+                    .map(|st| nelder_mead_restarts(&nll, st, llo, lhi))
+                    .collect::<Result<Vec<_>>>()?;
+                for (t, v) in found {
                     if v < best {
                         best = v;
                         best_theta = t;
@@ -523,7 +548,7 @@ impl<'a> Problem<'a> {
             }
         }
         let rates: Vec<f64> = best_theta.iter().map(|t| t.clamp(llo, lhi).exp()).collect();
-        Ok(self.make_fit(model, prior, rates, evals.get()))
+        Ok(self.make_fit(model, prior, rates, evals.into_inner()))
     }
 
     /// Package a rate vector as an [`MkFit`] (no optimization).

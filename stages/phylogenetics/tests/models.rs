@@ -159,6 +159,43 @@ fn unit(k: usize, s: usize) -> Vec<f64> {
 }
 
 #[test]
+fn transition_matrices_of_every_size_are_exponentials() {
+    // ER closed form P_ii = 1/k + (1 - 1/k) e^{-k q t}, and for asymmetric
+    // (ARD) rates: rows sum to 1, P(s + t) = P(s) P(t), agreement with the
+    // general-size exponential; sizes 3–9 cover the fixed-size paths and beyond
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+    for k in 3..=9 {
+        let er = RateModel::new(ModelKind::ER, k).q_matrix(&[0.4]);
+        let p = transition_matrix(&er, k, 0.7);
+        let same = 1.0 / k as f64 + (1.0 - 1.0 / k as f64) * (-(k as f64) * 0.4 * 0.7).exp();
+        assert!((p[0] - same).abs() < 1e-12, "k = {k}");
+        let model = RateModel::new(ModelKind::ARD, k);
+        let rates: Vec<f64> = (0..model.n_params)
+            .map(|_| rng.random_range(0.05..2.0))
+            .collect();
+        let q = model.q_matrix(&rates);
+        let (s, t) = (0.3, 0.8);
+        let (ps, pt, pst) = (
+            transition_matrix(&q, k, s),
+            transition_matrix(&q, k, t),
+            transition_matrix(&q, k, s + t),
+        );
+        let general = nalgebra::DMatrix::from_row_slice(k, k, &q)
+            .scale(s + t)
+            .exp();
+        for i in 0..k {
+            let row: f64 = (0..k).map(|j| pst[i * k + j]).sum();
+            assert!((row - 1.0).abs() < 1e-12, "k = {k}: row {i} sums to {row}");
+            for j in 0..k {
+                let prod: f64 = (0..k).map(|m| ps[i * k + m] * pt[m * k + j]).sum();
+                assert!((prod - pst[i * k + j]).abs() < 1e-12, "k = {k}: semigroup");
+                assert!((general[(i, j)] - pst[i * k + j]).abs() < 1e-13, "k = {k}");
+            }
+        }
+    }
+}
+
+#[test]
 fn closed_forms() {
     // ER, k = 3: P_ii = 1/3 + 2/3 e^{-3qt}
     let m = RateModel::new(ModelKind::ER, 3);
