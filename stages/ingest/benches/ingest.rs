@@ -11,6 +11,10 @@ use std::time::Instant;
 
 use springwing_ingest::*;
 
+#[path = "../../bench_support.rs"]
+mod bench_support;
+use bench_support::{cpu_seconds, peak_rss_mib};
+
 fn synthetic(i: usize) -> RawTrial {
     let n = 30_000;
     let mut x: u64 = 0x9E37_79B9_7F4A_7C15 ^ i as u64;
@@ -119,10 +123,10 @@ fn main() {
     );
     for round in 0..3 {
         let t1 = Instant::now();
-        let c1 = cpu_s();
+        let c1 = cpu_seconds();
         let r = read_logs(&files);
         let s = t1.elapsed().as_secs_f64();
-        let cpu = cpu_s() - c1;
+        let cpu = cpu_seconds() - c1;
         let samples: usize = r.iter().map(|t| t.as_ref().unwrap().n_samples()).sum();
         println!(
             "read_logs round {round}: {s:.2} s wall, {cpu:.2} s CPU, {samples} samples, {:.1} M samples/s wall, {:.1} M samples per CPU-second, {:.0} MiB/s",
@@ -135,8 +139,9 @@ fn main() {
     let tables = tmp.path().join("tables");
     for round in 0..2 {
         use rayon::prelude::*;
+        peak_rss_mib(true);
         let t1 = Instant::now();
-        let c1 = cpu_s();
+        let c1 = cpu_seconds();
         let samples: usize = files
             .par_iter()
             .enumerate()
@@ -147,15 +152,16 @@ fn main() {
             })
             .sum();
         let s = t1.elapsed().as_secs_f64();
-        let cpu = cpu_s() - c1;
+        let cpu = cpu_seconds() - c1;
         let table_bytes: u64 = std::fs::read_dir(&tables)
             .unwrap()
             .map(|e| e.unwrap().metadata().unwrap().len())
             .sum();
         println!(
-            "read + write_table round {round}: {s:.2} s wall, {cpu:.2} s CPU, {:.1} M samples/s wall, tables {:.1} MiB",
+            "read + write_table round {round}: {s:.2} s wall, {cpu:.2} s CPU, {:.1} M samples/s wall, tables {:.1} MiB, peak RSS {:.0} MiB",
             samples as f64 / s / 1e6,
-            table_bytes as f64 / (1 << 20) as f64
+            table_bytes as f64 / (1 << 20) as f64,
+            peak_rss_mib(false)
         );
     }
     // single-thread breakdown on one file
@@ -191,15 +197,4 @@ fn main() {
         write_s * 1e3,
         table_s * 1e3
     );
-}
-
-/// CPU seconds this process has used (user + system), from /proc/self/stat.
-fn cpu_s() -> f64 {
-    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let after = s.rsplit(')').next().unwrap_or("");
-    let f: Vec<&str> = after.split_whitespace().collect();
-    let tick = 100.0;
-    let u: f64 = f.get(11).and_then(|x| x.parse().ok()).unwrap_or(0.0);
-    let k: f64 = f.get(12).and_then(|x| x.parse().ok()).unwrap_or(0.0);
-    (u + k) / tick
 }

@@ -12,6 +12,10 @@
 use std::f64::consts::PI;
 use std::time::Instant;
 
+#[path = "../../bench_support.rs"]
+mod bench_support;
+use bench_support::{cpu_seconds, peak_rss_mib};
+
 use rayon::prelude::*;
 use springwing_metrics::ch1::{TrialOptions, analyze_trial};
 use springwing_metrics::torques::SeriesParams;
@@ -56,20 +60,6 @@ fn record(i: usize) -> Record {
     Record { t, motor, wing }
 }
 
-/// CPU seconds used by this process so far (utime + stime from /proc, in
-/// clock ticks of 100 Hz): on a shared machine the wall time alone overstates
-/// the cost.
-fn cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            let after = s.rsplit_once(')')?.1;
-            let f: Vec<&str> = after.split_whitespace().collect();
-            Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
-        })
-        .unwrap_or(f64::NAN)
-}
-
 fn main() {
     let trials = if std::env::args().any(|a| a == "--quick") {
         200
@@ -85,6 +75,7 @@ fn main() {
     };
     let opts = TrialOptions::default();
     let threads = rayon::current_num_threads();
+    peak_rss_mib(true);
     let (start, cpu0) = (Instant::now(), cpu_seconds());
     let failed = (0..trials)
         .into_par_iter()
@@ -98,10 +89,11 @@ fn main() {
     println!(
         "ch1 analysis: {trials} trials × 2 encoders × {RECORD_S} s at {FS} Hz on {threads} threads: \
          {wall:.2} s wall, {cpu:.2} s CPU ({:.1} ms CPU per trial); {:.2e} samples/s wall, \
-         {:.2e} samples per CPU-second; {failed} trials excluded",
+         {:.2e} samples per CPU-second; {failed} trials excluded; peak RSS {:.0} MiB",
         1e3 * cpu / trials as f64,
         samples / wall,
-        samples / cpu
+        samples / cpu,
+        peak_rss_mib(false)
     );
     println!(
         "  → full set of {TRIALS} trials on {threads} idle threads ≈ {:.1} s",

@@ -6,34 +6,28 @@ use springwing_simulation::synch_asynch::sweep::{HybridGrid, sweep};
 use springwing_simulation::synch_asynch::*;
 use std::time::Instant;
 
-const TUNED_GAIN: f64 = 0.103368643590339;
+#[path = "../../bench_support.rs"]
+mod bench_support;
+use bench_support::{cpu_seconds, peak_rss_mib};
 
-/// Process CPU time (user + system, all threads) from /proc/self/stat, in
-/// seconds; None off Linux. The machine is shared with other builders, so
-/// wall time alone overstates the cost when it is loaded.
-fn cpu_seconds() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let rest = &s[s.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
-}
+const TUNED_GAIN: f64 = 0.103368643590339;
 
 fn time<R>(label: &str, reps: usize, mut f: impl FnMut() -> R) -> f64 {
     if reps > 1 {
         let _ = f();
     }
+    peak_rss_mib(true);
     let c0 = cpu_seconds();
     let t = Instant::now();
     for _ in 0..reps {
         std::hint::black_box(f());
     }
     let s = t.elapsed().as_secs_f64() / reps as f64;
-    let cpu = match (c0, cpu_seconds()) {
-        (Some(a), Some(b)) => format!("{:>10.4} s CPU", (b - a) / reps as f64),
-        _ => String::new(),
-    };
-    println!("{label:<58} {s:>10.4} s wall {cpu}");
+    let cpu = (cpu_seconds() - c0) / reps as f64;
+    println!(
+        "{label:<58} {s:>10.4} s wall {cpu:>10.4} s CPU, peak RSS {:.0} MiB",
+        peak_rss_mib(false)
+    );
     s
 }
 
