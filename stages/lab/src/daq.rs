@@ -91,6 +91,25 @@ pub fn hermite(x0: f64, v0: f64, x1: f64, v1: f64, h: f64, s: f64) -> f64 {
         + (s3 - s2) * h * v1
 }
 
+/// A right-hand side dx/dt = f(t, x) for [`rk4_with`]. A twin implements it
+/// with `#[inline(always)]` so that the four stages are inlined into the
+/// step (a closure is too large for the inliner, and the out-of-line call
+/// writes the derivative element by element just before the step reads it
+/// back in pairs, which stalls store-to-load forwarding).
+pub trait Rhs<const N: usize> {
+    fn eval(&mut self, t: f64, x: &[f64; N], dx: &mut [f64; N]);
+}
+
+/// Adapter: a closure as a [`Rhs`].
+struct FnRhs<'a, F>(&'a mut F);
+
+impl<const N: usize, F: FnMut(f64, &[f64; N], &mut [f64; N])> Rhs<N> for FnRhs<'_, F> {
+    #[inline(always)]
+    fn eval(&mut self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
+        (self.0)(t, x, dx)
+    }
+}
+
 /// Classic fourth-order Runge–Kutta step for a fixed-size state.
 #[inline]
 pub fn rk4<const N: usize>(
@@ -99,24 +118,30 @@ pub fn rk4<const N: usize>(
     h: f64,
     f: &mut impl FnMut(f64, &[f64; N], &mut [f64; N]),
 ) -> [f64; N] {
+    rk4_with(x, t, h, &mut FnRhs(f))
+}
+
+/// [`rk4`] for a [`Rhs`]: the same operations in the same order.
+#[inline(always)]
+pub fn rk4_with<const N: usize>(x: &[f64; N], t: f64, h: f64, f: &mut impl Rhs<N>) -> [f64; N] {
     let mut k1 = [0.0; N];
     let mut k2 = [0.0; N];
     let mut k3 = [0.0; N];
     let mut k4 = [0.0; N];
     let mut tmp = [0.0; N];
-    f(t, x, &mut k1);
+    f.eval(t, x, &mut k1);
     for i in 0..N {
         tmp[i] = x[i] + 0.5 * h * k1[i];
     }
-    f(t + 0.5 * h, &tmp, &mut k2);
+    f.eval(t + 0.5 * h, &tmp, &mut k2);
     for i in 0..N {
         tmp[i] = x[i] + 0.5 * h * k2[i];
     }
-    f(t + 0.5 * h, &tmp, &mut k3);
+    f.eval(t + 0.5 * h, &tmp, &mut k3);
     for i in 0..N {
         tmp[i] = x[i] + h * k3[i];
     }
-    f(t + h, &tmp, &mut k4);
+    f.eval(t + h, &tmp, &mut k4);
     let mut out = [0.0; N];
     for i in 0..N {
         out[i] = x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);

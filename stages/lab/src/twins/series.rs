@@ -18,7 +18,7 @@
 //!   noise, sampled by a DAQ with timing jitter.
 use std::f64::consts::{FRAC_PI_2, TAU};
 
-use crate::daq::{Encoder, hermite, rk4, sample_times};
+use crate::daq::{Encoder, Rhs, hermite, rk4_with, sample_times};
 use crate::protocol::{Protocol, ProtocolError};
 use crate::rng::Rng;
 use crate::spring::{NB, SpringModel};
@@ -218,6 +218,116 @@ pub struct Output {
 
 const N: usize = 10 + NB;
 
+/// The rig's equations of motion during one integrator step (command and
+/// drag multiplier held over the step).
+struct SeriesRhs<'a> {
+    rig: &'a Rig,
+    drive: &'a Drive,
+    cmd: f64,
+    gam: f64,
+    i_w: f64,
+}
+
+impl Rhs<N> for SeriesRhs<'_> {
+    #[inline(always)]
+    fn eval(&mut self, _t: f64, s: &[f64; N], d: &mut [f64; N]) {
+        let (rig, drive) = (self.rig, self.drive);
+        let (r, rd, phi, phid, ie, th, thd, z, wf, a) =
+            (s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9]);
+        // drive command filter
+        d[0] = rd;
+        d[1] = rig.w_r * rig.w_r * (self.cmd - r) - 2.0 * rig.w_r * rd;
+        // servo PID with saturation and anti-windup
+        let e = r - phi;
+        let u_raw = rig.kp * e + rig.ki * ie + rig.kd * (rd - phid);
+        let u = u_raw.clamp(-rig.t_max, rig.t_max);
+        d[4] = if u != u_raw && u_raw.signum() == e.signum() {
+            0.0
+        } else {
+            e
+        };
+        // spring
+        let tw = phi - th;
+        let twd = phid - thd;
+        let ts_ = rig.spring.torque(tw, twd, &s[10..]);
+        rig.spring.rates(tw, &s[10..], &mut d[10..]);
+        d[2] = phid;
+        d[3] = (u - ts_ - rig.b_m * phid) / rig.i_m;
+        // bearing friction (LuGre)
+        let g = rig.t_c + (rig.t_s - rig.t_c) * exp_or_zero(-(thd / rig.v_s).powi(2));
+        let zd = thd - rig.sigma0 * thd.abs() * z / g;
+        let tf = rig.sigma0 * z + rig.sigma1 * zd + rig.b_v * thd;
+        d[7] = zd;
+        // fluid
+        let vj = if drive.jet {
+            let q = (th - rig.jet_c) / rig.jet_w;
+            rig.jet_v * (-0.5 * q * q).exp()
+        } else {
+            0.0
+        };
+        let u_i = thd - vj;
+        let u_l = wf - vj;
+        let ta = self.gam * ((1.0 - rig.alpha_w) * u_i.abs() * u_i + rig.alpha_w * u_l.abs() * u_l);
+        d[8] = (thd - wf) / rig.tau_w;
+        d[9] = (FRAC_PI_2 * th.abs() - a) / rig.tau_a;
+        d[5] = thd;
+        d[6] = (ts_ - ta - tf) / self.i_w;
+    }
+}
+
+/// Below this argument `exp` is exactly zero in double precision: e^-746 is
+/// about 2^-1076.2, under half the smallest subnormal (2^-1075), and glibc's
+/// exp (documented error < 0.51 ulp, subnormal results included; below -1024
+/// it returns the underflow value 0 outright) rounds it to +0. The test
+/// `exact_shortcuts` checks this ulp by ulp below the threshold.
+pub const EXP_ZERO_BELOW: f64 = -746.0;
+
+/// `x.exp()`, skipping the call where it underflows to exactly +0 (the
+/// Stribeck term at wing speeds beyond ~30 Stribeck velocities, i.e. most
+/// of a stroke, where libm takes its slow underflow path): bit-identical to
+/// `x.exp()` for every `x`, NaN included.
+#[inline]
+pub fn exp_or_zero(x: f64) -> f64 {
+    if x < EXP_ZERO_BELOW { 0.0 } else { x.exp() }
+}
+
+/// Reynolds-number drag multiplier `ratio^e` (ratio = Re_ref/Re), clamped to
+/// [0.85, 1.5]. About a third of the steps of the Ch1 sweep sit on the lower
+/// clamp (fast strokes); there the `powf` call is skipped. Bit-identical to
+/// `ratio.powf(e).clamp(0.85, 1.5)`: the skip needs `0 <= ratio <
+/// 0.85^(1/e) (1 - 1e-6)`, where the true power is below 0.85 (1 - 1e-6 e),
+/// some 10^6 ulp under 0.85 for `e >= 1e-3`, so libm's pow (error < 1 ulp)
+/// gives a value the clamp maps to 0.85 anyway.
+#[derive(Debug, Clone, Copy)]
+pub struct ReFactor {
+    exp: f64,
+    /// Ratios below this (and >= 0) give exactly the lower clamp.
+    lo_ratio: f64,
+}
+
+impl ReFactor {
+    pub const LO: f64 = 0.85;
+    pub const HI: f64 = 1.5;
+
+    pub fn new(exp: f64) -> Self {
+        let lo_ratio = if exp.is_finite() && exp >= 1e-3 {
+            Self::LO.powf(1.0 / exp) * (1.0 - 1e-6)
+        } else {
+            f64::NEG_INFINITY
+        };
+        ReFactor { exp, lo_ratio }
+    }
+
+    #[inline]
+    pub fn eval(&self, ratio: f64) -> f64 {
+        if ratio >= 0.0 && ratio < self.lo_ratio {
+            Self::LO
+        } else {
+            ratio.powf(self.exp).clamp(Self::LO, Self::HI)
+        }
+    }
+}
+
 /// Runs the rig: from rest, `duration` seconds, sampled at `rate_hz`.
 /// `rng = None` gives a noise-free, jitter-free run.
 pub fn simulate(
@@ -258,6 +368,7 @@ pub fn simulate(
     let step_rad = TAU / rig.steps_per_rev;
     let i_w = rig.inertia_total; // wing + added mass
     let r2 = 0.6 * rig.span;
+    let re_factor = ReFactor::new(rig.re_exp);
     let mut cmd = 0.0;
     let mut next_tick = 0usize; // next DAQ tick at which the command updates
     let mut x = [0.0f64; N];
@@ -282,54 +393,23 @@ pub fn simulate(
                 0.0
             };
             let re = ((x[6] - vj).abs() * rig.span * rig.chord / rig.nu).max(50.0);
-            let m_re = (rig.re_ref / re).powf(rig.re_exp).clamp(0.85, 1.5);
+            let m_re = re_factor.eval(rig.re_ref / re);
             let kc = (2.0 * x[9] * r2 / rig.chord).max(0.3);
             let m_kc = (1.0 + rig.kc_c / kc) / (1.0 + rig.kc_c / rig.kc_ref);
             rig.gamma * m_re * m_kc
         };
-        let mut f = |_t: f64, s: &[f64; N], d: &mut [f64; N]| {
-            let (r, rd, phi, phid, ie, th, thd, z, wf, a) =
-                (s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9]);
-            // drive command filter
-            d[0] = rd;
-            d[1] = rig.w_r * rig.w_r * (cmd - r) - 2.0 * rig.w_r * rd;
-            // servo PID with saturation and anti-windup
-            let e = r - phi;
-            let u_raw = rig.kp * e + rig.ki * ie + rig.kd * (rd - phid);
-            let u = u_raw.clamp(-rig.t_max, rig.t_max);
-            d[4] = if u != u_raw && u_raw.signum() == e.signum() {
-                0.0
-            } else {
-                e
-            };
-            // spring
-            let tw = phi - th;
-            let twd = phid - thd;
-            let ts_ = rig.spring.torque(tw, twd, &s[10..]);
-            rig.spring.rates(tw, &s[10..], &mut d[10..]);
-            d[2] = phid;
-            d[3] = (u - ts_ - rig.b_m * phid) / rig.i_m;
-            // bearing friction (LuGre)
-            let g = rig.t_c + (rig.t_s - rig.t_c) * (-(thd / rig.v_s).powi(2)).exp();
-            let zd = thd - rig.sigma0 * thd.abs() * z / g;
-            let tf = rig.sigma0 * z + rig.sigma1 * zd + rig.b_v * thd;
-            d[7] = zd;
-            // fluid
-            let vj = if drive.jet {
-                let q = (th - rig.jet_c) / rig.jet_w;
-                rig.jet_v * (-0.5 * q * q).exp()
-            } else {
-                0.0
-            };
-            let u_i = thd - vj;
-            let u_l = wf - vj;
-            let ta = gam * ((1.0 - rig.alpha_w) * u_i.abs() * u_i + rig.alpha_w * u_l.abs() * u_l);
-            d[8] = (thd - wf) / rig.tau_w;
-            d[9] = (FRAC_PI_2 * th.abs() - a) / rig.tau_a;
-            d[5] = thd;
-            d[6] = (ts_ - ta - tf) / i_w;
-        };
-        let x1 = rk4(&x, t, h, &mut f);
+        let x1 = rk4_with(
+            &x,
+            t,
+            h,
+            &mut SeriesRhs {
+                rig,
+                drive,
+                cmd,
+                gam,
+                i_w,
+            },
+        );
         let t1 = t + h;
         while k < n && ts[k] <= t1 {
             let s = ((ts[k] - t) / h).clamp(0.0, 1.0);
