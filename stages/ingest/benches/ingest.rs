@@ -1,7 +1,7 @@
 //! Ingest throughput on Ch1-shaped logs (two 4096-CPR encoders, 1 kHz with
 //! timing jitter, 30 s): writes SPRINGWING_BENCH_FILES files (default 3249,
-//! the full Ch1 set), then reads them all with `read_logs` (parallel), then
-//! does what the ingest stage does: reads each and writes its table.
+//! the full Ch1 set), then does what the ingest stage does (reads each and
+//! writes its table, in parallel), then reads them all with `read_logs`.
 //! With SPRINGWING_RAW=<dir>, reads the `.mcap` files under that directory
 //! instead (e.g. data/raw/ch1_sweep written by the lab).
 //! `cargo bench -p springwing-ingest --bench ingest`.
@@ -121,21 +121,8 @@ fn main() {
         bytes as f64 / (1 << 20) as f64,
         rayon::current_num_threads()
     );
-    for round in 0..3 {
-        let t1 = Instant::now();
-        let c1 = cpu_seconds();
-        let r = read_logs(&files);
-        let s = t1.elapsed().as_secs_f64();
-        let cpu = cpu_seconds() - c1;
-        let samples: usize = r.iter().map(|t| t.as_ref().unwrap().n_samples()).sum();
-        println!(
-            "read_logs round {round}: {s:.2} s wall, {cpu:.2} s CPU, {samples} samples, {:.1} M samples/s wall, {:.1} M samples per CPU-second, {:.0} MiB/s",
-            samples as f64 / s / 1e6,
-            samples as f64 / cpu.max(1e-9) / 1e6,
-            bytes as f64 / s / (1 << 20) as f64
-        );
-    }
     // the ingest stage's work: read every log and write its table, in parallel
+    // (first, so its peak memory is not that of read_logs, which keeps every trial)
     let tables = tmp.path().join("tables");
     for round in 0..2 {
         use rayon::prelude::*;
@@ -162,6 +149,20 @@ fn main() {
             samples as f64 / s / 1e6,
             table_bytes as f64 / (1 << 20) as f64,
             peak_rss_mib(false)
+        );
+    }
+    for round in 0..3 {
+        let t1 = Instant::now();
+        let c1 = cpu_seconds();
+        let r = read_logs(&files);
+        let s = t1.elapsed().as_secs_f64();
+        let cpu = cpu_seconds() - c1;
+        let samples: usize = r.iter().map(|t| t.as_ref().unwrap().n_samples()).sum();
+        println!(
+            "read_logs round {round}: {s:.2} s wall, {cpu:.2} s CPU, {samples} samples, {:.1} M samples/s wall, {:.1} M samples per CPU-second, {:.0} MiB/s",
+            samples as f64 / s / 1e6,
+            samples as f64 / cpu.max(1e-9) / 1e6,
+            bytes as f64 / s / (1 << 20) as f64
         );
     }
     // single-thread breakdown on one file
