@@ -36,8 +36,7 @@ pub struct Ingest {}
 
 /// Reads every log into a table in physical units (`samples/`, one Parquet
 /// file per trial, see [`springwing_ingest::write_table`]), lists the trials
-/// and the files
-/// left out.
+/// and the files left out.
 fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
     let source = ctx.context("raw_data")?;
     let dir: PathBuf = if source == "virtual lab" {
