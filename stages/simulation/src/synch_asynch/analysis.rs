@@ -432,32 +432,29 @@ fn peak_bin(out: &[Complex<f64>], sc: f64) -> usize {
 /// Largest value of a slice of finite values (−∞ if empty). The maximum is
 /// exact whatever the order, so it is taken over interleaved partial maxima.
 pub(crate) fn max_of(x: &[f64]) -> f64 {
-    let mut acc = [f64::NEG_INFINITY; 4];
-    let mut it = x.chunks_exact(4);
-    for c in &mut it {
-        for j in 0..4 {
-            acc[j] = acc[j].max(c[j]);
-        }
-    }
-    for &v in it.remainder() {
-        acc[0] = acc[0].max(v);
-    }
-    acc[0].max(acc[1]).max(acc[2].max(acc[3]))
+    interleaved(x, f64::NEG_INFINITY, f64::max)
 }
 
 /// Smallest value of a slice of finite values (+∞ if empty), as [`max_of`].
 pub(crate) fn min_of(x: &[f64]) -> f64 {
-    let mut acc = [f64::INFINITY; 4];
+    interleaved(x, f64::INFINITY, f64::min)
+}
+
+/// `x` folded by an order-free `op` over four interleaved accumulators,
+/// which lets the compiler keep four lanes in flight.
+#[inline(always)]
+fn interleaved(x: &[f64], init: f64, op: impl Fn(f64, f64) -> f64) -> f64 {
+    let mut acc = [init; 4];
     let mut it = x.chunks_exact(4);
     for c in &mut it {
         for j in 0..4 {
-            acc[j] = acc[j].min(c[j]);
+            acc[j] = op(acc[j], c[j]);
         }
     }
     for &v in it.remainder() {
-        acc[0] = acc[0].min(v);
+        acc[0] = op(acc[0], v);
     }
-    acc[0].min(acc[1]).min(acc[2].min(acc[3]))
+    op(op(acc[0], acc[1]), op(acc[2], acc[3]))
 }
 
 /// Indices of strict local maxima above `level` (plateaus: first sample).
