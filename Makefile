@@ -3,7 +3,7 @@ CARGO ?= cargo
 SPRINGWING = $(CARGO) run --quiet --bin springwing --
 PROFILE ?= full
 
-.PHONY: report test bench data clean status
+.PHONY: report test bench data clean status prerequisites
 
 report:
 	$(SPRINGWING) run --profile $(PROFILE)
@@ -12,7 +12,11 @@ report:
 data:
 	$(SPRINGWING) lab --profile $(PROFILE)
 
-test:
+# pdftotext and the Python MCAP reader, installed when missing
+prerequisites:
+	tools/prerequisites.sh
+
+test: prerequisites
 	$(CARGO) test --workspace --no-fail-fast
 
 # The science crates' benchmarks (the pipeline crate has none; building it in

@@ -5,15 +5,20 @@
 //! `crate::`/`super::` paths, and of every `springwing_*` science crate it
 //! names (with the science crates they depend on). No number to bump by hand:
 //! editing any of that source changes the version, so a cached result can
-//! never outlive the code that made it.
+//! never outlive the code that made it. What is digested is the code, not
+//! its comments or tests, and only the locked packages the stage can reach:
+//! see the table in `src/code_digest.rs`.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
+#[path = "src/code_digest.rs"]
+mod code_digest;
 #[path = "src/source_tree.rs"]
 mod source_tree;
-use source_tree::{hash_tree, sorted_dir};
+use code_digest::{Locked, crates_named, lock_closure, parse_lock, rust_tokens};
+use source_tree::sorted_dir;
 
 fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
@@ -28,6 +33,8 @@ fn main() {
 
     // Science crates: digest of their own source and manifest, then folded
     // with the digests of the springwing crates they depend on.
+    let lock_text = fs::read_to_string(root.join("Cargo.lock")).unwrap_or_default();
+    let lock = parse_lock(&lock_text);
     let mut own = BTreeMap::new();
     let mut deps = BTreeMap::new();
     for entry in sorted_dir(&root.join("stages")) {
@@ -37,7 +44,7 @@ fn main() {
         let name = entry.file_name().unwrap().to_string_lossy().to_string();
         let mut h = blake3::Hasher::new();
         // what the stages run: not the crate's own tests and benchmarks
-        hash_tree(&mut h, &entry, &entry, &["tests", "benches", "examples"]).unwrap();
+        hash_code_tree(&mut h, &entry, &entry, &["tests", "benches", "examples"]);
         own.insert(name.clone(), h.finalize());
         let toml = fs::read_to_string(entry.join("Cargo.toml")).unwrap();
         deps.insert(name, crate_refs(&toml, "springwing-"));
@@ -57,7 +64,7 @@ fn main() {
     // Stage definition files and the pipeline modules they reach.
     let mut out = String::new();
     out.push_str(
-        "/// (stage definition file, code version)\npub const STAGE_FILES: &[(&str, &str)] = &[\n",
+        "/// (stage definition file, code version, digest of the locked packages it reaches)\npub const STAGE_FILES: &[(&str, &str, &str)] = &[\n",
     );
     // Stages live in src/stages/; the end-to-end tests define small ones in tests/.
     let mut defs = sorted_dir(&src.join("stages"));
@@ -71,18 +78,24 @@ fn main() {
         reach(&file, &src, &mut modules);
         let mut h = blake3::Hasher::new();
         let mut used_crates = BTreeSet::new();
+        let mut external = BTreeSet::new();
         for m in &modules {
-            let text = fs::read(m).unwrap();
+            let text = code_text(m);
             h.update(m.strip_prefix(&root).unwrap().to_string_lossy().as_bytes());
-            h.update(&text);
-            for c in crate_refs(&String::from_utf8_lossy(&text), "springwing_") {
+            h.update(text.as_bytes());
+            for c in crate_refs(&text, "springwing_") {
                 used_crates.insert(c);
             }
+            external.extend(crates_named(&text, &lock));
         }
+        // the locked packages the stage can reach: the external crates its
+        // code names and everything its science crates depend on
+        let mut roots: Vec<String> = external.into_iter().collect();
         for c in &used_crates {
-            if let Some((digest, _)) = crates.get(c) {
+            if let Some((digest, closure)) = crates.get(c) {
                 h.update(c.as_bytes());
                 h.update(digest.as_bytes());
+                roots.extend(closure.iter().map(|c| format!("springwing-{c}")));
             }
         }
         let rel = file
@@ -91,8 +104,9 @@ fn main() {
             .to_string_lossy()
             .replace('\\', "/");
         out.push_str(&format!(
-            "    ({rel:?}, {:?}),\n",
-            h.finalize().to_hex().to_string()
+            "    ({rel:?}, {:?}, {:?}),\n",
+            h.finalize().to_hex().to_string(),
+            dependency_digest(&lock, &roots)
         ));
     }
     out.push_str("];\n");
@@ -103,7 +117,7 @@ fn main() {
         .output()
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
         .unwrap_or_default();
-    let lock = fs::read(root.join("Cargo.lock")).unwrap_or_default();
+    let lock = lock_text.as_bytes();
     out.push_str(&format!("pub const RUSTC: &str = {rustc:?};\n"));
     out.push_str(&format!(
         "/// Digest of all the source this binary is built from.\npub const SOURCE_DIGEST: &str = {:?};\n",
@@ -111,12 +125,12 @@ fn main() {
     ));
     out.push_str(&format!(
         "pub const CARGO_LOCK: &str = {:?};\n",
-        blake3::hash(&lock).to_hex().to_string()
+        blake3::hash(lock).to_hex().to_string()
     ));
     let versions: Vec<String> = ["typst", "polars", "plotters", "mcap", "rayon", "serde"]
         .iter()
         .filter_map(|p| {
-            locked_version(&String::from_utf8_lossy(&lock), p).map(|v| format!("({p:?}, {v:?})"))
+            locked_version(&lock_text, p).map(|v| format!("({p:?}, {v:?})"))
         })
         .collect();
     out.push_str(&format!(
@@ -126,6 +140,47 @@ fn main() {
 
     let dest = PathBuf::from(std::env::var("OUT_DIR").unwrap()).join("code_versions.rs");
     fs::write(dest, out).unwrap();
+}
+
+/// A source file as the code version sees it: Rust as its tokens (without
+/// comments, doc comments or test items), anything else as it is.
+fn code_text(path: &Path) -> String {
+    let text = fs::read_to_string(path).unwrap();
+    if path.extension().is_some_and(|e| e == "rs") {
+        rust_tokens(&text).unwrap_or(text)
+    } else {
+        text
+    }
+}
+
+/// [`source_tree::hash_tree`] over code as [`code_text`] reads it.
+fn hash_code_tree(h: &mut blake3::Hasher, base: &Path, dir: &Path, skip: &[&str]) {
+    for p in sorted_dir(dir) {
+        let name = p.file_name().unwrap_or_default().to_string_lossy();
+        if name.starts_with('.') || name == "target" || (p.is_dir() && skip.contains(&&*name)) {
+            continue;
+        }
+        if p.is_dir() {
+            hash_code_tree(h, base, &p, &[]);
+        } else {
+            let rel = p.strip_prefix(base).unwrap_or(&p);
+            h.update(rel.to_string_lossy().replace('\\', "/").as_bytes());
+            match fs::read_to_string(&p) {
+                Ok(_) => h.update(code_text(&p).as_bytes()),
+                Err(_) => h.update(&fs::read(&p).unwrap()),
+            };
+        }
+    }
+}
+
+/// Digest of the locked packages reachable from `roots`.
+fn dependency_digest(lock: &BTreeMap<String, Vec<Locked>>, roots: &[String]) -> String {
+    let mut h = blake3::Hasher::new();
+    for line in lock_closure(lock, roots) {
+        h.update(line.as_bytes());
+        h.update(b"\n");
+    }
+    h.finalize().to_hex().to_string()
 }
 
 /// Names following `prefix` (e.g. `springwing_signal` -> `signal`).
@@ -160,7 +215,7 @@ fn reach(file: &Path, src: &Path, seen: &mut BTreeSet<PathBuf>) {
     if !seen.insert(file.to_path_buf()) {
         return;
     }
-    let text = fs::read_to_string(file).unwrap();
+    let text = code_text(file);
     for (prefix, base) in [
         ("crate::", src.to_path_buf()),
         ("super::", file.parent().unwrap().to_path_buf()),

@@ -45,14 +45,35 @@
 }
 
 = Reproduction scorecard
-Each headline number of the thesis beside springwing's value for this run. Tolerances are reviewed in `reports/tolerances.toml`; the thesis values and where they are reported are in `data/thesis/headline_numbers.toml`.
+Each headline number of the thesis beside springwing's value for this run. Tolerances are reviewed in `reports/tolerances.toml`; the thesis values and where they are reported are in `data/thesis/headlines/`. Each row says what it proves:
+*reproduced* (computed from the thesis's own inputs: simulations, closed forms, the reconstruction),
+*predicted* (virtual-lab data no calibration or injection used),
+*recovered* (an analysis's estimate of a value the twin was given),
+*calibrated* (a calibration target, or a specimen property injected as a twin's truth),
+*by construction* (an identity or an input), or
+*not reproducible* (with the reason).
+Only reproduced and predicted rows count as matches.
+
+#let classes = ("reproduced", "predicted", "recovered", "calibrated", "by-construction", "not-reproducible")
+#let counted = data.scorecard.filter(r => r.status == "matches" and (r.evidence == "reproduced" or r.evidence == "predicted")).len()
+#table(
+  columns: (auto, auto, auto),
+  align: (left, right, right),
+  stroke: 0.4pt + luma(180),
+  table.header([*evidence*], [*rows*], [*within tolerance*]),
+  ..classes.map(c => {
+    let rows = data.scorecard.filter(r => r.evidence == c)
+    ([#c], [#rows.len()], [#rows.filter(r => r.status == "matches").len()])
+  }).flatten(),
+  [*all*], [*#data.scorecard.len()*], [*#counted counted matches*],
+)
 
 #let fmt(v) = if v == none { [—] } else { str(calc.round(v, digits: 4)) }
 #table(
-  columns: (auto, 1fr, auto, auto, auto, auto),
-  align: (left, left, right, right, right, left),
+  columns: (auto, 1fr, auto, auto, auto, auto, auto),
+  align: (left, left, right, right, right, left, left),
   stroke: 0.4pt + luma(180),
-  table.header([*where*], [*quantity*], [*thesis*], [*ours*], [*difference*], [*status*]),
+  table.header([*where*], [*quantity*], [*thesis*], [*ours*], [*difference*], [*status*], [*evidence*]),
   ..data.scorecard.map(r => (
     [#r.at("where")],
     [#r.quantity #if r.note != "" [ #text(8pt, fill: luma(90))[(#r.note)]]],
@@ -60,8 +81,79 @@ Each headline number of the thesis beside springwing's value for this run. Toler
     [#fmt(r.ours)],
     [#fmt(r.difference)],
     [#r.status],
+    [#r.evidence],
   )).flatten()
 )
+
+= Findings
+Each qualitative finding the thesis states for a data figure, phrased as the thesis states it and tested by code on this run's data (`findings.csv`). The caption of each figure says whether its finding holds.
+
+#let holding = data.findings.filter(f => f.holds).len()
+#if data.findings.len() == 0 [
+  No finding was tested in this run.
+] else [
+  #holding of #data.findings.len() findings hold.
+  #table(
+    columns: (auto, 1fr, auto, auto, 1fr),
+    stroke: 0.4pt + luma(180),
+    table.header([*figure*], [*finding*], [*where*], [*holds*], [*detail*]),
+    ..data.findings.map(f => ([#f.figure], [#f.finding], [#f.at("where")], [#if f.holds [yes] else [*no*]], [#text(8pt)[#f.detail]])).flatten()
+  )
+]
+
+= Calibrations of the virtual lab
+A twin's unknowns that neither the thesis nor a cited source fixes are fitted to thesis observations only as declared in its protocol (`[calibration]` in `data/protocols/`): the procedure, the fitted parameters and the targets with their sections. The headlines a calibration targets are scored _calibrated_, never _predicted_.
+
+#if data.calibrations.len() == 0 [
+  No protocol declares a calibration.
+] else [
+  #for c in data.calibrations [
+    == #raw(c.experiment)
+    #c.procedure
+    #table(
+      columns: (auto, auto),
+      stroke: 0.4pt + luma(180),
+      table.header([*fitted parameter*], [*value*]),
+      ..c.parameters.pairs().map(((k, v)) => ([#raw(k)], [#str(calc.round(v, digits: 5))])).flatten()
+    )
+    #table(
+      columns: (1fr, auto, auto, auto),
+      stroke: 0.4pt + luma(180),
+      table.header([*target*], [*where*], [*thesis*], [*twin*]),
+      ..c.targets.map(t => ([#raw(t.quantity)], [#t.at("where")], [#str(calc.round(t.thesis, digits: 4))], [#str(calc.round(t.twin, digits: 4))])).flatten()
+    )
+    #c.evaluations twin evaluations.
+  ]
+]
+
+= Recovery of known truth
+Each twin writes, beside its logs, the true values of what the analyses estimate; no analysis reads them. Here every estimate meets its truth (`recovery.csv`): the median relative error per quantity (the bias, signed, and its size), and how often a 95 % interval covers the truth. A bias here is an analysis bug until shown otherwise.
+
+#let pct(v) = if v == none { [—] } else { str(calc.round(100 * v, digits: 2)) + " %" }
+#if data.recovery.experiments.len() == 0 [
+  No estimate was paired with a truth in this run.
+] else [
+  Over all #data.recovery.overall.rows rows: median |relative error| #pct(data.recovery.overall.median_abs_rel_error)#if data.recovery.overall.with_interval > 0 [; #data.recovery.overall.covered of #data.recovery.overall.with_interval intervals cover the truth].
+  #for e in data.recovery.experiments [
+    == #raw(e.experiment)
+    #table(
+      columns: (auto, 1fr, auto, auto, auto, auto),
+      align: (right, left, right, right, right, right),
+      stroke: 0.4pt + luma(180),
+      table.header([*\#*], [*quantity*], [*rows*], [*median error*], [*median |error|*], [*covered*]),
+      ..e.quantities.enumerate().map(((i, (q, s))) => (
+        [#(i + 1)], [#raw(q)], [#s.rows], [#pct(s.median_rel_error)], [#pct(s.median_abs_rel_error)],
+        [#if s.with_interval > 0 [#s.covered / #s.with_interval] else [—]],
+      )).flatten()
+    )
+    #if e.figure != none {
+      block(breakable: false, width: 100%)[
+        #align(center, image("/recovery/" + e.figure.trim("bias/", at: start), width: 75%))
+        #text(9pt)[Recovery bias of #raw(e.experiment): the relative error of every estimate, one column per quantity of the table above, with its 95 % interval where the analysis gives one.]
+      ]
+    }
+  ]
+]
 
 = Data exclusions
 Logs that could not be read are left out of every analysis and listed here with the file, the trial, the field and the reason. Trials that were read but could not be analysed (a fit that did not converge, a saturated or too short signal) are kept in each figure's data table with the reason, and named in its caption.

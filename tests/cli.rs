@@ -518,12 +518,12 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
     fs::write(&logs[0], &cut[..cut.len() / 2]).unwrap();
     fs::write(sweep.join("notes.mcap"), b"not a log").unwrap();
 
-    ok(&springwing(root, &["run", "ingest"], &[]));
-    let status = ok(&springwing(root, &["status", "ingest", "--paths"], &[]));
+    ok(&springwing(root, &["run", "ingest_ch1_sweep"], &[]));
+    let status = ok(&springwing(root, &["status", "ingest_ch1_sweep", "--paths"], &[]));
     let out = PathBuf::from(
         status
             .lines()
-            .find_map(|l| l.strip_prefix("fresh  ingest"))
+            .find_map(|l| l.strip_prefix("fresh  ingest_ch1_sweep"))
             .unwrap()
             .trim(),
     );
@@ -542,7 +542,7 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
     let index_path = out.join("trials.parquet");
     let index = springwing::table::read(&index_path).unwrap();
     let tables = springwing::table::strs(&index, "file", &index_path).unwrap();
-    let all_logs = springwing_ingest::list_logs(&root.join("raw")).unwrap();
+    let all_logs = springwing_ingest::list_logs(&sweep).unwrap();
     assert_eq!(tables.len(), all_logs.len() - 2);
     let good = &logs[1];
     let rel = good.strip_prefix(root.join("raw")).unwrap();
@@ -554,4 +554,63 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
 
     // the analyses run on the tables; the truncated trial is simply absent
     ok(&springwing(root, &["run", "ch1_trials"], &[]));
+}
+
+/// Each stage's output digests in a run's manifest.
+fn output_digests(root: &Path) -> std::collections::BTreeMap<String, serde_json::Value> {
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&fs::read(root.join("reports/out/manifest.json")).unwrap())
+            .unwrap();
+    manifest["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| (s["stage"].as_str().unwrap().to_string(), s["outputs"].clone()))
+        .collect()
+}
+
+#[test]
+fn no_analysis_reads_the_twins_truth() {
+    let dir = project();
+    let root = dir.path();
+    ok(&springwing(root, &["run"], &[]));
+    let with_truth = output_digests(root);
+    let recovery: serde_json::Value = serde_json::from_slice(
+        &fs::read(root.join("reports/out/manifest.json")).unwrap(),
+    )
+    .unwrap();
+    let rows = recovery["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["stage"] == "recovery")
+        .unwrap()["metrics"]["rows"]
+        .as_u64()
+        .unwrap();
+    assert!(rows > 0, "the quick run recovered nothing");
+
+    // the twins write no truth; every stage that is not the lab's or a
+    // reader of the truth is recomputed, and gives the same bytes
+    let cfg = root.join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap();
+    fs::write(&cfg, format!("{text}\n[stages.lab]\ntruth = false\n")).unwrap();
+    let readers = ["recovery", "findings", "scorecard", "report"];
+    let analyses: Vec<String> = with_truth
+        .keys()
+        .filter(|s| !s.starts_with("lab_") && !readers.contains(&s.as_str()))
+        .cloned()
+        .collect();
+    let mut args = vec!["run".to_string()];
+    for a in &analyses {
+        args.push("--force".into());
+        args.push(a.clone());
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    ok(&springwing(root, &args, &[]));
+    let without = output_digests(root);
+    for a in &analyses {
+        assert_eq!(with_truth[a], without[a], "stage `{a}` changed without the truth");
+    }
+    // and the truth really was absent
+    assert_ne!(with_truth["recovery"], without["recovery"]);
 }

@@ -278,3 +278,53 @@ fn forcing_a_stage_reruns_it_even_when_cached() {
         .unwrap();
     assert_eq!(ran(&outcomes), ["right"]);
 }
+
+fn panics(_: &Ctx, p: &Scale) -> Result<()> {
+    if p.factor == 0 {
+        panic!("attempt to divide by zero factor");
+    }
+    Ok(())
+}
+
+#[test]
+fn a_panicking_stage_fails_cleanly_and_releases_the_store() {
+    let dir = setup();
+    let mut all = stages();
+    all.push(Stage::new("panics", file!(), panics).outputs(&[]));
+    let p = Project::new(
+        dir.path(),
+        Config::parse("[stages.panics]\nfactor = 0\n").unwrap(),
+        None,
+        all,
+    )
+    .unwrap();
+    let names = p.all_names();
+    for jobs in [1, 2] {
+        let err = p
+            .run(
+                &names,
+                &RunOptions {
+                    jobs,
+                    force: vec![],
+                    verify: false,
+                    quiet: true,
+                },
+            )
+            .unwrap_err();
+        let msg = format!("{err:#}");
+        assert!(
+            msg.contains("panics: panicked: attempt to divide by zero factor"),
+            "{msg}"
+        );
+        // the other stages completed, and nothing half-written is left
+        let status = p.status(&["join".to_string()]).unwrap();
+        assert!(status.iter().all(|(_, s)| matches!(s, Standing::Fresh { .. })));
+        assert!(
+            fs::read_dir(p.store.root().join("tmp"))
+                .unwrap()
+                .next()
+                .is_none(),
+            "panicked work left behind"
+        );
+    }
+}

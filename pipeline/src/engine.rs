@@ -276,7 +276,12 @@ impl Project {
                     .get(up)
                     .and_then(|o| o.get(output).cloned())
                     .ok_or_else(|| anyhow!("output `{up}:{output}` is not available"))?,
-                Input::Path { path, exts } => path_digest(&self.root.join(path), exts)
+                Input::Path {
+                    path,
+                    optional: true,
+                    ..
+                } if !self.root.join(path).exists() => "absent".to_string(),
+                Input::Path { path, exts, .. } => path_digest(&self.root.join(path), exts)
                     .with_context(|| {
                         format!("input {} of stage `{}`", path.display(), stage.name)
                     })?,
@@ -288,7 +293,7 @@ impl Project {
             code: code_version::of_file(stage.defined_in)
                 .expect("checked at load")
                 .to_string(),
-            toolchain: code_version::toolchain(),
+            toolchain: code_version::toolchain(stage.defined_in),
             params: self.params_of(&stage.name).clone(),
             inputs,
             seed: stage.uses_seed.then_some(self.config.seed),
@@ -424,7 +429,10 @@ impl Project {
                         };
                         let up_keys: HashMap<String, String> = s.keys.clone();
                         drop(s);
-                        let result = self.run_one(&name, &upstream, &up_keys, opts, &multi, &log);
+                        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                            self.run_one(&name, &upstream, &up_keys, opts, &multi, &log)
+                        }))
+                        .unwrap_or_else(|panic| Err(anyhow!("panicked: {}", panic_message(&panic))));
                         let mut s = sched.lock().unwrap();
                         s.running -= 1;
                         match result {
@@ -542,7 +550,12 @@ impl Project {
             metrics: Mutex::new(BTreeMap::new()),
         };
         let started = Instant::now();
-        let result = stage.execute(&ctx, &parts.params);
+        // A panic inside a stage fails that stage, like an error: the run
+        // goes on with the others and ends, releasing the store's lock.
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            stage.execute(&ctx, &parts.params)
+        }))
+        .unwrap_or_else(|panic| Err(anyhow!("panicked: {}", panic_message(&panic))));
         if let Err(e) = result {
             let _ = fs::remove_dir_all(&work);
             return Err(e);
@@ -633,6 +646,15 @@ impl Project {
             serde_json::to_string_pretty(&manifest)?.as_bytes(),
         )
     }
+}
+
+/// The message a panic carried (a `&str` or `String` payload).
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic without a message".into())
 }
 
 /// Digest of a project file, or of every matching file below a directory.

@@ -4,6 +4,7 @@
 //! is; `registry` lists them; `stages/` defines them over the science crates.
 
 pub mod bundle;
+pub mod code_digest;
 pub mod code_version;
 pub mod config;
 pub mod engine;

@@ -309,8 +309,12 @@ fn real_main() -> Result<ExitCode> {
             }
         }
         Command::Lab { out } => {
+            let labs: Vec<String> = springwing::stages::lab::EXPERIMENTS
+                .iter()
+                .map(|e| springwing::stages::lab::stage_name(e))
+                .collect();
             let outcomes = project.run(
-                &["lab".to_string()],
+                &labs,
                 &RunOptions {
                     jobs: default_jobs(None),
                     force: vec![],
@@ -318,22 +322,18 @@ fn real_main() -> Result<ExitCode> {
                     quiet: false,
                 },
             )?;
-            let key = &outcomes
-                .iter()
-                .find(|o| o.stage == "lab")
-                .expect("lab ran")
-                .key;
-            let logs = project.store.outputs_dir(key).join("logs");
             let dest = root.join(out);
             let mut n = 0;
-            for rel in springwing::store::walk(&logs)? {
-                let target = dest.join(&rel);
-                std::fs::create_dir_all(target.parent().unwrap())?;
-                let _ = std::fs::remove_file(&target);
-                if std::fs::hard_link(logs.join(&rel), &target).is_err() {
+            for o in outcomes.iter().filter(|o| labs.contains(&o.stage)) {
+                let logs = project.store.outputs_dir(&o.key).join("logs");
+                for rel in springwing::store::walk(&logs)? {
+                    let target = dest.join(&rel);
+                    std::fs::create_dir_all(target.parent().unwrap())?;
+                    // a copy, never a link: editing a written log must not touch the cache
+                    let _ = std::fs::remove_file(&target);
                     std::fs::copy(logs.join(&rel), &target)?;
+                    n += 1;
                 }
-                n += 1;
             }
             println!("lab: {n} logs in {}", dest.display());
         }

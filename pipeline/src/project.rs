@@ -35,6 +35,7 @@ pub fn open(root: &Path, config_path: Option<&Path>, profile: Option<&str>) -> R
     let chosen = profile.map_or(config.default_profile.clone(), str::to_string);
     let mut facts = run_facts(root, &chosen);
     facts.raw_data = config.raw_data.clone();
+    facts.calibrated = calibrated_experiments(root);
     Project::new(root, config, profile, registry::stages(&facts))
 }
 
@@ -66,7 +67,25 @@ fn run_facts(root: &Path, profile: &str) -> RunFacts {
         date,
         profile: profile.into(),
         raw_data: None,
+        calibrated: Default::default(),
     }
+}
+
+/// Experiments whose protocol has a `[calibration]` table (each gets a
+/// calibration stage). A protocol that does not parse is left to its lab
+/// stage to report.
+fn calibrated_experiments(root: &Path) -> std::collections::BTreeSet<String> {
+    crate::stages::lab::EXPERIMENTS
+        .iter()
+        .filter(|e| {
+            let path = root.join(crate::stages::lab::protocol_file(e));
+            std::fs::read_to_string(path)
+                .ok()
+                .and_then(|t| t.parse::<toml::Table>().ok())
+                .is_some_and(|t| t.contains_key("calibration"))
+        })
+        .map(|e| e.to_string())
+        .collect()
 }
 
 /// Civil date of a Unix time (UTC), by Howard Hinnant's days-from-civil inverse.

@@ -5,14 +5,11 @@ use crate::stages::report::RunFacts;
 use crate::stages::{app_c, ch3_4_experiment};
 use crate::stages::{ch1, ch1_experiment, ch2, ch3, ch4_phylogeny, lab, report, scorecard};
 use crate::stages::{ch1_simulation, ch2_experiment};
-use crate::stages::{ch1_springs, ingest, placeholders};
+use crate::stages::{ch1_springs, ingest, placeholders, recovery};
 use crate::stages::{ch3_simulation, ch4_simulation};
 
 pub fn stages(facts: &RunFacts) -> Vec<Stage> {
     let all = vec![
-        // Raw data: the virtual lab's logs (or real ones), read and checked
-        lab::lab(),
-        ingest::ingest(facts.raw_data.as_deref()),
         // Chapter 1 — dimensional analysis of spring-wing systems
         ch1::efficiency_theory(),
         // Chapter 1 — photo/diagram figures, spring characterisation (Figs 1.1a–1.3)
@@ -132,7 +129,20 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
     ];
     // Every rendered figure is also written to <out>/figures/, so a run's
     // output directory is enough for `springwing diff` to compare pixels.
-    let mut all: Vec<Stage> = all
+    // Raw data: per experiment, the virtual lab's calibration and logs (or
+    // real ones), read and checked.
+    let mut raw = Vec::new();
+    for e in lab::EXPERIMENTS {
+        let calibrated = facts.calibrated.contains(e);
+        if calibrated {
+            raw.push(lab::calibrate_stage(e));
+        }
+        raw.push(lab::lab(e, calibrated));
+        raw.push(ingest::ingest(e, facts.raw_data.as_deref()));
+    }
+    let mut all: Vec<Stage> = raw
+        .into_iter()
+        .chain(all)
         .into_iter()
         .map(|s| {
             if s.outputs.iter().any(|o| o == "figure.svg") {
@@ -143,10 +153,79 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
             }
         })
         .collect();
-    // The scorecard reads every stage's metrics; the report, every figure and the scorecard.
+    // Recovery and findings gather every stage's estimates and findings; the
+    // scorecard reads every stage's metrics; the report, all of them.
+    let recovery = recovery::recovery(&all);
+    all.push(recovery);
+    let findings = recovery::findings(&all);
+    all.push(findings);
     let scorecard = scorecard::scorecard(&all);
     all.push(scorecard);
     let report = report::report(&all, facts);
     all.push(report);
     all
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stage::Input;
+
+    fn facts() -> RunFacts {
+        RunFacts {
+            revision: "r".into(),
+            date: "2023-06-01".into(),
+            profile: "quick".into(),
+            raw_data: None,
+            calibrated: lab::EXPERIMENTS.iter().map(|e| e.to_string()).collect(),
+        }
+    }
+
+    #[test]
+    fn only_recovery_reads_the_twins_truth() {
+        let readers: Vec<String> = stages(&facts())
+            .iter()
+            .filter(|s| {
+                s.inputs.iter().any(
+                    |i| matches!(i, Input::Stage { output, .. } if output == "truth.json"),
+                )
+            })
+            .map(|s| s.name.clone())
+            .collect();
+        assert_eq!(readers, ["recovery"]);
+    }
+
+    #[test]
+    fn every_protocol_file_is_an_experiment_of_the_lab() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/protocols");
+        let mut files: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .filter_map(|e| {
+                let p = e.unwrap().path();
+                (p.extension()? == "toml").then(|| p.file_stem().unwrap().to_string_lossy().into())
+            })
+            .collect();
+        files.sort();
+        let mut known: Vec<String> = lab::EXPERIMENTS.iter().map(|e| e.to_string()).collect();
+        known.sort();
+        assert_eq!(files, known);
+    }
+
+    #[test]
+    fn an_analysis_reads_only_its_own_experiments_tables() {
+        let all = stages(&facts());
+        let reads = |name: &str| -> Vec<String> {
+            let s = all.iter().find(|s| s.name == name).unwrap();
+            let mut v: Vec<String> = s
+                .upstream()
+                .filter(|u| u.starts_with("ingest_"))
+                .map(String::from)
+                .collect();
+            v.dedup();
+            v
+        };
+        assert_eq!(reads("ch1_trials"), ["ingest_ch1_sweep"]);
+        assert_eq!(reads("moth_trials"), ["ingest_moth_ergometer"]);
+        assert_eq!(reads("spring_tests"), ["ingest_spring_characterization"]);
+    }
 }

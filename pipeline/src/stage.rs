@@ -28,7 +28,12 @@ pub enum Input {
     Stage { stage: String, output: String },
     /// A file or directory of the project (path relative to the project root);
     /// for a directory, every file below it with one of `exts` (all if empty).
-    Path { path: PathBuf, exts: Vec<String> },
+    /// An `optional` path may be absent (its digest then says so).
+    Path {
+        path: PathBuf,
+        exts: Vec<String>,
+        optional: bool,
+    },
 }
 
 impl Input {
@@ -105,6 +110,16 @@ impl Stage {
         self.inputs.push(Input::Path {
             path: path.into(),
             exts: exts.iter().map(|e| e.to_string()).collect(),
+            optional: false,
+        });
+        self
+    }
+    /// A project path that may not exist (e.g. an experiment with no imported logs).
+    pub fn optional_path(mut self, path: &str, exts: &[&str]) -> Self {
+        self.inputs.push(Input::Path {
+            path: path.into(),
+            exts: exts.iter().map(|e| e.to_string()).collect(),
+            optional: true,
         });
         self
     }

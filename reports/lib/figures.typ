@@ -15,6 +15,8 @@
 #let badge(source, seed) = {
   let (label, colour) = if source.kind == "virtual_lab" {
     ([virtual lab · seed #source.seed], rgb("#D55E00"))
+  } else if source.kind == "mixed" {
+    ([virtual lab · seed #source.seed and recorded · #source.description], rgb("#CC79A7"))
   } else if source.kind == "recorded" {
     ([recorded · #source.description], rgb("#CC79A7"))
   } else if source.kind == "schematic" {

@@ -52,8 +52,8 @@ impl Default for Ch1Analysis {
 pub fn ch1_trials() -> Stage {
     Stage::new("ch1_trials", file!(), run_trials)
         .section("ch1_analysis")
-        .input("ingest", "samples/")
-        .input("ingest", "trials.parquet")
+        .input("ingest_ch1_sweep", "samples/")
+        .input("ingest_ch1_sweep", "trials.parquet")
         .outputs(&["trials.parquet"])
 }
 
@@ -77,11 +77,11 @@ struct Row {
 }
 
 fn run_trials(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
-    let index_path = ctx.input("ingest", "trials.parquet")?;
+    let index_path = ctx.input("ingest_ch1_sweep", "trials.parquet")?;
     let index = table::read(index_path)?;
     let files = table::strs(&index, "file", index_path)?;
     let experiments = table::strs(&index, "experiment", index_path)?;
-    let tables = ctx.input("ingest", "samples/")?;
+    let tables = ctx.input("ingest_ch1_sweep", "samples/")?;
     let chosen: Vec<&String> = files
         .iter()
         .zip(&experiments)

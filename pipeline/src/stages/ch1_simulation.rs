@@ -310,21 +310,13 @@ fn experiment_source(ctx: &Ctx) -> Result<Source> {
     let df = table::read(path)?;
     let origin = table::strs(&df, "source", path)?;
     let seeds = table::strs(&df, "twin_seed", path)?;
-    Ok(
-        if !origin.is_empty() && origin.iter().all(|o| o == "twin") {
-            Source::VirtualLab {
-                seed: seeds[0].parse().unwrap_or(0),
-            }
-        } else if origin.is_empty() {
-            Source::Simulation {
-                model: MODEL.into(),
-            }
-        } else {
-            Source::Recorded {
-                description: "imported lab logs".into(),
-            }
-        },
-    )
+    Ok(if origin.is_empty() {
+        Source::Simulation {
+            model: MODEL.into(),
+        }
+    } else {
+        super::figure::data_source(&origin, &seeds)
+    })
 }
 
 /// Heatmap panels of a simulated quantity per configuration, with the

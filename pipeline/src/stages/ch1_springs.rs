@@ -76,8 +76,8 @@ impl Default for SpringTests {
 
 pub fn spring_tests() -> Stage {
     Stage::new("spring_tests", file!(), run_spring_tests)
-        .input("ingest", "samples/")
-        .input("ingest", "trials.parquet")
+        .input("ingest_spring_characterization", "samples/")
+        .input("ingest_spring_characterization", "trials.parquet")
         .outputs(&[
             "plateaus.parquet",
             "cyclic.parquet",
@@ -108,7 +108,7 @@ enum Test {
 }
 
 fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
-    let index_path = ctx.input("ingest", "trials.parquet")?;
+    let index_path = ctx.input("ingest_spring_characterization", "trials.parquet")?;
     let index = table::read(index_path)?;
     let files = table::strs(&index, "file", index_path)?;
     let experiments = table::strs(&index, "experiment", index_path)?;
@@ -121,7 +121,7 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
     if chosen.is_empty() {
         bail!("no spring_characterization logs among the ingested trials");
     }
-    let tables = ctx.input("ingest", "samples/")?;
+    let tables = ctx.input("ingest_spring_characterization", "samples/")?;
     let bar = ctx.progress(chosen.len() as u64, "spring tests analysed");
     let copts = CyclicOptions {
         fs: p.cyclic_fs,
@@ -379,30 +379,26 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
     )
 }
 
-/// Where spring logs came from: the twin (with its seed) or imported logs.
+/// Where an experiment's logs came from (twin, with its seed, or imported).
 fn source_of(ctx: &Ctx, experiment: &str) -> Result<Source> {
-    let path = ctx.input("ingest", "trials.parquet")?;
+    let path = super::ingest::index_path(ctx, experiment)?;
     let df = table::read(path)?;
-    let (exp, src, meta) = (
-        table::strs(&df, "experiment", path)?,
-        table::strs(&df, "source", path)?,
-        table::strs(&df, "metadata", path)?,
-    );
-    let rows: Vec<usize> = (0..exp.len()).filter(|&i| exp[i] == experiment).collect();
-    if !rows.is_empty() && rows.iter().all(|&i| src[i] == "twin") {
-        let m: BTreeMap<String, String> = serde_json::from_str(&meta[rows[0]]).unwrap_or_default();
-        return Ok(Source::VirtualLab {
-            seed: m.get("twin_seed").and_then(|s| s.parse().ok()).unwrap_or(0),
-        });
-    }
-    Ok(Source::Recorded {
-        description: "imported lab logs".into(),
-    })
+    let src = table::strs(&df, "source", path)?;
+    let seeds: Vec<String> = table::strs(&df, "metadata", path)?
+        .iter()
+        .map(|m| {
+            serde_json::from_str::<BTreeMap<String, String>>(m)
+                .ok()
+                .and_then(|m| m.get("twin_seed").cloned())
+                .unwrap_or_default()
+        })
+        .collect();
+    Ok(super::figure::data_source(&src, &seeds))
 }
 
 pub fn fig1_3() -> Stage {
     Stage::new("fig1_3", file!(), run_fig1_3)
-        .input("ingest", "trials.parquet")
+        .input("ingest_spring_characterization", "trials.parquet")
         .input("spring_tests", "plateaus.parquet")
         .input("spring_tests", "cyclic.parquet")
         .input("spring_tests", "springs.parquet")
@@ -700,8 +696,8 @@ const EXAMPLE_PHI0: f64 = 31.0;
 pub fn fig1_4() -> Stage {
     Stage::new("fig1_4", file!(), run_fig1_4)
         .section("ch1_analysis")
-        .input("ingest", "samples/")
-        .input("ingest", "trials.parquet")
+        .input("ingest_ch1_sweep", "samples/")
+        .input("ingest_ch1_sweep", "trials.parquet")
         .input("ch1_trials", "trials.parquet")
         .outputs(&figure::OUTPUTS)
 }
@@ -844,14 +840,14 @@ fn run_fig1_4(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
         v.dedup();
         v
     };
-    let index_path = ctx.input("ingest", "trials.parquet")?;
+    let index_path = ctx.input("ingest_ch1_sweep", "trials.parquet")?;
     let index = table::read(index_path)?;
     let (files, tids, exps) = (
         table::strs(&index, "file", index_path)?,
         table::strs(&index, "trial_id", index_path)?,
         table::strs(&index, "experiment", index_path)?,
     );
-    let tables = ctx.input("ingest", "samples/")?;
+    let tables = ctx.input("ingest_ch1_sweep", "samples/")?;
     let mut opts = TrialOptions::default();
     opts.kinematics.order = p.filter_order;
     opts.kinematics.cutoff_hz = p.cutoff_hz;

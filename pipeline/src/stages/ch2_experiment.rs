@@ -95,24 +95,6 @@ impl Ch2Analysis {
     }
 }
 
-/// The trial tables of one experiment, relative to ingest's `samples/`.
-fn experiment_files(ctx: &Ctx, experiment: &str) -> Result<(PathBuf, Vec<String>)> {
-    let index_path = ctx.input("ingest", "trials.parquet")?;
-    let index = table::read(index_path)?;
-    let files = table::strs(&index, "file", index_path)?;
-    let experiments = table::strs(&index, "experiment", index_path)?;
-    let tables = ctx.input("ingest", "samples/")?.to_path_buf();
-    Ok((
-        tables,
-        files
-            .into_iter()
-            .zip(experiments)
-            .filter(|(_, e)| e == experiment)
-            .map(|(f, _)| f)
-            .collect(),
-    ))
-}
-
 fn fmt_opt(v: f64, digits: usize) -> String {
     if v.is_finite() {
         format!("{v:.digits$}")
@@ -385,8 +367,8 @@ fn run_table2_2(ctx: &Ctx, p: &Table22Params) -> Result<()> {
 pub fn ch2_transients() -> Stage {
     Stage::new("ch2_transients", file!(), run_transients)
         .section("ch2_analysis")
-        .input("ingest", "samples/")
-        .input("ingest", "trials.parquet")
+        .input("ingest_ch2_step", "samples/")
+        .input("ingest_ch2_step", "trials.parquet")
         .outputs(&["trials.parquet"])
 }
 
@@ -533,7 +515,7 @@ fn pad_end(v: &mut Vec<f64>, need: usize, max: usize) -> usize {
 }
 
 fn run_transients(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
-    let (tables, files) = experiment_files(ctx, "ch2_step")?;
+    let (tables, files) = super::ingest::experiment_files(ctx, "ch2_step")?;
     let bar = ctx.progress(files.len() as u64, "ch2 step trials analysed");
     let rows: Vec<Result<(Meta, Result<TransientResult, String>)>> = files
         .par_iter()
@@ -751,7 +733,7 @@ fn run_table2_3(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
 pub fn fig2_4a() -> Stage {
     Stage::new("fig2_4a", file!(), run_fig2_4a)
         .section("ch2_analysis")
-        .input("ingest", "samples/")
+        .input("ingest_ch2_step", "samples/")
         .input("ch2_transients", "trials.parquet")
         .outputs(&figure::OUTPUTS)
 }
@@ -769,7 +751,7 @@ fn run_fig2_4a(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         })
         .context("no analysed Experiment 1 trial to draw")?;
     let rel = t.file[i].clone();
-    let a = transient_of(&ctx.input("ingest", "samples/")?.join(&rel), &rel, p)?;
+    let a = transient_of(&ctx.input("ingest_ch2_step", "samples/")?.join(&rel), &rel, p)?;
     let (m, wing, motor, fs) = (&a.m, &a.wing, &a.motor, a.fs);
     let r = a.r.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
     let every = (wing.len() / 3000).max(1);
@@ -1187,8 +1169,8 @@ fn run_fig_b1(ctx: &Ctx, _: &Ch2Analysis) -> Result<()> {
 pub fn ch2_crossflow() -> Stage {
     Stage::new("ch2_crossflow", file!(), run_crossflow)
         .section("ch2_analysis")
-        .input("ingest", "samples/")
-        .input("ingest", "trials.parquet")
+        .input("ingest_ch2_crossflow", "samples/")
+        .input("ingest_ch2_crossflow", "trials.parquet")
         .outputs(&["trials.parquet", "pairs.parquet", "cycles.parquet"])
 }
 
@@ -1253,7 +1235,7 @@ fn flow_trial(path: &std::path::Path, rel: &str, p: &Ch2Analysis) -> Result<Flow
 }
 
 fn run_crossflow(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
-    let (tables, files) = experiment_files(ctx, "ch2_crossflow")?;
+    let (tables, files) = super::ingest::experiment_files(ctx, "ch2_crossflow")?;
     let bar = ctx.progress(files.len() as u64, "ch2 cross-flow trials analysed");
     let trials: Vec<Result<FlowTrial>> = files
         .par_iter()

@@ -5,6 +5,7 @@
 //! picks the windows and draws.
 
 use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
 use rayon::prelude::*;
@@ -75,23 +76,26 @@ impl Default for Ch34Analysis {
     }
 }
 
-fn index_files(ctx: &Ctx, wanted: &[&str]) -> Result<Vec<(String, String)>> {
-    let path = ctx.input("ingest", "trials.parquet")?;
-    let df = table::read(path)?;
-    let files = table::strs(&df, "file", path)?;
-    let exps = table::strs(&df, "experiment", path)?;
-    Ok(files
-        .into_iter()
-        .zip(exps)
-        .filter(|(_, e)| wanted.contains(&e.as_str()))
-        .collect())
+/// A trial's id from its table's file name (for a table that cannot be read).
+fn trial_stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// The trial tables of `wanted` experiments: (path, experiment).
+fn index_files(ctx: &Ctx, wanted: &[&str]) -> Result<Vec<(PathBuf, String)>> {
+    let mut out = Vec::new();
+    for e in wanted {
+        let (dir, files) = super::ingest::experiment_files(ctx, e)?;
+        out.extend(files.into_iter().map(|f| (dir.join(f), e.to_string())));
+    }
+    Ok(out)
 }
 
 pub fn ch3_4_trials() -> Stage {
-    Stage::new("ch3_4_trials", file!(), run_trials)
-        .section("ch3_4_analysis")
-        .input("ingest", "samples/")
-        .input("ingest", "trials.parquet")
+    let stage = Stage::new("ch3_4_trials", file!(), run_trials).section("ch3_4_analysis");
+    super::ingest::reads(stage, &EXPERIMENTS)
         .outputs(&["trials.parquet", "cycles.parquet", "traces.parquet"])
 }
 
@@ -375,13 +379,11 @@ fn last_pulse_time(s: &str) -> Option<f64> {
 
 fn run_trials(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
     let chosen = index_files(ctx, &EXPERIMENTS)?;
-    let tables = ctx.input("ingest", "samples/")?;
     let bar = ctx.progress(chosen.len() as u64, "ch3/ch4 robot trials analysed");
     let rows: Vec<Row> = chosen
         .par_iter()
-        .map(|(rel, exp)| {
-            let path = tables.join(rel);
-            let row = match read_table(&path) {
+        .map(|(path, exp)| {
+            let row = match read_table(path) {
                 Ok(trial) => analyse(&trial, p).unwrap_or_else(|e| Row {
                     trial: trial.trial_id.clone(),
                     experiment: trial.experiment.clone(),
@@ -392,7 +394,7 @@ fn run_trials(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
                     ..Default::default()
                 }),
                 Err(e) => Row {
-                    trial: rel.clone(),
+                    trial: trial_stem(path),
                     experiment: exp.clone(),
                     status: format!("excluded: {e}"),
                     num: NUMS.iter().map(|&k| (k, f64::NAN)).collect(),
@@ -1451,8 +1453,8 @@ impl Default for MothAnalysis {
 pub fn moth_trials() -> Stage {
     Stage::new("moth_trials", file!(), run_moth)
         .section("moth_analysis")
-        .input("ingest", "samples/")
-        .input("ingest", "trials.parquet")
+        .input("ingest_moth_ergometer", "samples/")
+        .input("ingest_moth_ergometer", "trials.parquet")
         .outputs(&["trials.parquet", "traces.parquet"])
 }
 
@@ -1513,7 +1515,7 @@ fn moth_one(trial: &Trial, p: &MothAnalysis) -> Result<Moth> {
 
 fn run_moth(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
     let chosen = index_files(ctx, &["moth_ergometer"])?;
-    let tables = ctx.input("ingest", "samples/")?;
+
     let rows: Vec<Moth> = chosen
         .par_iter()
         .map(|(rel, _)| {
@@ -1531,7 +1533,7 @@ fn run_moth(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
                 strain: vec![],
                 norm: vec![],
             };
-            match read_table(&tables.join(rel)) {
+            match read_table(rel) {
                 Ok(trial) => moth_one(&trial, p).unwrap_or_else(|e| {
                     fail(
                         trial.trial_id.clone(),
@@ -1540,7 +1542,7 @@ fn run_moth(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
                         format!("{e:#}"),
                     )
                 }),
-                Err(e) => fail(rel.clone(), String::new(), String::new(), e.to_string()),
+                Err(e) => fail(trial_stem(rel), String::new(), String::new(), e.to_string()),
             }
         })
         .collect();
@@ -1890,8 +1892,15 @@ mod tests {
             data_source(&s(&["twin", "twin"]), &s(&["7", "7"])),
             Source::VirtualLab { seed: 7 }
         );
+        assert_eq!(
+            data_source(&s(&["import", "twin"]), &s(&["", "7"])),
+            Source::Mixed {
+                seed: 7,
+                description: "1 virtual-lab and 1 imported trials".into()
+            }
+        );
         assert!(matches!(
-            data_source(&s(&["twin", "import"]), &s(&["7", ""])),
+            data_source(&s(&["import"]), &s(&[""])),
             Source::Recorded { .. }
         ));
         assert!(matches!(data_source(&[], &[]), Source::Recorded { .. }));

@@ -27,6 +27,8 @@ pub enum Source {
     VirtualLab { seed: u64 },
     /// Logs recorded on a real rig and imported.
     Recorded { description: String },
+    /// Some trials from the virtual lab, some recorded and imported.
+    Mixed { seed: u64, description: String },
     /// Values taken from the literature.
     Literature { citation: String },
     /// A drawn schematic of a thesis diagram (no data).
@@ -36,15 +38,30 @@ pub enum Source {
 }
 
 /// Where trials came from, from their `source` and `twin_seed` metadata:
-/// the virtual lab (with its seed) when every trial is a twin's, else recorded logs.
+/// the virtual lab (with its seed) when every trial is a twin's, recorded
+/// logs when none is, and both when they are mixed.
 pub fn data_source(origin: &[String], seeds: &[String]) -> Source {
-    if !origin.is_empty() && origin.iter().all(|o| o == "twin") {
-        Source::VirtualLab {
-            seed: seeds[0].parse().unwrap_or(0),
-        }
-    } else {
+    let twin: Vec<usize> = (0..origin.len()).filter(|&i| origin[i] == "twin").collect();
+    let seed = || {
+        twin.first()
+            .and_then(|&i| seeds.get(i))
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0)
+    };
+    if !origin.is_empty() && twin.len() == origin.len() {
+        Source::VirtualLab { seed: seed() }
+    } else if twin.is_empty() {
         Source::Recorded {
             description: "imported lab logs".into(),
+        }
+    } else {
+        Source::Mixed {
+            seed: seed(),
+            description: format!(
+                "{} virtual-lab and {} imported trials",
+                twin.len(),
+                origin.len() - twin.len()
+            ),
         }
     }
 }

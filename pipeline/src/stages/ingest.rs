@@ -1,6 +1,8 @@
-//! Ingest: reads every raw log (the virtual lab's, or a lab's own imported
-//! logs), checks each file, turns each trial into a table in physical units,
-//! and lists the trials and the files left out.
+//! Ingest: one stage per experiment reads its raw logs (the virtual lab's,
+//! or a lab's own imported logs under `raw_data/<experiment>/`), checks each
+//! file, turns each trial into a table in physical units, and lists the
+//! trials and the files left out. An analysis reads only the tables of the
+//! experiments it analyses ([`reads`], [`experiment_files`]).
 
 use std::path::{Path, PathBuf};
 
@@ -10,22 +12,55 @@ use serde::{Deserialize, Serialize};
 use springwing_ingest::{Exclusion, list_logs, read_log, table_path, write_table};
 
 use crate::stage::{Ctx, Stage};
+use crate::stages::lab;
 use crate::table::{self, Col};
 
-/// Where ingest reads logs from: the virtual lab's output, or a directory of
-/// real (imported) logs given as `raw_data` in pipeline.toml.
-pub fn ingest(raw_data: Option<&Path>) -> Stage {
-    let stage = Stage::new("ingest", file!(), run_ingest).outputs(&[
-        "samples/",
-        "trials.parquet",
-        "exclusions.parquet",
-    ]);
+/// The ingest stage of an experiment.
+pub fn stage_name(experiment: &str) -> String {
+    format!("ingest_{experiment}")
+}
+
+/// `stage` reads the trial tables of `experiments`.
+pub fn reads(mut stage: Stage, experiments: &[&str]) -> Stage {
+    for e in experiments {
+        stage = stage
+            .input(&stage_name(e), "samples/")
+            .input(&stage_name(e), "trials.parquet");
+    }
+    stage
+}
+
+/// The trial tables of one experiment: the directory they are in and each
+/// table's path relative to it, in index order.
+pub fn experiment_files(ctx: &Ctx, experiment: &str) -> Result<(PathBuf, Vec<String>)> {
+    let name = stage_name(experiment);
+    let index_path = ctx.input(&name, "trials.parquet")?;
+    let index = table::read(index_path)?;
+    let files = table::strs(&index, "file", index_path)?;
+    Ok((ctx.input(&name, "samples/")?.to_path_buf(), files))
+}
+
+/// The index of one experiment's trials (`trials.parquet`).
+pub fn index_path<'c>(ctx: &'c Ctx, experiment: &str) -> Result<&'c Path> {
+    ctx.input(&stage_name(experiment), "trials.parquet")
+}
+
+/// Where one experiment's logs come from: its virtual-lab stage, or the
+/// experiment's folder of real (imported) logs under `raw_data`.
+pub fn ingest(experiment: &str, raw_data: Option<&Path>) -> Stage {
+    let stage = Stage::new(&stage_name(experiment), file!(), run_ingest)
+        .section("ingest")
+        .context("experiment", experiment)
+        .outputs(&["samples/", "trials.parquet", "exclusions.parquet"]);
     match raw_data {
-        Some(dir) => stage
-            .path(&dir.to_string_lossy(), &[".mcap"])
-            .context("raw_data", dir.to_string_lossy()),
+        Some(dir) => {
+            let dir = dir.join(experiment);
+            stage
+                .optional_path(&dir.to_string_lossy(), &[])
+                .context("raw_data", dir.to_string_lossy())
+        }
         None => stage
-            .input("lab", "logs/")
+            .input(&lab::stage_name(experiment), "logs/")
             .context("raw_data", "virtual lab"),
     }
 }
@@ -39,12 +74,22 @@ pub struct Ingest {}
 /// and the files left out.
 fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
     let source = ctx.context("raw_data")?;
+    let experiment = ctx.context("experiment")?;
     let dir: PathBuf = if source == "virtual lab" {
-        ctx.input("lab", "logs/")?.to_path_buf()
+        ctx.input(&lab::stage_name(experiment), "logs/")?.to_path_buf()
     } else {
-        ctx.path(source)?.to_path_buf()
+        // logs are listed relative to raw_data, as `<experiment>/<file>`
+        ctx.path(source)?
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default()
     };
-    let files = list_logs(&dir).with_context(|| format!("listing logs in {}", dir.display()))?;
+    let files = if source == "virtual lab" || ctx.path(source)?.is_dir() {
+        list_logs(&dir.join(experiment))
+            .with_context(|| format!("listing logs in {}", dir.join(experiment).display()))?
+    } else {
+        Vec::new()
+    };
     let bar = ctx.progress(files.len() as u64, "logs read");
     let out = ctx.output("samples/")?;
     let mut index = TrialIndex::default();
@@ -60,6 +105,18 @@ fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
                     Ok(trial) => trial,
                     Err(e) => return Ok(Err(Exclusion::from(&e))),
                 };
+                if trial.experiment != experiment {
+                    return Ok(Err(Exclusion {
+                        file: file.clone(),
+                        trial: Some(trial.trial_id.clone()),
+                        kind: "experiment".into(),
+                        field: Some("experiment".into()),
+                        message: format!(
+                            "the log is a `{}` trial but lies in the `{experiment}` folder",
+                            trial.experiment
+                        ),
+                    }));
+                }
                 let rel = file.strip_prefix(&dir).unwrap_or(file);
                 write_table(&out.join(table_path(rel)), &trial)?;
                 Ok(Ok(trial))

@@ -1,23 +1,60 @@
-//! The virtual lab: its twins run every experiment's protocol and write the
-//! raw logs a real rig would write.
+//! The virtual lab: one stage per experiment runs its protocol on the twin
+//! and writes the raw logs a real rig would write, with the twin's truth
+//! beside them; an experiment whose protocol declares a calibration has a
+//! `calibrate_<experiment>` stage before it.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
-use springwing_lab::{Profile, load_all, plan, run_protocol};
+use springwing_lab::{
+    Calibrated, ExperimentTruth, Profile, Protocol, apply_calibration, calibrate, load_protocol,
+    plan, run_protocol_with_truth,
+};
 
 use crate::stage::{Ctx, Stage};
 
 pub const PROTOCOLS: &str = "data/protocols";
 
+/// Every experiment of the virtual lab (a protocol file each), in thesis order.
+pub const EXPERIMENTS: [&str; 13] = [
+    "spring_characterization",
+    "ch1_sweep",
+    "ch2_step",
+    "ch2_crossflow",
+    "ch3_mu_sweep",
+    "ch3_inertia",
+    "ch3_collision",
+    "robobee_dsa",
+    "moth_ergometer",
+    "ch4_grid",
+    "ch4_transitions",
+    "ch4_entrainment",
+    "robobee_transitions",
+];
+
+/// The protocol file of an experiment, relative to the project root.
+pub fn protocol_file(experiment: &str) -> String {
+    format!("{PROTOCOLS}/{experiment}.toml")
+}
+
+/// The lab stage of an experiment.
+pub fn stage_name(experiment: &str) -> String {
+    format!("lab_{experiment}")
+}
+
+/// The calibration stage of an experiment.
+pub fn calibrate_name(experiment: &str) -> String {
+    format!("calibrate_{experiment}")
+}
+
 /// Which protocol variant the twins run.
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Lab {
+pub struct Protocols {
     /// `full` (the thesis's protocols) or `quick` (small subsets for tests).
     pub protocols: String,
 }
 
-impl Default for Lab {
+impl Default for Protocols {
     fn default() -> Self {
         Self {
             protocols: "full".into(),
@@ -25,37 +62,97 @@ impl Default for Lab {
     }
 }
 
-pub fn lab() -> Stage {
-    Stage::new("lab", file!(), run_lab)
-        .path(PROTOCOLS, &[".toml"])
+/// The lab's parameters: the protocol variant, and whether the twins write
+/// their truth (a test turns it off to show no analysis reads it).
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lab {
+    pub protocols: String,
+    pub truth: bool,
+}
+
+impl Default for Lab {
+    fn default() -> Self {
+        Self {
+            protocols: "full".into(),
+            truth: true,
+        }
+    }
+}
+
+fn load(ctx: &Ctx, protocols: &str) -> Result<Protocol> {
+    let profile: Profile = protocols
+        .parse()
+        .map_err(|e| anyhow::anyhow!("[stages.lab] protocols: {e}"))?;
+    let file = protocol_file(ctx.context("experiment")?);
+    Ok(load_protocol(ctx.path(&file)?, profile)?)
+}
+
+/// `calibrate_<experiment>`: fits the protocol's declared unknowns.
+pub fn calibrate_stage(experiment: &str) -> Stage {
+    Stage::new(&calibrate_name(experiment), file!(), run_calibrate)
+        .section("calibrate")
+        .path(&protocol_file(experiment), &[])
+        .context("experiment", experiment)
+        .outputs(&["calibration.json"])
+}
+
+fn run_calibrate(ctx: &Ctx, p: &Protocols) -> Result<()> {
+    let protocol = load(ctx, &p.protocols)?;
+    let c = calibrate(&protocol)?
+        .with_context(|| format!("{} has no [calibration] table", protocol.file.display()))?;
+    for t in &c.targets {
+        ctx.metric(&format!("{} twin", t.quantity), t.twin)?;
+    }
+    for (k, v) in &c.parameters {
+        ctx.metric(&format!("fitted {k}"), v)?;
+    }
+    ctx.metric("evaluations", c.evaluations)?;
+    std::fs::write(
+        ctx.output("calibration.json")?,
+        serde_json::to_string_pretty(&c)?,
+    )?;
+    Ok(())
+}
+
+/// `lab_<experiment>`: runs every trial of the (calibrated) protocol.
+pub fn lab(experiment: &str, calibrated: bool) -> Stage {
+    let stage = Stage::new(&stage_name(experiment), file!(), run_lab)
+        .section("lab")
+        .path(&protocol_file(experiment), &[])
+        .context("experiment", experiment)
         .seeded()
-        .outputs(&["logs/"])
+        .outputs(&["logs/", "truth.json"]);
+    if calibrated {
+        stage.input(&calibrate_name(experiment), "calibration.json")
+    } else {
+        stage
+    }
 }
 
 fn run_lab(ctx: &Ctx, p: &Lab) -> Result<()> {
-    let profile: Profile = p
-        .protocols
-        .parse()
-        .map_err(|e| anyhow::anyhow!("[stages.lab] protocols: {e}"))?;
-    let protocols = load_all(ctx.path(PROTOCOLS)?, profile)?;
-    let total: usize = protocols
-        .iter()
-        .map(|p| plan(p).map_or(0, |t| t.len()))
-        .sum();
-    let bar = ctx.progress(total as u64, "virtual-lab trials");
+    let experiment = ctx.context("experiment")?;
+    let mut protocol = load(ctx, &p.protocols)?;
+    if let Ok(path) = ctx.input(&calibrate_name(experiment), "calibration.json") {
+        let c: Calibrated = serde_json::from_slice(&std::fs::read(path)?)
+            .with_context(|| format!("reading {}", path.display()))?;
+        protocol = apply_calibration(&protocol, &c)?;
+    }
+    let bar = ctx.progress(plan(&protocol)?.len() as u64, "virtual-lab trials");
     let out = ctx.output("logs/")?;
-    let seed = ctx.seed()?;
-    let (mut files, mut bytes) = (0usize, 0u64);
-    for proto in &protocols {
-        let written = run_protocol(proto, seed, &out, &|_: &springwing_lab::Progress| {
+    let (written, truth) =
+        run_protocol_with_truth(&protocol, ctx.seed()?, &out, &|_: &springwing_lab::Progress| {
             bar.inc(1)
         })?;
-        files += written.len();
-        bytes += written.iter().map(|w| w.bytes).sum::<u64>();
-        ctx.metric(&format!("trials {}", proto.experiment.id), written.len())?;
-    }
     bar.finish_and_clear();
-    ctx.metric("trials", files)?;
-    ctx.metric("bytes", bytes)?;
+    let truth = if p.truth {
+        truth
+    } else {
+        ExperimentTruth::new(experiment, Vec::new())
+    };
+    std::fs::write(ctx.output("truth.json")?, serde_json::to_string_pretty(&truth)?)?;
+    ctx.metric("trials", written.len())?;
+    ctx.metric("bytes", written.iter().map(|w| w.bytes).sum::<u64>())?;
+    ctx.metric("truth values", truth.values.len())?;
     Ok(())
 }

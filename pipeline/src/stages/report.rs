@@ -23,6 +23,8 @@ pub struct RunFacts {
     pub profile: String,
     /// Directory of real logs to analyse instead of the virtual lab's (`raw_data` in pipeline.toml).
     pub raw_data: Option<std::path::PathBuf>,
+    /// Experiments whose protocol declares a `[calibration]`.
+    pub calibrated: std::collections::BTreeSet<String>,
 }
 
 /// The report stage reads the outputs of every figure stage in `stages`.
@@ -35,9 +37,16 @@ pub fn report(stages: &[Stage], facts: &RunFacts) -> Stage {
         .context("revision", facts.revision.clone())
         .context("date", facts.date.clone())
         .context("profile", facts.profile.clone());
-    stage = stage.input("scorecard", "scorecard.json");
-    if stages.iter().any(|s| s.name == "ingest") {
-        stage = stage.input("ingest", "exclusions.parquet");
+    stage = stage
+        .input("scorecard", "scorecard.json")
+        .input("recovery", "recovery.json")
+        .input("recovery", "bias/")
+        .input("findings", "findings.json");
+    for s in stages.iter().filter(|s| s.name.starts_with("calibrate_")) {
+        stage = stage.input(&s.name, "calibration.json");
+    }
+    for s in stages.iter().filter(|s| s.name.starts_with("ingest_")) {
+        stage = stage.input(&s.name, "exclusions.parquet");
     }
     for s in stages
         .iter()
@@ -62,6 +71,12 @@ struct ReportData {
     profile: String,
     figures: Vec<FigureEntry>,
     scorecard: serde_json::Value,
+    /// Estimates beside the twins' truth, per experiment.
+    recovery: serde_json::Value,
+    /// The thesis's findings tested on this run.
+    findings: serde_json::Value,
+    /// Every calibration the twins ran, with targets and fitted values.
+    calibrations: Vec<serde_json::Value>,
     /// Logs that ingest could not read, with the file, trial, field and reason.
     exclusions: Vec<BTreeMap<String, String>>,
 }
@@ -118,6 +133,12 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
         figures.push(FigureEntry { meta, file, table });
     }
     figures.sort_by_key(|f| order_key(&f.meta.number));
+    let bias = ctx.input("recovery", "bias/")?;
+    for rel in walk(bias)? {
+        if rel.ends_with(".svg") {
+            files.insert(format!("recovery/{rel}"), std::fs::read(bias.join(&rel))?);
+        }
+    }
     for w in &warnings {
         eprintln!("warning: {w}");
     }
@@ -130,9 +151,15 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
         seed: ctx.seed()?,
         profile: ctx.context("profile")?.into(),
         figures,
-        scorecard: serde_json::from_slice(&std::fs::read(
-            ctx.input("scorecard", "scorecard.json")?,
-        )?)?,
+        scorecard: read_json(ctx.input("scorecard", "scorecard.json")?)?,
+        recovery: read_json(ctx.input("recovery", "recovery.json")?)?,
+        findings: read_json(ctx.input("findings", "findings.json")?)?,
+        calibrations: ctx
+            .input_digests()
+            .keys()
+            .filter(|k| k.ends_with(":calibration.json"))
+            .map(|k| read_json(ctx.input(k.trim_end_matches(":calibration.json"), "calibration.json")?))
+            .collect::<Result<_>>()?,
         exclusions: read_exclusions(ctx)?,
     };
     let mut data = data;
@@ -175,24 +202,33 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
     Ok(())
 }
 
+/// Every ingest stage's exclusions, in stage-name order.
+fn read_json(path: &std::path::Path) -> Result<serde_json::Value> {
+    serde_json::from_slice(&std::fs::read(path)?).with_context(|| format!("reading {}", path.display()))
+}
+
 fn read_exclusions(ctx: &Ctx) -> Result<Vec<BTreeMap<String, String>>> {
-    let Ok(path) = ctx.input("ingest", "exclusions.parquet") else {
-        return Ok(Vec::new());
-    };
-    let df = crate::table::read(path)?;
-    let cols = ["file", "trial", "kind", "field", "message"];
-    let values = cols
-        .iter()
-        .map(|c| crate::table::strs(&df, c, path))
-        .collect::<Result<Vec<_>>>()?;
-    Ok((0..df.height())
-        .map(|i| {
+    let mut out = Vec::new();
+    for id in ctx
+        .input_digests()
+        .keys()
+        .filter(|k| k.ends_with(":exclusions.parquet"))
+    {
+        let path = ctx.input(id.trim_end_matches(":exclusions.parquet"), "exclusions.parquet")?;
+        let df = crate::table::read(path)?;
+        let cols = ["file", "trial", "kind", "field", "message"];
+        let values = cols
+            .iter()
+            .map(|c| crate::table::strs(&df, c, path))
+            .collect::<Result<Vec<_>>>()?;
+        out.extend((0..df.height()).map(|i| {
             cols.iter()
                 .zip(&values)
                 .map(|(c, v)| (c.to_string(), v[i].clone()))
-                .collect()
-        })
-        .collect())
+                .collect::<BTreeMap<_, _>>()
+        }));
+    }
+    Ok(out)
 }
 
 /// Whether a caption fails to evaluate as markup on its own.
@@ -213,7 +249,7 @@ fn caption_fails(caption: &str) -> bool {
 }
 
 /// Thesis order: chapters 1–4, then appendices A–D; figures before tables; numbers naturally.
-fn order_key(number: &str) -> (u8, u32, u32, String) {
+pub(crate) fn order_key(number: &str) -> (u8, u32, u32, String) {
     let (kind, rest) = number.split_once(' ').unwrap_or(("Figure", number));
     let (chap, fig) = rest.split_once('.').unwrap_or((rest, ""));
     let chap_rank = match chap.parse::<u8>() {

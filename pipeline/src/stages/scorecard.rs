@@ -1,17 +1,33 @@
 //! The reproduction scorecard: each headline number of the thesis beside
-//! ours, with the difference and whether it is within the reviewed tolerance.
+//! ours, with the difference, whether it is within the reviewed tolerance,
+//! and what the row proves (its evidence class):
+//!
+//! | class | the row is |
+//! |---|---|
+//! | `reproduced` | computed deterministically from the thesis's stated inputs (simulations, analytic results, the reconstruction) |
+//! | `predicted` | from virtual-lab data, and no calibration or injection used it |
+//! | `recovered` | an analysis's estimate of a value the twin was given (declared in the headline) |
+//! | `calibrated` | a target of a protocol's calibration, or a specimen property injected as a twin's truth |
+//! | `by-construction` | an identity or an input (declared in the headline) |
+//! | `not-reproducible` | cannot be computed here; the note says why |
+//!
+//! The class is derived, not declared, wherever it can be: a row is virtual
+//! lab when its stage depends on a lab stage (from the DAG), and calibrated
+//! when a protocol names its headline. Only `reproduced` and `predicted`
+//! rows count as matches.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use crate::stage::{Ctx, NoParams, Stage};
 
-pub const HEADLINES: &str = "data/thesis/headline_numbers.toml";
+/// The thesis's headline numbers: one TOML file per part of the thesis.
+pub const HEADLINES: &str = "data/thesis/headlines";
 pub const TOLERANCES: &str = "reports/tolerances.toml";
 
-/// One reported number of the thesis (`data/thesis/headline_numbers.toml`).
+/// One reported number of the thesis (a `[[number]]` of `data/thesis/headlines/*.toml`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Headline {
@@ -31,12 +47,16 @@ pub struct Headline {
     /// Why this number cannot be reproduced here, when it cannot.
     #[serde(default)]
     pub not_reproducible: Option<String>,
+    /// `by-construction` or `recovered`, when the row is one (the other
+    /// classes are derived).
+    #[serde(default)]
+    pub evidence: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Headlines {
-    number: Vec<Headline>,
+pub struct Headlines {
+    pub number: Vec<Headline>,
 }
 
 /// `reports/tolerances.toml`: a default relative tolerance and per-number overrides.
@@ -90,7 +110,53 @@ pub struct Row {
     pub tolerance: Option<f64>,
     /// `matches`, `differs`, `not reproducible here` or `not computed yet`.
     pub status: String,
+    /// What the row proves (see the module documentation).
+    pub evidence: String,
     pub note: String,
+}
+
+/// The evidence classes, in the order the scorecard counts them.
+pub const CLASSES: [&str; 6] = [
+    "reproduced",
+    "predicted",
+    "recovered",
+    "calibrated",
+    "by-construction",
+    "not-reproducible",
+];
+
+/// What decides a row's class besides its headline.
+#[derive(Debug, Default)]
+pub struct Provenance {
+    /// Stages that read virtual-lab (or imported) data, directly or not.
+    pub lab_stages: BTreeSet<String>,
+    /// Headlines a protocol calibrates to, or injects as a twin's truth.
+    pub calibrated: BTreeSet<String>,
+}
+
+impl Provenance {
+    /// The evidence class of a headline.
+    pub fn class(&self, h: &Headline) -> String {
+        if h.not_reproducible.is_some() {
+            return "not-reproducible".into();
+        }
+        if let Some(e) = &h.evidence {
+            return e.clone();
+        }
+        if self.calibrated.contains(&h.id) {
+            return "calibrated".into();
+        }
+        let stage = h.metric.as_deref().and_then(|m| m.split(':').next());
+        match stage {
+            Some(s) if self.lab_stages.contains(s) => "predicted".into(),
+            _ => "reproduced".into(),
+        }
+    }
+}
+
+/// Whether a row counts as a match: within tolerance, and evidence that can.
+pub fn counts_as_match(r: &Row) -> bool {
+    r.status == "matches" && (r.evidence == "reproduced" || r.evidence == "predicted")
 }
 
 /// Scores every headline against the metrics of the run.
@@ -98,6 +164,7 @@ pub fn score(
     headlines: &[Headline],
     tolerances: &Tolerances,
     metrics: &BTreeMap<String, serde_json::Value>,
+    provenance: &Provenance,
 ) -> Vec<Row> {
     headlines
         .iter()
@@ -113,6 +180,7 @@ pub fn score(
                 difference: None,
                 tolerance: None,
                 status: String::new(),
+                evidence: provenance.class(h),
                 note: String::new(),
             };
             if let Some(why) = &h.not_reproducible {
@@ -120,12 +188,13 @@ pub fn score(
                 row.note = why.clone();
                 return row;
             }
-            let value = h
-                .metric
-                .as_ref()
-                .and_then(|m| metrics.get(m))
-                .and_then(|v| v.as_f64());
+            let computed = h.metric.as_ref().and_then(|m| metrics.get(m));
+            let value = computed.and_then(|v| v.as_f64());
             match value {
+                None if computed.is_some() => {
+                    row.status = "differs".into();
+                    row.note = "computed: NaN (the analysis gave no finite value)".into();
+                }
                 None => {
                     row.status = "not computed yet".into();
                     row.note = h
@@ -155,8 +224,10 @@ pub fn score(
 
 pub fn scorecard(stages: &[Stage]) -> Stage {
     let mut stage = Stage::new("scorecard", file!(), run_scorecard)
-        .path(HEADLINES, &[])
+        .path(HEADLINES, &[".toml"])
         .path(TOLERANCES, &[])
+        .path(super::lab::PROTOCOLS, &[".toml"])
+        .context("lab stages", lab_stages(stages).into_iter().collect::<Vec<_>>().join(","))
         .outputs(&["scorecard.json", "scorecard.csv"])
         .export("scorecard.csv", "scorecard.csv");
     for s in stages {
@@ -165,9 +236,63 @@ pub fn scorecard(stages: &[Stage]) -> Stage {
     stage
 }
 
+/// Every headline of a directory, files in name order; ids are unique.
+pub fn read_headlines(dir: &std::path::Path) -> Result<Headlines> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    let mut number: Vec<Headline> = Vec::new();
+    for f in files {
+        let h: Headlines = toml::from_str(&std::fs::read_to_string(&f)?)
+            .with_context(|| format!("reading {}", f.display()))?;
+        for n in h.number {
+            if number.iter().any(|m| m.id == n.id) {
+                bail!("{}: headline `{}` is defined twice", f.display(), n.id);
+            }
+            number.push(n);
+        }
+    }
+    Ok(Headlines { number })
+}
+
+/// Stages that read lab data: the lab stages and everything downstream of them.
+pub fn lab_stages(stages: &[Stage]) -> BTreeSet<String> {
+    let mut found: BTreeSet<String> = stages
+        .iter()
+        .filter(|s| s.name.starts_with("lab_"))
+        .map(|s| s.name.clone())
+        .collect();
+    // stages are listed upstream first, but iterate to a fixed point anyway
+    loop {
+        let before = found.len();
+        for s in stages {
+            if s.upstream().any(|u| found.contains(u)) {
+                found.insert(s.name.clone());
+            }
+        }
+        if found.len() == before {
+            return found;
+        }
+    }
+}
+
+/// Headlines that a protocol calibrates to or injects as a twin's truth.
+fn calibrated_headlines(dir: &std::path::Path) -> Result<BTreeSet<String>> {
+    let mut out = BTreeSet::new();
+    for p in springwing_lab::load_all(dir, springwing_lab::Profile::Full)? {
+        out.extend(p.twin.values().filter_map(|v| v.headline.clone()));
+        if let Some(c) = &p.calibration {
+            out.extend(c.targets.iter().filter_map(|t| t.headline.clone()));
+        }
+    }
+    Ok(out)
+}
+
 fn run_scorecard(ctx: &Ctx, _: &NoParams) -> Result<()> {
-    let headlines: Headlines = toml::from_str(&std::fs::read_to_string(ctx.path(HEADLINES)?)?)
-        .with_context(|| format!("reading {HEADLINES}"))?;
+    let headlines = read_headlines(ctx.path(HEADLINES)?)?;
     let tolerances: Tolerances = toml::from_str(&std::fs::read_to_string(ctx.path(TOLERANCES)?)?)
         .with_context(|| format!("reading {TOLERANCES}"))?;
     for id in tolerances.number.keys() {
@@ -175,6 +300,31 @@ fn run_scorecard(ctx: &Ctx, _: &NoParams) -> Result<()> {
             bail!(
                 "{TOLERANCES} sets a tolerance for `{id}`, which is not a headline number in {HEADLINES}"
             );
+        }
+    }
+    for h in &headlines.number {
+        if let Some(e) = &h.evidence
+            && e != "by-construction"
+            && e != "recovered"
+        {
+            bail!(
+                "{HEADLINES}: `{}` declares evidence `{e}`; only by-construction and recovered are declared, the other classes are derived",
+                h.id
+            );
+        }
+    }
+    let provenance = Provenance {
+        lab_stages: ctx
+            .context("lab stages")?
+            .split(',')
+            .filter(|s| !s.is_empty())
+            .map(String::from)
+            .collect(),
+        calibrated: calibrated_headlines(ctx.path(super::lab::PROTOCOLS)?)?,
+    };
+    for id in &provenance.calibrated {
+        if !headlines.number.iter().any(|h| &h.id == id) {
+            bail!("a protocol names headline `{id}`, which is not in {HEADLINES}");
         }
     }
     let mut metrics = BTreeMap::new();
@@ -190,7 +340,7 @@ fn run_scorecard(ctx: &Ctx, _: &NoParams) -> Result<()> {
             metrics.insert(format!("{stage}:{k}"), v);
         }
     }
-    let rows = score(&headlines.number, &tolerances, &metrics);
+    let rows = score(&headlines.number, &tolerances, &metrics, &provenance);
     for status in [
         "matches",
         "differs",
@@ -202,12 +352,24 @@ fn run_scorecard(ctx: &Ctx, _: &NoParams) -> Result<()> {
             rows.iter().filter(|r| r.status == status).count(),
         )?;
     }
+    ctx.metric(
+        "count counted matches",
+        rows.iter().filter(|r| counts_as_match(r)).count(),
+    )?;
+    for class in CLASSES {
+        let of: Vec<&Row> = rows.iter().filter(|r| r.evidence == class).collect();
+        ctx.metric(&format!("count {class}"), of.len())?;
+        ctx.metric(
+            &format!("count {class} within tolerance"),
+            of.iter().filter(|r| r.status == "matches").count(),
+        )?;
+    }
     std::fs::write(
         ctx.output("scorecard.json")?,
         serde_json::to_string_pretty(&rows)?,
     )?;
     let mut csv = String::from(
-        "id,quantity,where,thesis,uncertainty,unit,ours,difference,tolerance,status,note\n",
+        "id,quantity,where,thesis,uncertainty,unit,ours,difference,tolerance,status,evidence,note\n",
     );
     let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
     for r in &rows {
@@ -222,6 +384,7 @@ fn run_scorecard(ctx: &Ctx, _: &NoParams) -> Result<()> {
             num(r.difference),
             num(r.tolerance),
             r.status.clone(),
+            r.evidence.clone(),
             r.note.clone(),
         ];
         let quoted: Vec<String> = fields
@@ -249,6 +412,7 @@ mod tests {
             unit: String::new(),
             metric: metric.map(String::from),
             not_reproducible: None,
+            evidence: None,
         }
     }
 
@@ -270,6 +434,7 @@ mod tests {
             ],
             &tol,
             &metrics,
+            &Provenance::default(),
         );
         let status: Vec<&str> = rows.iter().map(|r| r.status.as_str()).collect();
         assert_eq!(

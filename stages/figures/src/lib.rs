@@ -3,6 +3,7 @@
 //! Each chart type takes plain data and returns an SVG string; stages decide
 //! what to plot, this crate only decides how it looks.
 
+pub mod bias;
 pub mod compare;
 pub mod errorbar;
 pub mod heatmap;
@@ -12,6 +13,7 @@ pub mod schematic;
 pub mod style;
 pub mod tree;
 
+pub use bias::{QuantityBias, bias_chart};
 pub use errorbar::{Arrow, ErrorBarChart, ErrorSeries};
 pub use heatmap::Heatmap;
 pub use line::{LineChart, Series, SeriesStyle};

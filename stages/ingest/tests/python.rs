@@ -1,6 +1,6 @@
 //! The files decode with the official Python MCAP reader
-//! (`pip install mcap mcap-protobuf-support`). Skipped, with a note, when
-//! python3 or the packages are absent.
+//! (`pip install mcap mcap-protobuf-support`; `make test` installs it). A
+//! missing reader fails the test: a skipped check is not a pass.
 use std::process::Command;
 
 use springwing_ingest::*;
@@ -14,13 +14,10 @@ fn python_reader_decodes() {
         .output();
     match probe {
         Ok(o) if o.status.success() => {}
-        _ => {
-            println!(
-                "NOTE: skipped: python3 with `mcap` and `mcap-protobuf-support` not available \
-                 (pip install mcap mcap-protobuf-support)"
-            );
-            return;
-        }
+        _ => panic!(
+            "python3 with `mcap` and `mcap-protobuf-support` is needed \
+             (tools/prerequisites.sh, run by `make test`, installs them)"
+        ),
     }
     let dir = tempfile::tempdir().unwrap();
     let t = common::sample_trial(4321);

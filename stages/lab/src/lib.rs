@@ -7,7 +7,10 @@
 //! * [`run_trial`]: one trial's [`RawTrial`], a pure function of
 //!   (protocol, trial, seed);
 //! * [`run_protocol`]: every trial, in parallel (rayon), written to
-//!   `out_dir/<experiment>/<trial_id>.mcap`.
+//!   `out_dir/<experiment>/<trial_id>.mcap`, with the twin's [`truth`] of
+//!   the trials beside (never inside) the logs;
+//! * [`calibration`]: a protocol's declared calibration of twin unknowns to
+//!   thesis observations.
 //!
 //! Every trial's random stream is derived from (seed, experiment, trial id)
 //! only, so output does not depend on order or thread count.
@@ -18,13 +21,17 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rayon::prelude::*;
 use springwing_ingest::{IngestError, RawTrial, WriteConfig, write_log};
 
+pub mod calibration;
 pub mod daq;
 pub mod protocol;
 pub mod rng;
 pub mod spring;
+pub mod truth;
 pub mod twins;
 
+pub use calibration::{Calibrated, CalibrationSpec, apply as apply_calibration, calibrate};
 pub use protocol::{Axis, Profile, Protocol, ProtocolError, load_all, load_protocol};
+pub use truth::{ExperimentTruth, Truth};
 
 /// Twin kinds a protocol's `experiment.kind` may name.
 pub const KINDS: &[&str] = &[
@@ -96,8 +103,17 @@ pub fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
 
 /// Runs one trial and returns its raw log (not written).
 pub fn run_trial(p: &Protocol, t: &TrialPlan, seed: u64) -> Result<RawTrial, LabError> {
+    Ok(run_trial_with_truth(p, t, seed)?.0)
+}
+
+/// Runs one trial: its raw log (not written) and the twin's truth about it.
+pub fn run_trial_with_truth(
+    p: &Protocol,
+    t: &TrialPlan,
+    seed: u64,
+) -> Result<(RawTrial, Vec<Truth>), LabError> {
     let mut rng = rng::Rng::for_trial(seed, &p.experiment.id, &t.id);
-    let mut raw = twins::run(p, t, &mut rng)?;
+    let (mut raw, truth) = twins::run(p, t, &mut rng)?;
     let mut md = p.base_metadata(seed);
     md.extend(t.metadata.clone());
     md.extend(std::mem::take(&mut raw.metadata));
@@ -115,7 +131,7 @@ pub fn run_trial(p: &Protocol, t: &TrialPlan, seed: u64) -> Result<RawTrial, Lab
         }
         .into());
     }
-    Ok(raw)
+    Ok((raw, truth))
 }
 
 /// The file a trial is written to.
@@ -131,13 +147,24 @@ pub fn run_protocol(
     out_dir: &Path,
     progress: &(dyn Fn(&Progress) + Sync),
 ) -> Result<Vec<WrittenFile>, LabError> {
+    Ok(run_protocol_with_truth(p, seed, out_dir, progress)?.0)
+}
+
+/// [`run_protocol`], also returning the twin's truth about the experiment:
+/// its configurations' true values and every trial's.
+pub fn run_protocol_with_truth(
+    p: &Protocol,
+    seed: u64,
+    out_dir: &Path,
+    progress: &(dyn Fn(&Progress) + Sync),
+) -> Result<(Vec<WrittenFile>, ExperimentTruth), LabError> {
     let trials = plan(p)?;
     let done = AtomicUsize::new(0);
     let total = trials.len();
-    trials
+    let runs: Vec<(WrittenFile, Vec<Truth>)> = trials
         .par_iter()
         .map(|t| {
-            let raw = run_trial(p, t, seed)?;
+            let (raw, truth) = run_trial_with_truth(p, t, seed)?;
             let path = trial_path(out_dir, &p.experiment.id, &t.id);
             let bytes = write_log(&path, &raw, &WriteConfig::default())?;
             let samples = raw.channels.iter().map(|c| c.time_ns.len()).sum();
@@ -148,14 +175,22 @@ pub fn run_protocol(
                 done: d,
                 total,
             });
-            Ok(WrittenFile {
+            let file = WrittenFile {
                 path,
                 trial_id: t.id.clone(),
                 bytes,
                 samples,
-            })
+            };
+            Ok((file, truth))
         })
-        .collect()
+        .collect::<Result<_, LabError>>()?;
+    let mut values = twins::truth(p)?;
+    let mut files = Vec::with_capacity(runs.len());
+    for (file, truth) in runs {
+        files.push(file);
+        values.extend(truth);
+    }
+    Ok((files, ExperimentTruth::new(&p.experiment.id, values)))
 }
 
 /// Runs every protocol of `protocol_dir` (profile `profile`) and writes the

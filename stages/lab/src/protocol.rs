@@ -7,7 +7,12 @@
 //! * `[quick]`: keys of `[design]` overridden in the quick profile (a small
 //!   subset for tests and CI);
 //! * `[twin]`: every twin parameter as `{ value, unit, source }` (given by
-//!   the thesis) or `{ value, unit, why }` (a one-line justification).
+//!   the thesis) or `{ value, unit, why }` (a one-line justification); a
+//!   property of the specimen that the thesis measured is marked
+//!   `injected = true` (it is the twin's truth, taken from `source`), with
+//!   the scorecard `headline` it is the thesis's number for;
+//! * `[calibration]` (optional): unknowns fitted to thesis observations, see
+//!   [`crate::calibration`].
 //!
 //! Unknown keys anywhere are errors naming the file and the key.
 use std::collections::BTreeMap;
@@ -15,6 +20,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 use serde::de::DeserializeOwned;
+
+use crate::calibration::CalibrationSpec;
 
 /// Which subset of a protocol runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -92,6 +99,12 @@ pub struct Param {
     pub source: Option<String>,
     /// One-line justification when the thesis does not give it.
     pub why: Option<String>,
+    /// A specimen property the thesis measured, injected as the twin's truth.
+    #[serde(default)]
+    pub injected: bool,
+    /// The scorecard headline an injected value is the thesis's number for.
+    #[serde(default)]
+    pub headline: Option<String>,
 }
 
 /// A grid axis: an explicit list or an inclusive range.
@@ -184,6 +197,8 @@ struct ProtocolFile {
     quick: toml::Table,
     #[serde(default)]
     twin: BTreeMap<String, Param>,
+    #[serde(default)]
+    calibration: Option<CalibrationSpec>,
 }
 
 /// A loaded protocol (one profile).
@@ -196,7 +211,11 @@ pub struct Protocol {
     /// `[design]`, with `[quick]` merged in for the quick profile.
     pub design: toml::Table,
     pub twin: BTreeMap<String, Param>,
-    /// The file's text hash (FNV-1a, hex), recorded in every trial.
+    /// Unknowns fitted to thesis observations before the trials run.
+    pub calibration: Option<CalibrationSpec>,
+    /// Hash (FNV-1a, hex) of the file's content, recorded in every trial:
+    /// of its parsed tables, so a comment or a layout change leaves the
+    /// logs, and everything computed from them, as they were.
     pub hash: String,
 }
 
@@ -333,6 +352,28 @@ pub fn load_protocol(path: &Path, profile: Profile) -> Result<Protocol, Protocol
                 ));
             }
         }
+        if p.injected && p.source.is_none() {
+            return Err(err(
+                &format!("twin.{k}"),
+                "an injected value needs the `source` where the thesis measured it".into(),
+            ));
+        }
+        if p.headline.is_some() && !p.injected {
+            return Err(err(
+                &format!("twin.{k}"),
+                "only an injected value names a headline".into(),
+            ));
+        }
+    }
+    if let Some(c) = &f.calibration {
+        for fp in &c.parameters {
+            if f.twin.get(&fp.name).is_some_and(|p| p.source.is_some()) {
+                return Err(err(
+                    &format!("calibration.parameters.{}", fp.name),
+                    "the thesis gives this value (`source`); only unknowns are calibrated".into(),
+                ));
+            }
+        }
     }
     for c in &f.logging.channels {
         if !c.starts_with(&format!("/{}/", f.experiment.rig)) {
@@ -361,10 +402,22 @@ pub fn load_protocol(path: &Path, profile: Profile) -> Result<Protocol, Protocol
         logging: f.logging,
         design,
         twin: f.twin,
-        hash: format!("{:016x}", crate::rng::fnv1a(&text)),
+        calibration: f.calibration,
+        hash: format!("{:016x}", crate::rng::fnv1a(&content_of(&text))),
     };
     crate::validate(&p)?;
+    if let Some(c) = &p.calibration {
+        c.validate(&p)?;
+    }
     Ok(p)
+}
+
+/// A protocol's content without comments or layout: its tables, keys sorted.
+fn content_of(text: &str) -> String {
+    text.parse::<toml::Table>()
+        .ok()
+        .and_then(|t| toml::to_string(&t).ok())
+        .unwrap_or_else(|| text.to_string())
 }
 
 /// Loads every `*.toml` of a directory, sorted by file name.

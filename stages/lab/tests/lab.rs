@@ -318,3 +318,65 @@ fn run_all_quick_then_list_and_read_everything() {
     assert_eq!(lines.lines().count(), files.len());
     assert!(lines.lines().all(|l| l.contains("\"twin_seed\": \"7\"")));
 }
+
+#[test]
+fn a_comment_leaves_the_protocol_hash_and_a_value_changes_it() {
+    let plain = with_text("ch1_sweep.toml", |t| t).unwrap();
+    let commented = with_text("ch1_sweep.toml", |t| {
+        format!("# a note on the sweep\n{}\n\n# trailing remark\n", t.replace("[logging]", "[logging]   # DAQ"))
+    })
+    .unwrap();
+    assert_eq!(plain.hash, commented.hash);
+    let changed =
+        with_text("ch1_sweep.toml", |t| t.replace("duration_s = 30.0", "duration_s = 31.0")).unwrap();
+    assert_ne!(plain.hash, changed.hash);
+}
+
+/// A protocol with a `[calibration]` of one of its unknowns.
+fn calibrated(table: &str) -> Result<Protocol, ProtocolError> {
+    with_text("ch1_sweep.toml", |t| format!("{t}\n[calibration]\n{table}"))
+}
+
+#[test]
+fn a_calibration_must_fit_unknowns_within_bounds() {
+    let ok = calibrated(
+        "procedure = \"p\"\nparameters = [{ name = \"wake_lag\", lower = 0.001, upper = 0.1 }]\n\
+         targets = [{ quantity = \"q\", value = 1.0, where = \"§1\" }]\n",
+    )
+    .unwrap();
+    assert_eq!(ok.calibration.unwrap().parameters[0].name, "wake_lag");
+    // a value the thesis gives is never calibrated
+    let e = calibrated(
+        "procedure = \"p\"\nparameters = [{ name = \"added_mass\", lower = 0.0, upper = 1.0 }]\n\
+         targets = [{ quantity = \"q\", value = 1.0, where = \"§1\" }]\n",
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("calibration.parameters.added_mass"), "{e}");
+    assert!(e.to_string().contains("the thesis gives this value"), "{e}");
+    // the start must lie within the bounds, and names must exist
+    let e = calibrated(
+        "procedure = \"p\"\nparameters = [{ name = \"wake_lag\", lower = 0.5, upper = 1.0 }]\n\
+         targets = [{ quantity = \"q\", value = 1.0, where = \"§1\" }]\n",
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("outside"), "{e}");
+    let e = calibrated(
+        "procedure = \"p\"\nparameters = [{ name = \"wake_lagg\", lower = 0.0, upper = 1.0 }]\n\
+         targets = [{ quantity = \"q\", value = 1.0, where = \"§1\" }]\n",
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("not a [twin] parameter"), "{e}");
+}
+
+#[test]
+fn an_injected_value_needs_its_thesis_source() {
+    let e = with_text("ch1_sweep.toml", |t| {
+        t.replace(
+            "wake_lag = { value = 0.02, unit = \"s\",",
+            "wake_lag = { value = 0.02, unit = \"s\", injected = true,",
+        )
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("twin.wake_lag"), "{e}");
+    assert!(e.to_string().contains("needs the `source`"), "{e}");
+}

@@ -22,6 +22,8 @@
 //! - [`muscle`]: ergometer phases, F_a and delay, Eq D.1/C.1 and D.2 fits with 95 % CIs,
 //!   IIR factor (§D.1.2), Eq D.11.
 //! - [`damping`]: viscous vs structural damping model comparison (Fig 1.3e).
+//! - [`recovery`]: estimates paired with the virtual lab's known truth, bias
+//!   and interval coverage.
 //! - [`spring_tests`]: static-load plateaus and stiffness, cyclic loop fits
 //!   from raw spring-tester logs (Fig 1.3b–e).
 
@@ -35,6 +37,7 @@ pub mod dimensionless;
 pub mod geometry;
 pub mod muscle;
 pub mod oscillation;
+pub mod recovery;
 pub mod resonance;
 pub mod spring_tests;
 pub mod torques;

@@ -9,6 +9,7 @@ use std::f64::consts::TAU;
 
 use crate::protocol::{Axis, Protocol, ProtocolError, fmt_f};
 use crate::rng::Rng;
+use crate::truth::Truth;
 
 pub mod ergometer;
 pub mod robobee;
@@ -645,7 +646,12 @@ fn encoder_channel(topic: &str, sensor: &str, t: &[u64], cpr: u32, c: Vec<i32>) 
     }
 }
 
-pub(crate) fn run(p: &Protocol, t: &TrialPlan, rng: &mut Rng) -> Result<RawTrial, ProtocolError> {
+/// Runs one trial: its raw log and what the twin knows about it.
+pub(crate) fn run(
+    p: &Protocol,
+    t: &TrialPlan,
+    rng: &mut Rng,
+) -> Result<(RawTrial, Vec<Truth>), ProtocolError> {
     let rig = &p.experiment.rig;
     match &t.job {
         Job::Series {
@@ -696,12 +702,15 @@ pub(crate) fn run(p: &Protocol, t: &TrialPlan, rng: &mut Rng) -> Result<RawTrial
                 ),
             ];
             // calibration results are trial metadata
-            Ok(RawTrial {
-                metadata: extra,
-                channels,
-            })
+            Ok((
+                RawTrial {
+                    metadata: extra,
+                    channels,
+                },
+                Vec::new(),
+            ))
         }
-        Job::Ergometer(d) => ergometer::run(p, d, rng),
+        Job::Ergometer(d) => Ok((ergometer::run(p, d, rng)?, Vec::new())),
         Job::Bee(run) => {
             let o = robobee::simulate(p, run, rng)?;
             let mut channels = Vec::new();
@@ -734,10 +743,13 @@ pub(crate) fn run(p: &Protocol, t: &TrialPlan, rng: &mut Rng) -> Result<RawTrial
                     },
                 });
             }
-            Ok(RawTrial {
-                metadata: BTreeMap::new(),
-                channels,
-            })
+            Ok((
+                RawTrial {
+                    metadata: BTreeMap::new(),
+                    channels,
+                },
+                Vec::new(),
+            ))
         }
         Job::Torque(run) => {
             let o = torque::simulate(p, run, rng)?;
@@ -782,12 +794,17 @@ pub(crate) fn run(p: &Protocol, t: &TrialPlan, rng: &mut Rng) -> Result<RawTrial
                     }
                 });
             }
-            Ok(RawTrial {
-                metadata: BTreeMap::new(),
-                channels,
-            })
+            Ok((
+                RawTrial {
+                    metadata: BTreeMap::new(),
+                    channels,
+                },
+                Vec::new(),
+            ))
         }
-        Job::SpringStatic { .. } | Job::SpringCyclic { .. } => spring_tester::run(p, &t.job, rng),
+        Job::SpringStatic { .. } | Job::SpringCyclic { .. } => {
+            Ok((spring_tester::run(p, &t.job, rng)?, Vec::new()))
+        }
     }
 }
 
@@ -1029,4 +1046,27 @@ fn plan_ch4(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError>
         _ => unreachable!(),
     }
     Ok(())
+}
+
+/// What a twin knows about a protocol as a whole: true values of
+/// configurations shared by several trials (a configuration's natural
+/// frequency, N and Q), computed from the twin's own model, noise-free.
+pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
+    match p.experiment.kind.as_str() {
+        _ => Ok(Vec::new()),
+    }
+}
+
+/// A twin's noise-free observable, for calibration (see
+/// [`crate::calibration`]): what the rig would show for `quantity` with the
+/// protocol's current `[twin]` values.
+pub(crate) fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
+    Err(err(
+        p,
+        "calibration.targets",
+        format!(
+            "twin kind `{}` has no calibration observable `{quantity}`",
+            p.experiment.kind
+        ),
+    ))
 }

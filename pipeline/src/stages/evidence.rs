@@ -1,0 +1,112 @@
+//! What a run proves beyond its figures: the estimates an analysis makes of
+//! what a twin knows (`estimates.json`, compared with the truth by the
+//! `recovery` stage) and the thesis's qualitative findings tested on this
+//! run's data (`findings.json`, gathered by the `findings` stage).
+//!
+//! A stage that writes either declares it among its outputs
+//! ([`ESTIMATES`], [`FINDINGS`]); the gathering stages find them there.
+
+use anyhow::Result;
+use serde::{Deserialize, Serialize};
+
+use crate::stage::Ctx;
+
+pub const ESTIMATES: &str = "estimates.json";
+pub const FINDINGS: &str = "findings.json";
+
+/// One estimate of a quantity a twin knows the truth of.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Estimate {
+    pub experiment: String,
+    /// Named as the twin names its truth (`natural_frequency_hz`, ...).
+    pub quantity: String,
+    /// The trial, or the configuration, it is about.
+    pub trial: String,
+    pub estimate: f64,
+    /// 95 % interval, when the analysis gives one.
+    pub ci_low: Option<f64>,
+    pub ci_high: Option<f64>,
+}
+
+impl Estimate {
+    pub fn new(experiment: &str, quantity: &str, trial: impl Into<String>, estimate: f64) -> Self {
+        Estimate {
+            experiment: experiment.into(),
+            quantity: quantity.into(),
+            trial: trial.into(),
+            estimate,
+            ci_low: None,
+            ci_high: None,
+        }
+    }
+    /// With a 95 % interval.
+    pub fn interval(mut self, low: f64, high: f64) -> Self {
+        self.ci_low = Some(low);
+        self.ci_high = Some(high);
+        self
+    }
+}
+
+/// A qualitative finding of the thesis, tested on this run's data.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Finding {
+    /// The thesis's label, e.g. "Figure 1.7".
+    pub figure: String,
+    /// As the thesis states it (not loosened to pass).
+    pub finding: String,
+    /// The section that states it.
+    #[serde(rename = "where")]
+    pub place: String,
+    pub holds: bool,
+    /// The numbers the test looked at.
+    pub detail: String,
+}
+
+impl Finding {
+    pub fn new(figure: &str, finding: &str, place: &str, holds: bool, detail: String) -> Self {
+        Finding {
+            figure: figure.into(),
+            finding: finding.into(),
+            place: place.into(),
+            holds,
+            detail,
+        }
+    }
+}
+
+/// Writes a stage's estimates (declared output [`ESTIMATES`]).
+pub fn write_estimates(ctx: &Ctx, estimates: &[Estimate]) -> Result<()> {
+    ctx.metric("estimates", estimates.len())?;
+    std::fs::write(
+        ctx.output(ESTIMATES)?,
+        serde_json::to_string_pretty(estimates)?,
+    )?;
+    Ok(())
+}
+
+/// Writes a stage's tested findings (declared output [`FINDINGS`]); each is
+/// also a metric, so `diff` shows a finding that changes.
+pub fn write_findings(ctx: &Ctx, findings: &[Finding]) -> Result<()> {
+    for f in findings {
+        ctx.metric(&format!("finding {}: {}", f.figure, f.finding), f.holds)?;
+    }
+    std::fs::write(
+        ctx.output(FINDINGS)?,
+        serde_json::to_string_pretty(findings)?,
+    )?;
+    Ok(())
+}
+
+/// Reads every `kind` file (estimates or findings) among a stage's inputs.
+pub fn gather<T: serde::de::DeserializeOwned>(ctx: &Ctx, kind: &str) -> Result<Vec<T>> {
+    let suffix = format!(":{kind}");
+    let mut out = Vec::new();
+    for id in ctx.input_digests().keys().filter(|k| k.ends_with(&suffix)) {
+        let stage = id.trim_end_matches(&suffix);
+        let path = ctx.input(stage, kind)?;
+        let rows: Vec<T> = serde_json::from_slice(&std::fs::read(path)?)
+            .map_err(|e| anyhow::anyhow!("{} of stage `{stage}`: {e}", kind))?;
+        out.extend(rows);
+    }
+    Ok(out)
+}

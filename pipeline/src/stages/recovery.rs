@@ -1,0 +1,212 @@
+//! `recovery`: every estimate beside the truth its twin knows
+//! (`recovery.csv`), summarised per experiment, with one bias figure each;
+//! `findings`: every tested finding of the thesis (`findings.csv`).
+//!
+//! These are the only stages that read the lab's `truth.json`.
+
+use std::collections::BTreeMap;
+
+use anyhow::{Context, Result};
+use springwing_figures::{QuantityBias, bias_chart};
+use springwing_lab::ExperimentTruth;
+use springwing_metrics::recovery::{Guess, Known, Recovered, Summary, pair, summarise};
+
+use super::evidence::{ESTIMATES, Estimate, FINDINGS, Finding, gather};
+use crate::stage::{Ctx, NoParams, Stage};
+
+pub fn recovery(stages: &[Stage]) -> Stage {
+    let mut stage = Stage::new("recovery", file!(), run_recovery)
+        .outputs(&["recovery.json", "recovery.csv", "bias/"])
+        .export("recovery.csv", "recovery.csv");
+    for s in stages {
+        for o in ["truth.json", ESTIMATES] {
+            if s.outputs.iter().any(|x| x == o) {
+                stage = stage.input(&s.name, o);
+            }
+        }
+    }
+    stage
+}
+
+/// Recovery of one experiment, and of each of its quantities.
+#[derive(serde::Serialize)]
+struct ExperimentRecovery {
+    experiment: String,
+    summary: Summary,
+    quantities: Vec<(String, Summary)>,
+    /// The bias figure, relative to the stage's outputs.
+    figure: Option<String>,
+}
+
+fn run_recovery(ctx: &Ctx, _: &NoParams) -> Result<()> {
+    let mut known = Vec::new();
+    for id in ctx
+        .input_digests()
+        .keys()
+        .filter(|k| k.ends_with(":truth.json"))
+    {
+        let stage = id.trim_end_matches(":truth.json");
+        let path = ctx.input(stage, "truth.json")?;
+        let t: ExperimentTruth = serde_json::from_slice(&std::fs::read(path)?)
+            .with_context(|| format!("truth of stage `{stage}`"))?;
+        known.extend(t.values.into_iter().map(|v| Known {
+            experiment: t.experiment.clone(),
+            quantity: v.quantity,
+            trial: v.trial,
+            truth: v.value,
+        }));
+    }
+    let guesses: Vec<Guess> = gather::<Estimate>(ctx, ESTIMATES)?
+        .into_iter()
+        .map(|e| Guess {
+            experiment: e.experiment,
+            quantity: e.quantity,
+            trial: e.trial,
+            estimate: e.estimate,
+            ci_low: e.ci_low,
+            ci_high: e.ci_high,
+        })
+        .collect();
+    let (rows, orphans, _unestimated) = pair(&known, &guesses);
+    ctx.metric("estimates without a truth", orphans.len())?;
+    let mut by_exp: BTreeMap<&str, Vec<&Recovered>> = BTreeMap::new();
+    for r in &rows {
+        by_exp.entry(&r.experiment).or_default().push(r);
+    }
+    let mut report = Vec::new();
+    for (exp, rs) in &by_exp {
+        let summary = summarise(rs.iter().copied());
+        ctx.metric(&format!("{exp} median |rel error|"), summary.median_abs_rel_error)?;
+        if let Some(c) = summary.coverage() {
+            ctx.metric(&format!("{exp} coverage"), c)?;
+        }
+        let mut by_q: BTreeMap<&str, Vec<&Recovered>> = BTreeMap::new();
+        for r in rs {
+            by_q.entry(&r.quantity).or_default().push(r);
+        }
+        let quantities: Vec<(String, Summary)> = by_q
+            .iter()
+            .map(|(q, v)| (q.to_string(), summarise(v.iter().copied())))
+            .collect();
+        let figure = bias_figure(&quantities, &by_q)?;
+        let name = figure.as_ref().map(|_| format!("bias/{exp}.svg"));
+        if let (Some(svg), Some(name)) = (figure, &name) {
+            std::fs::write(ctx.output(name)?, svg)?;
+        }
+        report.push(ExperimentRecovery {
+            experiment: exp.to_string(),
+            summary,
+            quantities,
+            figure: name,
+        });
+    }
+    let all = summarise(&rows);
+    ctx.metric("experiments", by_exp.len())?;
+    ctx.metric("rows", all.rows)?;
+    ctx.metric("median |rel error|", all.median_abs_rel_error)?;
+    if let Some(c) = all.coverage() {
+        ctx.metric("coverage", c)?;
+    }
+    std::fs::write(ctx.output("bias/.keep")?, "")?;
+    std::fs::write(
+        ctx.output("recovery.json")?,
+        serde_json::to_string_pretty(&serde_json::json!({
+            "overall": all,
+            "experiments": report,
+        }))?,
+    )?;
+    std::fs::write(ctx.output("recovery.csv")?, recovery_csv(&rows))?;
+    Ok(())
+}
+
+fn recovery_csv(rows: &[Recovered]) -> String {
+    let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
+    let mut csv = String::from("experiment,quantity,trial,truth,estimate,ci_low,ci_high\n");
+    for r in rows {
+        csv.push_str(&format!(
+            "{},{},{},{:e},{:e},{},{}\n",
+            quote(&r.experiment),
+            quote(&r.quantity),
+            quote(&r.trial),
+            r.truth,
+            r.estimate,
+            num(r.ci_low),
+            num(r.ci_high)
+        ));
+    }
+    csv
+}
+
+/// A CSV field, quoted when it holds a comma, quote or newline.
+pub fn quote(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The bias chart of one experiment's quantities.
+fn bias_figure(
+    quantities: &[(String, Summary)],
+    rows: &BTreeMap<&str, Vec<&Recovered>>,
+) -> Result<Option<String>> {
+    let data: Vec<QuantityBias> = quantities
+        .iter()
+        .map(|(q, _)| {
+            let rs = &rows[q.as_str()];
+            QuantityBias {
+                quantity: q.clone(),
+                relative_errors: rs
+                    .iter()
+                    .map(|r| r.relative_error().unwrap_or(f64::NAN))
+                    .collect(),
+                interval_half_widths: rs
+                    .iter()
+                    .map(|r| match (r.ci_low, r.ci_high) {
+                        (Some(lo), Some(hi)) => 0.5 * (hi - lo) / r.truth.abs(),
+                        _ => f64::NAN,
+                    })
+                    .collect(),
+            }
+        })
+        .collect();
+    bias_chart(&data).map_err(|e| anyhow::anyhow!(e))
+}
+
+pub fn findings(stages: &[Stage]) -> Stage {
+    let mut stage = Stage::new("findings", file!(), run_findings)
+        .outputs(&["findings.json", "findings.csv"])
+        .export("findings.csv", "findings.csv");
+    for s in stages.iter().filter(|s| s.outputs.iter().any(|o| o == FINDINGS)) {
+        stage = stage.input(&s.name, FINDINGS);
+    }
+    stage
+}
+
+fn run_findings(ctx: &Ctx, _: &NoParams) -> Result<()> {
+    let mut rows: Vec<Finding> = gather(ctx, FINDINGS)?;
+    rows.sort_by_key(|f| super::report::order_key(&f.figure));
+    let figures: std::collections::BTreeSet<&str> =
+        rows.iter().map(|f| f.figure.as_str()).collect();
+    ctx.metric("findings", rows.len())?;
+    ctx.metric("hold", rows.iter().filter(|f| f.holds).count())?;
+    ctx.metric("figures", figures.len())?;
+    let mut csv = String::from("figure,finding,where,holds,detail\n");
+    for f in &rows {
+        csv.push_str(&format!(
+            "{},{},{},{},{}\n",
+            quote(&f.figure),
+            quote(&f.finding),
+            quote(&f.place),
+            f.holds,
+            quote(&f.detail)
+        ));
+    }
+    std::fs::write(ctx.output("findings.csv")?, csv)?;
+    std::fs::write(
+        ctx.output("findings.json")?,
+        serde_json::to_string_pretty(&rows)?,
+    )?;
+    Ok(())
+}
