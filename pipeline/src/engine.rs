@@ -432,7 +432,7 @@ impl Project {
                         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                             self.run_one(&name, &upstream, &up_keys, opts, &multi, &log)
                         }))
-                        .unwrap_or_else(|panic| Err(anyhow!("panicked: {}", panic_message(&panic))));
+                        .unwrap_or_else(|panic| Err(anyhow!("panicked: {}", panic_message(&*panic))));
                         let mut s = sched.lock().unwrap();
                         s.running -= 1;
                         match result {
@@ -555,7 +555,7 @@ impl Project {
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             stage.execute(&ctx, &parts.params)
         }))
-        .unwrap_or_else(|panic| Err(anyhow!("panicked: {}", panic_message(&panic))));
+        .unwrap_or_else(|panic| Err(anyhow!("panicked: {}", panic_message(&*panic))));
         if let Err(e) = result {
             let _ = fs::remove_dir_all(&work);
             return Err(e);

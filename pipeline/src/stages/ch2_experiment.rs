@@ -6,7 +6,6 @@
 //! row with the reason and is left out of every fit.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use rayon::prelude::*;

@@ -1885,24 +1885,4 @@ mod tests {
         assert_eq!(last_pulse_time(""), None);
     }
 
-    #[test]
-    fn source_badge_needs_every_trial_from_the_twin() {
-        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
-        assert_eq!(
-            data_source(&s(&["twin", "twin"]), &s(&["7", "7"])),
-            Source::VirtualLab { seed: 7 }
-        );
-        assert_eq!(
-            data_source(&s(&["import", "twin"]), &s(&["", "7"])),
-            Source::Mixed {
-                seed: 7,
-                description: "1 virtual-lab and 1 imported trials".into()
-            }
-        );
-        assert!(matches!(
-            data_source(&s(&["import"]), &s(&[""])),
-            Source::Recorded { .. }
-        ));
-        assert!(matches!(data_source(&[], &[]), Source::Recorded { .. }));
-    }
 }

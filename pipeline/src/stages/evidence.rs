@@ -1,5 +1,5 @@
 //! What a run proves beyond its figures: the estimates an analysis makes of
-//! what a twin knows (`estimates.json`, compared with the truth by the
+//! what a twin knows (`truth_estimates.json`, compared with the truth by the
 //! `recovery` stage) and the thesis's qualitative findings tested on this
 //! run's data (`findings.json`, gathered by the `findings` stage).
 //!
@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::stage::Ctx;
 
-pub const ESTIMATES: &str = "estimates.json";
+pub const ESTIMATES: &str = "truth_estimates.json";
 pub const FINDINGS: &str = "findings.json";
 
 /// One estimate of a quantity a twin knows the truth of.

@@ -186,8 +186,15 @@ mod tests {
             data_source(&s(&["twin", "twin"]), &s(&["7", "7"])),
             Source::VirtualLab { seed: 7 }
         );
+        assert_eq!(
+            data_source(&s(&["import", "twin"]), &s(&["", "7"])),
+            Source::Mixed {
+                seed: 7,
+                description: "1 virtual-lab and 1 imported trials".into()
+            }
+        );
         assert!(matches!(
-            data_source(&s(&["twin", "import"]), &s(&["7", ""])),
+            data_source(&s(&["import"]), &s(&[""])),
             Source::Recorded { .. }
         ));
         assert!(matches!(data_source(&[], &[]), Source::Recorded { .. }));

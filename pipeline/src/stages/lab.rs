@@ -10,7 +10,7 @@ use springwing_lab::{
     plan, run_protocol_with_truth,
 };
 
-use crate::stage::{Ctx, Stage};
+use crate::stage::{Ctx, NoParams, Stage};
 
 pub const PROTOCOLS: &str = "data/protocols";
 
@@ -46,27 +46,12 @@ pub fn calibrate_name(experiment: &str) -> String {
     format!("calibrate_{experiment}")
 }
 
-/// Which protocol variant the twins run.
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Protocols {
-    /// `full` (the thesis's protocols) or `quick` (small subsets for tests).
-    pub protocols: String,
-}
-
-impl Default for Protocols {
-    fn default() -> Self {
-        Self {
-            protocols: "full".into(),
-        }
-    }
-}
-
 /// The lab's parameters: the protocol variant, and whether the twins write
 /// their truth (a test turns it off to show no analysis reads it).
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Lab {
+    /// `full` (the thesis's protocols) or `quick` (small subsets for tests).
     pub protocols: String,
     pub truth: bool,
 }
@@ -80,25 +65,23 @@ impl Default for Lab {
     }
 }
 
-fn load(ctx: &Ctx, protocols: &str) -> Result<Protocol> {
-    let profile: Profile = protocols
-        .parse()
-        .map_err(|e| anyhow::anyhow!("[stages.lab] protocols: {e}"))?;
+fn load(ctx: &Ctx, profile: Profile) -> Result<Protocol> {
     let file = protocol_file(ctx.context("experiment")?);
     Ok(load_protocol(ctx.path(&file)?, profile)?)
 }
 
-/// `calibrate_<experiment>`: fits the protocol's declared unknowns.
+/// `calibrate_<experiment>`: fits the protocol's declared unknowns. It reads
+/// the full protocol whatever the profile, so that the quick profile runs
+/// the very twin the full one does, on fewer trials.
 pub fn calibrate_stage(experiment: &str) -> Stage {
     Stage::new(&calibrate_name(experiment), file!(), run_calibrate)
-        .section("calibrate")
         .path(&protocol_file(experiment), &[])
         .context("experiment", experiment)
         .outputs(&["calibration.json"])
 }
 
-fn run_calibrate(ctx: &Ctx, p: &Protocols) -> Result<()> {
-    let protocol = load(ctx, &p.protocols)?;
+fn run_calibrate(ctx: &Ctx, _: &NoParams) -> Result<()> {
+    let protocol = load(ctx, Profile::Full)?;
     let c = calibrate(&protocol)?
         .with_context(|| format!("{} has no [calibration] table", protocol.file.display()))?;
     for t in &c.targets {
@@ -132,7 +115,11 @@ pub fn lab(experiment: &str, calibrated: bool) -> Stage {
 
 fn run_lab(ctx: &Ctx, p: &Lab) -> Result<()> {
     let experiment = ctx.context("experiment")?;
-    let mut protocol = load(ctx, &p.protocols)?;
+    let profile: Profile = p
+        .protocols
+        .parse()
+        .map_err(|e| anyhow::anyhow!("[stages.lab] protocols: {e}"))?;
+    let mut protocol = load(ctx, profile)?;
     if let Ok(path) = ctx.input(&calibrate_name(experiment), "calibration.json") {
         let c: Calibrated = serde_json::from_slice(&std::fs::read(path)?)
             .with_context(|| format!("reading {}", path.display()))?;

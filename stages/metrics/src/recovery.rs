@@ -160,7 +160,7 @@ mod tests {
     fn pairs_by_key_and_keeps_orphans_on_both_sides() {
         let known = [k("f", "a", 2.0), k("f", "b", 4.0), k("q", "a", 1.0)];
         let guesses = [
-            g("f", "b", 5.0, Some((3.0, 4.5))),
+            g("f", "b", 5.0, Some((4.5, 5.5))),
             g("f", "a", 2.2, Some((1.9, 2.5))),
             g("f", "c", 1.0, None),
         ];
