@@ -15,13 +15,15 @@ use springwing_ingest::read_table_expect;
 use springwing_metrics::ch2::{
     Exclusion, SelectionConstraints, SelectionPolicy, TipSpeed, TransientOptions, TransientResult,
     actual_n, analyze_transient, check_table_2_2, crossflow, select_configurations,
-    table_2_1_inertias, table_2_1_springs, table_2_2,
+    t95_strokes, table_2_1_inertias, table_2_1_springs, table_2_2,
 };
+use springwing_metrics::ch2::findings::{self as claims, Tested};
 use springwing_metrics::comparison::group_spread;
 use springwing_signal::fits::{linear_fit, power_law, power_law_inverse};
 use springwing_signal::pipeline::{KinematicsOptions, kinematics};
 use springwing_signal::sine_fit::{SineFit, SineFitOptions, sine_fit_uniform};
 
+use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source, TableBody, data_source};
 use crate::stage::{Ctx, NoParams, Stage};
 use crate::table::{self, Col};
@@ -104,6 +106,52 @@ fn fmt_opt(v: f64, digits: usize) -> String {
 
 // ---------------------------------------------------------------------------
 // Tables 2.1 and 2.2
+
+/// Writes the tested findings of a figure stage (declared output
+/// [`evidence::FINDINGS`]) and returns the caption's sentence on them; a
+/// finding that cannot be tested on this run (too few configurations) is
+/// named in the sentence instead.
+fn record_findings(ctx: &Ctx, tested: Vec<Result<Option<Tested>, String>>) -> Result<String> {
+    let mut rows = Vec::new();
+    let mut text = Vec::new();
+    for t in tested {
+        match t {
+            Ok(Some(t)) => {
+                text.push(format!(
+                    "Thesis finding ({}): “{}” — {} on this run: {}.",
+                    t.claim.place,
+                    t.claim.finding,
+                    if t.holds { "holds" } else { "does not hold" },
+                    t.detail
+                ));
+                rows.push(Finding::new(
+                    t.claim.figure,
+                    t.claim.finding,
+                    t.claim.place,
+                    t.holds,
+                    t.detail,
+                ));
+            }
+            Ok(None) => {}
+            Err(e) => text.push(format!("A thesis finding could not be tested on this run ({e}).")),
+        }
+    }
+    evidence::write_findings(ctx, &rows)?;
+    // The caption is Typst markup: the findings' words are text.
+    let mut out = String::new();
+    for ch in text.join(" ").chars() {
+        if matches!(ch, '_' | '*' | '$' | '@' | '<' | '#' | '`' | '\\') {
+            out.push('\\');
+        }
+        out.push(ch);
+    }
+    Ok(out)
+}
+
+/// A finding test's result for [`record_findings`].
+fn found(r: Result<Tested, springwing_metrics::MetricError>) -> Result<Option<Tested>, String> {
+    r.map(Some).map_err(|e| e.to_string())
+}
 
 pub fn table2_1() -> Stage {
     Stage::new("table2_1", file!(), run_table2_1).outputs(&figure::TABLE_OUTPUTS)
@@ -368,7 +416,7 @@ pub fn ch2_transients() -> Stage {
         .section("ch2_analysis")
         .input("ingest_ch2_step", "samples/")
         .input("ingest_ch2_step", "trials.parquet")
-        .outputs(&["trials.parquet"])
+        .outputs(&["trials.parquet", evidence::ESTIMATES])
 }
 
 /// Metadata of one Experiment 1 or 2 trial.
@@ -579,7 +627,34 @@ fn run_transients(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
     ));
     cols.push(Col::f64("step_t95", get(&|r| r.step.t95_strokes)));
     cols.push(Col::f64("step_N", get(&|r| r.step.weis_fogh)));
-    table::write(&ctx.output("trials.parquet")?, cols)
+    table::write(&ctx.output("trials.parquet")?, cols)?;
+    // Estimates of what the twin knows, named as its truth: t̂95 with the
+    // interval of λ carried through t̂95 ∝ 1/λ, and N of each portion.
+    let mut est = Vec::new();
+    for (m, r) in &rows {
+        let Ok(r) = r else { continue };
+        for (phase, portion) in [("start", &r.start), ("step", &r.step)] {
+            let l = &portion.envelope.lambda;
+            let t95 = |lambda: f64| t95_strokes(lambda, m.f_hz);
+            let mut e = Estimate::new(
+                "ch2_step",
+                &format!("t95_{phase}_strokes"),
+                &m.trial,
+                portion.t95_strokes,
+            );
+            if l.ci95[0] > 0.0 {
+                e = e.interval(t95(l.ci95[1]), t95(l.ci95[0]));
+            }
+            est.push(e);
+            est.push(Estimate::new(
+                "ch2_step",
+                &format!("weis_fogh_{phase}"),
+                &m.trial,
+                portion.weis_fogh,
+            ));
+        }
+    }
+    evidence::write_estimates(ctx, &est)
 }
 
 /// The Experiment 1 table read back.
@@ -878,6 +953,22 @@ fn t95_panel(
         t.pick(&format!("{phase}_t95"), &ok),
     );
     let fit = linear_fit(&n, &t95);
+    let tested = if phase == "start" {
+        vec![
+            found(claims::increases_linearly(claims::START_LINEAR, &n, &t95)),
+            claims::strokes_to_full_amplitude(&t.pick("n_target", &ok), &t95)
+                .map_err(|e| e.to_string()),
+        ]
+    } else {
+        vec![
+            found(claims::increases_linearly(claims::STEP_LINEAR, &n, &t95)),
+            found(claims::step_lowers_n(
+                &t.pick("start_N", &ok),
+                &t.pick("step_N", &ok),
+            )),
+        ]
+    };
+    let found_text = record_findings(ctx, tested)?;
     let (lo, hi) = n.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
         (a.0.min(v), a.1.max(v))
     });
@@ -940,7 +1031,7 @@ fn t95_panel(
         number,
         title,
         &format!(
-            "Time to 95 % of the final amplitude, t̂#sub[95] = −ln(0.05) λ#super[−1] f#sub[r] in wing strokes (§2.3.3), {what}. {fit_text}; the thesis reports {} N {:+}. {}",
+            "Time to 95 % of the final amplitude, t̂#sub[95] = −ln(0.05) λ#super[−1] f#sub[r] in wing strokes (§2.3.3), {what}. {fit_text}; the thesis reports {} N {:+}. {} {found_text}",
             thesis.0,
             thesis.1,
             t.excluded_note()
@@ -956,7 +1047,7 @@ fn transients_figure(name: &str, run: fn(&Ctx, &Ch2Analysis) -> Result<()>) -> S
     Stage::new(name, file!(), run)
         .section("ch2_analysis")
         .input("ch2_transients", "trials.parquet")
-        .outputs(&figure::OUTPUTS)
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
 }
 
 pub fn fig2_4b() -> Stage {
@@ -1050,6 +1141,23 @@ fn run_fig2_6(ctx: &Ctx, _: &Ch2Analysis) -> Result<()> {
             arrow_slopes.iter().sum::<f64>() / arrow_slopes.len() as f64,
         )?;
     }
+    // The findings test each arrow against the start-up trend (Fig 2.4b).
+    let claim_arrows: Vec<claims::Arrow> = arrows
+        .iter()
+        .map(|a| claims::Arrow {
+            from: a.from,
+            to: a.to,
+        })
+        .collect();
+    let tested = match linear_fit(&ns, &ts)
+        .map_err(|e| e.to_string())
+        .and_then(|f| {
+            claims::arrow_findings(&claim_arrows, f.slope.value).map_err(|e| e.to_string())
+        }) {
+        Ok(v) => v.into_iter().map(|t| Ok(Some(t))).collect(),
+        Err(e) => vec![Err(format!("{} arrows: {e}", claim_arrows.len()))],
+    };
+    let found_text = record_findings(ctx, tested)?;
     let chart = ErrorBarChart {
         x_label: "Weis-Fogh number N".into(),
         y_label: "t̂95 (wing strokes)".into(),
@@ -1081,7 +1189,7 @@ fn run_fig2_6(ctx: &Ctx, _: &Ch2Analysis) -> Result<()> {
         "Figure 2.6",
         "Changes in N and t̂95 after the input step",
         &format!(
-            "Each arrow joins a trial's start-up point (N, t̂#sub[95]) to its point after the +50 % input step: N falls as the amplitude grows and the transient gets shorter. {fit_text}; the thesis does not say which trendline it drew. {}",
+            "Each arrow joins a trial's start-up point (N, t̂#sub[95]) to its point after the +50 % input step: N falls as the amplitude grows and the transient gets shorter. {fit_text}; the thesis does not say which trendline it drew. {} {found_text}",
             t.excluded_note()
         ),
         t.source.clone(),
@@ -1119,6 +1227,13 @@ fn run_fig_b1(ctx: &Ctx, _: &Ch2Analysis) -> Result<()> {
         ctx.metric(&format!("t95_mean_goal{}", g.key), m)?;
         ctx.metric(&format!("t95_sd_goal{}", g.key), s)?;
     }
+    let found_text = record_findings(
+        ctx,
+        vec![
+            claims::small_spread(&goals, &t.pick("start_N", &ok), &t.pick("start_t95", &ok))
+                .map_err(|e| e.to_string()),
+        ],
+    )?;
     let xs = vec![1.0, 10.0];
     let chart = ErrorBarChart {
         x_label: "Weis-Fogh number N".into(),
@@ -1147,7 +1262,7 @@ fn run_fig_b1(ctx: &Ctx, _: &Ch2Analysis) -> Result<()> {
         "Figure B.1",
         "Rise time with error bars",
         &format!(
-            "Mean start-up t̂#sub[95] against mean N for each goal N, with the sample standard deviation over the repeats as vertical and horizontal error bars (the horizontal spread is the SD of Table 2.3; the text mentions spread in both directions). {}",
+            "Mean start-up t̂#sub[95] against mean N for each goal N, with the sample standard deviation over the repeats as vertical and horizontal error bars (the horizontal spread is the SD of Table 2.3; the text mentions spread in both directions). {} {found_text}",
             t.excluded_note()
         ),
         t.source.clone(),
@@ -1170,7 +1285,12 @@ pub fn ch2_crossflow() -> Stage {
         .section("ch2_analysis")
         .input("ingest_ch2_crossflow", "samples/")
         .input("ingest_ch2_crossflow", "trials.parquet")
-        .outputs(&["trials.parquet", "pairs.parquet", "cycles.parquet"])
+        .outputs(&[
+            "trials.parquet",
+            "pairs.parquet",
+            "cycles.parquet",
+            evidence::ESTIMATES,
+        ])
 }
 
 /// The pump-off and pump-on trials of one configuration and repeat.
@@ -1282,6 +1402,23 @@ fn run_crossflow(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
     cols.push(Col::f64("nrmse", get(|f| f.nrmse)));
     cols.push(Col::f64("r_squared", get(|f| f.r_squared)));
     table::write(&ctx.output("trials.parquet")?, cols)?;
+    // Estimates of what the twin knows, named as its truth.
+    let nrmse_name = if p.crossflow_fit_offset {
+        "sine_fit_nrmse_free_offset"
+    } else {
+        "sine_fit_nrmse"
+    };
+    let mut est = Vec::new();
+    for t in &trials {
+        let Ok(f) = &t.fit else { continue };
+        est.push(Estimate::new(
+            "ch2_crossflow",
+            "amplitude_rad",
+            &t.m.trial,
+            f.amplitude,
+        ));
+        est.push(Estimate::new("ch2_crossflow", nrmse_name, &t.m.trial, f.nrmse));
+    }
     // Pair pump off with pump on per (goal N, repeat).
     let mut pairs: BTreeMap<(i64, i64), PumpPair> = BTreeMap::new();
     for t in &trials {
@@ -1308,6 +1445,14 @@ fn run_crossflow(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         match (off.map(|t| &t.fit), on.map(|t| &t.fit)) {
             (Some(Ok(a)), Some(Ok(b))) => {
                 let c = crossflow(a, b);
+                if let Some(on) = on {
+                    est.push(Estimate::new(
+                        "ch2_crossflow",
+                        "relative_amplitude",
+                        on.m.trial.replace("_on_", "_"),
+                        c.relative_amplitude,
+                    ));
+                }
                 n_off.push(any.m.i_t / (p.drag_coefficient * a.amplitude));
                 nr_off.push(c.nrmse_no_flow);
                 nr_on.push(c.nrmse_flow);
@@ -1360,7 +1505,8 @@ fn run_crossflow(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
             Col::f64("theta_deg", ct),
             Col::f64("omega_deg_s", cw),
         ],
-    )
+    )?;
+    evidence::write_estimates(ctx, &est)
 }
 
 /// Cross-flow pairs read back.
@@ -1420,8 +1566,9 @@ pub fn fig2_5b() -> Stage {
     Stage::new("fig2_5b", file!(), run_fig2_5b)
         .section("ch2_analysis")
         .input("ch2_crossflow", "trials.parquet")
+        .input("ch2_crossflow", "pairs.parquet")
         .input("ch2_crossflow", "cycles.parquet")
-        .outputs(&figure::OUTPUTS)
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
 }
 
 fn run_fig2_5b(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
@@ -1448,6 +1595,7 @@ fn run_fig2_5b(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         .filter(|x| p.phase_plot_n.is_empty() || p.phase_plot_n.contains(x))
         .collect();
     let drawn = if wanted.is_empty() { goals } else { wanted };
+    let found_text = record_findings(ctx, crossflow_claims(&Pairs::read(ctx)?, "Figure 2.5b"))?;
     let mut series = Vec::new();
     for (c, &n) in drawn.iter().enumerate() {
         for (state, style) in [("off", SeriesStyle::Line), ("on", SeriesStyle::Dashed)] {
@@ -1479,7 +1627,7 @@ fn run_fig2_5b(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         "Figure 2.5b",
         "Limit cycles with and without cross-flow",
         &format!(
-            "Phase plots of the last {} periods of steady flapping (filtered wing angle and its derivative), pump off (solid) and on (dashed), for goal N = {:?}. Panel (a) of the thesis is a schematic of the jet and is not redrawn.",
+            "Phase plots of the last {} periods of steady flapping (filtered wing angle and its derivative), pump off (solid) and on (dashed), for goal N = {:?}. Panel (a) of the thesis is a schematic of the jet and is not redrawn. {found_text}",
             p.phase_plot_periods, drawn
         ),
         source,
@@ -1499,7 +1647,26 @@ fn crossflow_figure(name: &str, run: fn(&Ctx, &Ch2Analysis) -> Result<()>) -> St
         .section("ch2_analysis")
         .input("ch2_crossflow", "trials.parquet")
         .input("ch2_crossflow", "pairs.parquet")
-        .outputs(&figure::OUTPUTS)
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
+}
+
+/// The Fig 2.5 findings of the thesis that belong to `figure`, tested on the
+/// configurations' pairs.
+fn crossflow_claims(d: &Pairs, figure: &str) -> Vec<Result<Option<Tested>, String>> {
+    let ok = d.ok();
+    match claims::crossflow_findings(
+        &pick(&d.n, &ok),
+        &pick(&d.off, &ok),
+        &pick(&d.on, &ok),
+        &pick(&d.rel, &ok),
+    ) {
+        Ok(all) => all
+            .into_iter()
+            .filter(|t| t.claim.figure == figure)
+            .map(|t| Ok(Some(t)))
+            .collect(),
+        Err(e) => vec![Err(format!("{} configurations: {e}", ok.len()))],
+    }
 }
 
 pub fn fig2_5c() -> Stage {
@@ -1550,6 +1717,7 @@ fn run_fig2_5c(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
             colour: Some(1),
         },
     ];
+    let found_text = record_findings(ctx, crossflow_claims(&d, "Figure 2.5c"))?;
     let mut notes = Vec::new();
     match power_law_inverse(&n, &on, Some(c)) {
         Ok(f) => {
@@ -1611,7 +1779,7 @@ fn run_fig2_5c(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         "Figure 2.5c",
         "Normalised sine-fit error with and without cross-flow",
         &format!(
-            "RMSE of a sine fit to the last {} steady periods of the wing angle, divided by the fitted amplitude (§2.3.4), against N of the pump-off amplitude, pump off and on. The offset C of both fits is held at our mean no-flow error, C = {:.4} (the thesis holds it at its no-flow error, 0.0076). Fits to the flow points: {}. The sine fit has {} offset. {}",
+            "RMSE of a sine fit to the last {} steady periods of the wing angle, divided by the fitted amplitude (§2.3.4), against N of the pump-off amplitude, pump off and on. The offset C of both fits is held at our mean no-flow error, C = {:.4} (the thesis holds it at its no-flow error, 0.0076). Fits to the flow points: {}. The sine fit has {} offset. {} {found_text}",
             p.crossflow_fit_periods,
             c,
             notes.join("; "),
@@ -1647,6 +1815,7 @@ fn run_fig2_5d(ctx: &Ctx, _: &Ch2Analysis) -> Result<()> {
     };
     ctx.metric("mean_relative_amplitude", mean)?;
     ctx.metric("mean_amplitude_reduction_percent", 100.0 * (1.0 - mean))?;
+    let found_text = record_findings(ctx, crossflow_claims(&d, "Figure 2.5d"))?;
     let (lo, hi) = n.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
         (a.0.min(v), a.1.max(v))
     });
@@ -1690,7 +1859,7 @@ fn run_fig2_5d(ctx: &Ctx, _: &Ch2Analysis) -> Result<()> {
         "Figure 2.5d",
         "Relative flapping amplitude under cross-flow",
         &format!(
-            "Sine-fit amplitude with the pump on divided by the amplitude with it off, per configuration, against N of the pump-off amplitude. Mean {:.3} (a {:.1} % reduction; the thesis reports about 16.4 %, a mean at 84 %). {}",
+            "Sine-fit amplitude with the pump on divided by the amplitude with it off, per configuration, against N of the pump-off amplitude. Mean {:.3} (a {:.1} % reduction; the thesis reports about 16.4 %, a mean at 84 %). {} {found_text}",
             mean,
             100.0 * (1.0 - mean),
             d.excluded_note()

@@ -190,6 +190,8 @@ pub fn run_protocol_with_truth(
         files.push(file);
         values.extend(truth);
     }
+    let derived = twins::derived(p, &values);
+    values.extend(derived);
     Ok((files, ExperimentTruth::new(&p.experiment.id, values)))
 }
 

@@ -11,6 +11,7 @@ use crate::protocol::{Axis, Protocol, ProtocolError, fmt_f};
 use crate::rng::Rng;
 use crate::truth::Truth;
 
+pub mod ch2;
 pub mod ergometer;
 pub mod robobee;
 pub mod series;
@@ -684,6 +685,13 @@ pub(crate) fn run(
             }
             let r = series::Rig::new(p, *k_s, *i_t, Some(rng))?;
             let o = series::simulate(&r, &drive, *duration, *rate, Some(rng));
+            let truth = match (p.experiment.kind.as_str(), drive.step) {
+                ("ch2_step", Some((t_step, _))) => {
+                    ch2::step_truth(p, &t.id, *i_t, &o.wing_true, *rate, drive.f_hz, t_step)?
+                }
+                ("ch2_crossflow", _) => ch2::flow_truth(&t.id, &o.wing_true, *rate, drive.f_hz),
+                _ => Vec::new(),
+            };
             let sensor = format!("optical quadrature encoder {} CPR", r.cpr);
             let channels = vec![
                 encoder_channel(
@@ -707,7 +715,7 @@ pub(crate) fn run(
                     metadata: extra,
                     channels,
                 },
-                Vec::new(),
+                truth,
             ))
         }
         Job::Ergometer(d) => Ok((ergometer::run(p, d, rng)?, Vec::new())),
@@ -1057,10 +1065,22 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
     }
 }
 
+/// True values that need several trials' truths (a cross-flow
+/// configuration's pump-on over pump-off amplitude).
+pub(crate) fn derived(p: &Protocol, values: &[Truth]) -> Vec<Truth> {
+    match p.experiment.kind.as_str() {
+        "ch2_crossflow" => ch2::flow_ratios(values),
+        _ => Vec::new(),
+    }
+}
+
 /// A twin's noise-free observable, for calibration (see
 /// [`crate::calibration`]): what the rig would show for `quantity` with the
 /// protocol's current `[twin]` values.
 pub(crate) fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
+    if p.experiment.kind == "ch2_crossflow" {
+        return ch2::flow_observe(p, quantity);
+    }
     Err(err(
         p,
         "calibration.targets",

@@ -2,6 +2,8 @@
 //! 95 % amplitude t̂95 (§2.3.3), actual N from measured amplitudes
 //! (Table 2.3), and the crossflow metrics of §2.3.4.
 
+pub mod findings;
+
 use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,387 @@
+//! What the series-elastic twin knows about the Chapter 2 experiments (E2.1
+//! start-up and step, E2.2 cross-flow), and the noise-free observables of
+//! the cross-flow calibration.
+//!
+//! Every true value comes from the trial's own wing trajectory as the twin
+//! integrated it (its physics with the trial's rig, before the encoders and
+//! the DAQ), with the thesis's definitions (§2.3.3–2.3.4):
+//! * amplitude θ0: the fundamental at the drive frequency over whole drive
+//!   periods (what a sine fit converges to on a periodic record);
+//! * N = I_t/(Γ θ0), Γ the thesis's drag coefficient (Eq 2.1);
+//! * t̂95: the time, in drive periods, at which the half-stroke amplitude
+//!   envelope first gets 95 % of the way from its value at the start of the
+//!   portion to its final value (the mean half-stroke peak of the portion's
+//!   last 5 periods); between half strokes the envelope is linear in time;
+//! * normalised sine-fit error: RMS of the trajectory about its fundamental,
+//!   over the fundamental's amplitude, with the mean counted as error (a sine
+//!   without offset, MATLAB's `sin1`) or removed (`_free_offset`).
+use std::f64::consts::TAU;
+
+use super::{Ch2Config, Ch2FlowDesign, Named, err, lookup, series};
+use crate::protocol::{Protocol, ProtocolError};
+use crate::truth::Truth;
+
+/// Periods at the end of each Experiment 1 portion that give its final
+/// amplitude (§2.3.3: "the last 5 periods").
+pub const FINAL_PERIODS: f64 = 5.0;
+/// Periods at the end of a cross-flow trial taken as its steady state.
+pub const STEADY_PERIODS: f64 = 10.0;
+/// Fraction of the final amplitude that defines t̂95.
+pub const RISE_FRACTION: f64 = 0.95;
+
+/// The fundamental of a uniformly sampled record spanning whole periods.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fundamental {
+    /// Zero-to-peak amplitude of the drive-frequency component.
+    pub amplitude: f64,
+    /// Mean of the record.
+    pub mean: f64,
+    /// RMS about the fundamental alone (the mean counted as error).
+    pub rms_about_sine: f64,
+    /// RMS about the fundamental plus the mean.
+    pub rms_about_sine_and_mean: f64,
+}
+
+impl Fundamental {
+    /// Normalised sine-fit error without an offset in the sine.
+    pub fn nrmse(&self) -> f64 {
+        self.rms_about_sine / self.amplitude
+    }
+    /// Normalised sine-fit error with a free offset.
+    pub fn nrmse_free_offset(&self) -> f64 {
+        self.rms_about_sine_and_mean / self.amplitude
+    }
+}
+
+/// Fourier projection of `x` (sample `i` at `i/rate_hz`) on the drive
+/// frequency; exact when `x` spans whole periods of `f_hz`.
+pub fn fundamental(x: &[f64], rate_hz: f64, f_hz: f64) -> Fundamental {
+    let n = x.len() as f64;
+    let w = TAU * f_hz / rate_hz;
+    let (mut a, mut b, mut m) = (0.0, 0.0, 0.0);
+    for (i, &v) in x.iter().enumerate() {
+        let (s, c) = (w * i as f64).sin_cos();
+        a += v * s;
+        b += v * c;
+        m += v;
+    }
+    let (a, b, m) = (2.0 * a / n, 2.0 * b / n, m / n);
+    let (mut e0, mut e1) = (0.0, 0.0);
+    for (i, &v) in x.iter().enumerate() {
+        let (s, c) = (w * i as f64).sin_cos();
+        let r = v - a * s - b * c;
+        e0 += r * r;
+        e1 += (r - m) * (r - m);
+    }
+    Fundamental {
+        amplitude: a.hypot(b),
+        mean: m,
+        rms_about_sine: (e0 / n).sqrt(),
+        rms_about_sine_and_mean: (e1 / n).sqrt(),
+    }
+}
+
+/// The half strokes of a trajectory: for each run of samples between sign
+/// changes, the time (s, sample `i` at `i/rate_hz`) and value of its largest
+/// |x|. The last run is left out (the record may end inside it).
+pub fn half_stroke_peaks(x: &[f64], rate_hz: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let (mut best, mut at) = (0.0f64, 0usize);
+    for i in 0..x.len() {
+        if i > 0 && (x[i] < 0.0) != (x[i - 1] < 0.0) {
+            out.push((at as f64 / rate_hz, best));
+            best = 0.0;
+        }
+        if x[i].abs() > best {
+            best = x[i].abs();
+            at = i;
+        }
+    }
+    out
+}
+
+/// First time the envelope through `(t0, base)` and then the `peaks` (times
+/// after `t0`, linear in between) reaches `base + p (fin − base)`; `None`
+/// if it never does.
+pub fn rise_time(peaks: &[(f64, f64)], t0: f64, base: f64, fin: f64, p: f64) -> Option<f64> {
+    let level = base + p * (fin - base);
+    let rising = fin > base;
+    let reached = |v: f64| if rising { v >= level } else { v <= level };
+    let mut prev = (t0, base);
+    for &(t, v) in peaks.iter().filter(|(t, _)| *t > t0) {
+        if reached(v) {
+            let s = (level - prev.1) / (v - prev.1);
+            return Some(prev.0 + s.clamp(0.0, 1.0) * (t - prev.0));
+        }
+        prev = (t, v);
+    }
+    None
+}
+
+/// Mean half-stroke peak over `[from, to)` seconds.
+fn mean_peak(peaks: &[(f64, f64)], from: f64, to: f64) -> f64 {
+    let v: Vec<f64> = peaks
+        .iter()
+        .filter(|(t, _)| *t >= from && *t < to)
+        .map(|p| p.1)
+        .collect();
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// One Experiment 1 portion of a true trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Portion {
+    /// Fundamental amplitude of the last [`FINAL_PERIODS`] (rad).
+    pub amplitude: f64,
+    /// Mean half-stroke peak of the same periods (rad).
+    pub final_peak: f64,
+    /// t̂95 in drive periods (NaN if the envelope never gets there).
+    pub t95_strokes: f64,
+}
+
+/// The start-up portion (`[0, t_step)`) and the step portion (`[t_step,
+/// end)`) of a true Experiment 1 trajectory sampled at `rate_hz`.
+pub fn step_portions(theta: &[f64], rate_hz: f64, f_hz: f64, t_step: f64) -> (Portion, Portion) {
+    let peaks = half_stroke_peaks(theta, rate_hz);
+    let end = theta.len() as f64 / rate_hz;
+    let tail = FINAL_PERIODS / f_hz;
+    let portion = |t0: f64, t1: f64, base: f64| {
+        let (i0, i1) = (
+            ((t1 - tail) * rate_hz).round() as usize,
+            ((t1 * rate_hz).round() as usize).min(theta.len()),
+        );
+        let final_peak = mean_peak(&peaks, t1 - tail, t1);
+        let t95 = rise_time(&peaks, t0, base, final_peak, RISE_FRACTION)
+            .map_or(f64::NAN, |t| (t - t0) * f_hz);
+        Portion {
+            amplitude: fundamental(&theta[i0..i1], rate_hz, f_hz).amplitude,
+            final_peak,
+            t95_strokes: t95,
+        }
+    };
+    let start = portion(0.0, t_step, 0.0);
+    let step = portion(t_step, end, start.final_peak);
+    (start, step)
+}
+
+/// The truth of one Experiment 1 trial from its true trajectory.
+pub fn step_truth(
+    p: &Protocol,
+    trial: &str,
+    inertia_total: f64,
+    theta: &[f64],
+    rate_hz: f64,
+    f_hz: f64,
+    t_step: f64,
+) -> Result<Vec<Truth>, ProtocolError> {
+    let gamma = p.param("drag_coefficient_gamma")?;
+    let (start, step) = step_portions(theta, rate_hz, f_hz, t_step);
+    let n = |a: f64| inertia_total / (gamma * a);
+    Ok(vec![
+        Truth::new("t95_start_strokes", trial, start.t95_strokes),
+        Truth::new("t95_step_strokes", trial, step.t95_strokes),
+        Truth::new("weis_fogh_start", trial, n(start.amplitude)),
+        Truth::new("weis_fogh_step", trial, n(step.amplitude)),
+    ])
+}
+
+/// The steady state of a cross-flow trial: the fundamental of its last
+/// [`STEADY_PERIODS`].
+pub fn steady_state(theta: &[f64], rate_hz: f64, f_hz: f64) -> Fundamental {
+    let m = ((STEADY_PERIODS / f_hz) * rate_hz).round() as usize;
+    fundamental(&theta[theta.len().saturating_sub(m)..], rate_hz, f_hz)
+}
+
+/// The truth of one cross-flow trial from its true trajectory.
+pub fn flow_truth(trial: &str, theta: &[f64], rate_hz: f64, f_hz: f64) -> Vec<Truth> {
+    let s = steady_state(theta, rate_hz, f_hz);
+    vec![
+        Truth::new("amplitude_rad", trial, s.amplitude),
+        Truth::new("sine_fit_nrmse", trial, s.nrmse()),
+        Truth::new("sine_fit_nrmse_free_offset", trial, s.nrmse_free_offset()),
+    ]
+}
+
+/// Truths that need several trials: each cross-flow configuration's
+/// amplitude with the pump on over the amplitude with it off, per repeat
+/// (trial `N01_r1` from `N01_on_r1` / `N01_off_r1`).
+pub fn flow_ratios(values: &[Truth]) -> Vec<Truth> {
+    let amp = |id: &str| {
+        values
+            .iter()
+            .find(|t| t.quantity == "amplitude_rad" && t.trial == id)
+            .map(|t| t.value)
+    };
+    values
+        .iter()
+        .filter(|t| t.quantity == "amplitude_rad" && t.trial.contains("_on_"))
+        .filter_map(|on| {
+            let off = amp(&on.trial.replace("_on_", "_off_"))?;
+            Some(Truth::new(
+                "relative_amplitude",
+                on.trial.replace("_on_", "_"),
+                on.value / off,
+            ))
+        })
+        .collect()
+}
+
+/// Noise-free pump-off and pump-on steady states of one configuration of the
+/// cross-flow design on the nominal rig, its input amplitude found by the
+/// E2.0 program as in the experiment.
+pub fn flow_pair(p: &Protocol, n: u32) -> Result<(Fundamental, Fundamental), ProtocolError> {
+    let d: Ch2FlowDesign = p.design()?;
+    let c: &Ch2Config = d
+        .configs
+        .iter()
+        .find(|c| c.n == n)
+        .ok_or_else(|| err(p, "design.configs", format!("no config for N = {n}")))?;
+    let find = |list: &[Named], name: &str, key: &str| lookup(p, list, name, key);
+    let k_s = find(&d.springs, &c.spring, "design.configs.spring")?;
+    let i_t = find(&d.inertias, &c.inertia, "design.configs.inertia")?;
+    let rig = series::Rig::new(p, k_s, i_t, None)?;
+    let (phi0, _, _) = series::calibrate(
+        &rig,
+        c.frequency_hz,
+        c.amplitude_deg.to_radians(),
+        d.calibration.periods,
+        d.calibration.tolerance_deg.to_radians(),
+        d.calibration.max_iterations,
+    );
+    let rate = p.rate_hz(c.frequency_hz)?;
+    let run = |jet: bool| {
+        let drive = series::Drive {
+            phi0,
+            f_hz: c.frequency_hz,
+            step: None,
+            jet,
+        };
+        let o = series::simulate(&rig, &drive, d.periods / c.frequency_hz, rate, None);
+        steady_state(&o.wing_true, rate, c.frequency_hz)
+    };
+    Ok((run(false), run(true)))
+}
+
+/// The cross-flow observables a calibration may target:
+/// `relative_amplitude_N<n>` (pump on over pump off) and
+/// `sine_fit_nrmse_flow_N<n>` (pump on) of configuration N = n.
+pub fn flow_observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
+    let parse = |prefix: &str| {
+        quantity
+            .strip_prefix(prefix)
+            .and_then(|n| n.parse::<u32>().ok())
+    };
+    if let Some(n) = parse("relative_amplitude_N") {
+        let (off, on) = flow_pair(p, n)?;
+        Ok(on.amplitude / off.amplitude)
+    } else if let Some(n) = parse("sine_fit_nrmse_flow_N") {
+        Ok(flow_pair(p, n)?.1.nrmse())
+    } else {
+        Err(err(
+            p,
+            "calibration.targets",
+            format!(
+                "twin kind `ch2_crossflow` has no observable `{quantity}` (known: relative_amplitude_N<n>, sine_fit_nrmse_flow_N<n>)"
+            ),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fundamental_of_a_sine_with_offset_and_harmonic() {
+        let (rate, f) = (1000.0, 2.0);
+        let x: Vec<f64> = (0..2000)
+            .map(|i| {
+                let t = i as f64 / rate;
+                0.7 * (TAU * f * t + 0.3).sin() + 0.05 + 0.02 * (3.0 * TAU * f * t).sin()
+            })
+            .collect();
+        let s = fundamental(&x, rate, f);
+        assert!((s.amplitude - 0.7).abs() < 1e-12);
+        assert!((s.mean - 0.05).abs() < 1e-12);
+        // harmonic alone: RMS 0.02/√2; with the mean: √(0.05² + 0.02²/2)
+        assert!((s.rms_about_sine_and_mean - 0.02 / 2f64.sqrt()).abs() < 1e-12);
+        assert!((s.rms_about_sine - (0.05f64.powi(2) + 0.0002).sqrt()).abs() < 1e-12);
+        let pure: Vec<f64> = (0..1000).map(|i| (TAU * i as f64 / 500.0).sin()).collect();
+        assert!(fundamental(&pure, 1000.0, 2.0).nrmse() < 1e-12);
+    }
+
+    #[test]
+    fn rise_time_of_an_exponential_envelope() {
+        // x = (1 − e^(−λt)) sin(ωt): half-stroke peaks near the sine's peaks;
+        // the envelope reaches 95 % at −ln(0.05)/λ
+        let (rate, f, lam) = (2000.0, 1.0, 0.8);
+        let x: Vec<f64> = (0..(20.0 * rate) as usize)
+            .map(|i| {
+                let t = i as f64 / rate;
+                (1.0 - (-lam * t).exp()) * (TAU * f * t).sin()
+            })
+            .collect();
+        let peaks = half_stroke_peaks(&x, rate);
+        assert_eq!(peaks.len(), 39);
+        let t95 = rise_time(&peaks, 0.0, 0.0, 1.0, 0.95).unwrap();
+        let exact = -(0.05f64).ln() / lam;
+        // linear between half strokes: within a few percent of a stroke
+        assert!((t95 - exact).abs() < 0.05, "{t95} vs {exact}");
+        assert!(rise_time(&peaks, 0.0, 0.0, 2.0, 0.95).is_none());
+        // a falling envelope
+        let fall = [(1.0, 0.8), (2.0, 0.4), (3.0, 0.2)];
+        // level 1 + 0.5 (0.2 − 1) = 0.6, halfway from (1, 0.8) to (2, 0.4)
+        let t = rise_time(&fall, 0.0, 1.0, 0.2, 0.5).unwrap();
+        assert!((t - 1.5).abs() < 1e-12, "{t}");
+    }
+
+    /// §2.3.2: "we require the forcing frequency be at the resonant
+    /// frequency, defined by Eq. A.15", ω_r² = ω_n²/√(1 + 4/N²). Every
+    /// configuration both Chapter 2 protocols run must be driven there (to
+    /// the two decimals Table 2.2 prints), with θ0 = I/(ΓN) (to its one).
+    #[test]
+    fn every_configuration_is_driven_at_its_series_resonance() {
+        for name in ["ch2_step", "ch2_crossflow"] {
+            let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("../../data/protocols/{name}.toml"));
+            let p = crate::load_protocol(&f, crate::Profile::Full).unwrap();
+            let (springs, inertias, configs) = if name == "ch2_crossflow" {
+                let d: Ch2FlowDesign = p.design().unwrap();
+                (d.springs, d.inertias, d.configs)
+            } else {
+                let d: super::super::Ch2StepDesign = p.design().unwrap();
+                (d.springs, d.inertias, d.configs)
+            };
+            let gamma = p.param("drag_coefficient_gamma").unwrap();
+            assert_eq!(configs.len(), 10);
+            for c in &configs {
+                let k = lookup(&p, &springs, &c.spring, "s").unwrap();
+                let i = lookup(&p, &inertias, &c.inertia, "i").unwrap();
+                let n = f64::from(c.n);
+                let f_r = (k / i).sqrt() / (1.0 + 4.0 / (n * n)).powf(0.25) / TAU;
+                assert!(
+                    (f_r - c.frequency_hz).abs() < 0.011,
+                    "{name} N = {n}: {}+{} resonates at {f_r:.3} Hz, driven at {}",
+                    c.spring,
+                    c.inertia,
+                    c.frequency_hz
+                );
+                // N = 7's printed 36.8° is N = 6.93 (Table 2.3: 6.9)
+                let theta0 = (i / (gamma * n)).to_degrees();
+                let tol = if c.n == 7 { 0.5 } else { 0.15 };
+                assert!((theta0 - c.amplitude_deg).abs() < tol, "{name} N = {n}: θ0 {theta0:.2}");
+            }
+        }
+    }
+
+    #[test]
+    fn flow_ratios_pair_pump_states() {
+        let v = vec![
+            Truth::new("amplitude_rad", "N01_off_r1", 0.5),
+            Truth::new("amplitude_rad", "N01_on_r1", 0.4),
+            Truth::new("amplitude_rad", "N02_on_r1", 0.4),
+        ];
+        let r = flow_ratios(&v);
+        assert_eq!(r, vec![Truth::new("relative_amplitude", "N01_r1", 0.8)]);
+    }
+}
