@@ -95,7 +95,7 @@ fn run(p: &Project) -> Vec<Outcome> {
 fn ran(outcomes: &[Outcome]) -> Vec<String> {
     let mut v: Vec<String> = outcomes
         .iter()
-        .filter(|o| o.status == "ran")
+        .filter(|o| o.status == springwing::engine::Status::Ran)
         .map(|o| o.stage.clone())
         .collect();
     v.sort();
@@ -148,7 +148,8 @@ fn a_parameter_change_reruns_exactly_its_downstream_and_says_why() {
     let Standing::Stale { reasons } = &stale[0].1 else {
         unreachable!()
     };
-    assert_eq!(reasons, &["parameter factor: 2 → 3".to_string()]);
+    let reasons: Vec<String> = reasons.iter().map(|r| r.to_string()).collect();
+    assert_eq!(reasons, ["parameter factor: 2 → 3".to_string()]);
     let outcomes = run(&p);
     assert_eq!(ran(&outcomes), ["join", "left"]);
     assert_eq!(join_value(&p, &outcomes), 5 * 3 + 6);
@@ -163,7 +164,7 @@ fn touching_a_raw_input_reruns_exactly_its_dependents() {
     let status = p.status(&p.all_names()).unwrap();
     let (_, s) = status.iter().find(|(n, _)| n == "source").unwrap();
     assert!(
-        matches!(s, Standing::Stale { reasons } if reasons[0].starts_with("input data/raw.txt changed")),
+        matches!(s, Standing::Stale { reasons } if reasons[0].to_string().starts_with("input data/raw.txt changed")),
         "{s:?}"
     );
     let outcomes = run(&p);
@@ -196,7 +197,7 @@ fn a_corrupt_entry_is_detected_and_recomputed() {
     let status = p.status(&p.all_names()).unwrap();
     let (_, s) = status.iter().find(|(n, _)| n == "left").unwrap();
     assert!(
-        matches!(s, Standing::Stale { reasons } if reasons[0].contains("corrupt")),
+        matches!(s, Standing::Stale { reasons } if reasons[0].to_string().contains("corrupt")),
         "{s:?}"
     );
     let second = run(&p);
@@ -327,4 +328,75 @@ fn a_panicking_stage_fails_cleanly_and_releases_the_store() {
             "panicked work left behind"
         );
     }
+}
+
+#[test]
+fn damaged_bytes_of_an_exported_output_are_recomputed_not_published() {
+    let dir = setup();
+    // stages() ends with join and lone: export join's sum
+    let mut all = stages();
+    let lone = all.pop().unwrap();
+    let join = all.pop().unwrap();
+    all.push(join.export("n.txt", "sum.txt"));
+    all.push(lone);
+    let p = Project::new(dir.path(), Config::parse("").unwrap(), None, all).unwrap();
+    let first = run(&p);
+    let out = dir.path().join("reports/out/sum.txt");
+    assert_eq!(fs::read_to_string(&out).unwrap(), "16");
+    // same size, same mtime, other bytes: only a re-hash can tell
+    let key = &first.iter().find(|o| o.stage == "join").unwrap().key;
+    let cached = p.store.outputs_dir(key).join("n.txt");
+    let mtime = fs::metadata(&cached).unwrap().modified().unwrap();
+    fs::write(&cached, "61").unwrap();
+    fs::File::options()
+        .write(true)
+        .open(&cached)
+        .unwrap()
+        .set_modified(mtime)
+        .unwrap();
+    fs::remove_file(&out).unwrap();
+    let second = run(&p);
+    assert_eq!(ran(&second), ["join"]);
+    assert_eq!(fs::read_to_string(&out).unwrap(), "16");
+}
+
+static STARTED: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+fn noting(ctx: &Ctx, _: &NoParams) -> Result<()> {
+    STARTED.lock().unwrap().push(ctx.stage.clone());
+    fs::write(ctx.output("n.txt")?, "1")?;
+    Ok(())
+}
+
+#[test]
+fn one_worker_starts_the_longest_chain_first() {
+    // lone is listed first, but source heads a chain of three stages
+    let dir = setup();
+    let s = |name: &str, ups: &[&str]| {
+        ups.iter()
+            .fold(Stage::new(name, file!(), noting), |st, u| st.input(u, "n.txt"))
+            .outputs(&["n.txt"])
+    };
+    let all = vec![
+        s("lone", &[]),
+        s("source", &[]),
+        s("left", &["source"]),
+        s("right", &["source"]),
+        s("join", &["left", "right"]),
+    ];
+    let p = Project::new(dir.path(), Config::parse("").unwrap(), None, all).unwrap();
+    p.run(
+        &p.all_names(),
+        &RunOptions {
+            jobs: 1,
+            force: vec![],
+            verify: false,
+            quiet: true,
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        *STARTED.lock().unwrap(),
+        ["source", "left", "right", "lone", "join"]
+    );
 }

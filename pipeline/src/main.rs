@@ -225,7 +225,8 @@ fn real_main() -> Result<ExitCode> {
                     Standing::Fresh { key } => println!("fresh  {name:<28} {}", &key[..12]),
                     Standing::Stale { reasons } => {
                         stale += 1;
-                        println!("stale  {name:<28} {}", reasons.join("; "));
+                        let why: Vec<String> = reasons.iter().map(|r| r.to_string()).collect();
+                        println!("stale  {name:<28} {}", why.join("; "));
                     }
                 }
             }

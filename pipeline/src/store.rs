@@ -125,6 +125,23 @@ impl Store {
     /// Checks an entry's files against their records. Files whose size and
     /// mtime are unchanged are trusted unless `deep`; the rest are re-hashed.
     pub fn check(&self, key: &str, deep: bool) -> Check {
+        self.check_files(key, deep, |_| true)
+    }
+
+    /// Re-hashes the files of the named outputs of an entry (an output
+    /// directory's files included), whatever their size and mtime.
+    pub fn check_outputs(&self, key: &str, outputs: &[&str]) -> Check {
+        if outputs.is_empty() {
+            return Check::Valid;
+        }
+        self.check_files(key, true, |rel| {
+            outputs
+                .iter()
+                .any(|o| rel == *o || (o.ends_with('/') && rel.starts_with(o)))
+        })
+    }
+
+    fn check_files(&self, key: &str, deep: bool, wanted: impl Fn(&str) -> bool) -> Check {
         let Some(entry) = self.load(key) else {
             return if self.entry_dir(key).exists() {
                 Check::Corrupt("entry.json is missing or unreadable".into())
@@ -133,7 +150,7 @@ impl Store {
             };
         };
         let base = self.outputs_dir(key);
-        for (rel, rec) in &entry.files {
+        for (rel, rec) in entry.files.iter().filter(|(rel, _)| wanted(rel)) {
             let path = base.join(rel);
             let Ok(meta) = fs::metadata(&path) else {
                 return Check::Corrupt(format!("{rel} is missing"));

@@ -1,0 +1,146 @@
+//! Running a set of stages: a fixed pool of workers takes ready stages (all
+//! upstream done) in order of the work below them, runs or reuses each, and
+//! skips the dependents of a failed one.
+
+use std::collections::{BTreeMap, HashMap};
+use std::sync::{Condvar, Mutex};
+
+use anyhow::{Result, anyhow, bail};
+
+use super::manifest::{RunLog, print_summary};
+use super::{Outcome, Project, RunOptions, Status};
+
+impl Project {
+    /// Runs `targets` and their dependencies; returns every stage's outcome.
+    pub fn run(&self, targets: &[String], opts: &RunOptions) -> Result<Vec<Outcome>> {
+        for f in &opts.force {
+            self.stage(f)?;
+        }
+        let order = self.topo_order(targets)?;
+        let prio = self.priorities(&order);
+        let _lock = self.store.lock(true)?;
+        let log = RunLog::open(&self.store.root().join("../runs"))?;
+        let multi = indicatif::MultiProgress::new();
+        if opts.quiet {
+            multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        }
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(opts.jobs.max(1))
+            .build_global();
+
+        struct Sched {
+            pending: Vec<String>,
+            running: usize,
+            done: HashMap<String, BTreeMap<String, String>>,
+            keys: HashMap<String, String>,
+            failed: BTreeMap<String, String>,
+            outcomes: Vec<Outcome>,
+        }
+        let sched = Mutex::new(Sched {
+            pending: order.clone(),
+            running: 0,
+            done: HashMap::new(),
+            keys: HashMap::new(),
+            failed: BTreeMap::new(),
+            outcomes: Vec::new(),
+        });
+        let wake = Condvar::new();
+
+        std::thread::scope(|scope| {
+            for _ in 0..opts.jobs.max(1) {
+                scope.spawn(|| {
+                    loop {
+                        let mut s = sched.lock().unwrap();
+                        let next = loop {
+                            // Stages whose upstream failed are skipped, with the reason.
+                            let blocked: Vec<(usize, String)> = s.pending.iter().enumerate().filter_map(|(i, n)| {
+                                let st = self.stage(n).ok()?;
+                                st.upstream().find(|u| s.failed.contains_key(*u)).map(|u| (i, format!("skipped: upstream `{u}` failed")))
+                            }).collect();
+                            for (i, why) in blocked.into_iter().rev() {
+                                let n = s.pending.remove(i);
+                                s.failed.insert(n, why);
+                            }
+                            // of the ready stages, the one heading the costliest chain
+                            let ready = s
+                                .pending
+                                .iter()
+                                .enumerate()
+                                .filter(|(_, n)| {
+                                    self.stage(n).map(|st| st.upstream().all(|u| s.done.contains_key(u))).unwrap_or(false)
+                                })
+                                .max_by(|(i, a), (j, b)| prio[*a].total_cmp(&prio[*b]).then(j.cmp(i)))
+                                .map(|(i, _)| i);
+                            if let Some(i) = ready {
+                                s.running += 1;
+                                break Some(s.pending.remove(i));
+                            }
+                            if s.pending.is_empty() || s.running == 0 {
+                                break None;
+                            }
+                            s = wake.wait(s).unwrap();
+                        };
+                        let Some(name) = next else {
+                            wake.notify_all();
+                            return;
+                        };
+                        let upstream: HashMap<String, BTreeMap<String, String>> = {
+                            let st = self.stage(&name).unwrap();
+                            st.upstream().map(|u| (u.to_string(), s.done[u].clone())).collect()
+                        };
+                        let up_keys: HashMap<String, String> = s.keys.clone();
+                        drop(s);
+                        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                            self.run_one(&name, &upstream, &up_keys, opts, &multi, &log)
+                        }))
+                        .unwrap_or_else(|panic| Err(anyhow!("panicked: {}", super::panic_message(&*panic))));
+                        let mut s = sched.lock().unwrap();
+                        s.running -= 1;
+                        match result {
+                            Ok(outcome) => {
+                                s.done.insert(name.clone(), outcome.outputs.clone());
+                                s.keys.insert(name.clone(), outcome.key.clone());
+                                s.outcomes.push(outcome);
+                            }
+                            Err(e) => {
+                                let msg = format!("{e:#}");
+                                let _ = multi.println(format!("  FAILED  {name}: {msg}"));
+                                log.event(&serde_json::json!({"event": "failed", "stage": name, "error": msg}));
+                                s.failed.insert(name, msg);
+                            }
+                        }
+                        drop(s);
+                        wake.notify_all();
+                    }
+                });
+            }
+        });
+
+        let s = sched.into_inner().unwrap();
+        let mut outcomes = s.outcomes;
+        let pos: HashMap<&String, usize> = order.iter().enumerate().map(|(i, n)| (n, i)).collect();
+        outcomes.sort_by_key(|o| pos[&o.stage]);
+        if !opts.quiet {
+            print_summary(&outcomes, &s.failed);
+        }
+        log.event(&serde_json::json!({"event": "end", "ran": outcomes.iter().filter(|o| o.status == Status::Ran).count(), "cached": outcomes.iter().filter(|o| o.status == Status::Cached).count(), "failed": s.failed.len()}));
+        if !s.failed.is_empty() {
+            let list: Vec<String> = s
+                .failed
+                .iter()
+                .map(|(n, e)| format!("  {n}: {e}"))
+                .collect();
+            bail!(
+                "{} stage(s) did not complete:\n{}",
+                s.failed.len(),
+                list.join("\n")
+            );
+        }
+        // the manifest first: a run killed between the two leaves outputs that
+        // the next run's export checks against their digests and replaces
+        self.write_manifest(&outcomes)?;
+        self.export(&outcomes)?;
+        Ok(outcomes)
+    }
+
+}
