@@ -537,6 +537,11 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
     );
     assert_eq!(files, [cut_name.as_str(), "ch1_sweep/notes.mcap"], "{excl}");
     assert_eq!(kinds[0], "truncated", "{excl}");
+    // reasons name files relative to the logs' folder, never this checkout's path
+    let messages = springwing::table::strs(&excl, "message", &excl_path).unwrap();
+    let here = root.to_string_lossy().to_string();
+    assert!(messages.iter().all(|m| !m.contains(&here)), "{messages:?}");
+    assert!(messages[0].contains(&cut_name), "{messages:?}");
 
     // every other log is a table, and a table holds exactly what its log holds
     let index_path = out.join("trials.parquet");

@@ -355,11 +355,14 @@ fn real_main() -> Result<ExitCode> {
             for tree in springwing::review::remove_checkouts(&root)? {
                 println!("removed review checkout {}", tree.display());
             }
-            for dir in [project.store.root().to_path_buf(), project.out_dir()] {
-                if dir.exists() {
-                    std::fs::remove_dir_all(&dir)?;
-                    println!("removed {}", dir.display());
-                }
+            // with the store's lock held, so no run is using what goes
+            let _lock = project.store.lock(false)?;
+            project.store.clear()?;
+            println!("removed the cache in {}", project.store.root().display());
+            let out = project.out_dir();
+            if out.exists() {
+                std::fs::remove_dir_all(&out)?;
+                println!("removed {}", out.display());
             }
         }
     }

@@ -256,6 +256,23 @@ impl Store {
         Ok(entry)
     }
 
+    /// Removes every entry, work directory and state; the caller holds the
+    /// lock, whose file stays.
+    pub fn clear(&self) -> Result<()> {
+        for e in fs::read_dir(&self.root)? {
+            let p = e?.path();
+            if p.file_name().is_some_and(|n| n == "lock") {
+                continue;
+            }
+            if p.is_dir() {
+                fs::remove_dir_all(&p)?;
+            } else {
+                fs::remove_file(&p)?;
+            }
+        }
+        Ok(())
+    }
+
     pub fn state_path(&self, stage: &str) -> PathBuf {
         self.root.join("state").join(format!("{stage}.json"))
     }

@@ -170,7 +170,12 @@ fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
             ),
             Col::str(
                 "message",
-                excluded.iter().map(|e| e.message.clone()).collect(),
+                // relative paths only: the same bad log gives the same table
+                // (and report) in any checkout
+                excluded
+                    .iter()
+                    .map(|e| e.message.replace(&format!("{}/", dir.display()), ""))
+                    .collect(),
             ),
         ],
     )?;

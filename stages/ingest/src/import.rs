@@ -183,13 +183,26 @@ fn time_scale(unit: &str) -> Option<f64> {
     })
 }
 
-fn split<'a>(line: &'a str, delim: Option<&str>) -> Vec<&'a str> {
-    let f = |s: &'a str| s.trim().trim_matches('"');
-    match delim {
-        Some(d) => line.split(d).map(f).collect(),
-        None if line.contains(',') => line.split(',').map(f).collect(),
-        None if line.contains('\t') => line.split('\t').map(f).collect(),
-        None => line.split_whitespace().map(f).collect(),
+/// The fields of one line: CSV rules (quoted fields may hold the
+/// delimiter, `""` is a quote) for a comma, tab or given delimiter, else
+/// whitespace-separated (MATLAB's text export).
+fn split(line: &str, delim: Option<&str>) -> Result<Vec<String>, String> {
+    let d = match delim {
+        Some(d) if d.len() == 1 => d.as_bytes()[0],
+        Some(d) => return Err(format!("delimiter `{d}` is not one character")),
+        None if line.contains(',') => b',',
+        None if line.contains('\t') => b'\t',
+        None => return Ok(line.split_whitespace().map(String::from).collect()),
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .delimiter(d)
+        .flexible(true)
+        .from_reader(line.as_bytes());
+    match reader.records().next() {
+        Some(Ok(r)) => Ok(r.iter().map(|f| f.trim().to_string()).collect()),
+        Some(Err(e)) => Err(e.to_string()),
+        None => Ok(Vec::new()),
     }
 }
 
@@ -217,7 +230,7 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
         });
     let names: Vec<String> = if mapping.header {
         match lines.next() {
-            Some((_, l)) => split(l, delim).into_iter().map(String::from).collect(),
+            Some((n, l)) => split(l, delim).map_err(|e| csv_err(n, "", e))?,
             None => return Err(csv_err(0, "", "no header line".into())),
         }
     } else {
@@ -257,7 +270,7 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
         .collect();
     let mut t0: Option<f64> = None;
     for (lineno, line) in lines {
-        let f = split(line, delim);
+        let f = split(line, delim).map_err(|e| csv_err(lineno, "", e))?;
         let get = |ix: usize, name: &ColumnRef| -> Result<f64, IngestError> {
             let s = f.get(ix).ok_or_else(|| {
                 csv_err(
@@ -346,18 +359,48 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
 }
 
 /// Converts each CSV file into `out_dir/<experiment>/<stem>.mcap`; returns
-/// the files written. Stops at the first bad file.
+/// the files written. Every file is read and checked before any is written,
+/// so a bad file writes nothing; two files with one stem are an error.
 pub fn import_csv(
     mapping: &ImportMapping,
     files: &[PathBuf],
     out_dir: &Path,
 ) -> Result<Vec<PathBuf>, IngestError> {
-    let mut written = Vec::new();
+    let plain = |s: &str| {
+        !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    };
+    if !plain(&mapping.experiment) {
+        return Err(IngestError::Mapping {
+            file: PathBuf::from("(mapping)"),
+            key: "experiment".into(),
+            detail: format!(
+                "`{}` is not a plain experiment name (letters, digits, `_`, `-`)",
+                mapping.experiment
+            ),
+        });
+    }
+    let mut trials: BTreeMap<String, (PathBuf, RawTrial)> = BTreeMap::new();
     for f in files {
         let t = csv_to_trial(mapping, f)?;
+        let id = t.metadata[keys::TRIAL_ID].clone();
+        if let Some((first, _)) = trials.get(&id) {
+            return Err(IngestError::Csv {
+                file: f.clone(),
+                line: 0,
+                column: String::new(),
+                detail: format!(
+                    "trial `{id}` is also {}: two inputs would write one log",
+                    first.display()
+                ),
+            });
+        }
+        trials.insert(id, (f.clone(), t));
+    }
+    let mut written = Vec::new();
+    for (id, (_, t)) in trials {
         let out = out_dir
             .join(&mapping.experiment)
-            .join(format!("{}.mcap", t.metadata[keys::TRIAL_ID]));
+            .join(format!("{id}.mcap"));
         write_log(&out, &t, &WriteConfig::default())?;
         written.push(out);
     }

@@ -111,3 +111,69 @@ fn bad_mapping_and_csv_name_the_field() {
     let e = csv_to_trial(&m, &csv).unwrap_err();
     assert!(e.to_string().contains("only 3 fields"), "{e}");
 }
+
+fn scalar_mapping() -> ImportMapping {
+    parse_mapping(
+        r#"
+experiment = "ch1_sweep"
+rig = "roboflapper"
+header = true
+[time]
+column = 1
+unit = "s"
+[[channel]]
+column = 2
+topic = "/roboflapper/a"
+kind = "scalar"
+unit = "V"
+[[channel]]
+column = 3
+topic = "/roboflapper/b"
+kind = "scalar"
+unit = "V"
+"#,
+        Path::new("m.toml"),
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_quoted_field_holding_the_delimiter_is_one_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("q.csv");
+    std::fs::write(&csv, "\"t\",\"a, volts\",\"b\"\n\"0.001\",\"3,5\",\"4\"\n").unwrap();
+    // `3,5` (a decimal comma) is not a number: a named error, not a = 3, b = 5
+    let e = csv_to_trial(&scalar_mapping(), &csv).unwrap_err().to_string();
+    assert!(e.contains("q.csv") && e.contains("line 2") && e.contains("`3,5`"), "{e}");
+    std::fs::write(&csv, "\"t\",\"a, volts\",\"b\"\n\"0.001\",\"3.5\",\"4\"\n").unwrap();
+    let t = csv_to_trial(&scalar_mapping(), &csv).unwrap();
+    let values = |i: usize| match &t.channels[i].data {
+        RawData::Scalar { values, .. } => values.clone(),
+        _ => panic!(),
+    };
+    assert_eq!((values(0), values(1)), (vec![3.5], vec![4.0]));
+}
+
+#[test]
+fn an_experiment_name_cannot_leave_the_output_folder_and_stems_cannot_collide() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let a = dir.path().join("a");
+    std::fs::create_dir_all(&a).unwrap();
+    let b = dir.path().join("b");
+    std::fs::create_dir_all(&b).unwrap();
+    for d in [&a, &b] {
+        std::fs::write(d.join("run.csv"), "t,x,y\n0,1,2\n0.001,1,2\n").unwrap();
+    }
+    let mut m = scalar_mapping();
+    m.experiment = "../../etc".into();
+    let e = import_csv(&m, &[a.join("run.csv")], &out).unwrap_err().to_string();
+    assert!(e.contains("not a plain experiment name"), "{e}");
+    let m = scalar_mapping();
+    let e = import_csv(&m, &[a.join("run.csv"), b.join("run.csv")], &out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("two inputs would write one log"), "{e}");
+    // nothing was written for either
+    assert!(!out.exists());
+}
