@@ -517,6 +517,11 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
     let cut = fs::read(&logs[0]).unwrap();
     fs::write(&logs[0], &cut[..cut.len() / 2]).unwrap();
     fs::write(sweep.join("notes.mcap"), b"not a log").unwrap();
+    // a second log with a trial id already taken, a link to nowhere, and a
+    // link to the folder itself (not followed)
+    fs::copy(&logs[1], sweep.join("zz_copy.mcap")).unwrap();
+    std::os::unix::fs::symlink(root.join("nowhere.mcap"), sweep.join("dangling.mcap")).unwrap();
+    std::os::unix::fs::symlink(&sweep, sweep.join("loop")).unwrap();
 
     ok(&springwing(root, &["run", "ingest_ch1_sweep"], &[]));
     let status = ok(&springwing(root, &["status", "ingest_ch1_sweep", "--paths"], &[]));
@@ -535,20 +540,28 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
         "ch1_sweep/{}",
         logs[0].file_name().unwrap().to_string_lossy()
     );
-    assert_eq!(files, [cut_name.as_str(), "ch1_sweep/notes.mcap"], "{excl}");
-    assert_eq!(kinds[0], "truncated", "{excl}");
+    let mut found: Vec<(&str, &str)> = files.iter().map(|f| f.as_str()).zip(kinds.iter().map(|k| k.as_str())).collect();
+    found.sort();
+    let mut expected = vec![
+        (cut_name.as_str(), "truncated"),
+        ("ch1_sweep/dangling.mcap", "io"),
+        ("ch1_sweep/notes.mcap", "corrupt"),
+        ("ch1_sweep/zz_copy.mcap", "duplicate"),
+    ];
+    expected.sort();
+    assert_eq!(found, expected, "{excl}");
     // reasons name files relative to the logs' folder, never this checkout's path
     let messages = springwing::table::strs(&excl, "message", &excl_path).unwrap();
     let here = root.to_string_lossy().to_string();
     assert!(messages.iter().all(|m| !m.contains(&here)), "{messages:?}");
-    assert!(messages[0].contains(&cut_name), "{messages:?}");
+    assert!(messages.iter().any(|m| m.contains(&cut_name)), "{messages:?}");
 
     // every other log is a table, and a table holds exactly what its log holds
     let index_path = out.join("trials.parquet");
     let index = springwing::table::read(&index_path).unwrap();
     let tables = springwing::table::strs(&index, "file", &index_path).unwrap();
     let all_logs = springwing_ingest::list_logs(&sweep).unwrap();
-    assert_eq!(tables.len(), all_logs.len() - 2);
+    assert_eq!(tables.len(), all_logs.len() - 4);
     let good = &logs[1];
     let rel = good.strip_prefix(root.join("raw")).unwrap();
     let table = out.join("samples").join(rel.with_extension("parquet"));
@@ -559,6 +572,15 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
 
     // the analyses run on the tables; the truncated trial is simply absent
     ok(&springwing(root, &["run", "ch1_trials"], &[]));
+
+    // a folder with no logs at all is an error of its own, naming the folder
+    for log in springwing_ingest::list_logs(&sweep).unwrap() {
+        fs::remove_file(log).unwrap();
+    }
+    let out = springwing(root, &["run", "ingest_ch1_sweep"], &[]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no logs found in") && err.contains("ch1_sweep"), "{err}");
 }
 
 /// Each stage's output digests in a run's manifest.
@@ -618,4 +640,100 @@ fn no_analysis_reads_the_twins_truth() {
     }
     // and the truth really was absent
     assert_ne!(with_truth["recovery"], without["recovery"]);
+}
+
+#[test]
+fn a_reader_that_stops_reading_ends_the_program_quietly() {
+    let dir = project();
+    // the read end is closed before the program writes its first line
+    let mut child = Command::new(BIN)
+        .arg("--root")
+        .arg(dir.path())
+        .arg("dag")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {err}", out.status);
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+/// Whether every file the manifest says was published holds the bytes it
+/// lists for it.
+fn published_agree(root: &Path) -> Result<(), String> {
+    let out = root.join("reports/out");
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    for stage in manifest["stages"].as_array().unwrap() {
+        for export in stage["exports"].as_array().unwrap() {
+            let (output, dest) = (export[0].as_str().unwrap(), export[1].as_str().unwrap());
+            let bytes = fs::read(out.join(dest)).map_err(|e| format!("{dest}: {e}"))?;
+            if Some(blake3::hash(&bytes).to_hex().as_str()) != stage["outputs"][output].as_str() {
+                return Err(format!("{dest} differs from the manifest"));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn a_run_killed_after_its_manifest_or_its_exports_leaves_nothing_disagreeing_unseen() {
+    for point in ["@manifest", "@export"] {
+        let dir = shared_project();
+        let root = dir.path();
+        ok(&springwing(root, &["run"], &[]));
+        published_agree(root).unwrap();
+        let cfg = root.join("pipeline.toml");
+        let text = fs::read_to_string(&cfg)
+            .unwrap()
+            .replace("n_points = 41", "n_points = 51");
+        fs::write(&cfg, text).unwrap();
+        let killed = springwing(root, &["run"], &[("SPRINGWING_FAULT_ABORT", point)]);
+        assert!(!killed.status.success(), "{point}");
+        let status = ok(&springwing(root, &["status"], &[]));
+        match point {
+            // the new manifest beside the old files: status names each one
+            "@manifest" => {
+                let why = published_agree(root).unwrap_err();
+                assert!(status.contains("differs from the manifest"), "{why}\n{status}");
+            }
+            _ => {
+                published_agree(root).unwrap();
+                assert!(status.contains(": 0 stale"), "{status}");
+            }
+        }
+        let resumed = ok(&springwing(root, &["run"], &[]));
+        assert!(!resumed.contains(" ran "), "only exports were missing: {resumed}");
+        published_agree(root).unwrap();
+        assert!(ok(&springwing(root, &["status"], &[])).contains(": 0 stale"));
+    }
+}
+
+#[test]
+fn status_gates_ci_and_dry_run_says_what_would_run_without_running_it() {
+    let dir = project();
+    let root = dir.path();
+    let dry = ok(&springwing(root, &["run", "fig1_9b", "--dry-run"], &[]));
+    assert!(dry.contains("would run  efficiency_theory") && dry.contains("never run"), "{dry}");
+    assert!(dry.contains("2 of 2 stages would run"), "{dry}");
+    assert!(!root.join(".springwing/cache/entries").exists() || fs::read_dir(root.join(".springwing/cache/entries")).unwrap().next().is_none());
+
+    let check = springwing(root, &["status", "fig1_9b", "--check"], &[]);
+    assert_eq!(check.status.code(), Some(1), "stale stages fail the check");
+    ok(&springwing(root, &["run", "fig1_9b"], &[]));
+    let json = ok(&springwing(root, &["status", "fig1_9b", "--json", "--check"], &[]));
+    let rows: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert!(rows.iter().all(|r| r["fresh"] == true && r["key"].is_string()), "{json}");
+
+    let mermaid = ok(&springwing(root, &["dag", "--format", "mermaid"], &[]));
+    assert!(mermaid.starts_with("flowchart LR") && mermaid.contains("efficiency_theory -->|"), "{mermaid}");
+    let bash = ok(&springwing(root, &["completions", "bash"], &[]));
+    assert!(bash.contains("springwing") && bash.contains("--dry-run"));
+    let help = ok(&springwing(root, &["asr", "--help"], &[]));
+    assert!(help.contains("ER") && help.contains("ARD") && help.contains("fitzjohn"), "{help}");
 }

@@ -24,6 +24,12 @@ struct Cli {
     /// Parameter profile: `full` (paper resolution) or `quick` (small grids).
     #[arg(long, global = true)]
     profile: Option<String>,
+    /// Print less: no per-stage summary after a run.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    /// Print more: each stage's key and why it reran.
+    #[arg(long, short, global = true, conflicts_with = "quiet")]
+    verbose: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -31,6 +37,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run stages (default: everything the report needs), reusing cached results.
+    #[command(after_help = "Examples:\n  springwing run                 # the whole report\n  springwing run fig1_7 -j 1     # one figure and what it needs\n  springwing run --dry-run       # what would run, and why")]
     Run {
         targets: Vec<String>,
         /// Parallel stages (default: number of cores).
@@ -42,8 +49,9 @@ enum Command {
         /// Re-hash every cached file instead of trusting unchanged size and mtime.
         #[arg(long)]
         verify: bool,
-        #[arg(long, short)]
-        quiet: bool,
+        /// Say what would run and why, and run nothing.
+        #[arg(long)]
+        dry_run: bool,
     },
     /// Run everything, then write the supplementary material (folder and zip).
     Bundle {
@@ -51,13 +59,21 @@ enum Command {
         jobs: Option<usize>,
     },
     /// Whether each stage is fresh or stale, and why.
+    #[command(after_help = "Examples:\n  springwing status\n  springwing status --check || echo 'something is stale'\n  springwing status --json fig1_7")]
     Status {
         targets: Vec<String>,
         /// Also print where each fresh stage's outputs are (e.g. ingest's tables).
         #[arg(long)]
         paths: bool,
+        /// One JSON object per stage: name, fresh, key, reasons.
+        #[arg(long)]
+        json: bool,
+        /// Exit with status 1 when any stage is stale (for CI).
+        #[arg(long)]
+        check: bool,
     },
     /// The stage graph.
+    #[command(after_help = "Examples:\n  springwing dag --format dot | dot -Tsvg > dag.svg\n  springwing dag --format mermaid")]
     Dag {
         #[arg(long, value_enum, default_value_t = DagFormat::Text)]
         format: DagFormat,
@@ -96,6 +112,8 @@ enum Command {
     },
     /// Remove the cache, the published outputs and `diff`'s revision checkouts.
     Clean,
+    /// Shell completions: `springwing completions bash > /etc/bash_completion.d/springwing`.
+    Completions { shell: clap_complete::Shell },
     /// Run one simulation of any model outside the report (thesis defaults).
     Simulate {
         /// Model name; `--list` shows them with their parameters.
@@ -117,15 +135,13 @@ enum Command {
     Asr {
         tree: PathBuf,
         states: PathBuf,
-        /// ER, SYM or ARD.
-        #[arg(long, default_value = "ER")]
-        model: String,
+        #[arg(long, value_enum, default_value_t = AsrModel::ER)]
+        model: AsrModel,
         /// Fix a node's state: `TIP1,TIP2=STATE` (their MRCA) or `NODE=STATE` (ape number).
         #[arg(long)]
         fix: Vec<String>,
-        /// Root prior: `equal` (flat) or `fitzjohn`.
-        #[arg(long, default_value = "equal")]
-        root_prior: String,
+        #[arg(long, value_enum, default_value_t = AsrRootPrior::Equal)]
+        root_prior: AsrRootPrior,
         #[arg(long)]
         json: bool,
     },
@@ -135,9 +151,35 @@ enum Command {
 enum DagFormat {
     Text,
     Dot,
+    Mermaid,
+}
+
+/// The Mk models of `asr`.
+#[derive(Clone, Copy, ValueEnum)]
+#[allow(clippy::upper_case_acronyms)]
+enum AsrModel {
+    /// Equal rates: one rate for every transition.
+    #[value(name = "ER")]
+    ER,
+    /// Symmetric rates.
+    #[value(name = "SYM")]
+    SYM,
+    /// All rates different.
+    #[value(name = "ARD")]
+    ARD,
+}
+
+/// The root priors of `asr`.
+#[derive(Clone, Copy, ValueEnum)]
+enum AsrRootPrior {
+    /// 1/k for each state (phytools' fitMk default).
+    Equal,
+    /// FitzJohn et al. (2009): the root's conditional likelihoods.
+    Fitzjohn,
 }
 
 fn main() -> ExitCode {
+    quiet_on_broken_pipe();
     match real_main() {
         Ok(code) => code,
         Err(e) => {
@@ -145,6 +187,25 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `springwing dag | head` ends quietly with status 0, as other command-line
+/// tools do: a reader that stops reading is not an error. (Rust ignores
+/// SIGPIPE, so a closed stdout surfaces as a panic of `println!`.)
+fn quiet_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default(info)
+    }));
 }
 
 fn default_jobs(jobs: Option<usize>) -> usize {
@@ -161,7 +222,12 @@ fn real_main() -> Result<ExitCode> {
             fix,
             root_prior,
             json,
-        } => return asr(tree, states, model, fix, root_prior, *json),
+        } => return asr(tree, states, *model, fix, *root_prior, *json),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            clap_complete::generate(*shell, &mut Cli::command(), "springwing", &mut std::io::stdout());
+            return Ok(ExitCode::SUCCESS);
+        }
         Command::Simulate {
             model,
             sets,
@@ -190,15 +256,41 @@ fn real_main() -> Result<ExitCode> {
             jobs,
             force,
             verify,
-            quiet,
+            dry_run,
         } => {
+            if *dry_run || cli.verbose {
+                // the stale stages, each with its reasons
+                let standings = project.status(&pick(targets))?;
+                let mut would = 0;
+                for (name, standing) in &standings {
+                    match standing {
+                        Standing::Stale { reasons } => {
+                            would += 1;
+                            let why: Vec<String> = reasons.iter().map(|r| r.to_string()).collect();
+                            println!("would run  {name:<28} {}", why.join("; "));
+                        }
+                        Standing::Fresh { .. } if force.contains(name) => {
+                            would += 1;
+                            println!("would run  {name:<28} forced");
+                        }
+                        Standing::Fresh { key } if cli.verbose => {
+                            println!("cached     {name:<28} {}", &key[..12])
+                        }
+                        Standing::Fresh { .. } => {}
+                    }
+                }
+                println!("{would} of {} stages would run", standings.len());
+                if *dry_run {
+                    return Ok(ExitCode::SUCCESS);
+                }
+            }
             project.run(
                 &pick(targets),
                 &RunOptions {
                     jobs: default_jobs(*jobs),
                     force: force.clone(),
                     verify: *verify,
-                    quiet: *quiet,
+                    quiet: cli.quiet,
                 },
             )?;
         }
@@ -209,14 +301,40 @@ fn real_main() -> Result<ExitCode> {
                     jobs: default_jobs(*jobs),
                     force: vec![],
                     verify: false,
-                    quiet: false,
+                    quiet: cli.quiet,
                 },
             )?;
             springwing::bundle::bundle(&project, &outcomes)?;
         }
-        Command::Status { targets, paths } => {
-            let mut stale = 0;
-            for (name, standing) in project.status(&pick(targets))? {
+        Command::Status {
+            targets,
+            paths,
+            json,
+            check,
+        } => {
+            let standings = project.status(&pick(targets))?;
+            let stale = standings
+                .iter()
+                .filter(|(_, s)| matches!(s, Standing::Stale { .. }))
+                .count();
+            if *json {
+                let rows: Vec<serde_json::Value> = standings
+                    .iter()
+                    .map(|(name, s)| match s {
+                        Standing::Fresh { key } => serde_json::json!({
+                            "stage": name, "fresh": true, "key": key,
+                            "outputs": project.store.outputs_dir(key),
+                        }),
+                        Standing::Stale { reasons } => serde_json::json!({
+                            "stage": name, "fresh": false,
+                            "reasons": reasons.iter().map(|r| r.to_string()).collect::<Vec<_>>(),
+                        }),
+                    })
+                    .collect();
+                println!("{}", serde_json::to_string_pretty(&rows)?);
+                return Ok(if *check && stale > 0 { ExitCode::FAILURE } else { ExitCode::SUCCESS });
+            }
+            for (name, standing) in standings {
                 match standing {
                     Standing::Fresh { key } if *paths => println!(
                         "fresh  {name:<28} {}",
@@ -224,13 +342,15 @@ fn real_main() -> Result<ExitCode> {
                     ),
                     Standing::Fresh { key } => println!("fresh  {name:<28} {}", &key[..12]),
                     Standing::Stale { reasons } => {
-                        stale += 1;
                         let why: Vec<String> = reasons.iter().map(|r| r.to_string()).collect();
                         println!("stale  {name:<28} {}", why.join("; "));
                     }
                 }
             }
             println!("profile {}: {stale} stale", project.profile);
+            if *check && stale > 0 {
+                return Ok(ExitCode::FAILURE);
+            }
         }
         Command::Dag { format } => {
             let order = project.topo_order(&everything)?;
@@ -264,6 +384,23 @@ fn real_main() -> Result<ExitCode> {
                         }
                     }
                     println!("}}");
+                }
+                DagFormat::Mermaid => {
+                    // stage names are valid Mermaid node ids (letters, digits, `_`)
+                    println!("flowchart LR");
+                    for name in &order {
+                        let s = project.stage(name)?;
+                        for i in &s.inputs {
+                            match i {
+                                springwing::stage::Input::Stage { stage, output } => {
+                                    println!("  {stage} -->|{output}| {name}")
+                                }
+                                springwing::stage::Input::Path { path, .. } => {
+                                    println!("  {name}_in[/\"{}\"/] --> {name}", path.display())
+                                }
+                            }
+                        }
+                    }
                 }
             }
         }
@@ -348,7 +485,7 @@ fn real_main() -> Result<ExitCode> {
                 out
             );
         }
-        Command::Asr { .. } | Command::Simulate { .. } => {
+        Command::Asr { .. } | Command::Simulate { .. } | Command::Completions { .. } => {
             unreachable!("handled before the project is opened")
         }
         Command::Clean => {
@@ -372,9 +509,9 @@ fn real_main() -> Result<ExitCode> {
 fn asr(
     tree: &std::path::Path,
     states: &std::path::Path,
-    model: &str,
+    model: AsrModel,
     fix: &[String],
-    root_prior: &str,
+    root_prior: AsrRootPrior,
     json: bool,
 ) -> Result<ExitCode> {
     use anyhow::Context;
@@ -384,11 +521,14 @@ fn asr(
         std::fs::read_to_string(tree).with_context(|| format!("reading {}", tree.display()))?;
     let states_text =
         std::fs::read_to_string(states).with_context(|| format!("reading {}", states.display()))?;
-    let mut opts = AsrOptions::new(ModelKind::parse(model)?);
+    let mut opts = AsrOptions::new(match model {
+        AsrModel::ER => ModelKind::ER,
+        AsrModel::SYM => ModelKind::SYM,
+        AsrModel::ARD => ModelKind::ARD,
+    });
     opts.root_prior = match root_prior {
-        "equal" => RootPrior::Equal,
-        "fitzjohn" => RootPrior::FitzJohn,
-        other => anyhow::bail!("--root-prior `{other}`: expected `equal` or `fitzjohn`"),
+        AsrRootPrior::Equal => RootPrior::Equal,
+        AsrRootPrior::Fitzjohn => RootPrior::FitzJohn,
     };
     for f in fix {
         opts.fixed.push(parse_fix(f)?);

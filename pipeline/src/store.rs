@@ -291,9 +291,13 @@ impl Store {
 pub fn walk(dir: &Path) -> Result<Vec<String>> {
     fn go(base: &Path, dir: &Path, out: &mut Vec<String>) -> io::Result<()> {
         for e in fs::read_dir(dir)? {
-            let p = e?.path();
-            if p.is_dir() {
+            let e = e?;
+            let p = e.path();
+            // a linked folder is not followed (a link to a parent would loop)
+            if e.file_type()?.is_dir() {
                 go(base, &p, out)?;
+            } else if e.file_type()?.is_symlink() && p.is_dir() {
+                continue;
             } else {
                 out.push(
                     p.strip_prefix(base)

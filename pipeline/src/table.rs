@@ -89,7 +89,9 @@ pub fn strs(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<String>> {
     Ok(ca.iter().map(|v| v.unwrap_or("").to_string()).collect())
 }
 
-/// A table as CSV (header row, then one line per row; text quoted).
+/// A table as CSV (header row, then one line per row; text quoted). Floats
+/// are written in their shortest round-trip form (not polars' display,
+/// which rounds), so the CSV reads back to the Parquet's bits.
 pub fn to_csv(df: &DataFrame) -> Result<String> {
     let names: Vec<String> = df
         .get_column_names()
@@ -106,6 +108,8 @@ pub fn to_csv(df: &DataFrame) -> Result<String> {
                 Ok(AnyValue::Null) | Err(_) => String::new(),
                 Ok(AnyValue::String(s)) => format!("\"{}\"", s.replace('"', "\"\"")),
                 Ok(AnyValue::StringOwned(s)) => format!("\"{}\"", s.replace('"', "\"\"")),
+                Ok(AnyValue::Float64(x)) => format!("{x}"),
+                Ok(AnyValue::Float32(x)) => format!("{x}"),
                 Ok(v) => v.to_string(),
             })
             .collect();
@@ -118,6 +122,22 @@ pub fn to_csv(df: &DataFrame) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_floats_read_back_bit_for_bit() {
+        let xs = vec![0.1 + 0.2, std::f64::consts::PI * 1e-9, 12_345_678.901_234_567, -2.5e300, 5e-324, 1.0 / 3.0];
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        write(&path, vec![Col::f64("x", xs.clone())]).unwrap();
+        let df = read(&path).unwrap();
+        let csv = to_csv(&df).unwrap();
+        let back: Vec<f64> = csv.lines().skip(1).map(|l| l.parse().unwrap()).collect();
+        assert_eq!(
+            back.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            xs.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            "{csv}"
+        );
+    }
 
     #[test]
     fn round_trip_and_named_errors() {

@@ -45,17 +45,23 @@
     columns: f.table.header.len(),
     stroke: 0.4pt + luma(180),
     table.header(..f.table.header.map(h => strong(eval(h, mode: "markup")))),
-    ..f.table.rows.flatten().map(c => [#c]),
+    ..f.table.rows.flatten().map(c => eval(c, mode: "markup")),
   )
 } else {
-  image(f.file, width: 92%)
+  // as wide as the text allows, but never so tall that the caption and
+  // badge leave the page
+  layout(size => {
+    let wide = image(f.file, width: 0.92 * size.width)
+    if measure(wide).height > 15.5cm { image(f.file, height: 15.5cm) } else { wide }
+  })
 }
 
 // The list of figures shows the number and title; the page, the whole caption.
 #let in-outline = state("in-outline", false)
 #let flex-caption(long, short) = context if in-outline.get() { short } else { long }
 
-#let thesis-figure(f, seed) = [
+// A figure, its caption, badge and provenance never split across pages.
+#let thesis-figure(f, seed) = block(breakable: false, width: 100%)[
   #figure(
     body(f),
     kind: if f.kind == "table" { table } else { image },

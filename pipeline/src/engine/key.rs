@@ -5,6 +5,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
+use std::fs;
 use std::path::Path;
 
 use anyhow::{Result, bail};
@@ -54,6 +55,9 @@ pub enum Dirty {
         old: Option<String>,
         new: String,
     },
+    /// A published copy is missing or differs from the cached output (status
+    /// only: the next run exports it again, without rerunning the stage).
+    Unpublished { file: String, missing: bool },
 }
 
 impl fmt::Display for Dirty {
@@ -62,6 +66,12 @@ impl fmt::Display for Dirty {
         match self {
             Dirty::NeverRun => write!(f, "never run"),
             Dirty::Forced => write!(f, "forced"),
+            Dirty::Unpublished { file, missing: true } => {
+                write!(f, "published {file} is missing (the next run exports it)")
+            }
+            Dirty::Unpublished { file, missing: false } => {
+                write!(f, "published {file} differs from the manifest (the next run exports it again)")
+            }
             Dirty::EntryRemoved => write!(f, "cached entry was removed"),
             Dirty::Corrupt { why } => write!(f, "cached entry is corrupt ({why})"),
             Dirty::UpstreamReruns { stage } => write!(f, "upstream `{stage}` will rerun"),
@@ -185,7 +195,18 @@ pub fn path_digest(path: &Path, exts: &[String]) -> Result<String> {
             continue;
         }
         h.update(rel.as_bytes());
-        h.update(store::hash_file(&path.join(&rel))?.as_bytes());
+        let file = path.join(&rel);
+        match fs::read_link(&file) {
+            // a link to nowhere counts by where it points (ingest lists it
+            // as an exclusion; it must not stop the key)
+            Ok(target) if !file.exists() => {
+                h.update(b"dangling link to ");
+                h.update(target.to_string_lossy().as_bytes());
+            }
+            _ => {
+                h.update(store::hash_file(&file)?.as_bytes());
+            }
+        }
     }
     Ok(h.finalize().to_hex().to_string())
 }

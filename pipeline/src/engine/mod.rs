@@ -204,6 +204,28 @@ impl Project {
         })
     }
 
+    /// The stage's exported files that are missing from the output directory
+    /// or differ from the outputs they were copied from.
+    fn unpublished(&self, stage: &Stage, outputs: &BTreeMap<String, String>) -> Vec<Dirty> {
+        stage
+            .exports
+            .iter()
+            .filter_map(|(output, dest)| {
+                let path = self.out_dir().join(dest);
+                let file = path
+                    .strip_prefix(&self.root)
+                    .unwrap_or(&path)
+                    .display()
+                    .to_string();
+                if !path.is_file() {
+                    return Some(Dirty::Unpublished { file, missing: true });
+                }
+                let same = store::hash_file(&path).ok().as_ref() == outputs.get(output);
+                (!same).then_some(Dirty::Unpublished { file, missing: false })
+            })
+            .collect()
+    }
+
     fn last_parts(&self, stage: &str) -> Option<KeyParts> {
         let text = fs::read_to_string(self.store.state_path(stage)).ok()?;
         serde_json::from_str(&text).ok()
@@ -236,8 +258,13 @@ impl Project {
                 match self.store.check(&key, false) {
                     Check::Valid => {
                         let entry = self.store.load(&key).expect("valid entry loads");
+                        let unpublished = self.unpublished(stage, &entry.outputs);
                         known.insert(name.clone(), entry.outputs);
-                        Standing::Fresh { key }
+                        if unpublished.is_empty() {
+                            Standing::Fresh { key }
+                        } else {
+                            Standing::Stale { reasons: unpublished }
+                        }
                     }
                     Check::Corrupt(why) => Standing::Stale {
                         reasons: vec![Dirty::Corrupt { why }],
@@ -354,10 +381,8 @@ impl Project {
             work.join("outputs/metrics.json"),
             serde_json::to_string_pretty(&metrics)?,
         )?;
-        if std::env::var("SPRINGWING_FAULT_ABORT").is_ok_and(|s| s == name) {
-            // Fault injection for tests: die as a killed process would, mid-publication.
-            std::process::abort();
-        }
+        // a stage killed mid-publication
+        fault_point(name);
         let seconds = started.elapsed().as_secs_f64();
         let mut outputs = stage.outputs.clone();
         outputs.push("metrics.json".into());
@@ -394,3 +419,12 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "a panic without a message".into())
 }
 
+/// Fault injection for tests: `SPRINGWING_FAULT_ABORT=<point>` makes the
+/// process die as a `kill -9` would at that point: a stage's name (after it
+/// ran, before its entry is published), `@manifest` (manifest written, outputs
+/// not yet exported), `@export` (outputs exported, end not yet logged).
+pub(crate) fn fault_point(point: &str) {
+    if std::env::var("SPRINGWING_FAULT_ABORT").is_ok_and(|s| s == point) {
+        std::process::abort();
+    }
+}

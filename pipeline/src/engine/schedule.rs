@@ -123,8 +123,9 @@ impl Project {
         if !opts.quiet {
             print_summary(&outcomes, &s.failed);
         }
-        log.event(&serde_json::json!({"event": "end", "ran": outcomes.iter().filter(|o| o.status == Status::Ran).count(), "cached": outcomes.iter().filter(|o| o.status == Status::Cached).count(), "failed": s.failed.len()}));
+        let end = serde_json::json!({"event": "end", "ran": outcomes.iter().filter(|o| o.status == Status::Ran).count(), "cached": outcomes.iter().filter(|o| o.status == Status::Cached).count(), "failed": s.failed.len()});
         if !s.failed.is_empty() {
+            log.event(&end);
             let list: Vec<String> = s
                 .failed
                 .iter()
@@ -136,10 +137,14 @@ impl Project {
                 list.join("\n")
             );
         }
-        // the manifest first: a run killed between the two leaves outputs that
-        // the next run's export checks against their digests and replaces
+        // the manifest first, the end marker last: a run killed in between
+        // leaves published files that `status` finds differing from the
+        // manifest and the next run's export checks and replaces
         self.write_manifest(&outcomes)?;
+        super::fault_point("@manifest");
         self.export(&outcomes)?;
+        super::fault_point("@export");
+        log.event(&end);
         Ok(outcomes)
     }
 

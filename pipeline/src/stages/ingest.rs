@@ -90,6 +90,9 @@ fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
     } else {
         Vec::new()
     };
+    if files.is_empty() {
+        anyhow::bail!("no logs found in {}", dir.join(experiment).display());
+    }
     let bar = ctx.progress(files.len() as u64, "logs read");
     let out = ctx.output("samples/")?;
     let mut index = TrialIndex::default();
@@ -123,11 +126,22 @@ fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
             })
             .collect();
         for (file, result) in batch.iter().zip(read) {
+            let rel = file.strip_prefix(&dir).unwrap_or(file);
             match result? {
-                Ok(trial) => {
-                    let rel = file.strip_prefix(&dir).unwrap_or(file);
-                    index.push(rel, &trial);
-                }
+                Ok(trial) => match index.log_of(&trial.trial_id) {
+                    // the first log (in path order) keeps the id; a second is left out
+                    Some(first) => {
+                        std::fs::remove_file(out.join(table_path(rel)))?;
+                        excluded.push(Exclusion {
+                            file: file.clone(),
+                            trial: Some(trial.trial_id.clone()),
+                            kind: "duplicate".into(),
+                            field: Some("trial_id".into()),
+                            message: format!("trial id `{}` is also the id of {first}", trial.trial_id),
+                        });
+                    }
+                    None => index.push(rel, &trial),
+                },
                 Err(e) => excluded.push(e),
             }
         }
@@ -196,6 +210,11 @@ struct TrialIndex {
 }
 
 impl TrialIndex {
+    /// The log already listed under `trial`, if any.
+    fn log_of(&self, trial: &str) -> Option<&str> {
+        self.trial.iter().position(|t| t == trial).map(|i| self.log[i].as_str())
+    }
+
     fn push(&mut self, log: &Path, t: &springwing_ingest::Trial) {
         let slashed = |p: &Path| p.to_string_lossy().replace('\\', "/");
         self.file.push(slashed(&table_path(log)));

@@ -118,9 +118,16 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
         }
         let (mut file, mut table) = (None, None);
         if meta.kind == "table" {
-            table = Some(serde_json::from_slice(&std::fs::read(
-                ctx.input(stage, "table.json")?,
-            )?)?);
+            let mut body: super::figure::TableBody =
+                serde_json::from_slice(&std::fs::read(ctx.input(stage, "table.json")?)?)?;
+            // cells are markup; one that does not parse is shown as plain text
+            for cell in body.header.iter_mut().chain(body.rows.iter_mut().flatten()) {
+                if check_markup(cell).is_err() {
+                    warnings.push(format!("a cell of {} is not valid Typst markup; shown as plain text: {cell:?}", meta.number));
+                    *cell = escape_markup(cell);
+                }
+            }
+            table = Some(serde_json::to_value(body)?);
         } else {
             let name = format!("figures/{stage}.svg");
             files.insert(

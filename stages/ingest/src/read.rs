@@ -194,8 +194,11 @@ pub fn list_logs(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
         for e in std::fs::read_dir(&d)? {
-            let p = e?.path();
-            if p.is_dir() {
+            let e = e?;
+            let p = e.path();
+            // a linked folder is not followed (a link to a parent would loop);
+            // a linked file is read, and a dangling one becomes an exclusion
+            if e.file_type()?.is_dir() {
                 stack.push(p);
             } else if p.extension().is_some_and(|x| x == "mcap") {
                 out.push(p);

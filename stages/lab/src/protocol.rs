@@ -228,18 +228,34 @@ impl Protocol {
         }
     }
 
+    /// Line and column (1-based) of the first line assigning `key`.
+    fn line_of(&self, key: &str) -> Option<(usize, usize)> {
+        let text = std::fs::read_to_string(&self.file).ok()?;
+        text.lines().enumerate().find_map(|(i, l)| {
+            let rest = l.trim_start().strip_prefix(key)?;
+            rest.trim_start()
+                .starts_with('=')
+                .then(|| (i + 1, l.len() - l.trim_start().len() + 1))
+        })
+    }
+
     /// The typed design of this protocol's kind.
     pub fn design<T: DeserializeOwned>(&self) -> Result<T, ProtocolError> {
         toml::Value::Table(self.design.clone())
             .try_into()
             .map_err(|e: toml::de::Error| {
                 let msg = e.message().to_string();
-                let key = msg
-                    .split('`')
-                    .nth(1)
+                let name = msg.split('`').nth(1);
+                let key = name
                     .map(|k| format!("design.{k}"))
                     .unwrap_or_else(|| "design".into());
-                self.err(&key, msg)
+                // the design was parsed as a whole before, so its spans are
+                // gone: name the line of the key's first assignment
+                let place = name.and_then(|k| self.line_of(k));
+                match place {
+                    Some((line, col)) => self.err(&key, format!("line {line}, column {col}: {msg}")),
+                    None => self.err(&key, msg),
+                }
             })
     }
 
@@ -320,17 +336,14 @@ pub fn load_protocol(path: &Path, profile: Profile) -> Result<Protocol, Protocol
         detail,
     };
     let text = std::fs::read_to_string(path).map_err(|e| err("", e.to_string()))?;
+    // the toml crate's own message names line and column and shows the line
     let f: ProtocolFile = toml::from_str(&text).map_err(|e| {
         let key = e
             .span()
             .and_then(|s| text.get(s))
             .map(|s| s.lines().next().unwrap_or("").trim().to_string())
             .unwrap_or_default();
-        let line = e
-            .span()
-            .map(|s| text[..s.start].lines().count().max(1))
-            .unwrap_or(0);
-        err(&key, format!("line {line}: {}", e.message()))
+        err(&key, e.to_string().trim_end().to_string())
     })?;
     let stem = path
         .file_stem()

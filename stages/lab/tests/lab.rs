@@ -40,6 +40,10 @@ fn unknown_and_missing_keys_name_file_and_key() {
     .unwrap_err();
     assert!(e.to_string().contains("ch1_sweep.toml"), "{e}");
     assert!(e.to_string().contains("duraton"), "{e}");
+    // the line named is the offending key's own line, with its column
+    let text = std::fs::read_to_string(protocols().join("ch1_sweep.toml")).unwrap();
+    let line = text.lines().position(|l| l.contains("duration_s = 30.0")).unwrap() + 2;
+    assert!(e.to_string().contains(&format!("line {line}, column 1")), "{e}");
     let e = with_text("ch1_sweep.toml", |t| {
         t.replace("rate_hz = 1000.0", "rate_hz = 1000.0\nrate = 3")
     })

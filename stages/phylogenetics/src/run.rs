@@ -33,6 +33,16 @@ pub struct FixSpec {
     pub state: String,
 }
 
+impl FixSpec {
+    /// The node as the user named it.
+    fn selector_text(&self) -> String {
+        match &self.selector {
+            NodeSelector::Tips(t) => t.join(","),
+            NodeSelector::Ape(n) => n.to_string(),
+        }
+    }
+}
+
 /// Parse `--fix` text: `TIP1,TIP2,...=STATE` (MRCA of the tips) or `NODE=STATE`
 /// (an ape node number). Split at the last `=`.
 pub fn parse_fix(spec: &str) -> Result<FixSpec> {
@@ -116,11 +126,35 @@ pub fn run_asr(tree_text: &str, states_csv: &str, opts: &AsrOptions) -> Result<A
     let tree = parse_newick(tree_text)?;
     let table = read_tip_states(states_csv)?;
     let data = code_tips(&tree, &table, opts.state_order.as_deref())?;
-    let mut fixed = Vec::new();
+    // rates are per unit of branch length: a tree without length has no answer
+    tree.require_lengths()?;
+    if tree.total_length() <= 0.0 {
+        return Err(PhyloError::Model(
+            "the tree's total branch length is zero, so transition rates have no scale".into(),
+        ));
+    }
+    let mut fixed: Vec<(usize, usize)> = Vec::new();
     let mut fixed_info = Vec::new();
     for f in &opts.fixed {
         let v = f.selector.resolve(&tree)?;
         let s = data.state_index(&f.state)?;
+        if let Some(&(_, other)) = fixed.iter().find(|&&(w, t)| w == v && t != s) {
+            return Err(PhyloError::Model(format!(
+                "--fix {}={}: node {} is already fixed to {}",
+                f.selector_text(),
+                f.state,
+                v + 1,
+                data.states[other]
+            )));
+        }
+        if tree.is_tip(v) && data.tip_liks[v][s] == 0.0 {
+            return Err(PhyloError::Model(format!(
+                "--fix {}={}: contradicts tip {}'s observed state",
+                f.selector_text(),
+                f.state,
+                tree.nodes[v].label.as_deref().unwrap_or("?")
+            )));
+        }
         fixed.push((v, s));
         fixed_info.push(FixedNode {
             node: v + 1,

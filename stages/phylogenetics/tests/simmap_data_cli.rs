@@ -205,6 +205,20 @@ fn bad_input_is_a_clear_error() {
     assert!(run_asr(tree, ok, &o3).is_err());
     assert!(parse_fix("A,B").is_err());
     assert!(parse_fix("=x").is_err());
+    // questions without an answer are refused, each naming what is wrong
+    let e = run_asr("((A:0,B:0):0,C:0);", ok, &opts).unwrap_err();
+    assert!(e.to_string().contains("total branch length is zero"), "{e}");
+    let e = run_asr("((A:1,B:1):1,C:inf);", ok, &opts).unwrap_err();
+    assert!(e.to_string().contains("not finite"), "{e}");
+    o3.fixed = vec![parse_fix("A=y").expect("fix")];
+    let e = run_asr(tree, ok, &o3).unwrap_err();
+    assert!(e.to_string().contains("contradicts tip A"), "{e}");
+    o3.fixed = vec![parse_fix("A,B=x").expect("fix"), parse_fix("5=y").expect("fix")];
+    let e = run_asr(tree, ok, &o3).unwrap_err();
+    assert!(e.to_string().contains("already fixed to x"), "{e}");
+    // the same fix twice is no contradiction
+    o3.fixed = vec![parse_fix("A,B=x").expect("fix"), parse_fix("A,B=x").expect("fix")];
+    assert!(run_asr(tree, ok, &o3).is_ok());
 }
 
 #[test]
