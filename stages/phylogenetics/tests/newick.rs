@@ -113,10 +113,18 @@ fn deep_caterpillar_does_not_overflow() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+    // PROPTEST_CASES=10000 for a longer search
+    #![proptest_config(ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(2000)
+    ))]
     #[test]
     fn reader_never_panics(s in "\\PC{0,80}") {
         let _ = parse_newick(&s);
+    }
+
+    #[test]
+    fn state_table_reader_never_panics(s in "(tip,state(,source,note)?\n)?[A-Za-z0-9,\"? &\n-]{0,120}") {
+        let _ = springwing_phylogenetics::states::read_tip_states(&s);
     }
 
     #[test]
