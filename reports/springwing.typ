@@ -29,7 +29,7 @@
     [seed], [#data.seed],
   )
   #v(1fr)
-  #text(9pt)[Every figure states where its numbers come from: *analytic* (closed forms of the thesis), *simulation* (our integration of the thesis's models), *virtual lab* (logs written by seeded digital twins of the rigs, not the original recordings, with the seed), or *literature* (with the citation). Each carries its thesis number and a provenance line naming the stage that made it and digests of its parameters and inputs.]
+  #text(9pt)[Every figure states where its numbers come from: *analytic* (closed forms of the thesis), *simulation* (our integration of the thesis's models), *virtual lab* (logs written by seeded digital twins of the rigs, not the original recordings, with the seed), *literature* (with the citation), or *reconstruction* (our inference, e.g. ancestral states under an Mk model, on a tree and tip states from the literature). Each carries its thesis number and a provenance line naming the stage that made it and digests of its parameters and inputs.]
 ]
 
 #outline(title: [Contents], depth: 1)

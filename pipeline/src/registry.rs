@@ -12,6 +12,7 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
     let all = vec![
         // Chapter 1 — dimensional analysis of spring-wing systems
         ch1::efficiency_theory(),
+        ch1::ch1_wing_constants(),
         // Chapter 1 — photo/diagram figures, spring characterisation (Figs 1.1a–1.3)
         placeholders::figure("fig1_1a"),
         placeholders::figure("fig1_2"),
@@ -44,6 +45,7 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         placeholders::figure("fig2_1bc"),
         ch2::fig2_2ab(),
         ch2::fig2_2c(),
+        ch2::ch2_closed_forms(),
         placeholders::figure("fig2_3"),
         // Chapter 2 — experiments: configurations, responsiveness, cross-flow (App. B.1)
         ch2_experiment::table2_1(),
@@ -66,6 +68,7 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch3::fig3_3(),
         ch3::fig3_4(),
         ch3::fig3_5(),
+        ch3::dsa_rate_ratios(),
         // Chapter 3 — work and power, the bumblebee limit cycles (Figs 3.6–3.7, Table 3.1)
         ch3_simulation::fig3_6(),
         ch3_simulation::table3_1(),

@@ -71,6 +71,24 @@ pub fn f64s(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<f64>> {
     Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
+/// An integer column as a vector (nulls become 0), with an error naming the table and column.
+pub fn i64s(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<i64>> {
+    let col = df.column(name).map_err(|_| {
+        anyhow!(
+            "table {} has no column `{name}` (columns: {:?})",
+            table.display(),
+            df.get_column_names()
+        )
+    })?;
+    let ca = col.i64().map_err(|_| {
+        anyhow!(
+            "column `{name}` of {} is not an integer column",
+            table.display()
+        )
+    })?;
+    Ok(ca.iter().map(|v| v.unwrap_or(0)).collect())
+}
+
 /// A text column as a vector (nulls become empty), with an error naming the table and column.
 pub fn strs(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<String>> {
     let col = df.column(name).map_err(|_| {

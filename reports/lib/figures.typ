@@ -25,6 +25,8 @@
     ([not regenerated · #source.original], rgb("#999999"))
   } else if source.kind == "simulation" {
     ([simulation · #source.model], rgb("#0072B2"))
+  } else if source.kind == "reconstruction" {
+    ([reconstruction · #source.method on #source.data], rgb("#E69F00"))
   } else if source.kind == "literature" {
     ([literature · #source.citation], rgb("#009E73"))
   } else {

@@ -3,7 +3,12 @@
 use anyhow::{Result, ensure};
 use serde::{Deserialize, Serialize};
 use springwing_figures::{LineChart, Series, SeriesStyle};
-use springwing_simulation::spring_wing::{parallel_efficiency, weis_fogh_diagram};
+use springwing_metrics::geometry::{
+    WingGeometry, added_mass_inertia, dickinson_drag_coefficient, drag_torque_coefficient,
+};
+use springwing_simulation::spring_wing::{
+    half_stroke_works, parallel_efficiency, weis_fogh_diagram,
+};
 
 use super::figure::{self, Source};
 use crate::stage::{Ctx, Stage};
@@ -159,6 +164,13 @@ pub fn fig1_9a() -> Stage {
 
 fn run_fig1_9a(ctx: &Ctx, p: &WeisFoghDiagram) -> Result<()> {
     let rows = weis_fogh_diagram(p.n, p.khat, p.gamma, 0.0, p.points);
+    // Eq 1.27–1.30 by quadrature of the plotted torques (on a fine rule):
+    // W̃_aero = 4/3, W̃_structural = (π/2)γK̂N, and the 3π/8 of Eq 1.30.
+    let (w_aero, w_struct) = half_stroke_works(p.n, p.khat, p.gamma, 20_001);
+    let per_gamma_n = w_struct / (p.gamma * p.khat * p.n);
+    ctx.metric("aero_work_half_stroke", w_aero)?;
+    ctx.metric("structural_work_per_gamma_khat_n", per_gamma_n)?;
+    ctx.metric("eq1_30_coefficient", per_gamma_n / w_aero)?;
     let q: Vec<f64> = rows.iter().map(|r| r.q).collect();
     let col = |f: fn(&springwing_simulation::spring_wing::WeisFoghTorques) -> f64| {
         rows.iter().map(f).collect::<Vec<f64>>()
@@ -209,4 +221,22 @@ fn run_fig1_9a(ctx: &Ctx, p: &WeisFoghDiagram) -> Result<()> {
             Col::f64("structural", structural),
         ],
     )
+}
+
+/// §1.3.1 / App A.1, A.4.1: the wing constants from geometry, with the two
+/// sets of inputs the text prints (Ch1: 10 × 3.6 cm, ρ = 997, C_D = 3.4;
+/// App A.1: c̄ = 3.5 cm, ρ = 977, C_D from Eq A.7).
+pub fn ch1_wing_constants() -> Stage {
+    Stage::new("ch1_wing_constants", file!(), run_wing_constants)
+}
+
+fn run_wing_constants(ctx: &Ctx, _: &crate::stage::NoParams) -> Result<()> {
+    let (ch1, a1) = (WingGeometry::chapter1(), WingGeometry::appendix_a1());
+    ctx.metric("added_mass_inertia_ch1_wing", added_mass_inertia(&ch1))?;
+    ctx.metric("added_mass_inertia_a1_inputs", added_mass_inertia(&a1))?;
+    ctx.metric("drag_torque_coefficient_ch1_wing", drag_torque_coefficient(&ch1))?;
+    ctx.metric("drag_torque_coefficient_a1_inputs", drag_torque_coefficient(&a1))?;
+    ctx.metric("drag_coefficient_eq_a7_alpha0", dickinson_drag_coefficient(0.0))?;
+    ctx.metric("drag_coefficient_ch1_input", ch1.drag_coefficient())?;
+    Ok(())
 }

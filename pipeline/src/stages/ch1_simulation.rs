@@ -255,6 +255,14 @@ fn run_sim_resonance(ctx: &Ctx, p: &Ch1Simulation) -> Result<()> {
         ctx.metric("c2_ci95", fit.intercept.ci95)?;
         ctx.metric("r_squared", fit.gof.r_squared)?;
         ctx.metric("curves_used", n.len())?;
+        // §1.5.1: Eq 1.24 applied to Weis-Fogh's insects (fruit fly N ≤ 1,
+        // hawkmoth 3.6, bumblebee 3.1), with the simulated c1 and c2.
+        for insect_n in [1.0, 3.6, 3.1] {
+            ctx.metric(
+                &format!("q_eq1_24_N{insect_n}"),
+                fit.slope.value * insect_n + fit.intercept.value,
+            )?;
+        }
     }
     let qh: Vec<f64> = use_.iter().map(|&i| col("Q_half_power")[i]).collect();
     if let Ok(fit) = linear_fit(&n, &qh) {
@@ -848,6 +856,16 @@ fn run_curves(ctx: &Ctx, p: &Ch1Nondim) -> Result<()> {
     let recs = resonance_efficiency(&ns, &gs, &NondimOptions::default());
     ctx.metric("points", recs.len())?;
     ctx.metric("unconverged", recs.iter().filter(|r| !r.converged).count())?;
+    // §1.5.3: η = 1 for all N along K̂ = √(1 + 4/N²) when γ = 0 (the
+    // simulation alone; fig1_10b also reads the experiment for its inset).
+    let undamped = recs
+        .iter()
+        .filter(|r| r.gamma == 0.0 && r.converged)
+        .map(|r| r.efficiency)
+        .reduce(f64::min);
+    if let Some(m) = undamped {
+        ctx.metric("eta_gamma0_min", m)?;
+    }
     let col = |f: fn(&springwing_simulation::spring_wing::sweep::NondimRecord) -> f64| {
         recs.iter().map(f).collect::<Vec<f64>>()
     };

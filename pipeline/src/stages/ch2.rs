@@ -3,7 +3,13 @@
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{LineChart, Series, SeriesStyle};
-use springwing_simulation::oscillator::{StepResponseSpec, rise_time_curves, step_response};
+use springwing_metrics::ch2::{table_2_2_closed_forms, table_2_1_springs, table_2_2};
+use springwing_metrics::dimensionless::{peak_aero_torque, weis_fogh_from_powers};
+use springwing_simulation::oscillator::{
+    StepResponseSpec, measured_startup_t95, rise_time_curves, secant_quality_factor,
+    step_response,
+};
+use springwing_simulation::spring_wing::GAMMA_DRAG;
 
 use super::figure::{self, Source};
 use crate::stage::{Ctx, Stage};
@@ -25,9 +31,9 @@ pub struct RiseTime {
 
 impl Default for RiseTime {
     fn default() -> Self {
-        // The thesis does not state the Q values or p values of Fig 2.2; these are our choice.
+        // Fig 2.2a–b: Q = 2 and Q = 8 (caption); the p values of panel c are not stated.
         Self {
-            q_panels: vec![2.0, 10.0],
+            q_panels: vec![2.0, 8.0],
             p_values: vec![0.9, 0.95, 0.99],
             q_min: 0.5,
             q_max: 20.0,
@@ -46,7 +52,11 @@ fn run_fig2_2ab(ctx: &Ctx, p: &RiseTime) -> Result<()> {
     let mut series = Vec::new();
     let (mut qs, mut ts, mut xs) = (Vec::new(), Vec::new(), Vec::new());
     for (i, &q) in p.q_panels.iter().enumerate() {
-        let r = step_response(&StepResponseSpec::fig2_2(q));
+        let spec = StepResponseSpec::fig2_2(q);
+        // Eq 2.25 (t̂95 = 0.95 Q) against the rise measured on the transient itself
+        let t95 = measured_startup_t95(&spec).unwrap_or(f64::NAN);
+        ctx.metric(&format!("t95_over_q_measured_Q{q}"), t95 / q)?;
+        let r = step_response(&spec);
         series.push(Series {
             label: format!("Q = {q}"),
             x: r.t.clone(),
@@ -78,7 +88,7 @@ fn run_fig2_2ab(ctx: &Ctx, p: &RiseTime) -> Result<()> {
         "Figure 2.2a–b",
         "Start-up and step response of a linear spring-mass-damper at resonance",
         &format!(
-            "Closed-form response (Eq. 2.8–2.13) of an oscillator forced at its natural frequency from rest to 45°, then stepped to 90°, for Q = {:?}; dashed: the exponential envelope with λ = ω#sub[n]/(2Q). The thesis does not state the Q values or durations of its panels; these are our choice.",
+            "Closed-form response (Eq. 2.8–2.13) of an oscillator forced at its natural frequency from rest to 45°, then stepped to 90°, for Q = {:?} (the caption's values); dashed: the exponential envelope with λ = ω#sub[n]/(2Q). The durations are not stated; ours are 20 periods per portion.",
             p.q_panels
         ),
         Source::Analytic {
@@ -148,4 +158,62 @@ fn run_fig2_2c(ctx: &Ctx, p: &RiseTime) -> Result<()> {
         &svg,
         vec![Col::f64("p", ps), Col::f64("Q", q), Col::f64("t_hat", t)],
     )
+}
+
+/// Closed forms of Ch2 evaluated on the thesis's own inputs: Table 2.2's
+/// amplitudes θ0 = I/(ΓN) and frequencies (Eq A.15) for the printed
+/// configurations, the peak aerodynamic torque and the flow deflection of
+/// §2.3.4, the secant-approximation Q (Eq 2.24), and N from powers (Eq B.6).
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch2ClosedForms {
+    /// Measured flow torque on the static wing (N m, §2.3.4).
+    pub flow_torque_nm: f64,
+    /// Paratuposa placentis peak inertial and aerodynamic powers (W kg⁻¹, App B.2).
+    pub paratuposa_inertial_w_kg: f64,
+    pub paratuposa_aero_w_kg: f64,
+}
+
+impl Default for Ch2ClosedForms {
+    fn default() -> Self {
+        Self {
+            flow_torque_nm: 0.01,
+            paratuposa_inertial_w_kg: 7.8,
+            paratuposa_aero_w_kg: 110.0,
+        }
+    }
+}
+
+pub fn ch2_closed_forms() -> Stage {
+    Stage::new("ch2_closed_forms", file!(), run_ch2_closed_forms)
+}
+
+fn run_ch2_closed_forms(ctx: &Ctx, p: &Ch2ClosedForms) -> Result<()> {
+    let rows = table_2_2_closed_forms(GAMMA_DRAG);
+    for r in &rows {
+        ctx.metric(&format!("table2_2_amplitude_deg_N{}", r.n), r.amplitude_deg)?;
+        ctx.metric(&format!("table2_2_frequency_hz_N{}", r.n), r.frequency_hz)?;
+    }
+    // §2.3.4: the largest peak aerodynamic torque is the N = 1 configuration's
+    let printed = table_2_2();
+    let n1 = &printed[0];
+    ctx.metric(
+        "peak_aero_torque_n1_nm",
+        peak_aero_torque(GAMMA_DRAG, n1.amplitude_deg.to_radians(), n1.frequency_hz),
+    )?;
+    let softest = table_2_1_springs()
+        .iter()
+        .map(|k| k.value)
+        .fold(f64::INFINITY, f64::min);
+    ctx.metric(
+        "flow_deflection_softest_spring_deg",
+        (p.flow_torque_nm / softest).to_degrees(),
+    )?;
+    // Eq 2.24 on resonance: Q/N of the secant-linearised wing
+    ctx.metric("secant_q_over_n", secant_quality_factor(4.0, 1.0) / 4.0)?;
+    ctx.metric(
+        "paratuposa_weis_fogh",
+        weis_fogh_from_powers(p.paratuposa_inertial_w_kg, p.paratuposa_aero_w_kg),
+    )?;
+    Ok(())
 }

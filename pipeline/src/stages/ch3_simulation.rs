@@ -7,11 +7,16 @@ use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
 use springwing_simulation::async_wing::{
     AsyncWingParams, Fig37Grid, LimitCycleSettings, hopf_boundary, simulate_limit_cycle,
-    sweep_fig37,
+    sweep_fig37, transmission_from_stroke,
+};
+use springwing_simulation::async_wing::LimitCycle;
+use springwing_simulation::async_wing_findings::{
+    amplitude_rises_with_mu, boundary_divides, frequency_side,
 };
 use springwing_simulation::dsa::{DsaParams, frequency_response};
 use springwing_simulation::ode::Tolerances;
 
+use super::evidence::{self, Finding};
 use super::figure::{self, Source, TableBody};
 use crate::stage::{Ctx, NoParams, Stage};
 use crate::table::{self, Col};
@@ -160,6 +165,15 @@ fn run_table3_1(ctx: &Ctx, _: &NoParams) -> Result<()> {
     ctx.metric("omega_n_rad_s", wn)?;
     ctx.metric("ilt2", b.ilt2())?;
     ctx.metric("mu_hat_bumblebee", b.mu_hat())?;
+    // the printed inputs, and T from the stroke and strain it is based on (§3.2.7)
+    ctx.metric("stiffness_n_per_m", b.k)?;
+    ctx.metric("inertia_kg_m2", b.inertia)?;
+    ctx.metric("drag_kg_m2", b.gamma)?;
+    ctx.metric("transmission_rad_per_m", b.transmission)?;
+    ctx.metric(
+        "transmission_from_stroke_and_strain",
+        transmission_from_stroke(140.0, 0.02, b.length),
+    )?;
     let rows: Vec<(&str, String, &str, f64)> = vec![
         ("Stiffness k", "5400".into(), "N m#super[−1]", b.k),
         (
@@ -387,6 +401,8 @@ struct Fig37Data {
     cells_mu: Vec<f64>,
     amp: Vec<f64>,
     freq: Vec<f64>,
+    /// The cells as the sweep summarised them, for the findings.
+    cells: Vec<LimitCycle>,
 }
 
 fn read_fig37(ctx: &Ctx) -> Result<Fig37Data> {
@@ -400,13 +416,36 @@ fn read_fig37(ctx: &Ctx) -> Result<Fig37Data> {
         u.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
         u
     };
+    let amp = table::f64s(&df, "amplitude_pp_deg_clipped", path)?;
+    let freq = table::f64s(&df, "frequency_hz", path)?;
+    let raw_amp = table::f64s(&df, "amplitude_pp_deg", path)?;
+    let ratio = table::f64s(&df, "amplitude_ratio", path)?;
+    let growth = table::f64s(&df, "linear_growth_rate", path)?;
+    let steady = table::i64s(&df, "steady", path)?;
+    let ok = table::i64s(&df, "ok", path)?;
+    let wn = AsyncWingParams::bumblebee().omega_n();
+    let cells = (0..cells_r3.len())
+        .map(|k| LimitCycle {
+            r3: cells_r3[k] * wn,
+            mu: cells_mu[k],
+            r3_over_wn: cells_r3[k],
+            amplitude_pp_deg: raw_amp[k],
+            amplitude_pp_deg_clipped: amp[k],
+            frequency_hz: freq[k].is_finite().then_some(freq[k]),
+            amplitude_ratio: ratio[k],
+            steady: steady[k] != 0,
+            linear_growth_rate: growth[k],
+            ok: ok[k] != 0,
+        })
+        .collect();
     Ok(Fig37Data {
         r3: uniq(&cells_r3),
         mu: uniq(&cells_mu),
-        amp: table::f64s(&df, "amplitude_pp_deg_clipped", path)?,
-        freq: table::f64s(&df, "frequency_hz", path)?,
+        amp,
+        freq,
         cells_r3,
         cells_mu,
+        cells,
     })
 }
 
@@ -485,18 +524,50 @@ pub fn fig3_7a() -> Stage {
     Stage::new("fig3_7a", file!(), run_fig3_7a)
         .section("fig3_7")
         .input("fig3_7_sweep", "cells.parquet")
-        .outputs(&figure::OUTPUTS)
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
 }
 
 pub fn fig3_7b() -> Stage {
     Stage::new("fig3_7b", file!(), run_fig3_7b)
         .section("fig3_7")
         .input("fig3_7_sweep", "cells.parquet")
-        .outputs(&figure::OUTPUTS)
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
+}
+
+/// The §3.2.7 findings of one panel, written and summarised for its caption.
+fn fig3_7_findings(ctx: &Ctx, p: &Fig37, d: &Fig37Data, amplitude: bool) -> Result<String> {
+    let wn = AsyncWingParams::bumblebee().omega_n();
+    let fn_hz = wn / (2.0 * std::f64::consts::PI);
+    let window_s = p.window * p.periods * 2.0 * std::f64::consts::PI / wn;
+    let tests: Vec<(&str, (bool, String))> = if amplitude {
+        vec![
+            ("The stability boundary in Eq. 3.31 does divide the plane into oscillatory and non-oscillatory regions", boundary_divides(&d.cells, window_s)),
+            ("When μ > 0, increasing μ always increases amplitude", amplitude_rises_with_mu(&d.cells, 0.005)),
+        ]
+    } else {
+        vec![
+            ("Systems in the region where μ < 0 oscillate at frequencies below the natural frequency", frequency_side(&d.cells, fn_hz, true)),
+            ("When μ > 0, systems oscillate at frequencies above the natural frequency", frequency_side(&d.cells, fn_hz, false)),
+        ]
+    };
+    let figure = if amplitude { "Figure 3.7a" } else { "Figure 3.7b" };
+    let findings: Vec<Finding> = tests
+        .iter()
+        .map(|(f, (holds, detail))| Finding::new(figure, f, "§3.2.7", *holds, detail.clone()))
+        .collect();
+    evidence::write_findings(ctx, &findings)?;
+    Ok(tests
+        .iter()
+        .map(|(f, (holds, detail))| {
+            format!("{} the thesis's finding \"{f}\" ({detail}).", if *holds { "This run shows" } else { "This run does not show" })
+        })
+        .collect::<Vec<_>>()
+        .join(" "))
 }
 
 fn fig3_7_panel(ctx: &Ctx, p: &Fig37, amplitude: bool) -> Result<()> {
     let d = read_fig37(ctx)?;
+    let verdicts = fig3_7_findings(ctx, p, &d, amplitude)?;
     let mut overlays = d.boundaries();
     overlays.extend(marker(p.bumblebee_r3_over_wn, p.bumblebee_mu, 0.12, 6.0));
     let (values, z_label, z_range, missing) = if amplitude {
@@ -561,7 +632,7 @@ fn fig3_7_panel(ctx: &Ctx, p: &Fig37, amplitude: bool) -> Result<()> {
         ctx,
         number,
         title,
-        &format!("{what} {common}"),
+        &format!("{what} {common} {verdicts}"),
         Source::Simulation {
             model: FIG37_MODEL.into(),
         },

@@ -8,6 +8,7 @@ use std::collections::HashMap;
 use anyhow::{Context, Result, anyhow};
 use serde::{Deserialize, Serialize};
 use springwing_figures::{LineChart, Series, SeriesStyle, TreeChart, TreeNode};
+use springwing_phylogenetics::claims::{node_in_state, secondarily_in_state, single_origin_likely};
 use springwing_phylogenetics::compare::{ModelSpec, compare_models};
 use springwing_phylogenetics::constraints::{LineageOptions, lineage_constraint_product};
 use springwing_phylogenetics::mk::{ModelKind, Problem, RateModel, RootPrior};
@@ -16,12 +17,27 @@ use springwing_phylogenetics::simmap::{SimmapOptions, stochastic_map};
 use springwing_phylogenetics::states::{CharacterData, code_tips, read_tip_states};
 use springwing_phylogenetics::{Tree, parse_newick};
 
+use super::evidence::{self, Finding};
 use super::figure::{self, Source, TableBody};
 use crate::stage::{Ctx, Stage};
 use crate::table::Col;
 
 const DATA: &str = "data/phylogeny";
 const CITATION: &str = "tree: Misof et al. 2014, order level; tip states: §D.1.1";
+
+/// Where a figure of our reconstruction comes from: the method is ours, only
+/// the tree and the tip states are literature.
+fn reconstruction(method: String) -> Source {
+    Source::Reconstruction {
+        method,
+        data: "Misof et al. 2014's order-level tree with the tip states of §D.1.1".into(),
+    }
+}
+
+/// The ER/SYM/ARD marginal reconstruction of `model`.
+fn marginal_method(model: &str) -> String {
+    format!("{model} Mk model, maximum-likelihood rates, marginal ancestral states")
+}
 /// Coding variants of data/phylogeny/README.md, for the sensitivity analysis.
 const CODINGS: [(&str, &str); 4] = [
     ("two states", "tip_states.csv"),
@@ -145,6 +161,9 @@ fn run_asr_stage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
         .find(|n| n.node == origin)
         .ok_or_else(|| anyhow!("origin node {origin} missing"))?;
     ctx.metric("p_async_origin_crown", node.probs[ai])?;
+    // §4.2.1: "407 million years ago" on the thesis's tree (median ages here).
+    let depth = inp.tree.depths()[origin - 1];
+    ctx.metric("origin_age_myr", inp.tree.height() - depth)?;
     ctx.metric("log_likelihood", result.fit.log_likelihood)?;
     ctx.metric("aic", result.fit.aic)?;
     std::fs::write(
@@ -240,8 +259,12 @@ fn tree_figure(
         number,
         title,
         caption,
-        Source::Literature {
-            citation: CITATION.into(),
+        if style.pies {
+            reconstruction(marginal_method(&p.model))
+        } else {
+            Source::Literature {
+                citation: CITATION.into(),
+            }
         },
         &svg,
         vec![
@@ -267,12 +290,35 @@ fn tree_figure(
 const TREE_NOTE: &str = "The tree is the order-level Misof et al. (2014) phylogeny with median ages; the thesis used the species-level recalibration of Tong et al. (2015), which is not available here, so node numbers and ages differ from the thesis's (its Node 200 is our crown of Thysanoptera + Hemiptera + Psocodea + Holometabola).";
 
 pub fn fig4_1c() -> Stage {
-    phylo_stage("fig4_1c", |ctx, p| {
-        let caption = format!("Marginal ancestral-state probabilities of synchronous (blue) and asynchronous (vermillion) flight muscle under the {} Mk model, drawn as pies at every internal node; tips are coloured by their coded state (split pies: unknown or ambiguous). The ringed node is the crown of Thysanoptera + Hemiptera + Psocodea + Holometabola, where the thesis places the single origin of asynchrony. {TREE_NOTE}", p.model);
-        tree_figure(ctx, p, "Figure 4.1c", "Ancestral states of flight-muscle type", &caption, TreeStyle { pies: true, node_numbers: false, mark_origin: true })
-    })
-    .input("asr", "asr.json")
-    .outputs(&figure::OUTPUTS)
+    phylo_stage("fig4_1c", run_fig4_1c)
+        .input("asr", "asr.json")
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
+}
+
+fn run_fig4_1c(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
+    let inp = p.load(ctx)?;
+    let origin = inp.tree.mrca(&p.origin_clade)? + 1;
+    let p_async = node_probs(ctx)?
+        .get(&origin)
+        .ok_or_else(|| anyhow!("origin node {origin} missing from asr.json"))?[state_index(&inp.data, "async")?];
+    let (holds, detail) = node_in_state(p_async, "async");
+    let verdict = if holds {
+        format!("It is asynchronous with marginal probability {p_async:.2} under this model, as the thesis finds (86 % at its Node 200).")
+    } else {
+        format!("Here it is asynchronous with marginal probability only {p_async:.2}: the thesis's finding (86 % at its Node 200) does not hold on this tree and coding.")
+    };
+    let caption = format!("Marginal ancestral-state probabilities of synchronous (blue) and asynchronous (vermillion) flight muscle under the {} Mk model, drawn as pies at every internal node; tips are coloured by their coded state (split pies: unknown or ambiguous). The ringed node is the crown of Thysanoptera + Hemiptera + Psocodea + Holometabola, where the thesis places the single origin of asynchrony. {verdict} {TREE_NOTE}", p.model);
+    evidence::write_findings(
+        ctx,
+        &[Finding::new(
+            "Figure 4.1c",
+            "The ancestor of Thysanoptera, Hemiptera, Psocodea and the holometabolous insects (Node 200) had asynchronous flight muscle (86 % likelihood)",
+            "§4.2.1",
+            holds,
+            format!("{detail} (node {origin} of this tree, {} model)", p.model),
+        )],
+    )?;
+    tree_figure(ctx, p, "Figure 4.1c", "Ancestral states of flight-muscle type", &caption, TreeStyle { pies: true, node_numbers: false, mark_origin: true })
 }
 
 pub fn fig_d1() -> Stage {
@@ -322,7 +368,7 @@ pub fn table_s2() -> Stage {
         for (i, s) in inp.data.states.iter().enumerate() {
             cols.push(Col::f64(format!("p_{s}"), internal.iter().map(|&v| probs[&(v + 1)][i]).collect()));
         }
-        figure::publish_table(ctx, "Table S2", "Ancestral-state posterior probabilities per node", &format!("Marginal probabilities of each state at every internal node ({} model, flat root prior), nodes numbered as ape does. {TREE_NOTE}", p.model), Source::Literature { citation: CITATION.into() }, &TableBody { header, rows }, cols)
+        figure::publish_table(ctx, "Table S2", "Ancestral-state posterior probabilities per node", &format!("Marginal probabilities of each state at every internal node ({} model, flat root prior), nodes numbered as ape does. {TREE_NOTE}", p.model), reconstruction(marginal_method(&p.model)), &TableBody { header, rows }, cols)
     })
     .input("asr", "asr.json")
     .outputs(&figure::TABLE_OUTPUTS)
@@ -375,6 +421,10 @@ fn run_models(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
     for r in rows.iter().filter(|r| r.delta_aic == 0.0) {
         ctx.metric(&format!("best model ({})", r.coding), r.model.clone())?;
     }
+    // §4.2.2: the best-fit model (all rates different, wingless ambiguous) "gives 100 %".
+    for r in &rows {
+        ctx.metric(&format!("p_async_origin {} ({})", r.model, r.coding), p_async(r))?;
+    }
     let body = TableBody {
         header,
         rows: rows
@@ -398,9 +448,7 @@ fn run_models(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
         "Table S-IIA",
         "Model comparison of the ancestral-state reconstruction",
         "Every rate model (equal rates, symmetric, all rates different, and two-rate-class hidden-rates models) fitted to every coding of the tips, with AIC within each coding and the probability of asynchrony at the putative origin. The thesis reports that single-rate-class models all place a single origin there and that hidden-rates models overfit by AIC, but gives no AIC values.",
-        Source::Literature {
-            citation: CITATION.into(),
-        },
+        reconstruction("Mk and hidden-rates models fitted by maximum likelihood, compared by AIC".into()),
         &body,
         vec![
             Col::str("coding", rows.iter().map(|r| r.coding.clone()).collect()),
@@ -423,7 +471,7 @@ fn run_models(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
 pub fn asr_stochastic_map() -> Stage {
     phylo_stage("asr_stochastic_map", run_simmap)
         .seeded()
-        .outputs(&figure::OUTPUTS)
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
 }
 
 fn run_simmap(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
@@ -474,19 +522,34 @@ fn run_simmap(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
     };
     let svg = chart.to_svg().map_err(anyhow::Error::msg)?;
     let origin_text = summary.origin_branches.first().map_or(String::new(), |b| format!(" The most frequent branch of a single origin leads to the node above {} ({:.0} % of maps).", b.tips.join(", "), 100.0 * b.fraction));
+    let origin = inp.tree.mrca(&p.origin_clade)? + 1;
+    let (holds, detail) = single_origin_likely(&summary, origin);
+    let verdict = if holds {
+        "A single origin on the branch to the crown of Thysanoptera + Hemiptera + Psocodea + Holometabola is the likeliest history, as the thesis finds."
+    } else {
+        "A single origin at the crown of Thysanoptera + Hemiptera + Psocodea + Holometabola is not the likeliest history here, so the thesis's finding does not hold on this tree and coding."
+    };
+    evidence::write_findings(
+        ctx,
+        &[Finding::new(
+            "Figure 4.1c",
+            "Phylogenetic comparative analysis of insect wingbeat actuation reveals a likely single origin of asynchronous flight muscle",
+            "§4.2.1, Fig 4.1",
+            holds,
+            format!("{detail} ({} model)", p.model),
+        )],
+    )?;
     figure::publish(
         ctx,
         "Figure 4.1c (maps)",
         "Stochastic character maps: number of origins of asynchrony",
         &format!(
-            "Distribution of the number of transitions over {} stochastic character maps simulated on the {} model's ML rates, conditioned on the tips. A single origin (root synchronous, exactly one gain of asynchrony) occurs in {:.1} % of maps; the thesis reports 86 % on its species-level tree.{origin_text}",
+            "Distribution of the number of transitions over {} stochastic character maps simulated on the {} model's ML rates, conditioned on the tips. A single origin (root synchronous, exactly one gain of asynchrony) occurs in {:.1} % of maps; the thesis reports 86 % on its species-level tree.{origin_text} {verdict}",
             p.n_maps,
             p.model,
             100.0 * summary.p_single_origin
         ),
-        Source::Literature {
-            citation: CITATION.into(),
-        },
+        reconstruction(format!("stochastic character maps on the {} Mk model's ML rates", p.model)),
         &svg,
         vec![
             Col::f64(
@@ -502,7 +565,8 @@ fn run_simmap(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
 // The constrained lineage towards Lepidoptera (Fig 4.1d).
 
 pub fn fig4_1d() -> Stage {
-    phylo_stage("fig4_1d", run_lineage).outputs(&figure::OUTPUTS)
+    phylo_stage("fig4_1d", run_lineage)
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
 }
 
 fn run_lineage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
@@ -522,6 +586,22 @@ fn run_lineage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
         LineageOptions::default(),
     )?;
     ctx.metric("p_lepidoptera_synchronous_ancestry", result.product)?;
+    let (secondary, detail) = secondarily_in_state(&result);
+    let verdict = if secondary {
+        format!("a descent synchronous all along is the less likely history ({:.2}), so {} are most likely secondarily synchronous, as the thesis concludes", result.product, p.lineage_target)
+    } else {
+        format!("a descent synchronous all along is the more likely history ({:.2} against {:.2} for a secondary return), so on this tree and coding the procedure does not support the thesis's conclusion that {} are secondarily synchronous", result.product, 1.0 - result.product, p.lineage_target)
+    };
+    evidence::write_findings(
+        ctx,
+        &[Finding::new(
+            "Figure 4.1d",
+            "Lepidoptera (including M. sexta) are most likely secondarily synchronous",
+            "§4.2.1, Fig 4.1d",
+            secondary,
+            format!("{detail} ({} model; the thesis does not print its product)", p.model),
+        )],
+    )?;
     let ages: Vec<f64> = result.steps.iter().map(|s| s.age).collect();
     let probs: Vec<f64> = result.steps.iter().map(|s| s.probability).collect();
     let chart = LineChart {
@@ -543,14 +623,12 @@ fn run_lineage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
         "Figure 4.1d",
         "Probability that Lepidoptera descend from synchronous ancestors only",
         &format!(
-            "Following §D.1.1: the probability that the putative origin of asynchrony is synchronous is recorded; that node is then constrained to be synchronous and the probability recorded at the next node towards {}, and so on (constraints accumulate and the rates are refitted each time; the text does not say whether it did either). The x-axis is minus the node age. The product of the {} probabilities is {:.3e}: Lepidoptera are most likely secondarily synchronous. {TREE_NOTE}",
+            "Following §D.1.1: the probability that the putative origin of asynchrony is synchronous is recorded; that node is then constrained to be synchronous and the probability recorded at the next node towards {}, and so on (constraints accumulate and the rates are refitted each time; the text does not say whether it did either). The x-axis is minus the node age. The product of the {} probabilities is {:.3}: {verdict}. {TREE_NOTE}",
             p.lineage_target,
             probs.len(),
             result.product
         ),
-        Source::Literature {
-            citation: CITATION.into(),
-        },
+        reconstruction(format!("§D.1.1 constrained-lineage procedure on the {} Mk model", p.model)),
         &svg,
         vec![
             Col::i64(

@@ -28,7 +28,13 @@ use springwing_simulation::synch_asynch::{
     Saturation, SimOptions, SteadyState, VelocityInput, simulate,
 };
 
+use springwing_simulation::hawkmoth_findings::{
+    Cell, entrained_near_bridge, frequency_falls_with_t0,
+    oscillation_emerges_with_t0, power_only_on_bridge,
+};
+
 use super::ch3_simulation::marker;
+use super::evidence::{self, Finding};
 use super::figure::{self, Source, TableBody};
 use crate::stage::{Ctx, NoParams, Stage};
 use crate::table::{self, Col};
@@ -219,6 +225,13 @@ fn run_tuning(ctx: &Ctx, p: &Ch4Sim) -> Result<()> {
     );
     ctx.metric("f_sync_n", f_sync)?;
     ctx.metric("sync_amplitude_pp_deg", sync_amp)?;
+    // §D.1.4 run settings (inputs)
+    ctx.metric("dt_s", p.dt)?;
+    ctx.metric("duration_s", p.duration)?;
+    ctx.metric("initial_angle_rad", p.phi0)?;
+    ctx.metric("analysed_window_s", p.duration * p.window)?;
+    ctx.metric("power_cycles", p.power_cycles)?;
+    ctx.metric("sync_frequency_hz", p.freq_sync)?;
     ctx.metric("async_gain", a.value)?;
     ctx.metric("async_amplitude_pp_deg", a.amplitude_pp_deg)?;
     ctx.metric("async_iterations", a.iterations)?;
@@ -442,6 +455,17 @@ impl Cells {
             Col::f64(col, self.cols[col].clone()),
         ]
     }
+    /// The cells as the §4.5.2 findings read them.
+    fn finding_cells(&self) -> Vec<Cell> {
+        (0..self.kr.len())
+            .map(|k| Cell {
+                k_r: self.kr[k],
+                t0_over_tn: self.t0[k],
+                f_over_fs: self.cols["f_over_fs"][k],
+                power_w: self.cols["power_w"][k],
+            })
+            .collect()
+    }
     fn grid_note(&self) -> String {
         format!(
             "{} K#sub[r] × {} t#sub[0]/T#sub[n] cells, t#sub[0]/T#sub[n] {:.2}–{:.2} on a log axis (the text gives the ranges, not the resolution)",
@@ -452,6 +476,28 @@ impl Cells {
         )
     }
 }
+
+/// Writes a figure's findings and returns the caption's sentence on them.
+fn publish_findings(ctx: &Ctx, figure: &str, place: &str, tests: &[(&str, (bool, String))]) -> Result<String> {
+    let rows: Vec<Finding> = tests
+        .iter()
+        .map(|(f, (holds, detail))| Finding::new(figure, f, place, *holds, detail.clone()))
+        .collect();
+    evidence::write_findings(ctx, &rows)?;
+    Ok(tests
+        .iter()
+        .map(|(f, (holds, detail))| {
+            format!(
+                "{} the thesis's finding \"{f}\" ({detail}).",
+                if *holds { "This run shows" } else { "This run does not show" }
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(" "))
+}
+
+/// Entrained: |f/f_s − 1| below this (as the sweep's `cells_entrained`).
+const ENTRAINED_TOL: f64 = 0.01;
 
 /// M. sexta's K_r and t0/T_n as computed by `ch4_estimates`.
 fn msexta_point(ctx: &Ctx) -> Result<(f64, f64)> {
@@ -465,13 +511,22 @@ pub fn fig4_3b() -> Stage {
     with_tuning(Stage::new("fig4_3b", file!(), run_fig4_3b))
         .input("fig4_3_sweep", "cells.parquet")
         .input("ch4_estimates", "estimates.json")
-        .outputs(&figure::OUTPUTS)
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
 }
 
 fn run_fig4_3b(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let b = load(ctx)?;
     let c = read_cells(ctx)?;
     let (kr, t0) = msexta_point(ctx)?;
+    let verdict = publish_findings(
+        ctx,
+        "Figure 4.3b",
+        "Fig 4.3b caption, §4.5.2",
+        &[(
+            "We observed high-power flapping at both extremes, but intermediate modes only generated significant power along a bridge where the rate of stretch activation produces asynchronous wingstrokes at the same frequency as the synchronous drive (25 Hz)",
+            power_only_on_bridge(&c.finding_cells(), 0.5, ENTRAINED_TOL),
+        )],
+    )?;
     let mut map = c.heatmap("power_w", 1e3, "cycle-averaged power (mW)")?;
     map.overlays.extend(marker(kr, t0.log10(), 0.03, 0.06));
     let svg = map.to_svg().map_err(anyhow::Error::msg)?;
@@ -480,7 +535,7 @@ fn run_fig4_3b(ctx: &Ctx, _: &NoParams) -> Result<()> {
         "Figure 4.3b",
         "Power of emergent wingbeats over K_r × t0/T_n (simulated hawkmoth)",
         &format!(
-            "Cycle-averaged muscle power, ∮(F#sub[m]/T) dφ over the last {} whole cycles divided by their duration, of every cell of the sweep ({}). +: M. sexta at the K#sub[r] = {kr:.2} and t#sub[0]/T#sub[n] = {t0:.2} we compute (thesis: 0.6 and 0.54). The thesis's colour scale is not stated; ours is linear in mW. {}",
+            "Cycle-averaged muscle power, ∮(F#sub[m]/T) dφ over the last {} whole cycles divided by their duration, of every cell of the sweep ({}). +: M. sexta at the K#sub[r] = {kr:.2} and t#sub[0]/T#sub[n] = {t0:.2} we compute (thesis: 0.6 and 0.54). The thesis's colour scale is not stated; ours is linear in mW. {verdict} {}",
             b.tuned.sim.power_cycles,
             c.grid_note(),
             settings_note(&b.tuned)
@@ -498,7 +553,7 @@ pub fn fig4_3c() -> Stage {
         .input("fig4_3_sweep", "cells.parquet")
         .input("fig4_3_sweep", "summary.json")
         .input("ch4_estimates", "estimates.json")
-        .outputs(&figure::OUTPUTS)
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
 }
 
 fn run_fig4_3c(ctx: &Ctx, _: &NoParams) -> Result<()> {
@@ -508,6 +563,15 @@ fn run_fig4_3c(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(ctx.input("fig4_3_sweep", "summary.json")?)?)?;
     let origin = summary["bridge_origin_t0_over_tn"].as_f64();
+    let verdict = publish_findings(
+        ctx,
+        "Figure 4.3c",
+        "§4.5.2",
+        &[(
+            "As the synchronous forcing becomes stronger relative to the asynchronous dynamics, the region near the bridge origin (t0/T_n ≈ 0.2) becomes entrained to the synchronous frequency",
+            entrained_near_bridge(&c.finding_cells(), origin.unwrap_or(f64::NAN), ENTRAINED_TOL),
+        )],
+    )?;
     let mut map = c.heatmap("f_over_fs", 1.0, "f / f_s")?;
     map.overlays.extend(marker(kr, t0.log10(), 0.03, 0.06));
     if let Some(o) = origin {
@@ -520,7 +584,7 @@ fn run_fig4_3c(ctx: &Ctx, _: &NoParams) -> Result<()> {
         "Figure 4.3c",
         "Emergent frequency over K_r × t0/T_n (simulated hawkmoth)",
         &format!(
-            "Emergent wingbeat frequency (FFT peak of the last {} % of each run, refined by parabolic interpolation of the log magnitude) divided by the drive f#sub[s] = {} Hz; f/f#sub[s] = 1 is entrainment, the bridge runs from K#sub[r] = 0 at the bridge origin, {origin_txt}. The thesis's grey boundary line is not defined in the text and is not drawn. +: M. sexta (K#sub[r] = {kr:.2}, t#sub[0]/T#sub[n] = {t0:.2}). Grid: {}. {}",
+            "Emergent wingbeat frequency (FFT peak of the last {} % of each run, refined by parabolic interpolation of the log magnitude) divided by the drive f#sub[s] = {} Hz; f/f#sub[s] = 1 is entrainment, the bridge runs from K#sub[r] = 0 at the bridge origin, {origin_txt}. The thesis's grey boundary line is not defined in the text and is not drawn. +: M. sexta (K#sub[r] = {kr:.2}, t#sub[0]/T#sub[n] = {t0:.2}). Grid: {}. {verdict} {}",
             b.tuned.sim.window * 100.0,
             b.tuned.sim.freq_sync,
             c.grid_note(),
@@ -786,7 +850,8 @@ impl Default for FigD7 {
 }
 
 pub fn fig_d7() -> Stage {
-    with_tuning(Stage::new("fig_d7", file!(), run_fig_d7)).outputs(&figure::OUTPUTS)
+    with_tuning(Stage::new("fig_d7", file!(), run_fig_d7))
+        .outputs(&[figure::OUTPUTS.as_slice(), &[evidence::FINDINGS]].concat())
 }
 
 fn run_fig_d7(ctx: &Ctx, p: &FigD7) -> Result<()> {
@@ -810,6 +875,30 @@ fn run_fig_d7(ctx: &Ctx, p: &FigD7) -> Result<()> {
         .iter()
         .filter(|q| q.t0_over_tn >= cp.t0_over_tn)
         .collect();
+    // the FFT's bin over f_s is the resolution of the simulated f/f_s
+    let resolution = 1.0 / (b.tuned.sim.duration * b.tuned.sim.window * b.model.forcing.freq_sync);
+    let verdict = publish_findings(
+        ctx,
+        "Figure D.7",
+        "App D.1.4, Fig D.7",
+        &[
+            (
+                "As the time to peak force from delayed stretch activation (t0) is increased the system undergoes a bifurcation in which steady wingbeats emerge",
+                oscillation_emerges_with_t0(
+                    &pts.iter().map(|q| (q.t0_over_tn, q.sim_amplitude_pp_deg)).collect::<Vec<_>>(),
+                    p.min_amplitude_deg,
+                    cp.t0_over_tn,
+                ),
+            ),
+            (
+                "The emergent wingbeat frequency in simulation decreases as t0 is increased",
+                frequency_falls_with_t0(
+                    &osc.iter().map(|q| (q.t0_over_tn, q.sim_f_over_fs)).collect::<Vec<_>>(),
+                    resolution,
+                ),
+            ),
+        ],
+    )?;
     let x = |v: f64| v.log10();
     let y_hi = osc
         .iter()
@@ -859,7 +948,7 @@ fn run_fig_d7(ctx: &Ctx, p: &FigD7) -> Result<()> {
         "Figure D.7",
         "Emergent frequency at K_r = 0: simulation and linearisation",
         &format!(
-            "Emergent frequency over f#sub[s] of purely asynchronous (K#sub[r] = 0) runs at {} log-spaced t#sub[0]/T#sub[n] (points; runs whose amplitude stays below {}° are left out), and of the linearisation about rest (line). The thesis's linear analysis is in its SI; ours adapts the Ch3 Hopf analysis (Eq. 3.26–3.31) to Eq. 4.2 with the unit-area kernel of Eq. D.2 and the effective gain of the discrete filter ({g:.4} N rad#super[−1]): oscillations grow above the critical t#sub[0]/T#sub[n] = {:.3} (dashed; {:.3} in the zero-gain limit), at {:.1} Hz there. The linear frequency equals f#sub[s] at t#sub[0]/T#sub[n] = {}. {}",
+            "Emergent frequency over f#sub[s] of purely asynchronous (K#sub[r] = 0) runs at {} log-spaced t#sub[0]/T#sub[n] (points; runs whose amplitude stays below {}° are left out), and of the linearisation about rest (line). The thesis's linear analysis is in its SI; ours adapts the Ch3 Hopf analysis (Eq. 3.26–3.31) to Eq. 4.2 with the unit-area kernel of Eq. D.2 and the effective gain of the discrete filter ({g:.4} N rad#super[−1]): oscillations grow above the critical t#sub[0]/T#sub[n] = {:.3} (dashed; {:.3} in the zero-gain limit), at {:.1} Hz there. The linear frequency equals f#sub[s] at t#sub[0]/T#sub[n] = {}. {verdict} {}",
             p.n_points,
             p.min_amplitude_deg,
             cp.t0_over_tn,
@@ -1130,6 +1219,8 @@ fn run_estimates(ctx: &Ctx, p: &Ch4Estimates) -> Result<()> {
     ctx.metric("kr_estimate", est.k_r)?;
     ctx.metric("kr_estimate_from_stresses", est_stress.k_r)?;
     ctx.metric("iir_correction_factor", iir.factor)?;
+    // Eq D.11 from the mean stresses of §4.3.1 (the text prints ≈ 0.12)
+    ctx.metric("async_ratio_from_stresses", async_ratio(p.f_a_kpa, p.f_tet_kpa))?;
     ctx.metric("dsa_over_tetanus_iir", iir.factor * p.f_a_kpa / p.f_tet_kpa)?;
     let out = Estimates {
         k_r: est.k_r,
@@ -1198,6 +1289,15 @@ fn mech_rows(m: &Mechanics, k_unit: &str, i_unit: &str) -> Vec<MechRow> {
     ]
 }
 
+/// A parameter table's k, I, Γ and T as metrics (the printed inputs).
+fn mech_metrics(ctx: &Ctx, m: &Mechanics) -> Result<()> {
+    ctx.metric("stiffness", m.k)?;
+    ctx.metric("inertia", m.inertia)?;
+    ctx.metric("damping_coefficient", m.gamma)?;
+    ctx.metric("transmission", m.transmission)?;
+    Ok(())
+}
+
 fn publish_mech_table(
     ctx: &Ctx,
     number: &str,
@@ -1239,6 +1339,25 @@ fn run_table_d1(ctx: &Ctx, _: &NoParams) -> Result<()> {
     ctx.metric("gamma_eq_d10", h.gamma())?;
     ctx.metric("transmission_pp", h.transmission_pp())?;
     ctx.metric("natural_period_s", m.natural_period())?;
+    // the printed values the simulation takes as inputs
+    mech_metrics(ctx, &m)?;
+    for (name, v) in [
+        ("r2_m", h.r2_m),
+        ("r2_v", h.r2_v),
+        ("r2_s", h.r2_s),
+        ("wing_mass_g", h.m_w * 1e3),
+        ("added_mass_v_hat", h.v_hat),
+        ("air_density", h.rho),
+        ("wing_area_mm2", h.a_w * 1e6),
+        ("aspect_ratio", h.aspect_ratio),
+        ("wing_length_mm", h.l_w * 1e3),
+        ("drag_coefficient", h.c_d),
+        ("centre_of_pressure_mm", h.l_cp * 1e3),
+        ("stroke_pp_deg", h.phi0_deg),
+        ("muscle_displacement_pp_mm", h.x0 * 1e3),
+    ] {
+        ctx.metric(name, v)?;
+    }
     publish_mech_table(
         ctx,
         "Table D.1",
@@ -1366,6 +1485,7 @@ pub fn table_d2() -> Stage {
 fn run_table_d2(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let m = Mechanics::roboflapper();
     ctx.metric("natural_period_s", m.natural_period())?;
+    mech_metrics(ctx, &m)?;
     publish_mech_table(
         ctx,
         "Table D.2",
@@ -1385,6 +1505,7 @@ pub fn table_d3() -> Stage {
 fn run_table_d3(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let m = Mechanics::robobee();
     ctx.metric("natural_frequency_hz", 1.0 / m.natural_period())?;
+    mech_metrics(ctx, &m)?;
     publish_mech_table(
         ctx,
         "Table D.3",

@@ -31,6 +31,9 @@ pub enum Source {
     Mixed { seed: u64, description: String },
     /// Values taken from the literature.
     Literature { citation: String },
+    /// Our own inference (e.g. an ancestral-state reconstruction) on data
+    /// taken from the literature: the method is ours, the data are cited.
+    Reconstruction { method: String, data: String },
     /// A drawn schematic of a thesis diagram (no data).
     Schematic,
     /// A photo or diagram not regenerated here; says what the original shows.

@@ -315,6 +315,34 @@ pub fn table_2_2() -> Vec<Table22Row> {
         .collect()
 }
 
+/// θ0 = I/(ΓN) (§2.3.2 step 1) and the Eq A.15 resonance of one printed
+/// Table 2.2 configuration (its spring and inertia from Table 2.1).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table22ClosedForm {
+    pub n: f64,
+    pub amplitude_deg: f64,
+    pub frequency_hz: f64,
+}
+
+/// [`Table22ClosedForm`] of every printed row, with drag coefficient Γ.
+pub fn table_2_2_closed_forms(drag_coefficient: f64) -> Vec<Table22ClosedForm> {
+    let inertias = table_2_1_inertias();
+    let springs = table_2_1_springs();
+    table_2_2()
+        .iter()
+        .map(|row| {
+            let i = inertias.iter().find(|i| i.label == row.inertia).unwrap();
+            let k = springs.iter().find(|k| k.label == row.spring).unwrap();
+            Table22ClosedForm {
+                n: row.n,
+                amplitude_deg: amplitude_for_weis_fogh(i.value, drag_coefficient, row.n)
+                    .to_degrees(),
+                frequency_hz: series_resonance_hz_from_n(k.value, i.value, row.n),
+            }
+        })
+        .collect()
+}
+
 /// Check of one printed Table 2.2 row against §2.3.2.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Table22Check {
@@ -363,14 +391,13 @@ pub fn check_table_2_2_with(
 ) -> Vec<Table22Check> {
     let inertias = table_2_1_inertias();
     let springs = table_2_1_springs();
+    let closed = table_2_2_closed_forms(c.drag_coefficient);
     table_2_2()
         .iter()
         .enumerate()
         .map(|(idx, row)| {
             let i = inertias.iter().find(|i| i.label == row.inertia).unwrap();
-            let k = springs.iter().find(|k| k.label == row.spring).unwrap();
-            let amp = amplitude_for_weis_fogh(i.value, c.drag_coefficient, row.n).to_degrees();
-            let f = series_resonance_hz_from_n(k.value, i.value, row.n);
+            let (amp, f) = (closed[idx].amplitude_deg, closed[idx].frequency_hz);
             let cand = candidates(row.n, &inertias, &springs, c);
             let printed_survives = cand.iter().any(|x| {
                 x.spring == row.spring && x.inertia == row.inertia && x.excluded.is_none()

@@ -238,6 +238,24 @@ fn geometry_reproduces_the_catalogue_checks() {
 }
 
 #[test]
+fn table_2_2_closed_forms_are_the_independent_checks() {
+    // figures.md [check] values, computed with python from Table 2.1 and
+    // Γ = 1.07e-3: θ0 = I/(ΓN) and Eq A.15 for the printed configurations
+    let amp = [56.22, 39.89, 18.74, 19.95, 24.95, 42.48, 36.41, 31.86, 28.32, 25.49];
+    let f = [1.330, 1.404, 2.890, 2.515, 2.049, 1.786, 1.798, 1.806, 1.812, 1.816];
+    let rows = ch2::table_2_2_closed_forms(1.07e-3);
+    assert_eq!(rows.len(), 10);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.n, (i + 1) as f64);
+        assert!((r.amplitude_deg - amp[i]).abs() < 0.006, "N = {}: {}", r.n, r.amplitude_deg);
+        assert!((r.frequency_hz - f[i]).abs() < 6e-4, "N = {}: {}", r.n, r.frequency_hz);
+    }
+    // θ0 ∝ 1/Γ
+    let half = ch2::table_2_2_closed_forms(2.14e-3);
+    assert!((half[0].amplitude_deg - rows[0].amplitude_deg / 2.0).abs() < 1e-12);
+}
+
+#[test]
 fn table_2_2_selection() {
     let c = SelectionConstraints::default();
     let ns: Vec<f64> = (1..=10).map(f64::from).collect();

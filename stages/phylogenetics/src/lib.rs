@@ -17,6 +17,7 @@
 //! * [`asr`]: marginal (two-pass) and joint (Pupko) reconstruction;
 //! * [`constraints`]: fixed-node refits and the §D.1.1 lineage procedure;
 //! * [`hidden`]: corHMM-style hidden-rates (rate-class) models;
+//! * [`claims`]: the qualitative claims of §4.2 tested on a run's results;
 //! * [`compare`]: AIC model comparison;
 //! * [`simmap`]: stochastic character mapping and analytic expected transitions;
 //! * [`dissertation`]: the whole §4.2 / D.1.1 analysis in one call;
@@ -24,6 +25,7 @@
 #![allow(clippy::needless_range_loop)] // index loops read clearer in the numerical kernels
 
 pub mod asr;
+pub mod claims;
 pub mod compare;
 pub mod constraints;
 pub mod dissertation;

@@ -13,6 +13,13 @@ use rayon::prelude::*;
 use realfft::num_complex::Complex64;
 use serde::Serialize;
 
+/// Transmission ratio T = stroke / muscle displacement (rad m⁻¹), both
+/// peak-to-peak: §3.2.7 derives Table 3.1's T from a 140° stroke and a 2 %
+/// strain of a 4 mm muscle.
+pub fn transmission_from_stroke(stroke_pp_deg: f64, strain_pp: f64, muscle_length_m: f64) -> f64 {
+    stroke_pp_deg.to_radians() / (strain_pp * muscle_length_m)
+}
+
 /// Mechanical + muscle parameters of Eq 3.25.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct AsyncWingParams {

@@ -1,6 +1,8 @@
 //! springwing-simulation
 pub mod async_wing;
+pub mod async_wing_findings;
 pub mod dsa;
+pub mod hawkmoth_findings;
 pub mod ode;
 pub mod oscillator;
 pub mod single;

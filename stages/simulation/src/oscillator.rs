@@ -388,6 +388,18 @@ pub fn step_response(spec: &StepResponseSpec) -> StepResponse {
     out
 }
 
+/// t̂95 in natural periods of the start-up from rest of a Fig 2.2 panel,
+/// measured as §2.4.1 measures the robot: `A(1 − e^{−λt})` fitted to the peaks
+/// of |x| before the forcing step, t̂95 = −ln(0.05)/(λ T_n). Eq 2.25 predicts
+/// 0.95 Q from the decay rate alone; the measured value includes the beating
+/// of the damped and forced frequencies. `None` if too few peaks.
+pub fn measured_startup_t95(spec: &StepResponseSpec) -> Option<f64> {
+    let r = step_response(spec);
+    let end = r.t.iter().position(|&t| t > r.t_step).unwrap_or(r.t.len());
+    let tn = 2.0 * PI / spec.omega_n;
+    fit_rise_time(&r.t[..end], &r.x_deg[..end], spec.amp1_deg, 0.95, 1e-3).map(|f| f.t_p / tn)
+}
+
 /// Fig 2.2c: normalised rise time t̂_p vs Q for each p (Eq 2.18).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RiseTimeCurve {
@@ -418,6 +430,24 @@ pub const FIG2_2C_P: [f64; 3] = [0.9, 0.95, 0.99];
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn measured_startup_rise_time_approaches_eq2_25_at_high_q() {
+        // Eq 2.25: t̂95 = −ln(0.05) Q/π = 0.954 Q; the measured rise of the
+        // exact start-up approaches it as Q grows (the transient's damped
+        // frequency tends to the drive) and falls short at Q = 2.
+        let ratio = |q: f64| measured_startup_t95(&StepResponseSpec::fig2_2(q)).unwrap() / q;
+        let eq = -(0.05f64).ln() / PI;
+        assert!((ratio(8.0) - eq).abs() < 0.01, "{}", ratio(8.0));
+        // at Q = 2 the fitted rise is clearly faster than Eq 2.25 says
+        assert!(ratio(2.0) < eq - 0.05, "{}", ratio(2.0));
+        assert!((ratio(16.0) - eq).abs() < (ratio(2.0) - eq).abs());
+        assert!((ratio(16.0) - eq).abs() < 0.01, "{}", ratio(16.0));
+        // a run too short to show two growing peaks has no estimate
+        let mut short = StepResponseSpec::fig2_2(8.0);
+        short.periods_before_step = 0.5;
+        assert!(measured_startup_t95(&short).is_none());
+    }
 
     #[test]
     fn solution_matches_initial_conditions() {

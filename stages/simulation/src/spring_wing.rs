@@ -127,6 +127,20 @@ pub fn weis_fogh_diagram(
         .collect()
 }
 
+/// Non-dimensional aerodynamic and structural works over a half stroke,
+/// ∫ Q̃ dq over q ∈ [−1, 1] of the Eq 1.26 torques, by the trapezoidal rule
+/// on `points` nodes (Eq 1.27–1.28 give 4/3 and (π/2)γK̂N in closed form).
+pub fn half_stroke_works(n: f64, khat: f64, gamma: f64, points: usize) -> (f64, f64) {
+    let d = weis_fogh_diagram(n, khat, gamma, 0.0, points);
+    let (mut aero, mut structural) = (0.0, 0.0);
+    for w in d.windows(2) {
+        let h = w[1].q - w[0].q;
+        aero += 0.5 * h * (w[0].aero + w[1].aero);
+        structural += 0.5 * h * (w[0].structural + w[1].structural);
+    }
+    (aero, structural)
+}
+
 /// Instantaneous powers of a driven oscillator (model units).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Powers {
@@ -881,14 +895,14 @@ mod tests {
     #[test]
     fn weis_fogh_integrals() {
         // ∫(1 − q²) dq = 4/3, ∫ γK̂N√(1 − q²) dq = (π/2)γN at K̂ = 1.
-        let d = weis_fogh_diagram(3.0, 1.0, 0.1, 0.0, 20001);
-        let h = 2.0 / 20000.0;
-        let (mut a, mut s) = (0.0, 0.0);
-        for w in d.windows(2) {
-            a += 0.5 * h * (w[0].aero + w[1].aero);
-            s += 0.5 * h * (w[0].structural + w[1].structural);
-        }
+        let (a, s) = half_stroke_works(3.0, 1.0, 0.1, 20001);
         assert!((a - 4.0 / 3.0).abs() < 1e-6);
         assert!((s - PI / 2.0 * 0.1 * 3.0).abs() < 1e-4);
+        // the structural work scales with K̂ (Eq 1.26) and the quadrature
+        // converges: a coarse rule is further from the closed form
+        let (_, s2) = half_stroke_works(3.0, 2.0, 0.1, 20001);
+        assert!((s2 - 2.0 * s).abs() < 1e-12);
+        let (_, coarse) = half_stroke_works(3.0, 1.0, 0.1, 11);
+        assert!((coarse - PI / 2.0 * 0.3).abs() > 10.0 * (s - PI / 2.0 * 0.3).abs());
     }
 }

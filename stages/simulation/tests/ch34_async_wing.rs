@@ -131,3 +131,13 @@ fn small_sweep_runs() {
     let b = hopf_boundary(&p, &[0.0, 10f64.sqrt()]);
     assert!(b[1].mu.abs() < 1e-9);
 }
+
+#[test]
+fn table_3_1_transmission_follows_from_stroke_and_strain() {
+    // §3.2.7: 140° = 2.443 rad over 0.02 × 4 mm = 80 µm (figures.md: 30 543)
+    let t = transmission_from_stroke(140.0, 0.02, 4e-3);
+    assert!((t - 30543.0).abs() < 1.0, "{t}");
+    // twice the strain, half the ratio; Table 3.1 rounds it to 30 500
+    assert!((transmission_from_stroke(140.0, 0.04, 4e-3) - t / 2.0).abs() < 1e-9);
+    assert!((t - AsyncWingParams::bumblebee().transmission).abs() / t < 0.002);
+}
