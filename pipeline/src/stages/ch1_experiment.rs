@@ -9,12 +9,17 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
 use springwing_ingest::read_table_expect;
-use springwing_metrics::ch1::{TrialOptions, analyze_trial, eq125_goodness, resonance_summary};
+use springwing_metrics::ch1::{
+    CurvePoint, TrialOptions, analyze_trial, efficiency_peak_offset, eq125_goodness,
+    peak_gain_at_lowest_amplitude, resonance_summary, ridge_bends_to_lower_frequency,
+};
 use springwing_metrics::dimensionless::optimal_reduced_stiffness;
 use springwing_metrics::resonance::PeakFitOptions;
+use springwing_metrics::spring_tests::SpringCurve;
 use springwing_metrics::torques::SeriesParams;
 use springwing_signal::fits::linear_fit;
 
+use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source, data_source};
 use crate::stage::{Ctx, Stage};
 use crate::table::{self, Col};
@@ -33,8 +38,13 @@ pub struct Ch1Analysis {
     pub skip_s: f64,
     /// Drag-torque coefficient Γ (kg m²), §1.3.1.
     pub drag_coefficient: f64,
-    /// Structural loss factor γ of the springs (Fig 1.3e prints no value).
+    /// Structural loss factor γ of the springs (Fig 1.3e prints no value),
+    /// used only for a spring the bench tests did not measure.
     pub loss_factor: f64,
+    /// Take each spring's stiffness at the driving frequency, and its loss
+    /// factor, from its bench tests (`spring_tests`), as the thesis takes
+    /// k_s from Fig 1.3; else the nominal k_s of the trial's metadata.
+    pub springs_from_bench_tests: bool,
 }
 
 impl Default for Ch1Analysis {
@@ -45,6 +55,7 @@ impl Default for Ch1Analysis {
             skip_s: 10.0,
             drag_coefficient: 1.07e-3,
             loss_factor: 0.0,
+            springs_from_bench_tests: true,
         }
     }
 }
@@ -54,7 +65,60 @@ pub fn ch1_trials() -> Stage {
         .section("ch1_analysis")
         .input("ingest_ch1_sweep", "samples/")
         .input("ingest_ch1_sweep", "trials.parquet")
-        .outputs(&["trials.parquet"])
+        .input("spring_tests", "springs.parquet")
+        .outputs(&["trials.parquet", evidence::ESTIMATES])
+}
+
+/// The experiment whose truth the sweep's estimates recover.
+const EXPERIMENT: &str = "ch1_sweep";
+
+/// Each spring's bench-test stiffness curve, by name (springs whose curve
+/// could not be fitted are absent).
+pub(crate) fn spring_curves(
+    ctx: &Ctx,
+    p: &Ch1Analysis,
+) -> Result<BTreeMap<String, SpringCurve>> {
+    let mut out = BTreeMap::new();
+    if !p.springs_from_bench_tests {
+        return Ok(out);
+    }
+    let path = ctx.input("spring_tests", "springs.parquet")?;
+    let df = table::read(path)?;
+    let names = table::strs(&df, "spring", path)?;
+    let (k1, b, g) = (
+        table::f64s(&df, "k_1hz", path)?,
+        table::f64s(&df, "k_slope_per_ln_hz", path)?,
+        table::f64s(&df, "curve_loss_factor", path)?,
+    );
+    for (i, n) in names.iter().enumerate() {
+        if k1[i].is_finite() && b[i].is_finite() && g[i].is_finite() {
+            out.insert(
+                n.clone(),
+                SpringCurve {
+                    k_1hz: k1[i],
+                    k_1hz_ci95: [f64::NAN; 2],
+                    slope_per_ln_hz: b[i],
+                    loss_factor: g[i],
+                },
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// Stiffness at `f_hz` and loss factor of a spring: its bench-test curve if
+/// measured, else the nominal `k_s` and the stage's γ.
+fn spring_at(
+    curves: &BTreeMap<String, SpringCurve>,
+    spring: &str,
+    k_s: f64,
+    f_hz: f64,
+    p: &Ch1Analysis,
+) -> (f64, f64) {
+    match curves.get(spring) {
+        Some(c) => (c.at(f_hz), c.loss_factor),
+        None => (k_s, p.loss_factor),
+    }
 }
 
 /// One analysed trial (or the reason it was excluded).
@@ -88,6 +152,7 @@ fn run_trials(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
         .filter(|(_, e)| *e == "ch1_sweep")
         .map(|(f, _)| f)
         .collect();
+    let curves = spring_curves(ctx, p)?;
     let bar = ctx.progress(chosen.len() as u64, "ch1 trials analysed");
     let mut opts = TrialOptions::default();
     opts.kinematics.order = p.filter_order;
@@ -103,11 +168,12 @@ fn run_trials(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
                 (num("k_s")?, num("i_t")?, num("phi0_deg")?, num("f_hz")?);
             let motor = trial.channel(MOTOR)?;
             let wing = trial.channel(WING)?;
+            let (k_f, gamma) = spring_at(&curves, trial.param("spring")?, k_s, f_hz, p);
             let params = SeriesParams {
                 inertia: i_t,
                 drag_coefficient: p.drag_coefficient,
-                stiffness: k_s,
-                loss_factor: p.loss_factor,
+                stiffness: k_f,
+                loss_factor: gamma,
             };
             let mut row = Row {
                 trial: trial.trial_id.clone(),
@@ -144,6 +210,21 @@ fn run_trials(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
     bar.finish_and_clear();
     let rows: Vec<Row> = rows.into_iter().collect::<Result<_>>()?;
     ctx.metric("trials", rows.len())?;
+    let mut estimates = Vec::new();
+    for r in rows.iter().filter(|r| r.status == "ok") {
+        for (q, v) in [
+            ("wing_amplitude_rad", r.wing_amp),
+            ("kinematic_gain", r.gain),
+            ("weis_fogh_number", r.n),
+            ("dynamic_efficiency", r.eta),
+        ] {
+            estimates.push(Estimate::new(EXPERIMENT, q, r.trial.clone(), v));
+        }
+    }
+    evidence::write_estimates(ctx, &estimates)?;
+    let etas: Vec<f64> = rows.iter().filter(|r| r.status == "ok").map(|r| r.eta).collect();
+    ctx.metric("eta_max", etas.iter().copied().fold(f64::NAN, f64::max))?;
+    ctx.metric("eta_above_one", etas.iter().filter(|e| **e > 1.0).count())?;
     ctx.metric("excluded", rows.iter().filter(|r| r.status != "ok").count())?;
     table::write(
         &ctx.output("trials.parquet")?,
@@ -170,6 +251,7 @@ fn run_trials(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
 /// The analysed trials, grouped into resonance curves by (spring, inertia, amplitude).
 struct Trials {
     source: Source,
+    trial: Vec<String>,
     spring: Vec<String>,
     inertia: Vec<String>,
     k_s: Vec<f64>,
@@ -190,6 +272,7 @@ impl Trials {
         let s = |c| table::strs(&df, c, path);
         Ok(Trials {
             source: data_source(&s("source")?, &s("twin_seed")?),
+            trial: s("trial_id")?,
             spring: s("spring")?,
             inertia: s("inertia")?,
             k_s: f("k_s")?,
@@ -248,11 +331,46 @@ pub fn ch1_resonance() -> Stage {
     Stage::new("ch1_resonance", file!(), run_resonance)
         .section("ch1_analysis")
         .input("ch1_trials", "trials.parquet")
-        .outputs(&["resonances.parquet"])
+        .input("spring_tests", "springs.parquet")
+        .outputs(&["resonances.parquet", "configs.parquet", evidence::ESTIMATES])
 }
 
 fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
     let t = Trials::read(ctx)?;
+    let curves = spring_curves(ctx, p)?;
+    // Natural frequency of each configuration from its spring's bench-test
+    // stiffness curve and the total inertia: the root of I_t ω² = k(f).
+    let mut estimates = Vec::new();
+    let mut f_n_of: BTreeMap<(String, String), f64> = BTreeMap::new();
+    let (mut c_spring, mut c_inertia, mut c_fn, mut c_fn_static) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for ((spring, inertia), rows) in t.configs() {
+        let (k_s, i_t) = (t.k_s[rows[0]], t.i_t[rows[0]]);
+        let f_static = springwing_metrics::dimensionless::natural_frequency_hz(k_s, i_t);
+        let f_n = curves
+            .get(&spring)
+            .map_or(f_static, |c| c.natural_frequency_hz(i_t));
+        estimates.push(Estimate::new(
+            EXPERIMENT,
+            "natural_frequency_hz",
+            format!("{spring}_{inertia}"),
+            f_n,
+        ));
+        f_n_of.insert((spring.clone(), inertia.clone()), f_n);
+        c_spring.push(spring.clone());
+        c_inertia.push(inertia.clone());
+        c_fn.push(f_n);
+        c_fn_static.push(f_static);
+    }
+    table::write(
+        &ctx.output("configs.parquet")?,
+        vec![
+            Col::str("spring", c_spring),
+            Col::str("inertia", c_inertia),
+            Col::f64("f_n_hz", c_fn),
+            Col::f64("f_n_static_hz", c_fn_static),
+        ],
+    )?;
     let mut out: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     let (mut springs, mut inertias, mut status) = (Vec::new(), Vec::new(), Vec::new());
     for ((spring, inertia), rows) in t.configs() {
@@ -277,8 +395,12 @@ fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
             };
             springs.push(spring.clone());
             inertias.push(inertia.clone());
+            out.entry("f_n_hz")
+                .or_default()
+                .push(f_n_of[&(spring.clone(), inertia.clone())]);
             let etas: Vec<f64> = curve.iter().map(|&i| t.eta[i]).collect();
-            status.push(resonance_row(
+            let k_at = |f: f64| spring_at(&curves, &spring, t.k_s[i0], f, p).0;
+            status.push(resonance_row_with(
                 &mut out,
                 &Curve {
                     phi0_deg: phi0,
@@ -288,7 +410,19 @@ fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
                     wing_amplitude: &amps,
                     eta: &etas,
                 },
+                &k_at,
             ));
+            // Q (half-power width) is an estimate of the linearised Q of the
+            // motion at resonance: filed under the test nearest f_r.
+            let (f_r, q) = (out["f_r_hz"].last().copied(), out["Q_half_power"].last().copied());
+            if let (Some(f_r), Some(q)) = (f_r, q)
+                && q.is_finite()
+                && let Some(&on) = curve
+                    .iter()
+                    .min_by(|&&a, &&b| (t.f[a] - f_r).abs().total_cmp(&(t.f[b] - f_r).abs()))
+            {
+                estimates.push(Estimate::new(EXPERIMENT, "linearised_q", t.trial[on].clone(), q));
+            }
         }
     }
     ctx.metric("curves", status.len())?;
@@ -309,6 +443,7 @@ fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
         Col::str("twin_seed", vec![seed; n_curves]),
     ];
     cols.extend(out.into_iter().map(|(k, v)| Col::f64(k, v)));
+    evidence::write_estimates(ctx, &estimates)?;
     table::write(&ctx.output("resonances.parquet")?, cols)
 }
 
@@ -326,6 +461,16 @@ pub struct Curve<'a> {
 /// Analyses one curve as §1.3.3 does, identically for experiment and
 /// simulation: appends its row to `out` and returns its status.
 pub fn resonance_row(out: &mut BTreeMap<&'static str, Vec<f64>>, c: &Curve) -> String {
+    resonance_row_with(out, c, &|_| c.params.stiffness)
+}
+
+/// [`resonance_row`] with the spring's stiffness a function of frequency
+/// (Hz): K̂ = k(f_r)/(I_t ω_r²) takes the stiffness at the resonance.
+pub fn resonance_row_with(
+    out: &mut BTreeMap<&'static str, Vec<f64>>,
+    c: &Curve,
+    stiffness_at: &dyn Fn(f64) -> f64,
+) -> String {
     let mut push = |k: &'static str, v: f64| out.entry(k).or_default().push(v);
     push("phi0_deg", c.phi0_deg);
     push("k_s", c.params.stiffness);
@@ -349,7 +494,10 @@ pub fn resonance_row(out: &mut BTreeMap<&'static str, Vec<f64>>, c: &Curve) -> S
                 r.q_half_power.as_ref().map_or(f64::NAN, |q| q.q),
             );
             push("N", r.weis_fogh);
-            push("khat", r.reduced_stiffness);
+            push(
+                "khat",
+                stiffness_at(r.peak.f_r_hz) / (c.params.inertia * r.peak.omega_r * r.peak.omega_r),
+            );
             push("eta_on_resonance", c.eta[r.peak.on_resonance_index]);
             if r.peak.at_fit_edge {
                 "peak at edge of tested range".into()
@@ -393,6 +541,7 @@ impl Resonances {
             "f_r_hz",
             "peak_gain",
             "Q_half_maximum",
+            "Q_half_power",
             "N",
             "khat",
             "eta_on_resonance",
@@ -417,6 +566,21 @@ impl Resonances {
     fn usable(&self, cols: &[&str]) -> Vec<usize> {
         (0..self.status.len())
             .filter(|&i| self.status[i] == "ok" && cols.iter().all(|c| self.col(c)[i].is_finite()))
+            .collect()
+    }
+}
+
+impl Resonances {
+    /// The bracketed curves as finding inputs.
+    fn points(&self) -> Vec<CurvePoint> {
+        self.usable(&["f_r_hz", "peak_gain"])
+            .into_iter()
+            .map(|i| CurvePoint {
+                config: format!("{}_{}", self.spring[i], self.inertia[i]),
+                phi0_deg: self.col("phi0_deg")[i],
+                f_r_hz: self.col("f_r_hz")[i],
+                peak_gain: self.col("peak_gain")[i],
+            })
             .collect()
     }
 }
@@ -520,6 +684,7 @@ pub fn fig1_5() -> Stage {
         .input("ch1_resonance", "resonances.parquet")
         .input("ch1_sim_resonance", "resonances.parquet")
         .outputs(&figure::OUTPUTS)
+        .outputs(&[evidence::FINDINGS])
 }
 
 fn run_fig1_5(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
@@ -537,11 +702,39 @@ fn run_fig1_5(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
     )
     .map_err(anyhow::Error::msg)?;
     let source = t.source.clone();
+    let pts = r.points();
+    let (n_ridge, ok_ridge) = ridge_bends_to_lower_frequency(&pts);
+    let (n_peak, ok_peak) = peak_gain_at_lowest_amplitude(&pts);
+    let findings = [
+        Finding::new(
+            "Figure 1.5",
+            "resonant frequency decreases as motor amplitude increases",
+            "§1.4.1",
+            n_ridge > 0 && ok_ridge == n_ridge,
+            format!("{ok_ridge} of {n_ridge} configurations with two or more bracketed resonances: f_r at the largest amplitude below f_r at the smallest, negative slope of f_r against amplitude"),
+        ),
+        Finding::new(
+            "Figure 1.5",
+            "peak G_K at the lowest actuation amplitudes for all combinations",
+            "§1.4.1",
+            n_peak > 0 && ok_peak == n_peak,
+            format!("{ok_peak} of {n_peak} configurations have their largest peak gain at their smallest bracketed amplitude"),
+        ),
+    ];
+    evidence::write_findings(ctx, &findings)?;
+    let verdict = |f: &Finding| if f.holds { "holds" } else { "does not hold" };
+    let finding_text = format!(
+        " Tested on these data: the ridge bending to lower frequency with amplitude {} ({}); the peak gain at the lowest amplitude {} ({}).",
+        verdict(&findings[0]),
+        findings[0].detail,
+        verdict(&findings[1]),
+        findings[1].detail
+    );
     figure::publish(
         ctx,
         "Figure 1.5",
         "Parameter sweep experiments: kinematic gain",
-        "Kinematic gain $G_K = theta_0 \\/ phi_0$ (Eq. 1.15) of every trial of the series-elastic sweep, one panel per spring and inertia, against driving frequency and motor amplitude; dashed: the resonant frequency of each amplitude's curve (5th-order polynomial on the 12 points nearest the peak). Solid black: the resonance of the same sweep simulated with the quasi-steady model (Eq. 1.2, Γ = 1.07 × 10#super[−3] kg m²) and analysed identically, where the simulated configuration matches. Grey cells are trials excluded by the analysis (the reason is in the data table).",
+        &format!("Kinematic gain $G_K = theta_0 \\/ phi_0$ (Eq. 1.15) of every trial of the series-elastic sweep, one panel per spring and inertia, against driving frequency and motor amplitude; dashed: the resonant frequency of each amplitude's curve (5th-order polynomial on the 12 points nearest the peak). Solid black: the resonance of the same sweep simulated with the quasi-steady model (Eq. 1.2, Γ = 1.07 × 10#super[−3] kg m²) and analysed identically, where the simulated configuration matches. Grey cells are trials excluded by the analysis (the reason is in the data table).{finding_text}"),
         source,
         &svg,
         vec![
@@ -561,6 +754,7 @@ pub fn fig1_7() -> Stage {
         .input("ch1_resonance", "resonances.parquet")
         .input("ch1_sim_resonance", "resonances.parquet")
         .outputs(&figure::OUTPUTS)
+        .outputs(&[evidence::FINDINGS])
 }
 
 fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
@@ -577,11 +771,56 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         3,
     )
     .map_err(anyhow::Error::msg)?;
+    // Findings: η ≤ 1 everywhere, and each curve's η maximum near its resonance.
+    let ok_eta: Vec<f64> = (0..t.eta.len())
+        .filter(|&i| t.ok[i] && t.eta[i].is_finite())
+        .map(|i| t.eta[i])
+        .collect();
+    let above = ok_eta.iter().filter(|e| **e > 1.0).count();
+    let eta_max = ok_eta.iter().copied().fold(f64::NAN, f64::max);
+    let step = 0.2; // Hz: the sweep's frequency step
+    let (mut n_curves, mut near) = (0usize, 0usize);
+    for j in r.usable(&["f_r_hz"]) {
+        let rows: Vec<usize> = (0..t.f.len())
+            .filter(|&i| {
+                t.ok[i]
+                    && t.spring[i] == r.spring[j]
+                    && t.inertia[i] == r.inertia[j]
+                    && (t.phi0[i] - r.col("phi0_deg")[j]).abs() < 1e-9
+            })
+            .collect();
+        let f: Vec<f64> = rows.iter().map(|&i| t.f[i]).collect();
+        let e: Vec<f64> = rows.iter().map(|&i| t.eta[i]).collect();
+        if let Some(d) = efficiency_peak_offset(&f, &e, r.col("f_r_hz")[j]) {
+            n_curves += 1;
+            if d <= step + 1e-9 {
+                near += 1;
+            }
+        }
+    }
+    let findings = [
+        Finding::new(
+            "Figure 1.7",
+            "dynamic efficiency η = W_aero/W_tot is at most 1",
+            "§1.3.3, Eq 1.21",
+            !ok_eta.is_empty() && above == 0,
+            format!("{above} of {} analysed trials above 1; largest η {eta_max:.3}", ok_eta.len()),
+        ),
+        Finding::new(
+            "Figure 1.7",
+            "η is maximal along the resonance curves",
+            "§1.4.3",
+            n_curves > 0 && near * 10 >= n_curves * 9,
+            format!("{near} of {n_curves} bracketed curves have their largest η within one frequency step ({step} Hz) of their resonance (holds for ≥ 90 %)"),
+        ),
+    ];
+    evidence::write_findings(ctx, &findings)?;
+    let verdict = |f: &Finding| if f.holds { "holds" } else { "does not hold" };
     figure::publish(
         ctx,
         "Figure 1.7",
         "Dynamic efficiency of the experimental system",
-        "Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20), with the rectified actuator work taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance; solid black: the simulated resonance (same model and analysis as Figure 1.5).",
+        &format!("Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20) with each spring's stiffness at the driving frequency and loss factor from its bench tests (Fig. 1.3). The aerodynamic work is the work the spring delivers to the wing less the inertial work (inverse dynamics, T#sub[aero] = T#sub[motor] − I#sub[t] θ̈), not Γ|θ̇|θ̇ with the model's Γ: where the water takes less than the quasi-steady model, the model's aerodynamic work exceeds the motor's and η comes out above 1. The rectified actuator work is taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance; solid black: the simulated resonance (same model and analysis as Figure 1.5). Tested on these data: η ≤ 1 {} ({}); η maximal along the resonance curves {} ({}).", verdict(&findings[0]), findings[0].detail, verdict(&findings[1]), findings[1].detail),
         t.source.clone(),
         &svg,
         vec![
@@ -597,13 +836,18 @@ pub fn fig1_8a() -> Stage {
         .section("ch1_analysis")
         .input("ch1_resonance", "resonances.parquet")
         .outputs(&figure::OUTPUTS)
+        .outputs(&[evidence::FINDINGS])
 }
 
 fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
     let r = Resonances::read(ctx)?;
-    let use_ = r.usable(&["N", "Q_half_maximum"]);
+    // Δω of Eq 1.16 is the full width at half maximum of the resonance's
+    // power (energy) peak, i.e. where the gain (an amplitude ratio) is
+    // 1/√2 of its peak; the width at half the peak *gain* is √3 times wider
+    // for a linear oscillator and gives Q/√3.
+    let use_ = r.usable(&["N", "Q_half_power"]);
     let n: Vec<f64> = use_.iter().map(|&i| r.col("N")[i]).collect();
-    let q: Vec<f64> = use_.iter().map(|&i| r.col("Q_half_maximum")[i]).collect();
+    let q: Vec<f64> = use_.iter().map(|&i| r.col("Q_half_power")[i]).collect();
     // Too few usable curves (e.g. the quick profile) gives the points and says so, no fit.
     let fit = if n.len() >= 3 {
         Some(linear_fit(&n, &q).context("fitting Q = c1 N + c2 (Eq 1.24)")?)
@@ -639,6 +883,10 @@ fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
             ctx.metric("c2", fit.intercept.value)?;
             ctx.metric("c2_ci95", fit.intercept.ci95)?;
             ctx.metric("r_squared", fit.gof.r_squared)?;
+            // §1.5.1: Q of insects from Eq 1.24 with Weis-Fogh's N
+            for (name, n_insect) in [("fruitfly", 1.0), ("hawkmoth", 3.6), ("bumblebee", 3.1)] {
+                ctx.metric(&format!("q_{name}"), fit.eval(n_insect))?;
+            }
             series.insert(
                 1,
                 Series {
@@ -669,6 +917,23 @@ fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         ),
     };
     ctx.metric("curves_used", n.len())?;
+    ctx.metric("n_min", n.iter().copied().fold(f64::NAN, f64::min))?;
+    ctx.metric("n_max", n.iter().copied().fold(f64::NAN, f64::max))?;
+    let finding = Finding::new(
+        "Figure 1.8a",
+        "the quality factor grows approximately linearly with the Weis-Fogh number",
+        "§1.5.1",
+        fit.as_ref()
+            .is_some_and(|f| f.slope.ci95[0] > 0.0 && f.gof.r_squared >= 0.5),
+        match &fit {
+            Some(f) => format!(
+                "Q = {:.3} N + {:.3}, slope 95 % CI [{:.3}, {:.3}], R² = {:.3} over {} curves (holds if the slope is positive beyond its interval and R² ≥ 0.5)",
+                f.slope.value, f.intercept.value, f.slope.ci95[0], f.slope.ci95[1], f.gof.r_squared, n.len()
+            ),
+            None => format!("{} usable curves: too few to fit", n.len()),
+        },
+    );
+    evidence::write_findings(ctx, std::slice::from_ref(&finding))?;
     let chart = LineChart {
         x_label: "Weis-Fogh number N".into(),
         y_label: "quality factor Q".into(),
@@ -682,8 +947,10 @@ fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         "Figure 1.8a",
         "Quality factor against Weis-Fogh number",
         &format!(
-            "Q = ω#sub[r]/Δω with Δω the full width at half the peak gain (Eq. 1.16), against N of the test nearest resonance (Eq. 1.6), for the {} resonance curves whose peak lies inside the tested range and whose half-maximum crossings exist. {fit_text}; the thesis reports c#sub[1] = 0.18 ± 0.01, c#sub[2] = 1.11 ± 0.03. At half maximum a linear oscillator's width gives about Q/√3, not Q (see the data table for the half-power Q).",
-            n.len()
+            "Q = ω#sub[r]/Δω (Eq. 1.16) with Δω the full width at half maximum of the resonance's power, i.e. where G#sub[K] falls to 1/√2 of its peak, against N of the test nearest resonance (Eq. 1.6), for the {} resonance curves whose peak lies inside the tested range and whose half-power crossings exist. (The width at half the peak gain, an amplitude, is √3 times wider for a linear oscillator and gives Q/√3; it is kept in the resonance table as Q_half_maximum.) {fit_text}; the thesis reports c#sub[1] = 0.18 ± 0.01, c#sub[2] = 1.11 ± 0.03. Tested on these data: Q growing linearly with N {} ({}).",
+            n.len(),
+            if finding.holds { "holds" } else { "does not hold" },
+            finding.detail
         ),
         r.source.clone(),
         &svg,
@@ -696,6 +963,7 @@ pub fn fig1_8b() -> Stage {
         .section("ch1_analysis")
         .input("ch1_resonance", "resonances.parquet")
         .outputs(&figure::OUTPUTS)
+        .outputs(&[evidence::FINDINGS])
 }
 
 fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
@@ -726,6 +994,21 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
             )
         },
     );
+    let below_one = k.iter().filter(|v| **v < 1.0).count();
+    let finding = Finding::new(
+        "Figure 1.8b",
+        "the experimental resonances follow the optimal stiffness–damping relationship K̂ = √(1 + 4/N²) (Eq 1.25)",
+        "§1.5.1",
+        gof.as_ref().is_some_and(|g| g.r_squared >= 0.8),
+        match &gof {
+            Some(g) => format!(
+                "R² = {:.3}, RMSE = {:.3} over {} curves; {below_one} with K̂ < 1 (Eq 1.25 gives K̂ > 1); holds if R² ≥ 0.8 (thesis 0.868)",
+                g.r_squared, g.rmse, n.len()
+            ),
+            None => format!("{} usable curves: too few", n.len()),
+        },
+    );
+    evidence::write_findings(ctx, std::slice::from_ref(&finding))?;
     let hi = n.iter().copied().fold(1.0, f64::max);
     let xs: Vec<f64> = (0..100)
         .map(|i| 0.5 + (hi - 0.5) * i as f64 / 99.0)
@@ -758,7 +1041,9 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         "Figure 1.8b",
         "Reduced stiffness against Weis-Fogh number",
         &format!(
-            "K̂ = k#sub[s]/(I#sub[t] ω#sub[r]²) at each curve's resonance against N, with the optimal stiffness–damping relation of Eq. 1.25. {agreement} (thesis: R² = 0.868, RMSE = 0.22)."
+            "K̂ = k#sub[s]/(I#sub[t] ω#sub[r]²) at each curve's resonance against N, with the optimal stiffness–damping relation of Eq. 1.25; k#sub[s] is the spring's storage stiffness at f#sub[r] from its bench tests (Fig. 1.3): the silicone is stiffer at the resonance than in a static test, and the static slope puts every point below Eq. 1.25. {agreement} (thesis: R² = 0.868, RMSE = 0.22). Tested on these data: agreement with Eq. 1.25 {} ({}).",
+            if finding.holds { "holds" } else { "does not hold" },
+            finding.detail
         ),
         r.source.clone(),
         &svg,

@@ -521,6 +521,7 @@ pub fn fig1_6a() -> Stage {
         .section("ch1_simulation")
         .input("ch1_resonance", "resonances.parquet")
         .outputs(&figure::OUTPUTS)
+        .outputs(&[super::evidence::FINDINGS])
 }
 
 fn run_fig1_6a(ctx: &Ctx, _: &Ch1Simulation) -> Result<()> {
@@ -536,20 +537,32 @@ fn run_fig1_6a(ctx: &Ctx, _: &Ch1Simulation) -> Result<()> {
     }
     let idx: Vec<usize> = lowest.into_values().collect();
     let measured: Vec<f64> = idx.iter().map(|&i| exp.c["f_r_hz"][i]).collect();
+    // f_n from each spring's bench-test storage stiffness (ch1_resonance's
+    // f_n_hz: the root of I_t ω² = k(f)); √(k_s/I_t) with the nominal k_s
+    // where the experiment gives none.
+    let bench = {
+        let path = ctx.input("ch1_resonance", "resonances.parquet")?;
+        table::f64s(&table::read(path)?, "f_n_hz", path).ok()
+    };
     let fn_: Vec<f64> = idx
         .iter()
-        .map(|&i| natural_frequency_hz(exp.c["k_s"][i], exp.c["i_t"][i]))
+        .map(|&i| match &bench {
+            Some(v) if v[i].is_finite() => v[i],
+            _ => natural_frequency_hz(exp.c["k_s"][i], exp.c["i_t"][i]),
+        })
         .collect();
     let labels: Vec<String> = idx
         .iter()
         .map(|&i| config_label(exp.c["k_s"][i], exp.c["i_t"][i]))
         .collect();
+    let mut agree = None;
     let stats = match paired(&measured, &fn_) {
         Ok(s) => {
             ctx.metric("rmse_hz", s.rmse)?;
             ctx.metric("max_relative_difference", s.max_relative)?;
             ctx.metric("min_relative_difference", s.min_relative)?;
             ctx.metric("configurations", s.n)?;
+            agree = Some((s.min_relative, s.max_relative, s.n));
             format!(
                 "Over the {} configurations f#sub[n] − f#sub[r] has RMSE {:.3} Hz and relative differences from {:+.1} % to {:+.1} %.",
                 s.n,
@@ -560,6 +573,22 @@ fn run_fig1_6a(ctx: &Ctx, _: &Ch1Simulation) -> Result<()> {
         }
         Err(_) => "No configuration has a resonance at its lowest amplitude in this run.".into(),
     };
+    let above = measured.iter().zip(&fn_).filter(|(r, n)| r > n).count();
+    let finding = super::evidence::Finding::new(
+        "Figure 1.6a",
+        "the calculated natural frequency agrees extremely well with the measured low-amplitude resonant frequency",
+        "§1.4.2",
+        agree.is_some_and(|(lo, hi, _)| lo.abs().max(hi.abs()) <= 0.05),
+        match agree {
+            Some((lo, hi, n)) => format!(
+                "relative differences {:+.1} % to {:+.1} % over {n} configurations (holds within ±5 %); {above} measured resonances above f_n (Eq 1.25 puts f_r below f_n)",
+                100.0 * lo,
+                100.0 * hi
+            ),
+            None => "no configuration with a low-amplitude resonance".into(),
+        },
+    );
+    super::evidence::write_findings(ctx, std::slice::from_ref(&finding))?;
     let svg = identity_chart(
         "measured low-amplitude resonance f_r (Hz)",
         "natural frequency f_n (Hz)",
@@ -572,7 +601,9 @@ fn run_fig1_6a(ctx: &Ctx, _: &Ch1Simulation) -> Result<()> {
         "Figure 1.6a",
         "Natural frequency against measured low-amplitude resonance",
         &format!(
-            "f#sub[n] = √(k#sub[s]/I#sub[t])/2π for each spring and inertia against the resonant frequency of its lowest-amplitude curve (5th-order polynomial peak); dashed: identity. {stats} The thesis reports \"extremely good agreement\" and no statistic."
+            "f#sub[n] = √(k#sub[s]/I#sub[t])/2π for each spring and inertia, with k#sub[s] the spring's storage stiffness at f#sub[n] from its bench tests (Fig. 1.3; the silicone is stiffer at a few hertz than in a static test), against the resonant frequency of its lowest-amplitude curve (5th-order polynomial peak); dashed: identity. {stats} The thesis reports \"extremely good agreement\" and no statistic. Tested on these data: {} ({}).",
+            if finding.holds { "holds" } else { "does not hold" },
+            finding.detail
         ),
         experiment_source(ctx)?,
         &svg,

@@ -16,12 +16,13 @@ use springwing_metrics::damping::{LoopFit, compare_models};
 use springwing_metrics::resonance::PeakFitOptions;
 use springwing_metrics::spring_tests::{
     CyclicOptions, Plateau, PlateauOptions, cyclic_loop, r4_coefficient, static_plateaus,
-    static_stiffness,
+    SpringCurve, static_stiffness,
 };
 use springwing_metrics::torques::SeriesParams;
 use springwing_signal::pipeline::kinematics;
 
 use super::ch1_experiment::Ch1Analysis;
+use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source};
 use crate::stage::{Ctx, NoParams, Stage};
 use crate::table::{self, Col};
@@ -83,6 +84,8 @@ pub fn spring_tests() -> Stage {
             "cyclic.parquet",
             "springs.parquet",
             "loop.parquet",
+            evidence::ESTIMATES,
+            evidence::FINDINGS,
         ])
 }
 
@@ -90,6 +93,9 @@ pub fn spring_tests() -> Stage {
 type Trace = (Vec<f64>, Vec<f64>, Vec<f64>);
 /// One cyclic test of a spring: amplitude (deg), frequency (Hz), its fit or why it failed.
 type CyclicTest = (f64, f64, Result<LoopFit, String>);
+
+/// The experiment whose truth the spring estimates recover.
+const EXPERIMENT: &str = "spring_characterization";
 
 /// What one log yields.
 enum Test {
@@ -99,6 +105,7 @@ enum Test {
         points: Vec<Plateau>,
     },
     Cyclic {
+        trial: String,
         spring: String,
         amp_deg: f64,
         f_hz: f64,
@@ -167,6 +174,7 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
                         .ok()
                         .map(|l| (l.theta.clone(), l.torque.clone(), l.model.clone()));
                     Test::Cyclic {
+                        trial: trial.trial_id.clone(),
                         spring,
                         amp_deg: trial.param_f64("amplitude_deg")?,
                         f_hz,
@@ -187,6 +195,7 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
     let mut plateaus: BTreeMap<String, (f64, Vec<Plateau>)> = BTreeMap::new();
     let mut cyclic: BTreeMap<String, Vec<CyclicTest>> = BTreeMap::new();
     let mut loops: Vec<(String, f64, f64, Trace)> = Vec::new();
+    let mut estimates = Vec::new();
     for t in tests {
         match t {
             Test::Static {
@@ -199,12 +208,22 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
                 .1
                 .extend(points),
             Test::Cyclic {
+                trial,
                 spring,
                 amp_deg,
                 f_hz,
                 fit,
                 trace,
             } => {
+                if let Ok(l) = &fit {
+                    estimates.push(Estimate::new(
+                        EXPERIMENT,
+                        "storage_stiffness_n_m_per_rad",
+                        trial.clone(),
+                        l.stiffness,
+                    ));
+                    estimates.push(Estimate::new(EXPERIMENT, "loss_factor", trial, l.loss_factor));
+                }
                 if let Some(tr) = trace {
                     loops.push((spring.clone(), amp_deg, f_hz, tr));
                 }
@@ -221,6 +240,8 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
         .collect();
     let mut s_cols: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
     let mut preferred = Vec::new();
+    // (spring, static R², viscous CV %, structural CV %) for the findings
+    let mut checks: Vec<(String, f64, f64, f64)> = Vec::new();
     for s in &springs {
         let mut push = |k: &'static str, v: f64| s_cols.entry(k).or_default().push(v);
         let (k_nom, pl) = plateaus.get(s).cloned().unwrap_or((f64::NAN, Vec::new()));
@@ -232,7 +253,17 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
                 push("k_static_ci_lo", fit.slope.ci95[0]);
                 push("k_static_ci_hi", fit.slope.ci95[1]);
                 push("static_r_squared", fit.gof.r_squared);
+                checks.push((s.clone(), fit.gof.r_squared, f64::NAN, f64::NAN));
                 ctx.metric(&format!("k_static_{s}"), fit.slope.value)?;
+                estimates.push(
+                    Estimate::new(
+                        EXPERIMENT,
+                        "static_stiffness_n_m_per_rad",
+                        s.clone(),
+                        fit.slope.value,
+                    )
+                    .interval(fit.slope.ci95[0], fit.slope.ci95[1]),
+                );
             }
             Err(_) => {
                 for k in [
@@ -253,6 +284,20 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
                     .collect()
             })
             .unwrap_or_default();
+        // The storage stiffness against ln f, for the Ch1 sweep's analysis.
+        match SpringCurve::fit(&fits) {
+            Ok(c) => {
+                push("k_1hz", c.k_1hz);
+                push("k_slope_per_ln_hz", c.slope_per_ln_hz);
+                push("curve_loss_factor", c.loss_factor);
+                ctx.metric(&format!("k_1hz_{s}"), c.k_1hz)?;
+            }
+            Err(_) => {
+                for k in ["k_1hz", "k_slope_per_ln_hz", "curve_loss_factor"] {
+                    push(k, f64::NAN);
+                }
+            }
+        }
         match compare_models(fits) {
             Ok(cmp) => {
                 for (k, v) in [
@@ -273,6 +318,15 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
                     cmp.structural.cv_percent,
                 )?;
                 ctx.metric(&format!("loss_factor_{s}"), cmp.structural.mean)?;
+                match checks.iter_mut().find(|c| &c.0 == s) {
+                    Some(c) => (c.2, c.3) = (cmp.viscous.cv_percent, cmp.structural.cv_percent),
+                    None => checks.push((
+                        s.clone(),
+                        f64::NAN,
+                        cmp.viscous.cv_percent,
+                        cmp.structural.cv_percent,
+                    )),
+                }
                 preferred.push(cmp.preferred.to_string());
             }
             Err(e) => {
@@ -304,6 +358,38 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
     ];
     cols.extend(s_cols.into_iter().map(|(k, v)| Col::f64(k, v)));
     table::write(&ctx.output("springs.parquet")?, cols)?;
+    evidence::write_estimates(ctx, &estimates)?;
+    let linear: Vec<&(String, f64, f64, f64)> = checks.iter().filter(|c| c.1.is_finite()).collect();
+    let compared: Vec<&(String, f64, f64, f64)> =
+        checks.iter().filter(|c| c.2.is_finite() && c.3.is_finite()).collect();
+    let list = |v: &[&(String, f64, f64, f64)], f: &dyn Fn(&(String, f64, f64, f64)) -> String| {
+        v.iter().map(|c| f(c)).collect::<Vec<_>>().join("; ")
+    };
+    evidence::write_findings(
+        ctx,
+        &[
+            Finding::new(
+                "Figure 1.3",
+                "the spring torque response was linear over the range of angles tested",
+                "§1.3.1",
+                !linear.is_empty() && linear.iter().all(|c| c.1 >= 0.99),
+                format!(
+                    "static torque–angle R² (holds if ≥ 0.99 for every spring): {}",
+                    list(&linear, &|c| format!("{} {:.4}", c.0, c.1))
+                ),
+            ),
+            Finding::new(
+                "Figure 1.3",
+                "the structural damping model's coefficient varies less across frequencies than the viscous model's",
+                "§1.3.1",
+                !compared.is_empty() && compared.iter().all(|c| c.3 < c.2),
+                format!(
+                    "SD as % of mean, viscous vs structural: {}",
+                    list(&compared, &|c| format!("{} {:.1} vs {:.1}", c.0, c.2, c.3))
+                ),
+            ),
+        ],
+    )?;
 
     let (mut ps, mut pa, mut pt) = (Vec::new(), Vec::new(), Vec::new());
     for (s, (_, pts)) in &plateaus {

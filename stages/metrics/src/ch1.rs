@@ -196,3 +196,109 @@ pub fn eq125_goodness(n: &[f64], khat: &[f64]) -> Result<GoodnessOfFit, MetricEr
     let pred: Vec<f64> = n.iter().map(|&v| optimal_reduced_stiffness(v)).collect();
     Ok(GoodnessOfFit::new(khat, &pred, 0)?)
 }
+
+/// One resonance curve's summary for the Fig 1.5 and 1.7 findings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurvePoint {
+    /// Configuration (spring, inertia) the curve belongs to.
+    pub config: String,
+    pub phi0_deg: f64,
+    pub f_r_hz: f64,
+    pub peak_gain: f64,
+}
+
+/// Fig 1.5: "resonant frequency decreases as motor amplitude increases" —
+/// per configuration with at least two curves, the resonance of the largest
+/// amplitude lies below that of the smallest, and f_r falls on average
+/// (negative least-squares slope against amplitude). Returns
+/// (configurations tested, configurations where it holds).
+pub fn ridge_bends_to_lower_frequency(curves: &[CurvePoint]) -> (usize, usize) {
+    per_config(curves, |c| {
+        let (x, y): (Vec<f64>, Vec<f64>) = c.iter().map(|p| (p.phi0_deg, p.f_r_hz)).unzip();
+        let first = c.first().map(|p| p.f_r_hz);
+        let last = c.last().map(|p| p.f_r_hz);
+        last < first && slope(&x, &y) < 0.0
+    })
+}
+
+/// Fig 1.5: "peak G_K at the lowest actuation amplitudes for all
+/// combinations" — per configuration, the largest peak gain is that of the
+/// smallest amplitude. Returns (configurations tested, holding).
+pub fn peak_gain_at_lowest_amplitude(curves: &[CurvePoint]) -> (usize, usize) {
+    per_config(curves, |c| {
+        let best = c
+            .iter()
+            .max_by(|a, b| a.peak_gain.total_cmp(&b.peak_gain))
+            .map(|p| p.phi0_deg);
+        best == c.first().map(|p| p.phi0_deg)
+    })
+}
+
+fn per_config(curves: &[CurvePoint], test: impl Fn(&[&CurvePoint]) -> bool) -> (usize, usize) {
+    let mut by: std::collections::BTreeMap<&str, Vec<&CurvePoint>> = Default::default();
+    for c in curves.iter().filter(|c| c.f_r_hz.is_finite()) {
+        by.entry(&c.config).or_default().push(c);
+    }
+    let (mut n, mut ok) = (0, 0);
+    for v in by.values_mut() {
+        if v.len() < 2 {
+            continue;
+        }
+        v.sort_by(|a, b| a.phi0_deg.total_cmp(&b.phi0_deg));
+        n += 1;
+        if test(v) {
+            ok += 1;
+        }
+    }
+    (n, ok)
+}
+
+fn slope(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    sxy / sxx
+}
+
+/// Fig 1.7: distance (Hz) from a curve's resonance to the tested frequency
+/// of its largest dynamic efficiency (`f`, `eta` of one curve's tests).
+pub fn efficiency_peak_offset(f: &[f64], eta: &[f64], f_r_hz: f64) -> Option<f64> {
+    (0..f.len())
+        .filter(|&i| eta[i].is_finite())
+        .max_by(|&a, &b| eta[a].total_cmp(&eta[b]))
+        .map(|i| (f[i] - f_r_hz).abs())
+}
+
+#[cfg(test)]
+mod finding_tests {
+    use super::*;
+
+    fn pt(config: &str, phi0: f64, f_r: f64, g: f64) -> CurvePoint {
+        CurvePoint {
+            config: config.into(),
+            phi0_deg: phi0,
+            f_r_hz: f_r,
+            peak_gain: g,
+        }
+    }
+
+    #[test]
+    fn ridge_and_peak_gain_findings() {
+        let c = vec![
+            pt("A", 10.0, 3.0, 4.0),
+            pt("A", 40.0, 2.6, 2.0),
+            pt("A", 25.0, 2.8, 3.0),
+            pt("B", 10.0, 2.0, 2.0),
+            pt("B", 40.0, 2.2, 3.0), // bends up, peak gain at the largest amplitude
+            pt("C", 10.0, 1.0, 1.0), // a single curve: not tested
+        ];
+        assert_eq!(ridge_bends_to_lower_frequency(&c), (2, 1));
+        assert_eq!(peak_gain_at_lowest_amplitude(&c), (2, 1));
+        assert_eq!(
+            efficiency_peak_offset(&[1.0, 2.0, 3.0], &[0.2, 0.9, f64::NAN], 2.1),
+            Some(0.10000000000000009)
+        );
+        assert_eq!(efficiency_peak_offset(&[1.0], &[f64::NAN], 2.1), None);
+    }
+}

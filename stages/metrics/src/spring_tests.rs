@@ -347,3 +347,101 @@ mod tests {
         assert!((r4_coefficient(&r, &k).unwrap() - 2.0e7).abs() < 1e-3);
     }
 }
+
+/// A spring's dynamic stiffness as its cyclic tests measured it: storage
+/// stiffness `k(f) = k_1 + b ln(f / 1 Hz)` and one loss factor γ (mean
+/// over the tests). A constant loss factor forces the storage stiffness to
+/// rise with the logarithm of frequency (Kramers–Kronig: `dk/d ln f ≈
+/// 2γk/π`), so a silicone spring is stiffer at 3 Hz than in a static test;
+/// a Ch1 resonance must be computed with `k(f)`, not the static slope.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SpringCurve {
+    /// Storage stiffness at 1 Hz, N m/rad, with its 95 % interval.
+    pub k_1hz: f64,
+    pub k_1hz_ci95: [f64; 2],
+    /// Rise per unit ln f, N m/rad.
+    pub slope_per_ln_hz: f64,
+    /// Mean structural loss factor γ of the tests.
+    pub loss_factor: f64,
+}
+
+impl SpringCurve {
+    /// Fits the storage stiffness of the cyclic tests (at least three
+    /// frequencies) against ln f.
+    pub fn fit(fits: &[LoopFit]) -> Result<SpringCurve, MetricError> {
+        let ok: Vec<&LoopFit> = fits
+            .iter()
+            .filter(|l| l.stiffness.is_finite() && l.loss_factor.is_finite() && l.frequency_hz > 0.0)
+            .collect();
+        let x: Vec<f64> = ok.iter().map(|l| l.frequency_hz.ln()).collect();
+        let y: Vec<f64> = ok.iter().map(|l| l.stiffness).collect();
+        let lf = linear_fit(&x, &y)?;
+        Ok(SpringCurve {
+            k_1hz: lf.intercept.value,
+            k_1hz_ci95: lf.intercept.ci95,
+            slope_per_ln_hz: lf.slope.value,
+            loss_factor: ok.iter().map(|l| l.loss_factor).sum::<f64>() / ok.len() as f64,
+        })
+    }
+
+    /// Storage stiffness at `f_hz`.
+    pub fn at(&self, f_hz: f64) -> f64 {
+        self.k_1hz + self.slope_per_ln_hz * f_hz.ln()
+    }
+
+    /// Natural frequency (Hz) with inertia `inertia`: the root of
+    /// `I (2πf)² = k(f)`, by fixed-point iteration from the 1 Hz stiffness.
+    pub fn natural_frequency_hz(&self, inertia: f64) -> f64 {
+        let tau = std::f64::consts::TAU;
+        let mut f = (self.k_1hz / inertia).sqrt() / tau;
+        for _ in 0..200 {
+            let next = (self.at(f).max(0.0) / inertia).sqrt() / tau;
+            if (next - f).abs() < 1e-12 * f {
+                return next;
+            }
+            f = next;
+        }
+        f
+    }
+}
+
+#[cfg(test)]
+mod curve_tests {
+    use super::*;
+
+    fn fit_at(f: f64, k: f64, g: f64) -> LoopFit {
+        LoopFit {
+            frequency_hz: f,
+            stiffness: k,
+            viscous: g * k / (std::f64::consts::TAU * f),
+            loss_factor: g,
+            r_squared: 1.0,
+        }
+    }
+
+    /// Recovers an exact log-linear stiffness, and its natural frequency
+    /// solves I ω² = k(f) (closed form: with k(f) = a + b ln f the root is
+    /// checked by substitution); a constant stiffness gives √(k/I)/2π.
+    #[test]
+    fn log_linear_stiffness_and_natural_frequency() {
+        let (a, b) = (0.48, 0.03);
+        let fits: Vec<LoopFit> = [1.0, 2.0, 4.0, 8.0]
+            .iter()
+            .map(|&f: &f64| fit_at(f, a + b * f.ln(), 0.08))
+            .collect();
+        let c = SpringCurve::fit(&fits).unwrap();
+        assert!((c.k_1hz - a).abs() < 1e-12 && (c.slope_per_ln_hz - b).abs() < 1e-12);
+        assert!((c.loss_factor - 0.08).abs() < 1e-12);
+        let i = 10.5e-4;
+        let f = c.natural_frequency_hz(i);
+        let w = std::f64::consts::TAU * f;
+        assert!((i * w * w / c.at(f) - 1.0).abs() < 1e-10);
+        assert!(f > (a / i).sqrt() / std::f64::consts::TAU);
+        let flat: Vec<LoopFit> = [1.0, 3.0, 9.0].iter().map(|&f| fit_at(f, 0.416, 0.1)).collect();
+        let c = SpringCurve::fit(&flat).unwrap();
+        let expect = (0.416f64 / i).sqrt() / std::f64::consts::TAU;
+        assert!((c.natural_frequency_hz(i) / expect - 1.0).abs() < 1e-10);
+        // too few frequencies: an error, not a guess
+        assert!(SpringCurve::fit(&flat[..2]).is_err());
+    }
+}

@@ -99,13 +99,43 @@ pub enum WorkVariable {
     Motor,
 }
 
+/// Where the aerodynamic work comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum AeroWork {
+    /// `∫ Γ|θ̇|θ̇ θ̇ dt` with the model's Γ (Eq 1.17, 1.22). If the rig's
+    /// real drag is below the model's (Re, stroke amplitude, wake), this
+    /// exceeds what the motor delivers and η comes out above 1.
+    QuasiSteady,
+    /// Inverse dynamics (default): the torque the water takes from the wing
+    /// is what the spring delivers minus the wing's inertial torque,
+    /// `T_aero = T_motor − I θ̈` (Eq 1.2 solved for T_aero), so
+    /// `W_aero = ∫ (T_motor − I θ̈) θ̇ dt`. Over whole steady cycles this is
+    /// the motor's net work less the spring's own loss; it needs no drag
+    /// model and cannot exceed the rectified motor work, so η ≤ 1. (Bearing
+    /// friction is counted with the water.)
+    #[default]
+    InverseDynamics,
+}
+
 /// Options of [`dynamic_efficiency`].
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EfficiencyOptions {
     pub work_variable: WorkVariable,
     /// Add the structural damping torque to the transmitted motor torque
-    /// (the text uses `T_motor = −T_elast` only).
+    /// (the text uses `T_motor = −T_elast` only; the spring transmits both,
+    /// so this is the default).
     pub include_damping: bool,
+    pub aero: AeroWork,
+}
+
+impl Default for EfficiencyOptions {
+    fn default() -> Self {
+        Self {
+            work_variable: WorkVariable::Motor,
+            include_damping: true,
+            aero: AeroWork::InverseDynamics,
+        }
+    }
 }
 
 /// Works over the analysed window (J) and the dynamic efficiency.
@@ -167,7 +197,12 @@ pub fn dynamic_efficiency(
                 }
         })
         .collect();
-    let p_aero: Vec<f64> = (0..n).map(|i| t.aero[i] * theta_dot[i]).collect();
+    let p_aero: Vec<f64> = match opts.aero {
+        AeroWork::QuasiSteady => (0..n).map(|i| t.aero[i] * theta_dot[i]).collect(),
+        AeroWork::InverseDynamics => (0..n)
+            .map(|i| (motor[i] - t.inertial[i]) * theta_dot[i])
+            .collect(),
+    };
     let p_motor: Vec<f64> = (0..n).map(|i| motor[i] * v[i]).collect();
     let p_rect: Vec<f64> = p_motor.iter().map(|p| p.max(0.0)).collect();
     let p_inert: Vec<f64> = (0..n).map(|i| t.inertial[i] * theta_dot[i]).collect();

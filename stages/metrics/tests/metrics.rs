@@ -17,7 +17,7 @@ use springwing_metrics::resonance::{
     quality_factor, resonance_peak,
 };
 use springwing_metrics::torques::{
-    EfficiencyOptions, SeriesParams, WorkVariable, dynamic_efficiency, torques, whole_cycles,
+    AeroWork, EfficiencyOptions, SeriesParams, WorkVariable, dynamic_efficiency, torques, whole_cycles,
 };
 use springwing_signal::peaks::{PeakOptions, abs_peaks, exp_rise_fit};
 
@@ -142,6 +142,7 @@ fn efficiency_is_one_at_series_resonance_with_motor_work() {
     let motor = EfficiencyOptions {
         work_variable: WorkVariable::Motor,
         include_damping: false,
+        aero: AeroWork::QuasiSteady,
     };
     let e = dynamic_efficiency(&t, &thd, &phid, fs, &motor).unwrap();
     // W_aero per cycle = (8/3) Γ θ0³ ω²
@@ -163,6 +164,7 @@ fn efficiency_is_one_at_series_resonance_with_motor_work() {
     let wing = EfficiencyOptions {
         work_variable: WorkVariable::Wing,
         include_damping: false,
+        aero: AeroWork::QuasiSteady,
     };
     assert_eq!(
         EfficiencyOptions::default().work_variable,
@@ -505,4 +507,50 @@ fn upper_half_width_q_needs_only_the_upper_crossing() {
     assert!(quality_factor(&f, &g2, &pk2, WidthLevel::HalfMaximum).is_err());
     let q2 = quality_factor_upper(&f, &g2, &pk2, WidthLevel::HalfMaximum).unwrap();
     assert!(q2 > 0.0 && q2.is_finite());
+}
+
+/// Issue 13, Fig 1.7: the rig's real drag below the model's Γ made the
+/// quasi-steady aerodynamic work exceed the motor's work (η up to 1.58).
+/// A lossless spring-wing whose water takes 0.7 Γ, driven at its own
+/// resonance (K̂ = √(1+4/N²) with its own N), has η = 1 exactly; analysed
+/// with the model's Γ, the quasi-steady work gives η = 1/0.7, the inverse
+/// dynamics (T_aero = T_motor − I θ̈) gives 1 whatever Γ the model assumes.
+#[test]
+fn efficiency_by_inverse_dynamics_needs_no_drag_model() {
+    let model = SeriesParams {
+        inertia: 1.05e-3,
+        drag_coefficient: 1.07e-3,
+        stiffness: 0.416,
+        loss_factor: 0.0,
+    };
+    let rig = SeriesParams {
+        drag_coefficient: 0.7 * model.drag_coefficient,
+        ..model
+    };
+    let (theta0, fs) = (0.5, 20_000.0);
+    let w_r = series_resonance_omega(rig.stiffness, rig.inertia, rig.drag_coefficient, theta0);
+    let [th, thd, thdd, phi, phid] = series_motion(&rig, theta0, w_r, fs, 4);
+    let t = torques(&th, &thd, &thdd, &phi, &phid, w_r, &model).unwrap();
+    let qs = EfficiencyOptions {
+        aero: AeroWork::QuasiSteady,
+        ..Default::default()
+    };
+    let e_qs = dynamic_efficiency(&t, &thd, &phid, fs, &qs).unwrap();
+    assert!((e_qs.eta - 1.0 / 0.7).abs() < 1e-3, "quasi-steady η {}", e_qs.eta);
+    let e = dynamic_efficiency(&t, &thd, &phid, fs, &EfficiencyOptions::default()).unwrap();
+    assert!((e.eta - 1.0).abs() < 1e-4, "inverse-dynamics η {}", e.eta);
+    // the aerodynamic work is the rig's own: (8/3) Γ_rig θ0³ ω² per cycle
+    let w_aero = 4.0 * 8.0 / 3.0 * rig.drag_coefficient * theta0.powi(3) * w_r * w_r;
+    assert!((e.w_aero / w_aero - 1.0).abs() < 1e-3, "{} vs {w_aero}", e.w_aero);
+    // off resonance, any drag: η stays below 1
+    for (f, g) in [(0.6, 0.5), (1.4, 1.3), (2.0, 1.0)] {
+        let r = SeriesParams {
+            drag_coefficient: g * model.drag_coefficient,
+            ..model
+        };
+        let [th, thd, thdd, phi, phid] = series_motion(&r, theta0, f * w_r, fs, 4);
+        let t = torques(&th, &thd, &thdd, &phi, &phid, f * w_r, &model).unwrap();
+        let e = dynamic_efficiency(&t, &thd, &phid, fs, &EfficiencyOptions::default()).unwrap();
+        assert!(e.eta <= 1.0 + 1e-9 && e.eta > 0.0, "f {f} drag {g}: η {}", e.eta);
+    }
 }

@@ -6,7 +6,7 @@ use springwing_metrics::ch2::{
 };
 use springwing_metrics::resonance::{PeakFitOptions, WidthLevel, quality_factor, resonance_peak};
 use springwing_metrics::torques::{
-    EfficiencyOptions, SeriesParams, WorkVariable, dynamic_efficiency, torques,
+    AeroWork, EfficiencyOptions, SeriesParams, WorkVariable, dynamic_efficiency, torques,
 };
 
 fn load() -> Value {
@@ -103,6 +103,7 @@ fn efficiency_matches_numpy_trapezoid() {
             &EfficiencyOptions {
                 work_variable,
                 include_damping,
+                aero: AeroWork::QuasiSteady,
             },
         )
         .unwrap()

@@ -254,6 +254,9 @@ pub(crate) enum Job {
         duration: f64,
         rate: f64,
         calibrate: Option<(f64, Calibration)>,
+        /// Account the steady state from this time on (s) and write it as
+        /// the trial's truth (the Ch1 sweep).
+        truth_from: Option<f64>,
     },
     SpringStatic {
         k_s: f64,
@@ -376,6 +379,9 @@ pub(crate) fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
                                     duration: d.duration_s,
                                     rate,
                                     calibrate: None,
+                                    // steady state: transients of Q <~ 5 at
+                                    // >= 0.5 Hz have decayed after a third
+                                    truth_from: Some(d.duration_s / 3.0),
                                 },
                             });
                         }
@@ -421,6 +427,7 @@ pub(crate) fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
                             duration,
                             rate,
                             calibrate: Some((c.amplitude_deg.to_radians(), d.calibration.clone())),
+                            truth_from: None,
                         },
                     });
                 }
@@ -471,6 +478,7 @@ pub(crate) fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
                                     c.amplitude_deg.to_radians(),
                                     d.calibration.clone(),
                                 )),
+                                truth_from: None,
                             },
                         });
                     }
@@ -661,6 +669,7 @@ pub(crate) fn run(
             duration,
             rate,
             calibrate,
+            truth_from,
         } => {
             let mut drive = drive.clone();
             let mut extra = BTreeMap::new();
@@ -683,7 +692,10 @@ pub(crate) fn run(
                 extra.insert("calibration_iterations".to_string(), it.to_string());
             }
             let r = series::Rig::new(p, *k_s, *i_t, Some(rng))?;
-            let o = series::simulate(&r, &drive, *duration, *rate, Some(rng));
+            let window = truth_from.map(|a| (a, *duration));
+            let (o, account) =
+                series::simulate_accounted(&r, &drive, *duration, *rate, Some(rng), window);
+            let truth = account.map_or_else(Vec::new, |a| series_truth(&t.id, &r, &a));
             let sensor = format!("optical quadrature encoder {} CPR", r.cpr);
             let channels = vec![
                 encoder_channel(
@@ -707,7 +719,7 @@ pub(crate) fn run(
                     metadata: extra,
                     channels,
                 },
-                Vec::new(),
+                truth,
             ))
         }
         Job::Ergometer(d) => Ok((ergometer::run(p, d, rng)?, Vec::new())),
@@ -803,7 +815,8 @@ pub(crate) fn run(
             ))
         }
         Job::SpringStatic { .. } | Job::SpringCyclic { .. } => {
-            Ok((spring_tester::run(p, &t.job, rng)?, Vec::new()))
+            let name = t.metadata.get("spring").map_or("", |s| s.as_str());
+            spring_tester::run(p, &t.job, name, &t.id, rng)
         }
     }
 }
@@ -1053,8 +1066,47 @@ fn plan_ch4(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError>
 /// frequency, N and Q), computed from the twin's own model, noise-free.
 pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
     match p.experiment.kind.as_str() {
+        "ch1_sweep" => {
+            // Natural frequency of each configuration: the spring's storage
+            // stiffness (which rises with frequency) against the total
+            // inertia, added mass included; nominal rig, small twists.
+            let d: Ch1Design = p.design()?;
+            let mut out = Vec::new();
+            for s in &d.springs {
+                for i in &d.inertias {
+                    let rig = series::Rig::new(p, s.value, i.value, None)?;
+                    out.push(Truth::new(
+                        "natural_frequency_hz",
+                        format!("{}_{}", s.name, i.name),
+                        rig.spring.natural_frequency_hz(rig.inertia_total),
+                    ));
+                }
+            }
+            Ok(out)
+        }
         _ => Ok(Vec::new()),
     }
+}
+
+/// A Ch1 sweep trial's truth from the rig's own account of its steady
+/// state: the fundamental amplitudes of the true wing and motor angles,
+/// N of Eq 1.6 with the true wing amplitude (and the rig's Γ), the
+/// dynamic efficiency from the rig's own fluid and motor work, and the
+/// linearised Q of the motion (2π × peak kinetic energy / energy lost per
+/// cycle, which is the Q of the equivalent linear oscillator at resonance).
+fn series_truth(trial: &str, r: &series::Rig, a: &series::Account) -> Vec<Truth> {
+    let theta0 = a.wing_amplitude();
+    vec![
+        Truth::new("wing_amplitude_rad", trial, theta0),
+        Truth::new("kinematic_gain", trial, theta0 / a.motor_amplitude()),
+        Truth::new(
+            "weis_fogh_number",
+            trial,
+            r.inertia_total / (r.gamma * theta0),
+        ),
+        Truth::new("dynamic_efficiency", trial, a.dynamic_efficiency()),
+        Truth::new("linearised_q", trial, a.linearised_q(r.inertia_total)),
+    ]
 }
 
 /// A twin's noise-free observable, for calibration (see

@@ -335,8 +335,84 @@ pub fn simulate(
     drive: &Drive,
     duration: f64,
     rate_hz: f64,
-    mut rng: Option<&mut Rng>,
+    rng: Option<&mut Rng>,
 ) -> Output {
+    simulate_accounted(rig, drive, duration, rate_hz, rng, None).0
+}
+
+/// The rig's own energy and motion account over a window of a run (the
+/// twin's truth of what the Ch1 analysis estimates), integrated on the
+/// integrator's steps (rectangle rule on the step starts of the window).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Account {
+    /// Window actually accounted, s.
+    pub from_s: f64,
+    pub to_s: f64,
+    /// ∫ T_fluid θ̇ dt: work the wing does on the water (drag, wake, jet).
+    pub w_fluid: f64,
+    /// ∫ max(T_spring φ̇, 0) dt: the motor's rectified work into the spring.
+    pub w_motor_rectified: f64,
+    /// ∫ T_spring φ̇ dt.
+    pub w_motor_net: f64,
+    /// ∫ T_friction θ̇ dt (bearings).
+    pub w_friction: f64,
+    /// Fourier sums of the true wing and motor angles at the drive
+    /// frequency: (Σ x sin ωt, Σ x cos ωt, count).
+    pub wing_sc: (f64, f64),
+    pub motor_sc: (f64, f64),
+    pub count: usize,
+    /// Drive frequency, Hz.
+    pub f_hz: f64,
+}
+
+impl Account {
+    /// Amplitude of the fundamental of (Σ sin, Σ cos) over `count` samples.
+    fn amp(&self, sc: (f64, f64)) -> f64 {
+        2.0 * (sc.0 * sc.0 + sc.1 * sc.1).sqrt() / self.count as f64
+    }
+    /// Fundamental amplitude of the true wing angle, rad.
+    pub fn wing_amplitude(&self) -> f64 {
+        self.amp(self.wing_sc)
+    }
+    /// Fundamental amplitude of the true motor angle, rad.
+    pub fn motor_amplitude(&self) -> f64 {
+        self.amp(self.motor_sc)
+    }
+    /// Q of the equivalent linear oscillator: 2π × the peak kinetic energy
+    /// `½ I_t (ω θ0)²` over the energy the rig loses per cycle (the motor's
+    /// net work: water, bearings and spring). For a linear oscillator driven
+    /// at resonance this is its Q exactly.
+    pub fn linearised_q(&self, inertia_total: f64) -> f64 {
+        let periods = ((self.to_s - self.from_s) * self.f_hz).round();
+        let w = std::f64::consts::TAU * self.f_hz;
+        let e = 0.5 * inertia_total * (w * self.wing_amplitude()).powi(2);
+        std::f64::consts::TAU * e / (self.w_motor_net / periods)
+    }
+    /// Dynamic efficiency W_aero / W_tot (Eq 1.21) of the rig itself.
+    pub fn dynamic_efficiency(&self) -> f64 {
+        self.w_fluid / self.w_motor_rectified
+    }
+}
+
+/// [`simulate`], also accounting the window `[from, from + whole periods]`
+/// (`window = Some((from_s, to_s))`, shortened to whole drive periods).
+pub fn simulate_accounted(
+    rig: &Rig,
+    drive: &Drive,
+    duration: f64,
+    rate_hz: f64,
+    mut rng: Option<&mut Rng>,
+    window: Option<(f64, f64)>,
+) -> (Output, Option<Account>) {
+    let mut acc = window.map(|(a, b)| {
+        let periods = ((b - a) * drive.f_hz).floor();
+        Account {
+            from_s: a,
+            to_s: a + periods / drive.f_hz,
+            f_hz: drive.f_hz,
+            ..Default::default()
+        }
+    });
     let (mut r_time, mut r_menc, mut r_wenc) = match rng.as_deref_mut() {
         Some(r) => (
             r.fork("daq"),
@@ -398,6 +474,11 @@ pub fn simulate(
             let m_kc = (1.0 + rig.kc_c / kc) / (1.0 + rig.kc_c / rig.kc_ref);
             rig.gamma * m_re * m_kc
         };
+        if let Some(a) = acc.as_mut() {
+            if t >= a.from_s - 1e-12 && t < a.to_s - 1e-12 {
+                account_step(a, rig, drive, &x, t, h, gam);
+            }
+        }
         let x1 = rk4_with(
             &x,
             t,
@@ -423,7 +504,36 @@ pub fn simulate(
         x = x1;
         t = t1;
     }
-    out
+    (out, acc)
+}
+
+/// Adds one integrator step's powers (at the step's start state) and
+/// Fourier terms to the account; the torques are those of [`SeriesRhs`].
+fn account_step(a: &mut Account, rig: &Rig, drive: &Drive, s: &[f64; N], t: f64, h: f64, gam: f64) {
+    let (phi, phid, th, thd, z, wf) = (s[2], s[3], s[5], s[6], s[7], s[8]);
+    let ts_ = rig.spring.torque(phi - th, phid - thd, &s[10..]);
+    let g = rig.t_c + (rig.t_s - rig.t_c) * exp_or_zero(-(thd / rig.v_s).powi(2));
+    let zd = thd - rig.sigma0 * thd.abs() * z / g;
+    let tf = rig.sigma0 * z + rig.sigma1 * zd + rig.b_v * thd;
+    let vj = if drive.jet {
+        let q = (th - rig.jet_c) / rig.jet_w;
+        rig.jet_v * (-0.5 * q * q).exp()
+    } else {
+        0.0
+    };
+    let (u_i, u_l) = (thd - vj, wf - vj);
+    let ta = gam * ((1.0 - rig.alpha_w) * u_i.abs() * u_i + rig.alpha_w * u_l.abs() * u_l);
+    let pm = ts_ * phid;
+    a.w_fluid += ta * thd * h;
+    a.w_motor_net += pm * h;
+    a.w_motor_rectified += pm.max(0.0) * h;
+    a.w_friction += tf * thd * h;
+    let (sn, cs) = (TAU * drive.f_hz * t).sin_cos();
+    a.wing_sc.0 += th * sn;
+    a.wing_sc.1 += th * cs;
+    a.motor_sc.0 += phi * sn;
+    a.motor_sc.1 += phi * cs;
+    a.count += 1;
 }
 
 /// Steady wing amplitude (half peak-to-peak) over the last `periods`.

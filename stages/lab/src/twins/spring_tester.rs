@@ -14,6 +14,7 @@ use crate::daq::{Adc, Encoder, rk4, sample_times};
 use crate::protocol::{Protocol, ProtocolError};
 use crate::rng::Rng;
 use crate::spring::{NB, SpringModel};
+use crate::truth::Truth;
 
 pub const PARAMS: &[&str] = &[
     "encoder_cpr",
@@ -40,7 +41,7 @@ fn run_profile(
     duration: f64,
     cmd: impl Fn(f64) -> f64,
     rng: &mut Rng,
-) -> Result<RawTrial, ProtocolError> {
+) -> Result<(RawTrial, SpringModel), ProtocolError> {
     let g = |k: &str| p.param(k);
     let spring = SpringModel::new(
         rng.vary(k_s, g("trial_stiffness_cv")?),
@@ -95,7 +96,7 @@ fn run_profile(
         t += h;
     }
     let rig = &p.experiment.rig;
-    Ok(RawTrial {
+    let raw = RawTrial {
         metadata: BTreeMap::new(),
         channels: vec![
             RawChannel {
@@ -123,10 +124,46 @@ fn run_profile(
                 },
             },
         ],
-    })
+    };
+    Ok((raw, spring))
 }
 
-pub(crate) fn run(p: &Protocol, job: &Job, rng: &mut Rng) -> Result<RawTrial, ProtocolError> {
+/// What the tester knows about one test of its spring (as drawn for this
+/// test): the static stiffness (trial named by the spring, the static test
+/// being its only one), or the storage stiffness and loss factor of the
+/// steady cyclic twist at the test's amplitude and frequency, from the
+/// spring's closed-form complex stiffness ([`SpringModel::dynamic`]).
+fn truth_of(job: &Job, spring: &SpringModel, spring_name: &str, trial: &str) -> Vec<Truth> {
+    match job {
+        Job::SpringStatic { .. } => vec![Truth::new(
+            "static_stiffness_n_m_per_rad",
+            spring_name,
+            spring.k_inf,
+        )],
+        Job::SpringCyclic { amp, f, .. } => {
+            let (k, gamma) = spring.dynamic(TAU * f, amp.to_radians());
+            vec![
+                Truth::new("storage_stiffness_n_m_per_rad", trial, k),
+                Truth::new("loss_factor", trial, gamma),
+            ]
+        }
+        _ => Vec::new(),
+    }
+}
+
+pub(crate) fn run(
+    p: &Protocol,
+    job: &Job,
+    spring_name: &str,
+    trial: &str,
+    rng: &mut Rng,
+) -> Result<(RawTrial, Vec<Truth>), ProtocolError> {
+    let (raw, spring) = run_job(p, job, rng)?;
+    let truth = truth_of(job, &spring, spring_name, trial);
+    Ok((raw, truth))
+}
+
+fn run_job(p: &Protocol, job: &Job, rng: &mut Rng) -> Result<(RawTrial, SpringModel), ProtocolError> {
     match job {
         Job::SpringStatic {
             k_s,
