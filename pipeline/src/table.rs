@@ -71,6 +71,24 @@ pub fn f64s(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<f64>> {
     Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
+/// An integer column as a vector (nulls become 0), with an error naming the table and column.
+pub fn i64s(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<i64>> {
+    let col = df.column(name).map_err(|_| {
+        anyhow!(
+            "table {} has no column `{name}` (columns: {:?})",
+            table.display(),
+            df.get_column_names()
+        )
+    })?;
+    let ca = col.i64().map_err(|_| {
+        anyhow!(
+            "column `{name}` of {} is not an integer column",
+            table.display()
+        )
+    })?;
+    Ok(ca.iter().map(|v| v.unwrap_or(0)).collect())
+}
+
 /// A text column as a vector (nulls become empty), with an error naming the table and column.
 pub fn strs(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<String>> {
     let col = df.column(name).map_err(|_| {
@@ -89,7 +107,9 @@ pub fn strs(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<String>> {
     Ok(ca.iter().map(|v| v.unwrap_or("").to_string()).collect())
 }
 
-/// A table as CSV (header row, then one line per row; text quoted).
+/// A table as CSV (header row, then one line per row; text quoted). Floats
+/// are written in their shortest round-trip form (not polars' display,
+/// which rounds), so the CSV reads back to the Parquet's bits.
 pub fn to_csv(df: &DataFrame) -> Result<String> {
     let names: Vec<String> = df
         .get_column_names()
@@ -106,6 +126,8 @@ pub fn to_csv(df: &DataFrame) -> Result<String> {
                 Ok(AnyValue::Null) | Err(_) => String::new(),
                 Ok(AnyValue::String(s)) => format!("\"{}\"", s.replace('"', "\"\"")),
                 Ok(AnyValue::StringOwned(s)) => format!("\"{}\"", s.replace('"', "\"\"")),
+                Ok(AnyValue::Float64(x)) => format!("{x}"),
+                Ok(AnyValue::Float32(x)) => format!("{x}"),
                 Ok(v) => v.to_string(),
             })
             .collect();
@@ -118,6 +140,22 @@ pub fn to_csv(df: &DataFrame) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_floats_read_back_bit_for_bit() {
+        let xs = vec![0.1 + 0.2, std::f64::consts::PI * 1e-9, 12_345_678.901_234_567, -2.5e300, 5e-324, 1.0 / 3.0];
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.parquet");
+        write(&path, vec![Col::f64("x", xs.clone())]).unwrap();
+        let df = read(&path).unwrap();
+        let csv = to_csv(&df).unwrap();
+        let back: Vec<f64> = csv.lines().skip(1).map(|l| l.parse().unwrap()).collect();
+        assert_eq!(
+            back.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            xs.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            "{csv}"
+        );
+    }
 
     #[test]
     fn round_trip_and_named_errors() {
