@@ -696,12 +696,15 @@ pub(crate) fn run(
             let window = truth_from.map(|a| (a, *duration));
             let (o, account) =
                 series::simulate_accounted(&r, &drive, *duration, *rate, Some(rng), window);
-            let truth = match (p.experiment.kind.as_str(), drive.step) {
-                ("ch2_step", Some((t_step, _))) => {
+            let truth = match (p.experiment.kind.as_str(), drive.step, account) {
+                (_, _, Some(a)) => series_truth(&t.id, &r, &a),
+                ("ch2_step", Some((t_step, _)), None) => {
                     ch2::step_truth(p, &t.id, *i_t, &o.wing_true, *rate, drive.f_hz, t_step)?
                 }
-                ("ch2_crossflow", _) => ch2::flow_truth(&t.id, &o.wing_true, *rate, drive.f_hz),
-                _ => account.map_or_else(Vec::new, |a| series_truth(&t.id, &r, &a)),
+                ("ch2_crossflow", _, None) => {
+                    ch2::flow_truth(&t.id, &o.wing_true, *rate, drive.f_hz)
+                }
+                _ => Vec::new(),
             };
             let sensor = format!("optical quadrature encoder {} CPR", r.cpr);
             let channels = vec![
@@ -1095,15 +1098,6 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
     }
 }
 
-/// True values that need several trials' truths (a cross-flow
-/// configuration's pump-on over pump-off amplitude).
-pub(crate) fn derived(p: &Protocol, values: &[Truth]) -> Vec<Truth> {
-    match p.experiment.kind.as_str() {
-        "ch2_crossflow" => ch2::flow_ratios(values),
-        _ => Vec::new(),
-    }
-}
-
 /// A Ch1 sweep trial's truth from the rig's own account of its steady
 /// state: the fundamental amplitudes of the true wing and motor angles,
 /// N of Eq 1.6 with the true wing amplitude (and the rig's Γ), the
@@ -1123,6 +1117,15 @@ fn series_truth(trial: &str, r: &series::Rig, a: &series::Account) -> Vec<Truth>
         Truth::new("dynamic_efficiency", trial, a.dynamic_efficiency()),
         Truth::new("linearised_q", trial, a.linearised_q(r.inertia_total)),
     ]
+}
+
+/// True values that need several trials' truths (a cross-flow
+/// configuration's pump-on over pump-off amplitude).
+pub(crate) fn derived(p: &Protocol, values: &[Truth]) -> Vec<Truth> {
+    match p.experiment.kind.as_str() {
+        "ch2_crossflow" => ch2::flow_ratios(values),
+        _ => Vec::new(),
+    }
 }
 
 /// A twin's noise-free observable, for calibration (see
