@@ -16,7 +16,8 @@ fn all_protocols_load_in_both_profiles() {
             let n = plan(p).unwrap().len();
             println!("{} {}: {} trials", p.experiment.id, prof.name(), n);
             if prof == Profile::Quick {
-                assert!(n <= 12, "{} quick has {n} trials", p.experiment.id);
+                // small, but the Ch1 sweep needs a few whole resonance curves
+                assert!(n <= 32, "{} quick has {n} trials", p.experiment.id);
             }
         }
     }
