@@ -20,15 +20,21 @@ pub fn boundary_divides(cells: &[LimitCycle], window_s: f64) -> (bool, String) {
         .iter()
         .filter(|c| c.ok && (c.linear_growth_rate * window_s).abs() >= 0.1)
         .collect();
-    let wrong = decided
+    // the two ways to disagree: unstable at rest, stable yet oscillating
+    let at_rest = decided
         .iter()
-        .filter(|c| (c.linear_growth_rate > 0.0) != oscillates(c))
+        .filter(|c| c.linear_growth_rate > 0.0 && !oscillates(c))
         .count();
+    let sustained = decided
+        .iter()
+        .filter(|c| c.linear_growth_rate <= 0.0 && oscillates(c))
+        .count();
+    let wrong = at_rest + sustained;
     let failed = cells.iter().filter(|c| !c.ok).count();
     (
         wrong == 0 && !decided.is_empty(),
         format!(
-            "{} of {} decided cells agree with the sign of the linear growth rate ({} too close to the boundary to tell in the window, {failed} failed runs)",
+            "{} of {} decided cells agree with the sign of the linear growth rate ({at_rest} unstable but not oscillating, {sustained} stable but oscillating; {} too close to the boundary to tell in the window, {failed} failed runs)",
             decided.len() - wrong,
             decided.len(),
             cells.len() - decided.len() - failed
@@ -134,7 +140,8 @@ mod tests {
         assert!(detail.contains("3 of 3"), "{detail}");
         let mut bad = good.to_vec();
         bad.push(cell(4.0, 20.0, 0.0, None, f64::NAN, 5.0));
-        assert!(!boundary_divides(&bad, 1.0).0);
+        let (holds, detail) = boundary_divides(&bad, 1.0);
+        assert!(!holds && detail.contains("1 unstable but not oscillating, 0 stable"), "{detail}");
     }
 
     #[test]
