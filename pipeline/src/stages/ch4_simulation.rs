@@ -1099,22 +1099,34 @@ pub fn ch4_estimates() -> Stage {
     with_tuning(Stage::new("ch4_estimates", file!(), run_estimates)).outputs(&["estimates.json"])
 }
 
-fn run_estimates(ctx: &Ctx, p: &Ch4Estimates) -> Result<()> {
-    let b = load(ctx)?;
-    let w = stretch_duration(p.wingbeat_hz);
+/// K_r (Eq D.11 = D.12) and t0/T_n of M. sexta from a dSA/total force ratio
+/// and a dSA delay after a stretch ramp of width `ramp_s`: the largest
+/// asynchronous force of the purely asynchronous wingbeat at that t0/T_n.
+fn kr_and_t0(ctx: &Ctx, b: &Base, ratio: f64, delay_s: f64, ramp_s: f64) -> Result<(f64, f64, f64)> {
     let tn = b.model.mech.natural_period();
-    let t0_ratio = (p.dsa_delay_s + w) / tn;
-    // Eq D.12: the largest asynchronous force of the purely asynchronous wingbeat at M. sexta's t0/T_n.
+    let t0_ratio = (delay_s + ramp_s) / tn;
     let s = simulate(&b.model.with_point(0.0, t0_ratio), &b.opt, &Keep::default()).summary;
     if !s.ok || !s.max_async_force_n.is_finite() {
         bail!("the K_r = 0 run at t0/T_n = {t0_ratio:.3} failed");
     }
-    let est = kr_estimate(p.ratio, s.max_async_force_n, b.tuned.f_sync);
+    let est = kr_estimate(ratio, s.max_async_force_n, b.tuned.f_sync);
+    ctx.metric("msexta_t0_over_tn", t0_ratio)?;
+    ctx.metric("max_async_force_n", s.max_async_force_n)?;
+    ctx.metric("kr_estimate", est.k_r)?;
+    Ok((est.k_r, t0_ratio, s.max_async_force_n))
+}
+
+/// The estimates from the numbers the thesis prints (reproduced).
+fn run_estimates(ctx: &Ctx, p: &Ch4Estimates) -> Result<()> {
+    let b = load(ctx)?;
+    let w = stretch_duration(p.wingbeat_hz);
+    let (k_r, t0_ratio, max_async) = kr_and_t0(ctx, &b, p.ratio, p.dsa_delay_s, w)?;
     let est_stress = kr_estimate(
         async_ratio(p.f_a_kpa, p.f_tet_kpa),
-        s.max_async_force_n,
+        max_async,
         b.tuned.f_sync,
     );
+    // the printed kernel (r3, κ) as the fit, K3 = K4 (the Eq D.1 fit is not printed)
     let fit = DsaParams {
         k2: 0.0,
         k3: 1.0,
@@ -1124,21 +1136,61 @@ fn run_estimates(ctx: &Ctx, p: &Ch4Estimates) -> Result<()> {
         psi: 1.0,
         kappa: p.kappa,
     };
-    let iir = iir_correction(&fit, w);
-    ctx.metric("msexta_t0_over_tn", t0_ratio)?;
-    ctx.metric("max_async_force_n", s.max_async_force_n)?;
-    ctx.metric("kr_estimate", est.k_r)?;
+    let iir = iir_correction(&fit, w)?;
     ctx.metric("kr_estimate_from_stresses", est_stress.k_r)?;
     ctx.metric("iir_correction_factor", iir.factor)?;
     ctx.metric("dsa_over_tetanus_iir", iir.factor * p.f_a_kpa / p.f_tet_kpa)?;
     let out = Estimates {
-        k_r: est.k_r,
+        k_r,
         k_r_from_stresses: est_stress.k_r,
         msexta_t0_over_tn: t0_ratio,
-        max_async_force_n: s.max_async_force_n,
+        max_async_force_n: max_async,
         f_sync_n: b.tuned.f_sync,
         iir_correction_factor: iir.factor,
         pulse_width_s: w,
+    };
+    std::fs::write(
+        ctx.output("estimates.json")?,
+        serde_json::to_string_pretty(&out)?,
+    )?;
+    Ok(())
+}
+
+/// The same estimates from the lab's own Fig 4.2 fits (predicted): Eq D.11
+/// from its mean F_a and tetanic stress, t0 from its mean delay and ramp,
+/// and the IIR factor of its Eq D.1 fit.
+pub fn ch4_estimates_lab() -> Stage {
+    with_tuning(Stage::new("ch4_estimates_lab", file!(), run_estimates_lab))
+        .input("fig4_2", "fits.json")
+        .outputs(&["estimates.json"])
+}
+
+fn run_estimates_lab(ctx: &Ctx, _: &NoParams) -> Result<()> {
+    let b = load(ctx)?;
+    let f: super::ch4_muscle::MothFits =
+        serde_json::from_slice(&std::fs::read(ctx.input("fig4_2", "fits.json")?)?)?;
+    let ratio = async_ratio(f.f_a_kpa, f.tetanus_kpa);
+    ctx.metric("eq_d11_ratio", ratio)?;
+    let (k_r, t0_ratio, max_async) = kr_and_t0(ctx, &b, ratio, f.delay_s, f.ramp_s)?;
+    // t0 of the kernel fits (Eq D.4) instead of delay + ramp, for comparison
+    let t0_kernel = (1.0 / f.kappa).ln() / ((1.0 - f.kappa) * f.r3_per_s);
+    ctx.metric(
+        "msexta_t0_over_tn_eq_d4",
+        t0_kernel / b.model.mech.natural_period(),
+    )?;
+    let iir = f
+        .eq_d1
+        .map(|d1| springwing_metrics::muscle::iir_correction(&d1, f.ramp_s))
+        .transpose()?;
+    ctx.metric("iir_correction_factor", iir.map_or(f64::NAN, |c| c.factor))?;
+    let out = Estimates {
+        k_r,
+        k_r_from_stresses: k_r,
+        msexta_t0_over_tn: t0_ratio,
+        max_async_force_n: max_async,
+        f_sync_n: b.tuned.f_sync,
+        iir_correction_factor: iir.map_or(f64::NAN, |c| c.factor),
+        pulse_width_s: f.ramp_s,
     };
     std::fs::write(
         ctx.output("estimates.json")?,

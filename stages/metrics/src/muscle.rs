@@ -25,6 +25,8 @@ use springwing_signal::fits::Estimate;
 
 use crate::MetricError;
 
+pub mod trial;
+
 /// Sample indices of the phases of a stretch-hold-release-hold trial.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Phases {
@@ -81,6 +83,9 @@ pub struct DsaResponse {
     pub delay_s: f64,
     /// Time from the end of the stretch to the minimum (s).
     pub t_min_s: f64,
+    /// Sample indices of the minimum and the peak.
+    pub i_min: usize,
+    pub i_peak: usize,
 }
 
 /// F_a, its delay and the tetanic level of a (filtered) force record.
@@ -115,6 +120,8 @@ pub fn dsa_response(
         f_a: force[ipk] - force[imin],
         delay_s: t[ipk] - t_e,
         t_min_s: t[imin] - t_e,
+        i_min: imin,
+        i_peak: ipk,
     })
 }
 
@@ -341,6 +348,8 @@ pub struct KernelFit {
     pub r4: Estimate,
     /// κ = r4/r3 and t0 (kernel peak time) at the fitted values.
     pub kappa: f64,
+    /// 95 % interval of κ (fitted directly, so from its own standard error).
+    pub kappa_ci95: [f64; 2],
     pub t0_s: f64,
     /// Amplitudes of the falling (phase 4, `K4`) and rising (phase 3, `K3`)
     /// exponentials and the level `b` the response settles to.
@@ -444,6 +453,7 @@ pub fn fit_kernel(t: &[f64], y: &[f64]) -> Result<KernelFit, MetricError> {
             ci95: [r4v - tq * se, r4v + tq * se],
         },
         kappa: kap.value,
+        kappa_ci95: kap.ci95,
         t0_s: kernel_peak_time(r3.value, r4v),
         k3: f.params[2].value,
         k4: f.params[3].value,
@@ -452,32 +462,85 @@ pub fn fit_kernel(t: &[f64], y: &[f64]) -> Result<KernelFit, MetricError> {
     })
 }
 
-/// §D.1.2: the ratio of the peak response to an ideal impulse in strain rate
-/// to the peak response to the rectangular strain-rate pulse actually imposed
-/// (width `pulse_s`, same area), for the dSA kernel of rates (r3, r4). The
-/// pulse response is the kernel convolved with the pulse (evaluated by the
-/// closed-form integral of the exponentials), so the factor is ≥ 1 and → 1 as
-/// the pulse gets short compared with 1/r3.
-pub fn iir_factor(r3: f64, r4: f64, pulse_s: f64) -> Result<f64, MetricError> {
-    if !(r3 > 0.0 && r4 > 0.0 && pulse_s > 0.0) || r3 == r4 {
+/// dSA magnitude of an Eq D.1 response (t from the end of the stretch), as
+/// F_a is measured: from the lowest value of its initial fall to the
+/// highest value after it (dense sampling over ten slowest time constants).
+pub fn dsa_magnitude(p: &[f64; 7]) -> f64 {
+    let slowest = [p[1], p[3], p[5]]
+        .into_iter()
+        .filter(|r| *r > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    // the delayed rise peaks within a few 1/r3 (unless κ is absurdly small)
+    let t_end = (10.0 / slowest).min(50.0 / p[3].max(1e-9));
+    let n = 20_000;
+    let (mut lo, mut hi, mut falling) = (f64::INFINITY, f64::NEG_INFINITY, true);
+    let mut prev = sum_of_exponentials(0.0, p);
+    for i in 0..=n {
+        let v = sum_of_exponentials(t_end * i as f64 / n as f64, p);
+        if falling && i > 0 && v > prev {
+            falling = false;
+        }
+        if falling {
+            lo = lo.min(v);
+        } else {
+            hi = hi.max(v);
+        }
+        prev = v;
+    }
+    (hi.max(lo) - lo).max(0.0)
+}
+
+/// The infinite-impulse-response correction of §D.1.2 for an Eq D.1 fit
+/// `[K2, r2, K3, r3, K4, r4, c]` of the response to the stretch actually
+/// imposed: a ramp of width `pulse_s`, i.e. a rectangular strain-rate pulse
+/// of the same area as the ideal impulse (a step of the same strain).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct IirCorrection {
+    pub pulse_width_s: f64,
+    /// The fit, and the ideal (step) response whose pulse response it is.
+    pub fit: [f64; 7],
+    pub iir: [f64; 7],
+    pub fit_magnitude: f64,
+    pub iir_magnitude: f64,
+    /// `iir_magnitude / fit_magnitude` (the thesis's 2.29).
+    pub factor: f64,
+}
+
+/// [`IirCorrection`] of a fit. The fit is the measured (pulse) response, so
+/// the ideal response is found by deconvolution: an ideal term
+/// `K e^(−r t)` (t from the step) answers the pulse with
+/// `K (1 − e^(−r w))/(r w) e^(−r t′)` after it (t′ from the end of the
+/// pulse), so each exponential's amplitude is divided by that factor; the
+/// constant part (K3 + c, the long-time stiffness) is a step response and
+/// stays. The factor → 1 as the pulse gets short against every 1/r.
+pub fn iir_correction(fit: &[f64; 7], pulse_s: f64) -> Result<IirCorrection, MetricError> {
+    if !(pulse_s >= 0.0) || fit.iter().any(|v| !v.is_finite()) {
         return Err(MetricError::Invalid(format!(
-            "r3 = {r3}, r4 = {r4}, pulse = {pulse_s}"
+            "IIR correction of {fit:?} for a {pulse_s} s pulse"
         )));
     }
-    // ∫_0^w e^{-r(t-s)} ds / w for t ≥ w, and ∫_0^t … for t < w.
-    let e = |r: f64, t: f64| -> f64 {
-        let w = pulse_s.min(t);
-        ((-r * (t - w)).exp() - (-r * t).exp()) / (r * pulse_s)
+    let spread = |r: f64| {
+        let x = r * pulse_s;
+        if x > 1e-12 { (1.0 - (-x).exp()) / x } else { 1.0 }
     };
-    let resp = |t: f64| e(r4, t) - e(r3, t);
-    let horizon = 10.0 / r4.min(r3) + pulse_s;
-    let n = 20000;
-    let peak_pulse = (1..=n)
-        .map(|i| resp(horizon * i as f64 / n as f64))
-        .fold(f64::NEG_INFINITY, f64::max);
-    let t0 = kernel_peak_time(r3, r4);
-    let peak_ideal = (-r4 * t0).exp() - (-r3 * t0).exp();
-    Ok(peak_ideal / peak_pulse)
+    let [k2, r2, k3, r3, k4, r4, c] = *fit;
+    let k3i = k3 / spread(r3);
+    // K3 (1 − e^(−r3 t)) + c: only −K3 e^(−r3 t) is scaled, K3 + c stays
+    let iir = [k2 / spread(r2), r2, k3i, r3, k4 / spread(r4), r4, k3 + c - k3i];
+    let (fm, im) = (dsa_magnitude(fit), dsa_magnitude(&iir));
+    if !(fm > 0.0) {
+        return Err(MetricError::Invalid(format!(
+            "the fit {fit:?} has no delayed rise to correct"
+        )));
+    }
+    Ok(IirCorrection {
+        pulse_width_s: pulse_s,
+        fit: *fit,
+        iir,
+        fit_magnitude: fm,
+        iir_magnitude: im,
+        factor: im / fm,
+    })
 }
 
 /// Eq D.11: the asynchronous share of total force F_a/(F_a + F_tet).
@@ -618,14 +681,63 @@ mod tests {
         assert!(phases(&[0.0; 10]).is_err());
     }
 
+
+    /// The response to the ramp actually imposed, by numerical convolution of
+    /// an ideal step response with the rectangular strain-rate pulse, sampled
+    /// from the end of the ramp (an independent reference for the IIR factor).
+    fn ramp_response(ideal: &[f64; 7], w: f64, t: &[f64]) -> Vec<f64> {
+        let m = 2000;
+        t.iter()
+            .map(|&tp| {
+                (0..m)
+                    .map(|j| sum_of_exponentials(tp + (j as f64 + 0.5) * w / m as f64, ideal))
+                    .sum::<f64>()
+                    / m as f64
+            })
+            .collect()
+    }
+
     #[test]
-    fn iir_factor_limits() {
-        // A pulse much shorter than 1/r3 is an impulse.
-        assert!((iir_factor(100.0, 60.0, 1e-5).unwrap() - 1.0).abs() < 1e-3);
-        // A longer pulse spreads the response: factor > 1, growing with width.
-        let a = iir_factor(123.4, 76.5, 0.00637).unwrap();
-        let b = iir_factor(123.4, 76.5, 0.02).unwrap();
+    fn iir_correction_deconvolves_the_measured_ramp_response() {
+        // An ideal step response with phase 2 and unequal K3, K4; the ramp of
+        // Fig 4.2 (6.37 ms).
+        let ideal = [0.4, 900.0, 0.5, 120.0, 0.6, 45.0, 0.3];
+        let w = 1.0 / (std::f64::consts::TAU * 25.0);
+        let t: Vec<f64> = (0..1500).map(|i| i as f64 * 1e-4).collect();
+        let measured = ramp_response(&ideal, w, &t);
+        let fit = fit_sum_of_exponentials(&t, &measured, &SumExpOptions::default()).unwrap();
+        assert!(fit.r_squared > 0.99999, "{fit:?}");
+        // reference: magnitudes of the ideal and the measured traces themselves
+        let ideal_trace: Vec<f64> = t.iter().map(|&x| sum_of_exponentials(x, &ideal)).collect();
+        let mag = |y: &[f64]| {
+            let imin = (1..y.len()).find(|&i| y[i] > y[i - 1]).unwrap() - 1;
+            y[imin..].iter().cloned().fold(f64::MIN, f64::max) - y[imin]
+        };
+        let reference = mag(&ideal_trace) / mag(&measured);
+        let c = iir_correction(&fit.values(), w).unwrap();
+        assert!(
+            (c.factor - reference).abs() < 0.01 * reference,
+            "{} vs {reference}",
+            c.factor
+        );
+        // the deconvolved response is the ideal one
+        for &x in &[0.002, 0.01, 0.03, 0.1] {
+            let (a, b) = (sum_of_exponentials(x, &c.iir), sum_of_exponentials(x, &ideal));
+            assert!((a - b).abs() < 0.01 * b.abs(), "t = {x}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn iir_correction_limits() {
+        let fit = [0.0, 0.0, 1.0, 123.4, 1.0, 76.5, 0.0];
+        // no pulse width: no correction
+        assert!((iir_correction(&fit, 0.0).unwrap().factor - 1.0).abs() < 1e-12);
+        // a longer pulse needs a larger correction
+        let a = iir_correction(&fit, 0.00637).unwrap().factor;
+        let b = iir_correction(&fit, 0.02).unwrap().factor;
         assert!(a > 1.0 && b > a, "{a} {b}");
-        assert!(iir_factor(1.0, 1.0, 0.1).is_err());
+        assert!(iir_correction(&[f64::NAN; 7], 0.01).is_err());
+        // a response without a delayed rise cannot be corrected
+        assert!(iir_correction(&[1.0, 100.0, 0.0, 10.0, 0.0, 1.0, 0.0], 0.01).is_err());
     }
 }

@@ -255,10 +255,12 @@ fn iir_correction_procedure() {
         psi: 10.0,
         kappa: KAPPA_MSEXTA,
     };
-    let c = iir_correction(&fit, w);
+    let c = iir_correction(&fit, w).unwrap();
     assert!(c.factor > 1.0 && c.factor.is_finite(), "{c:?}");
+    // the Eq 3.2 offset (final tension) of a step response is kept
+    assert!((c.iir.offset - fit.offset).abs() < 1e-12);
     // zero-width pulse: no correction
-    assert!((iir_correction(&fit, 0.0).factor - 1.0).abs() < 1e-12);
+    assert!((iir_correction(&fit, 0.0).unwrap().factor - 1.0).abs() < 1e-12);
 }
 
 #[test]

@@ -710,7 +710,7 @@ pub(crate) fn run(
                 Vec::new(),
             ))
         }
-        Job::Ergometer(d) => Ok((ergometer::run(p, d, rng)?, Vec::new())),
+        Job::Ergometer(d) => ergometer::run(p, d, &t.id, rng),
         Job::Bee(run) => {
             let o = robobee::simulate(p, run, rng)?;
             let mut channels = Vec::new();
@@ -743,12 +743,13 @@ pub(crate) fn run(
                     },
                 });
             }
+            let (t0, t1) = robobee::steady_window(run);
             Ok((
                 RawTrial {
                     metadata: BTreeMap::new(),
                     channels,
                 },
-                Vec::new(),
+                robobee::truths(&t.id, &o, t0, t1),
             ))
         }
         Job::Torque(run) => {
@@ -1061,12 +1062,18 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
 /// [`crate::calibration`]): what the rig would show for `quantity` with the
 /// protocol's current `[twin]` values.
 pub(crate) fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
-    Err(err(
-        p,
-        "calibration.targets",
-        format!(
-            "twin kind `{}` has no calibration observable `{quantity}`",
-            p.experiment.kind
-        ),
-    ))
+    let found = match p.experiment.kind.as_str() {
+        "ergometer" => ergometer::observe(p, quantity)?,
+        _ => None,
+    };
+    found.ok_or_else(|| {
+        err(
+            p,
+            "calibration.targets",
+            format!(
+                "twin kind `{}` has no calibration observable `{quantity}`",
+                p.experiment.kind
+            ),
+        )
+    })
 }

@@ -18,6 +18,7 @@ use serde::Deserialize;
 use crate::daq::{Adc, rk4, sample_times};
 use crate::protocol::{Protocol, ProtocolError};
 use crate::rng::Rng;
+use crate::truth::Truth;
 
 pub const PARAMS: &[&str] = &[
     "stiffness",
@@ -87,6 +88,9 @@ pub struct BeeOutput {
     pub sensor_v: Vec<f32>,
     pub drive_v: Vec<f32>,
     pub kr: Vec<f32>,
+    /// The true wing angle at each sample (rad): the twin's own knowledge,
+    /// never logged.
+    pub angle: Vec<f64>,
 }
 
 fn kr_at(s: &[(f64, f64)], t: f64) -> f64 {
@@ -154,6 +158,7 @@ pub fn simulate(p: &Protocol, run: &BeeRun, rng: &mut Rng) -> Result<BeeOutput, 
         sensor_v: Vec::with_capacity(n),
         drive_v: Vec::with_capacity(n),
         kr: Vec::with_capacity(n),
+        angle: Vec::with_capacity(n),
     };
     let mut prev_x = 0.0;
     let (mut bx, mut by) = ([0.0f64; 2], [0.0f64; 2]);
@@ -238,10 +243,91 @@ pub fn simulate(p: &Protocol, run: &BeeRun, rng: &mut Rng) -> Result<BeeOutput, 
             out.sensor_v.push(sv);
             out.drive_v.push(v_cmd as f32);
             out.kr.push(krv as f32);
+            out.angle.push(ph);
             k += 1;
         }
         x = x1;
         t += h;
     }
     Ok(out)
+}
+
+/// Cycles of a noise-free wing angle: from one upward crossing of its mean
+/// (over the window) to the next; (start time, peak-to-peak, frequency).
+pub fn true_cycles(t: &[f64], angle: &[f64]) -> Vec<(f64, f64, f64)> {
+    if angle.len() < 3 {
+        return Vec::new();
+    }
+    let mean = angle.iter().sum::<f64>() / angle.len() as f64;
+    let up: Vec<usize> = (1..angle.len())
+        .filter(|&i| angle[i - 1] < mean && angle[i] >= mean)
+        .collect();
+    // crossing time by linear interpolation
+    let at = |i: usize| {
+        let (a, b) = (angle[i - 1] - mean, angle[i] - mean);
+        t[i - 1] + (t[i] - t[i - 1]) * (-a / (b - a))
+    };
+    up.windows(2)
+        .map(|w| {
+            let seg = &angle[w[0]..w[1]];
+            let hi = seg.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let lo = seg.iter().copied().fold(f64::INFINITY, f64::min);
+            let (t0, t1) = (at(w[0]), at(w[1]));
+            (t0, hi - lo, 1.0 / (t1 - t0))
+        })
+        .collect()
+}
+
+/// A true oscillation has cycles of at least this peak-to-peak (deg): below
+/// it the wing is at rest within the sensor's resolution.
+pub const MIN_TRUE_PP_DEG: f64 = 0.5;
+
+/// The twin's truth of one robobee run: the mean peak-to-peak amplitude
+/// (deg) and frequency (Hz) of its true wing angle over the cycles that start
+/// in `[t0, t1)`, if it oscillates there.
+pub fn truths(trial: &str, out: &BeeOutput, t0: f64, t1: f64) -> Vec<Truth> {
+    let t: Vec<f64> = out.time_ns.iter().map(|&n| n as f64 * 1e-9).collect();
+    let (a, b) = (t.partition_point(|&v| v < t0), t.partition_point(|&v| v < t1));
+    // beyond the window by 0.1 s (two periods at 20 Hz), so the cycles that
+    // start in it are whole
+    let b = t.partition_point(|&v| v < t[b.min(t.len() - 1)] + 0.1);
+    let a = a.saturating_sub(2);
+    let cycles: Vec<(f64, f64, f64)> = true_cycles(&t[a..b], &out.angle[a..b])
+        .into_iter()
+        .filter(|c| c.0 >= t0 && c.0 < t1)
+        .collect();
+    if cycles.len() < 3
+        || cycles
+            .iter()
+            .any(|c| c.1.to_degrees() < MIN_TRUE_PP_DEG)
+    {
+        return Vec::new();
+    }
+    let n = cycles.len() as f64;
+    vec![
+        Truth::new(
+            "pp_deg",
+            trial,
+            cycles.iter().map(|c| c.1.to_degrees()).sum::<f64>() / n,
+        ),
+        Truth::new("frequency_hz", trial, cycles.iter().map(|c| c.2).sum::<f64>() / n),
+    ]
+}
+
+/// Where a run's steady oscillation is measured: under dSA control the last
+/// quarter of the record; in a sync-to-async transition the second half of
+/// the fully asynchronous phase (K_r = 0).
+pub fn steady_window(run: &BeeRun) -> (f64, f64) {
+    match &run.law {
+        Law::Dsa { .. } => (0.75 * run.duration, run.duration),
+        Law::Combined { kr, .. } => {
+            let t_async = kr
+                .iter()
+                .rev()
+                .take_while(|k| k.1 == 0.0)
+                .last()
+                .map_or(run.duration, |k| k.0);
+            (0.5 * (t_async + run.duration), run.duration)
+        }
+    }
 }

@@ -124,11 +124,9 @@ pub fn async_ratio(f_a: f64, f_tet: f64) -> f64 {
 }
 
 /// IIR correction of §D.1.2 for a sum-of-exponentials fit measured after a
-/// rectangular strain-rate pulse of width `w` (s) (height ε̇0, area ε0): each
-/// term K e^{−r t'} of the fit (t' from the end of the stretch) is the pulse
-/// response of an ideal-impulse term K_IIR e^{−r t'} with
-/// K = K_IIR (1 − e^{−r w})/(r w); dividing term by term gives the infinite
-/// impulse response for the same strain. Returned: the IIR parameters and the
+/// rectangular strain-rate pulse of width `w` (s): the deconvolution of
+/// `springwing_metrics::muscle::iir_correction` (one implementation), with
+/// the parameters in the Eq 3.2 form. Returned: the IIR parameters and the
 /// scalar = dSA magnitude (peak − lowest force after the stretch) of the IIR
 /// over that of the fit.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
@@ -141,56 +139,34 @@ pub struct IirCorrection {
     pub factor: f64,
 }
 
-pub fn iir_correction(fit: &crate::dsa::DsaParams, pulse_width_s: f64) -> IirCorrection {
-    let w = pulse_width_s;
-    let s = |r: f64| {
-        if r * w > 0.0 {
-            (1.0 - (-r * w).exp()) / (r * w)
-        } else {
-            1.0
-        }
-    };
+pub fn iir_correction(
+    fit: &crate::dsa::DsaParams,
+    pulse_width_s: f64,
+) -> Result<IirCorrection, springwing_metrics::MetricError> {
+    // Eq 3.2 (final tension C = c + K3) as Eq D.1 [K2, r2, K3, r3, K4, r4, c]
+    let d1 = [
+        fit.k2,
+        fit.r2(),
+        fit.k3,
+        fit.r3,
+        fit.k4,
+        fit.r4(),
+        fit.final_tension() - fit.k3,
+    ];
+    let c = springwing_metrics::muscle::iir_correction(&d1, pulse_width_s)?;
     let mut iir = *fit;
-    iir.k2 = fit.k2 / s(fit.r2());
-    iir.k3 = fit.k3 / s(fit.r3);
-    iir.k4 = fit.k4 / s(fit.r4());
-    // the offset (long-time stiffness) is a step response: unchanged
-    let mag = |p: &crate::dsa::DsaParams| {
-        let t_end = 10.0 / p.r4().min(p.r3);
-        let n = 20_000;
-        let mut lo = f64::INFINITY;
-        let mut t_lo = 0.0;
-        let mut hi = f64::NEG_INFINITY;
-        let mut prev = p.step_response(0.0);
-        let mut falling = true;
-        for i in 0..=n {
-            let t = t_end * i as f64 / n as f64;
-            let v = p.step_response(t);
-            if falling {
-                if v <= lo {
-                    lo = v;
-                    t_lo = t;
-                }
-                if i > 0 && v > prev {
-                    falling = false;
-                }
-            }
-            if t >= t_lo {
-                hi = hi.max(v);
-            }
-            prev = v;
-        }
-        hi - lo
-    };
-    let (fm, im) = (mag(fit), mag(&iir));
-    IirCorrection {
-        pulse_width_s: w,
+    iir.k2 = c.iir[0];
+    iir.k3 = c.iir[2];
+    iir.k4 = c.iir[4];
+    iir.offset = c.iir[2] + c.iir[6];
+    Ok(IirCorrection {
+        pulse_width_s,
         fit: *fit,
         iir,
-        fit_magnitude: fm,
-        iir_magnitude: im,
-        factor: im / fm,
-    }
+        fit_magnitude: c.fit_magnitude,
+        iir_magnitude: c.iir_magnitude,
+        factor: c.factor,
+    })
 }
 
 /// Stretch-ramp duration of the §D.1.2 protocol: strain ε0 at rate 2π f ε0,

@@ -1,0 +1,382 @@
+//! One stretch-hold-release-hold trial on the ergometer (§4.3.1, App D.1.2),
+//! from its length, force and stimulus records, and the Chapter 4 findings
+//! tested on a set of such trials.
+//!
+//! Definitions used (the thesis states them in words, or not at all):
+//! - The force is averaged over one stimulation period: that removes the
+//!   tetanic ripple exactly and, unlike a sharp low-pass, does not ring
+//!   after the stretch's force spike into a false minimum and peak.
+//! - F_a and its delay: [`super::dsa_response`].
+//! - Eq D.2 (phases 3–4): [`super::fit_kernel`] on the stress from the
+//!   minimum after the stretch to the start of the release, normalised to
+//!   0 at the minimum and 1 at the peak.
+//! - Delayed shortening deactivation: a delayed fall of force after the
+//!   release, below what the force had already recovered to, followed by a
+//!   recovery (a valley). Its depth is the deepest such valley from the
+//!   lowest force just after the release to one stimulation period before
+//!   the stimulation stops; a force that only declines slowly (fatigue) or
+//!   only recovers has depth 0.
+
+use serde::Serialize;
+use springwing_signal::moving_average::moving_average;
+
+use super::{DsaResponse, KernelFit, Phases, dsa_response, fit_kernel, phases};
+use crate::MetricError;
+
+/// Analysis settings of a trial.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrialOptions {
+    pub stimulation_hz: f64,
+    /// Tetanic stress: mean over this window before the stretch (s).
+    pub tetanus_window_s: f64,
+    /// "Immediately following stretch" (and the release): the minimum is
+    /// searched in this window (s).
+    pub min_search_s: f64,
+}
+
+/// One analysed trial; stresses in kN/m².
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialAnalysis {
+    pub phases: Phases,
+    /// Stress averaged over one stimulation period.
+    pub stress_kpa: Vec<f64>,
+    pub dsa: DsaResponse,
+    /// The Eq D.2 fit, or why it failed.
+    pub kernel: Result<KernelFit, String>,
+    /// Depth of a delayed shortening deactivation (0 if none), or why it
+    /// could not be measured.
+    pub shortening_dip_kpa: Result<f64, String>,
+}
+
+/// Analyses one trial: `length` (m, lengthening positive), `force` (N) and
+/// `stimulus` (V) sampled at `t` (s), cross-sectional area `csa` (m²).
+pub fn analyse(
+    t: &[f64],
+    length: &[f64],
+    force: &[f64],
+    stimulus: &[f64],
+    csa: f64,
+    o: &TrialOptions,
+) -> Result<TrialAnalysis, MetricError> {
+    crate::check_len(t.len(), force.len())?;
+    crate::check_len(t.len(), length.len())?;
+    crate::check_len(t.len(), stimulus.len())?;
+    if t.len() < 3 || !(csa > 0.0) {
+        return Err(MetricError::Invalid(format!(
+            "{} samples, cross-sectional area {csa} m²",
+            t.len()
+        )));
+    }
+    let fs = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+    let period = ((fs / o.stimulation_hz).round() as usize).max(1);
+    let stress: Vec<f64> = moving_average(force, period)?
+        .iter()
+        .map(|f| f / csa / 1e3)
+        .collect();
+    let ph = phases(length)?;
+    let dsa = dsa_response(t, &stress, &ph, o.tetanus_window_s, o.min_search_s)?;
+    let kernel = hold_kernel(t, &stress, &dsa, ph.release_start).map_err(|e| e.to_string());
+    let stim_off = stimulation_off(t, stimulus);
+    let shortening_dip_kpa = stim_off
+        .ok_or_else(|| "no stimulation in the stimulus record".to_string())
+        .and_then(|off| {
+            let end = t.partition_point(|&v| v < off - 1.0 / o.stimulation_hz);
+            shortening_dip(t, &stress, ph.release_end, end, o.min_search_s)
+                .map_err(|e| e.to_string())
+        });
+    Ok(TrialAnalysis {
+        phases: ph,
+        stress_kpa: stress,
+        dsa,
+        kernel,
+        shortening_dip_kpa,
+    })
+}
+
+/// Eq D.2 on phases 3–4: from the minimum to the start of the release.
+fn hold_kernel(
+    t: &[f64],
+    stress: &[f64],
+    d: &DsaResponse,
+    release_start: usize,
+) -> Result<KernelFit, MetricError> {
+    if !(d.f_a > 0.0) {
+        return Err(MetricError::Invalid("no rise after the minimum".into()));
+    }
+    let range = d.i_min..release_start;
+    let x: Vec<f64> = t[range.clone()].iter().map(|v| v - t[d.i_min]).collect();
+    let y: Vec<f64> = stress[range]
+        .iter()
+        .map(|v| (v - d.minimum) / d.f_a)
+        .collect();
+    fit_kernel(&x, &y)
+}
+
+/// Time of the last stimulus pulse (samples above half the largest).
+pub fn stimulation_off(t: &[f64], stimulus: &[f64]) -> Option<f64> {
+    let max = stimulus.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !(max > 0.0) {
+        return None;
+    }
+    (0..stimulus.len())
+        .rev()
+        .find(|&i| stimulus[i] > 0.5 * max)
+        .map(|i| t[i])
+}
+
+/// Depth of a delayed shortening deactivation (see the module notes): from
+/// the lowest value in the `min_search` seconds after `release_end` to index
+/// `end` (exclusive).
+pub fn shortening_dip(
+    t: &[f64],
+    stress: &[f64],
+    release_end: usize,
+    end: usize,
+    min_search: f64,
+) -> Result<f64, MetricError> {
+    crate::check_len(t.len(), stress.len())?;
+    let end = end.min(stress.len());
+    let search = t
+        .partition_point(|&v| v < t[release_end.min(t.len() - 1)] + min_search)
+        .min(end);
+    if search <= release_end + 1 || end <= search {
+        return Err(MetricError::Invalid(format!(
+            "no hold after the release (samples {release_end}..{end})"
+        )));
+    }
+    let i0 = (release_end..search)
+        .min_by(|&a, &b| stress[a].total_cmp(&stress[b]))
+        .unwrap();
+    let s = &stress[i0..end];
+    // the highest force before and after each sample: a valley is below both
+    let mut after = vec![f64::NEG_INFINITY; s.len()];
+    for i in (0..s.len()).rev() {
+        after[i] = if i + 1 < s.len() {
+            after[i + 1].max(s[i])
+        } else {
+            s[i]
+        };
+    }
+    let mut before = f64::NEG_INFINITY;
+    let mut depth = 0.0f64;
+    for i in 0..s.len() {
+        before = before.max(s[i]);
+        depth = depth.max(before.min(after[i]) - s[i]);
+    }
+    Ok(depth)
+}
+
+// ---------------------------------------------------------------- findings
+
+/// One individual's delayed rise, as the findings need it (stresses in any
+/// one unit, times in s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Rise {
+    pub tetanus: f64,
+    pub f_a: f64,
+    pub delay_s: f64,
+    pub t_min_s: f64,
+}
+
+/// A rise counts as the delayed rise of dSA when F_a is at least 1 % of
+/// tetanus and the peak comes at least 5 ms after the minimum (a delayed
+/// rise, not the tail of the phase-1 spike).
+pub const MIN_RISE_FRACTION: f64 = 0.01;
+pub const MIN_RISE_DELAY_S: f64 = 0.005;
+
+/// §4.3.1 "a delayed increase in force following stretch": how many of the
+/// individuals show one, and whether all do.
+pub fn delayed_rise(rises: &[Rise]) -> (usize, bool) {
+    let n = rises
+        .iter()
+        .filter(|r| {
+            r.f_a >= MIN_RISE_FRACTION * r.tetanus && r.delay_s - r.t_min_s >= MIN_RISE_DELAY_S
+        })
+        .count();
+    (n, !rises.is_empty() && n == rises.len())
+}
+
+/// A valley after the release deeper than this share of tetanus counts as
+/// delayed shortening deactivation (the force noise is far below it).
+pub const MAX_DIP_FRACTION: f64 = 0.01;
+
+/// §4.3.1 "following shortening we did not observe delayed shortening
+/// deactivation": the deepest valley as a share of tetanus, and whether no
+/// individual shows one (`(dip, tetanus)` per individual).
+pub fn no_shortening_deactivation(dips: &[(f64, f64)]) -> (f64, bool) {
+    let worst = dips
+        .iter()
+        .map(|(d, tet)| d / tet)
+        .fold(f64::NEG_INFINITY, f64::max);
+    (worst, !dips.is_empty() && worst < MAX_DIP_FRACTION)
+}
+
+/// The lower end of the dSA/tetanus ratio of asynchronous insects (§4.3.3:
+/// "typically between 100–300 %").
+pub const ASYNC_RATIO_MIN_PCT: f64 = 100.0;
+
+/// "Much smaller" / "far below" (§4.3.3): less than half the reference.
+/// The thesis tests F_a/F_tet against the asynchronous range ("much smaller
+/// than in asynchronous insects", reference [`ASYNC_RATIO_MIN_PCT`]) and the
+/// IIR-corrected ratio against tetanus ("still far below tetanic force",
+/// reference 100 %).
+pub fn far_below(ratio_pct: f64, reference_pct: f64) -> bool {
+    ratio_pct < 0.5 * reference_pct
+}
+
+/// Fig 4.2c "a sum of exponentials (Eq. D.1) accurately fits the mean
+/// normalised stress": R² of at least this.
+pub const ACCURATE_FIT_R2: f64 = 0.98;
+
+pub fn accurate_fit(r_squared: f64) -> bool {
+    r_squared >= ACCURATE_FIT_R2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::muscle::kernel;
+
+    /// A synthetic trial: ramp to 1 mm at 0.2 s, hold 150 ms, release, hold;
+    /// force 1 N plus a 150 Hz ripple, a dSA bump after the stretch and,
+    /// optionally, a delayed dip after the release.
+    fn trial(bump: f64, dip: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let fs = 10_000.0;
+        let ramp = 0.00637;
+        let (s0, h0) = (0.2, 0.2 + ramp);
+        let (r0, r1) = (h0 + 0.15, h0 + 0.15 + ramp);
+        let off = r1 + 0.15;
+        let t: Vec<f64> = (0..8500).map(|i| i as f64 / fs).collect();
+        let len = t
+            .iter()
+            .map(|&s| {
+                1e-3 * if s < s0 {
+                    0.0
+                } else if s < h0 {
+                    (s - s0) / ramp
+                } else if s < r0 {
+                    1.0
+                } else if s < r1 {
+                    1.0 - (s - r0) / ramp
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let force = t
+            .iter()
+            .map(|&s| {
+                let ripple = 0.05 * (std::f64::consts::TAU * 150.0 * s).sin();
+                let mut f = 1.0 + ripple;
+                if s >= h0 && s < r0 {
+                    f += -0.1 + bump * kernel(s - h0, 100.0, 60.0);
+                }
+                if s >= r1 && s < off {
+                    f += -dip * kernel(s - r1, 200.0, 100.0);
+                }
+                if s >= off {
+                    f = 0.0;
+                }
+                f
+            })
+            .collect();
+        let stim = t
+            .iter()
+            .map(|&s| {
+                if s < off && (s * 150.0).fract() < 0.03 {
+                    5.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        (t, len, force, stim)
+    }
+
+    const O: TrialOptions = TrialOptions {
+        stimulation_hz: 150.0,
+        tetanus_window_s: 0.05,
+        min_search_s: 0.015,
+    };
+
+    #[test]
+    fn a_trial_with_a_delayed_rise_and_no_dip() {
+        let (t, len, f, stim) = trial(0.2, 0.0);
+        let a = analyse(&t, &len, &f, &stim, 1e-5, &O).unwrap();
+        // 1 N over 1e-5 m² = 100 kN/m²; the ripple is averaged out
+        assert!((a.dsa.tetanus - 100.0).abs() < 0.5, "{:?}", a.dsa);
+        assert!((a.dsa.f_a - 20.0).abs() < 1.0, "{:?}", a.dsa);
+        let k = a.kernel.as_ref().unwrap();
+        assert!((k.r3.value - 100.0).abs() < 10.0 && (k.kappa - 0.6).abs() < 0.05, "{k:?}");
+        assert!(a.shortening_dip_kpa.clone().unwrap() < 0.2, "{:?}", a.shortening_dip_kpa);
+        let r = Rise {
+            tetanus: a.dsa.tetanus,
+            f_a: a.dsa.f_a,
+            delay_s: a.dsa.delay_s,
+            t_min_s: a.dsa.t_min_s,
+        };
+        assert_eq!(delayed_rise(&[r, r]), (2, true));
+    }
+
+    #[test]
+    fn a_delayed_dip_after_the_release_is_measured() {
+        let (t, len, f, stim) = trial(0.2, 0.1);
+        let a = analyse(&t, &len, &f, &stim, 1e-5, &O).unwrap();
+        let dip = a.shortening_dip_kpa.unwrap();
+        assert!((dip - 10.0).abs() < 1.0, "{dip}");
+        let (worst, holds) = no_shortening_deactivation(&[(dip, a.dsa.tetanus), (0.0, 100.0)]);
+        assert!(!holds && (worst - 0.1).abs() < 0.01);
+        assert!(no_shortening_deactivation(&[(0.5, 100.0)]).1);
+        assert!(!no_shortening_deactivation(&[]).1);
+    }
+
+    #[test]
+    fn without_a_rise_there_is_no_delayed_rise_and_no_kernel() {
+        let (t, len, f, stim) = trial(0.0, 0.0);
+        let a = analyse(&t, &len, &f, &stim, 1e-5, &O).unwrap();
+        let r = Rise {
+            tetanus: a.dsa.tetanus,
+            f_a: a.dsa.f_a,
+            delay_s: a.dsa.delay_s,
+            t_min_s: a.dsa.t_min_s,
+        };
+        assert_eq!(delayed_rise(&[r]).1, false);
+        assert!(!delayed_rise(&[]).1);
+        // a fast spike (peak within 5 ms of the minimum) is not a delayed rise
+        let spike = Rise {
+            tetanus: 100.0,
+            f_a: 20.0,
+            delay_s: 0.006,
+            t_min_s: 0.003,
+        };
+        assert_eq!(delayed_rise(&[spike]), (0, false));
+    }
+
+    #[test]
+    fn a_monotone_decline_is_no_valley() {
+        let t: Vec<f64> = (0..1000).map(|i| i as f64 * 1e-3).collect();
+        let falling: Vec<f64> = t.iter().map(|&s| 100.0 - 5.0 * s).collect();
+        assert_eq!(shortening_dip(&t, &falling, 10, 1000, 0.015).unwrap(), 0.0);
+        let rising: Vec<f64> = t.iter().map(|&s| 100.0 - 5.0 * (-s).exp()).collect();
+        assert_eq!(shortening_dip(&t, &rising, 10, 1000, 0.015).unwrap(), 0.0);
+        assert!(shortening_dip(&t, &rising, 10, 12, 0.015).is_err());
+    }
+
+    #[test]
+    fn magnitude_and_fit_findings() {
+        assert!(far_below(36.2, ASYNC_RATIO_MIN_PCT));
+        assert!(!far_below(60.0, 100.0) && !far_below(f64::NAN, 100.0));
+        assert!(accurate_fit(0.99) && !accurate_fit(0.9));
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let (t, len, f, stim) = trial(0.2, 0.0);
+        assert!(analyse(&t, &len[1..], &f, &stim, 1e-5, &O).is_err());
+        assert!(analyse(&t, &len, &f, &stim, 0.0, &O).is_err());
+        let flat = vec![0.0; t.len()];
+        assert!(analyse(&t, &flat, &f, &stim, 1e-5, &O).is_err());
+        let a = analyse(&t, &len, &f, &flat, 1e-5, &O).unwrap();
+        assert!(a.shortening_dip_kpa.is_err());
+    }
+}
