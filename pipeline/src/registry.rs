@@ -6,7 +6,7 @@ use crate::stages::{app_c, ch3_4_experiment};
 use crate::stages::{ch1, ch1_experiment, ch2, ch3, ch4_phylogeny, lab, report, scorecard};
 use crate::stages::{ch1_simulation, ch2_experiment};
 use crate::stages::{ch1_springs, ingest, placeholders, recovery};
-use crate::stages::{ch3_simulation, ch4_muscle, ch4_simulation};
+use crate::stages::{ch3_simulation, ch4_muscle, ch4_robobee, ch4_simulation};
 
 pub fn stages(facts: &RunFacts) -> Vec<Stage> {
     let all = vec![
@@ -98,13 +98,14 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch4_simulation::fig4_3c(),
         // Chapter 4 — robot sweeps, transitions and entrainment (Figs 4.3e–f, 4.6, D.5, D.6)
         ch3_4_experiment::fig4_3ef(),
-        ch3_4_experiment::fig4_3hi(),
+        ch4_robobee::robobee_analysis(),
+        ch4_robobee::fig4_3hi(),
         ch4_simulation::fig4_4a(),
         placeholders::figure("fig4_4bc"),
         ch4_simulation::fig4_5(),
         ch3_4_experiment::fig4_6(),
         ch3_4_experiment::fig_d5(),
-        ch3_4_experiment::fig_d6(),
+        ch4_robobee::fig_d6(),
         ch4_simulation::fig_d7(),
         ch4_simulation::fig_d8a(),
         ch4_simulation::fig_d8b(),

@@ -21,6 +21,8 @@
 //!   stop time after a collision, cycle-averaged power, entrained band (Ch3, Ch4 robots).
 //! - [`muscle`]: ergometer phases, F_a and delay, Eq D.1/C.1 and D.2 fits with 95 % CIs,
 //!   IIR factor (§D.1.2), Eq D.11.
+//! - [`transition`]: phases, steady modes and cycle fluctuation of the robobee's
+//!   real-time sync → async transitions (Ch4 §4.6.3).
 //! - [`damping`]: viscous vs structural damping model comparison (Fig 1.3e).
 //! - [`recovery`]: estimates paired with the virtual lab's known truth, bias
 //!   and interval coverage.
@@ -41,6 +43,7 @@ pub mod recovery;
 pub mod resonance;
 pub mod spring_tests;
 pub mod torques;
+pub mod transition;
 
 use serde::Serialize;
 use springwing_signal::SignalError;

@@ -13,7 +13,9 @@
 //!   stretch (constant activation at 0 % strain).
 //! - F_a: "the difference between the lowest force immediately following
 //!   stretch to the peak force during the plateau": lowest force in the first
-//!   `min_search` seconds after the end of the stretch, then the highest force
+//!   `min_search` seconds after the phase-1 peak (a maximum in the first third
+//!   of that window after the end of the stretch, else the end of the
+//!   stretch), then the highest force
 //!   after it until the release; the delay is from the end of the stretch to
 //!   that peak.
 //! - Eq D.1 parameters `[K2, r2, K3, r3, K4, r4, c]`, fitted with r4 written
@@ -104,10 +106,22 @@ pub fn dsa_response(
     }
     let tetanus = force[a..ph.stretch_start].iter().sum::<f64>() / (ph.stretch_start - a) as f64;
     let t_e = t[ph.stretch_end];
-    let m_end = t
-        .partition_point(|&v| v < t_e + min_search)
+    // A filtered (period-averaged) force still climbs to its phase-1 peak
+    // after the end of the stretch: the minimum is searched after that peak,
+    // else the smoothed phase-1 rise itself would count as the delayed rise.
+    // (the first third of the search window holds that peak; a force still
+    // rising at its end has no phase-1 peak after the stretch)
+    let w = t
+        .partition_point(|&v| v < t_e + min_search / 3.0)
         .clamp(ph.stretch_end + 1, ph.release_start);
-    let imin = (ph.stretch_end..m_end)
+    let top = (ph.stretch_end..w)
+        .max_by(|&i, &j| force[i].total_cmp(&force[j]))
+        .unwrap();
+    let p1 = if top + 1 < w { top } else { ph.stretch_end };
+    let m_end = t
+        .partition_point(|&v| v < t[p1] + min_search)
+        .clamp(p1 + 1, ph.release_start);
+    let imin = (p1..m_end)
         .min_by(|&i, &j| force[i].total_cmp(&force[j]))
         .unwrap();
     let ipk = (imin..ph.release_start)

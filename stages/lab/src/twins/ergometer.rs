@@ -534,7 +534,7 @@ pub fn run(
 /// What the twin knows of one individual's stretch-hold response, from its
 /// own noise-free kinetics, on the stress averaged over one stimulation
 /// period (the fused-tetanus force level, without the 150 Hz ripple).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct DsaTruth {
     /// Tetanic stress: the individual's plateau at 0 % strain (Pa).
     pub tetanus_pa: f64,
@@ -581,11 +581,6 @@ pub fn dsa_truth(p: &Protocol, d: &ErgoDesign, moth: &Moth) -> Result<DsaTruth, 
     let idx = |t: f64| ((t / h).round() as usize).min(avg.len() - 1);
     let [_, t_h, t_r, _, _] = tr.marks;
     let (e, r) = (idx(t_h), idx(t_r));
-    let fail = |what: &str| ProtocolError {
-        file: p.file.clone(),
-        key: "twin".into(),
-        detail: format!("noise-free stretch response: {what}"),
-    };
     // up to the phase-1 peak, then down to the first local minimum
     let mut i = e;
     while i + 1 < r && avg[i + 1] >= avg[i] {
@@ -595,7 +590,14 @@ pub fn dsa_truth(p: &Protocol, d: &ErgoDesign, moth: &Moth) -> Result<DsaTruth, 
         i += 1;
     }
     if i + 2 >= r {
-        return Err(fail("no minimum after the stretch before the release"));
+        // the force only falls during the hold: no delayed rise
+        return Ok(DsaTruth {
+            tetanus_pa: moth.stress,
+            f_a_pa: 0.0,
+            delay_s: f64::NAN,
+            t_min_s: f64::NAN,
+            hold: (Vec::new(), Vec::new()),
+        });
     }
     let imin = i;
     let ipk = (imin..r).max_by(|&a, &b| avg[a].total_cmp(&avg[b])).unwrap();
@@ -648,8 +650,10 @@ pub fn truths(
     let mut out = vec![
         Truth::new("tetanic_stress_kpa", trial, t.tetanus_pa / 1e3),
         Truth::new("f_a_kpa", trial, t.f_a_pa / 1e3),
-        Truth::new("dsa_delay_ms", trial, t.delay_s * 1e3),
     ];
+    if t.delay_s.is_finite() {
+        out.push(Truth::new("dsa_delay_ms", trial, t.delay_s * 1e3));
+    }
     if let Some((r3, kappa)) = best_phase34(&t.hold.0, &t.hold.1) {
         out.push(Truth::new("r3_per_s", trial, r3));
         out.push(Truth::new("kappa", trial, kappa));
@@ -870,5 +874,22 @@ mod tests {
             .cloned()
             .fold(f64::MAX, f64::min);
         assert!(low >= b0 * (1.0 - 1e-4), "{low} vs {b0}");
+    }
+
+    #[test]
+    fn nominal_dsa_truth_is_a_delayed_rise() {
+        let p = protocol();
+        let d: ErgoDesign = p.design().unwrap();
+        let m = nominal(&p).unwrap();
+        let t = dsa_truth(&p, &d, &m).unwrap();
+        let k = best_phase34(&t.hold.0, &t.hold.1);
+        println!(
+            "tetanus {:.1} kPa, F_a {:.2} kPa, t_min {:.2} ms, delay {:.2} ms, kernel {k:?}",
+            t.tetanus_pa / 1e3,
+            t.f_a_pa / 1e3,
+            t.t_min_s * 1e3,
+            t.delay_s * 1e3
+        );
+        assert!(t.f_a_pa > 0.0 && t.delay_s > t.t_min_s);
     }
 }

@@ -237,27 +237,53 @@ mod tests {
     use super::*;
     use crate::muscle::kernel;
 
+    const RAMP: f64 = 0.00637;
+    const S0: f64 = 0.2;
+    const H0: f64 = S0 + RAMP;
+    const R0: f64 = H0 + 0.15;
+    const R1: f64 = R0 + RAMP;
+    const OFF: f64 = R1 + 0.15;
+
+    /// The ripple-free force (N) of the synthetic trial: 1 N; during the
+    /// stretch a phase-1 rise, after it a fast phase-2 decay to 0.1 N below
+    /// tetanus and a dSA bump; at the release a quick drop that recovers fast
+    /// and, optionally, a delayed dip 20 ms later (shortening deactivation).
+    fn smooth_force(s: f64, bump: f64, dip: f64) -> f64 {
+        let mut f = 1.0;
+        if (S0..H0).contains(&s) {
+            f += 0.3 * (s - S0) / RAMP;
+        } else if (H0..R0).contains(&s) {
+            let x = s - H0;
+            f += 0.3 * (-400.0 * x).exp() - 0.1 * (1.0 - (-400.0 * x).exp())
+                + bump * kernel(x, 60.0, 20.0);
+        } else if (R0..R1).contains(&s) {
+            f += -0.1 - 0.3 * (s - R0) / RAMP;
+        } else if (R1..OFF).contains(&s) {
+            let x = s - R1;
+            f -= 0.4 * (-300.0 * x).exp();
+            if x > 0.02 {
+                f -= dip * kernel(x - 0.02, 40.0, 20.0);
+            }
+        }
+        if s >= OFF { 0.0 } else { f }
+    }
+
     /// A synthetic trial: ramp to 1 mm at 0.2 s, hold 150 ms, release, hold;
-    /// force 1 N plus a 150 Hz ripple, a dSA bump after the stretch and,
-    /// optionally, a delayed dip after the release.
+    /// [`smooth_force`] plus a 150 Hz ripple.
     fn trial(bump: f64, dip: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
         let fs = 10_000.0;
-        let ramp = 0.00637;
-        let (s0, h0) = (0.2, 0.2 + ramp);
-        let (r0, r1) = (h0 + 0.15, h0 + 0.15 + ramp);
-        let off = r1 + 0.15;
         let t: Vec<f64> = (0..8500).map(|i| i as f64 / fs).collect();
         let len = t
             .iter()
             .map(|&s| {
-                1e-3 * if s < s0 {
+                1e-3 * if s < S0 {
                     0.0
-                } else if s < h0 {
-                    (s - s0) / ramp
-                } else if s < r0 {
+                } else if s < H0 {
+                    (s - S0) / RAMP
+                } else if s < R0 {
                     1.0
-                } else if s < r1 {
-                    1.0 - (s - r0) / ramp
+                } else if s < R1 {
+                    1.0 - (s - R0) / RAMP
                 } else {
                     0.0
                 }
@@ -266,24 +292,18 @@ mod tests {
         let force = t
             .iter()
             .map(|&s| {
-                let ripple = 0.05 * (std::f64::consts::TAU * 150.0 * s).sin();
-                let mut f = 1.0 + ripple;
-                if s >= h0 && s < r0 {
-                    f += -0.1 + bump * kernel(s - h0, 100.0, 60.0);
-                }
-                if s >= r1 && s < off {
-                    f += -dip * kernel(s - r1, 200.0, 100.0);
-                }
-                if s >= off {
-                    f = 0.0;
-                }
-                f
+                let ripple = if s < OFF {
+                    0.05 * (std::f64::consts::TAU * 150.0 * s).sin()
+                } else {
+                    0.0
+                };
+                smooth_force(s, bump, dip) + ripple
             })
             .collect();
         let stim = t
             .iter()
             .map(|&s| {
-                if s < off && (s * 150.0).fract() < 0.03 {
+                if s < OFF && (s * 150.0).fract() < 0.03 {
                     5.0
                 } else {
                     0.0
@@ -291,6 +311,28 @@ mod tests {
             })
             .collect();
         (t, len, force, stim)
+    }
+
+    /// Reference F_a (kN/m² over 1e-5 m²): the stimulation-period mean of
+    /// [`smooth_force`] by fine quadrature, its lowest value in the 15 ms
+    /// after the stretch to its highest before the release.
+    fn reference_f_a(bump: f64) -> f64 {
+        let mean = |s: f64| {
+            let n = 400;
+            (0..n)
+                .map(|j| smooth_force(s + ((j as f64 + 0.5) / n as f64 - 0.5) / 150.0, bump, 0.0))
+                .sum::<f64>()
+                / n as f64
+        };
+        let grid = |a: f64, b: f64| (0..=2000).map(move |i| a + (b - a) * i as f64 / 2000.0);
+        let (mut lo, mut t_lo) = (f64::INFINITY, H0);
+        for s in grid(H0, H0 + 0.015) {
+            if mean(s) < lo {
+                (lo, t_lo) = (mean(s), s);
+            }
+        }
+        let hi = grid(t_lo, R0).map(mean).fold(f64::NEG_INFINITY, f64::max);
+        (hi - lo) * 100.0
     }
 
     const O: TrialOptions = TrialOptions {
@@ -305,9 +347,12 @@ mod tests {
         let a = analyse(&t, &len, &f, &stim, 1e-5, &O).unwrap();
         // 1 N over 1e-5 m² = 100 kN/m²; the ripple is averaged out
         assert!((a.dsa.tetanus - 100.0).abs() < 0.5, "{:?}", a.dsa);
-        assert!((a.dsa.f_a - 20.0).abs() < 1.0, "{:?}", a.dsa);
+        let f_a = reference_f_a(0.2);
+        assert!(f_a > 5.0 && (a.dsa.f_a - f_a).abs() < 0.02 * f_a, "{:?} vs {f_a}", a.dsa);
+        // the Eq D.2 fit sees the bump's rates through the period mean and the
+        // phase-2 tail, so only roughly
         let k = a.kernel.as_ref().unwrap();
-        assert!((k.r3.value - 100.0).abs() < 10.0 && (k.kappa - 0.6).abs() < 0.05, "{k:?}");
+        assert!((k.r3.value - 60.0).abs() < 25.0, "{k:?}");
         assert!(a.shortening_dip_kpa.clone().unwrap() < 0.2, "{:?}", a.shortening_dip_kpa);
         let r = Rise {
             tetanus: a.dsa.tetanus,
@@ -323,9 +368,11 @@ mod tests {
         let (t, len, f, stim) = trial(0.2, 0.1);
         let a = analyse(&t, &len, &f, &stim, 1e-5, &O).unwrap();
         let dip = a.shortening_dip_kpa.unwrap();
-        assert!((dip - 10.0).abs() < 1.0, "{dip}");
+        // a 10 kN/m² delayed dip that has recovered to within 3.4 kN/m² of
+        // the level before it when the stimulation stops: depth ≈ 6.6
+        assert!(dip > 5.5 && dip < 7.5, "{dip}");
         let (worst, holds) = no_shortening_deactivation(&[(dip, a.dsa.tetanus), (0.0, 100.0)]);
-        assert!(!holds && (worst - 0.1).abs() < 0.01);
+        assert!(!holds && (worst - dip / 100.0).abs() < 0.01);
         assert!(no_shortening_deactivation(&[(0.5, 100.0)]).1);
         assert!(!no_shortening_deactivation(&[]).1);
     }
