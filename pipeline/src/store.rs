@@ -125,6 +125,23 @@ impl Store {
     /// Checks an entry's files against their records. Files whose size and
     /// mtime are unchanged are trusted unless `deep`; the rest are re-hashed.
     pub fn check(&self, key: &str, deep: bool) -> Check {
+        self.check_files(key, deep, |_| true)
+    }
+
+    /// Re-hashes the files of the named outputs of an entry (an output
+    /// directory's files included), whatever their size and mtime.
+    pub fn check_outputs(&self, key: &str, outputs: &[&str]) -> Check {
+        if outputs.is_empty() {
+            return Check::Valid;
+        }
+        self.check_files(key, true, |rel| {
+            outputs
+                .iter()
+                .any(|o| rel == *o || (o.ends_with('/') && rel.starts_with(o)))
+        })
+    }
+
+    fn check_files(&self, key: &str, deep: bool, wanted: impl Fn(&str) -> bool) -> Check {
         let Some(entry) = self.load(key) else {
             return if self.entry_dir(key).exists() {
                 Check::Corrupt("entry.json is missing or unreadable".into())
@@ -133,7 +150,7 @@ impl Store {
             };
         };
         let base = self.outputs_dir(key);
-        for (rel, rec) in &entry.files {
+        for (rel, rec) in entry.files.iter().filter(|(rel, _)| wanted(rel)) {
             let path = base.join(rel);
             let Ok(meta) = fs::metadata(&path) else {
                 return Check::Corrupt(format!("{rel} is missing"));
@@ -239,6 +256,23 @@ impl Store {
         Ok(entry)
     }
 
+    /// Removes every entry, work directory and state; the caller holds the
+    /// lock, whose file stays.
+    pub fn clear(&self) -> Result<()> {
+        for e in fs::read_dir(&self.root)? {
+            let p = e?.path();
+            if p.file_name().is_some_and(|n| n == "lock") {
+                continue;
+            }
+            if p.is_dir() {
+                fs::remove_dir_all(&p)?;
+            } else {
+                fs::remove_file(&p)?;
+            }
+        }
+        Ok(())
+    }
+
     pub fn state_path(&self, stage: &str) -> PathBuf {
         self.root.join("state").join(format!("{stage}.json"))
     }
@@ -257,9 +291,13 @@ impl Store {
 pub fn walk(dir: &Path) -> Result<Vec<String>> {
     fn go(base: &Path, dir: &Path, out: &mut Vec<String>) -> io::Result<()> {
         for e in fs::read_dir(dir)? {
-            let p = e?.path();
-            if p.is_dir() {
+            let e = e?;
+            let p = e.path();
+            // a linked folder is not followed (a link to a parent would loop)
+            if e.file_type()?.is_dir() {
                 go(base, &p, out)?;
+            } else if e.file_type()?.is_symlink() && p.is_dir() {
+                continue;
             } else {
                 out.push(
                     p.strip_prefix(base)
