@@ -732,7 +732,7 @@ pub(crate) fn run(
                 truth,
             ))
         }
-        Job::Ergometer(d) => Ok((ergometer::run(p, d, rng)?, Vec::new())),
+        Job::Ergometer(d) => ergometer::run(p, d, &t.id, rng),
         Job::Bee(run) => {
             let o = robobee::simulate(p, run, rng)?;
             let mut channels = Vec::new();
@@ -765,12 +765,13 @@ pub(crate) fn run(
                     },
                 });
             }
+            let (t0, t1) = robobee::steady_window(run);
             Ok((
                 RawTrial {
                     metadata: BTreeMap::new(),
                     channels,
                 },
-                Vec::new(),
+                robobee::truths(&t.id, &o, t0, t1),
             ))
         }
         Job::Torque(run) => {
@@ -1135,12 +1136,18 @@ pub(crate) fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError
     if p.experiment.kind == "ch2_crossflow" {
         return ch2::flow_observe(p, quantity);
     }
-    Err(err(
-        p,
-        "calibration.targets",
-        format!(
-            "twin kind `{}` has no calibration observable `{quantity}`",
-            p.experiment.kind
-        ),
-    ))
+    let found = match p.experiment.kind.as_str() {
+        "ergometer" => ergometer::observe(p, quantity)?,
+        _ => None,
+    };
+    found.ok_or_else(|| {
+        err(
+            p,
+            "calibration.targets",
+            format!(
+                "twin kind `{}` has no calibration observable `{quantity}`",
+                p.experiment.kind
+            ),
+        )
+    })
 }
