@@ -13,9 +13,11 @@ use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle, panels};
 use springwing_ingest::{Trial, read_table};
 use springwing_metrics::muscle;
-use springwing_metrics::oscillation::{self as osc, CycleOptions, RegimeOptions};
+use springwing_metrics::oscillation::robots::{Block, Mean, Record, RobotOptions, SteadyMotion};
+use springwing_metrics::oscillation::{self as osc, CycleOptions, Regime, RegimeOptions};
 use springwing_signal::moving_average::moving_average;
 
+use super::evidence::{self, Estimate};
 use super::figure::{self, Source, data_source};
 use crate::stage::{Ctx, Stage};
 use crate::table::{self, Col};
@@ -23,6 +25,7 @@ use crate::table::{self, Col};
 const WING: &str = "/roboflapper/wing_encoder";
 const TORQUE: &str = "/roboflapper/torque_command";
 const KR: &str = "/roboflapper/kr";
+const SYNC: &str = "/roboflapper/torque_sync";
 const BEE: &str = "/robobee/displacement_sensor";
 const BEE_KR: &str = "/robobee/kr";
 const EXPERIMENTS: [&str; 8] = [
@@ -34,6 +37,16 @@ const EXPERIMENTS: [&str; 8] = [
     "ch4_transitions",
     "ch4_entrainment",
     "robobee_transitions",
+];
+
+/// The roboflapper experiments (the rest are the robobee's).
+const ROBOFLAPPER: [&str; 6] = [
+    "ch3_mu_sweep",
+    "ch3_inertia",
+    "ch3_collision",
+    "ch4_grid",
+    "ch4_transitions",
+    "ch4_entrainment",
 ];
 
 /// The analysis of the oscillating robots (§3.3.2, §4.6, App D.1.5–D.1.6).
@@ -59,6 +72,21 @@ pub struct Ch34Analysis {
     pub entrain_tol: f64,
     /// Samples per second kept in the plotted traces.
     pub trace_rate_hz: f64,
+    /// The robobee's vortex (at 0.3 s, 10 ms wide) has passed by this time.
+    #[serde(default = "bee_perturbation_end")]
+    pub robobee_perturbation_end_s: f64,
+    /// A forced run's frequency is stated when its cycle frequencies vary
+    /// by less than this (coefficient of variation): a periodic motion.
+    #[serde(default = "periodic_cv")]
+    pub periodic_cv: f64,
+}
+
+fn bee_perturbation_end() -> f64 {
+    0.35
+}
+
+fn periodic_cv() -> f64 {
+    0.02
 }
 
 impl Default for Ch34Analysis {
@@ -72,6 +100,8 @@ impl Default for Ch34Analysis {
             stop_tol_deg: 1.0,
             entrain_tol: 0.02,
             trace_rate_hz: 200.0,
+            robobee_perturbation_end_s: bee_perturbation_end(),
+            periodic_cv: periodic_cv(),
         }
     }
 }
@@ -95,8 +125,12 @@ fn index_files(ctx: &Ctx, wanted: &[&str]) -> Result<Vec<(PathBuf, String)>> {
 
 pub fn ch3_4_trials() -> Stage {
     let stage = Stage::new("ch3_4_trials", file!(), run_trials).section("ch3_4_analysis");
-    super::ingest::reads(stage, &EXPERIMENTS)
-        .outputs(&["trials.parquet", "cycles.parquet", "traces.parquet"])
+    super::ingest::reads(stage, &EXPERIMENTS).outputs(&[
+        "trials.parquet",
+        "cycles.parquet",
+        "traces.parquet",
+        evidence::ESTIMATES,
+    ])
 }
 
 /// One analysed trial (numbers NaN where not applicable or failed).
@@ -112,9 +146,52 @@ struct Row {
     num: BTreeMap<&'static str, f64>,
     cycles: Vec<osc::Cycle>,
     trace: Vec<(f64, f64, f64)>,
+    /// Estimates of what the twin knows about this trial.
+    estimates: Vec<Estimate>,
 }
 
-const NUMS: [&str; 22] = [
+impl Row {
+    fn set(&mut self, k: &'static str, v: f64) {
+        self.num.insert(k, v);
+    }
+    /// An estimate without an interval.
+    fn guess(&mut self, quantity: &str, v: f64) {
+        if v.is_finite() {
+            self.estimates
+                .push(Estimate::new(&self.experiment, quantity, &self.trial, v));
+        }
+    }
+    /// A steady mean and its 95 % interval (rad → deg when `deg`).
+    fn estimate(&mut self, quantity: &str, m: &Mean, deg: bool) {
+        let u = |v: f64| if deg { v.to_degrees() } else { v };
+        if m.value.is_finite() {
+            let mut e = Estimate::new(&self.experiment, quantity, &self.trial, u(m.value));
+            if m.ci.0.is_finite() && m.ci.1.is_finite() {
+                e = e.interval(u(m.ci.0), u(m.ci.1));
+            }
+            self.estimates.push(e);
+        }
+    }
+    /// The steady motion columns (`pp_deg`, `pp_sd_deg`, `f_peaks_hz`).
+    fn motion(&mut self, _prefix: &str, m: &SteadyMotion) {
+        self.set("pp_deg", m.summary.pp_mean.to_degrees());
+        self.set("pp_sd_deg", m.summary.pp_sd.to_degrees());
+        self.set("f_peaks_hz", m.summary.f_mean);
+    }
+    /// Motion before and after an event: columns and estimates.
+    fn before_after(&mut self, before: &SteadyMotion, after: &SteadyMotion) {
+        self.set("before_pp_deg", before.summary.pp_mean.to_degrees());
+        self.set("before_f_hz", before.summary.f_mean);
+        self.set("after_pp_deg", after.summary.pp_mean.to_degrees());
+        self.set("after_f_hz", after.summary.f_mean);
+        self.estimate("pp_before_deg", &before.pp, true);
+        self.estimate("f_before_hz", &before.f, false);
+        self.estimate("pp_after_deg", &after.pp, true);
+        self.estimate("f_after_hz", &after.f, false);
+    }
+}
+
+const NUMS: [&str; 24] = [
     "mu",
     "inertia",
     "inertia_after",
@@ -137,6 +214,8 @@ const NUMS: [&str; 22] = [
     "stop_periods",
     "t_event_s",
     "mu_hat",
+    "contact_s",
+    "pp_cv",
 ];
 
 /// Wing angle (rad) and time of a trial: encoder for the roboflapper; for the
@@ -169,6 +248,106 @@ fn opt(trial: &Trial, k: &str) -> f64 {
     trial.param_f64(k).unwrap_or(f64::NAN)
 }
 
+/// The analysis settings for one rig (the robobee flaps near 100 Hz).
+fn robot_options(p: &Ch34Analysis, is_bee: bool) -> RobotOptions {
+    let f_max = if is_bee { 400.0 } else { 15.0 };
+    RobotOptions {
+        cycles: CycleOptions {
+            f_max,
+            min_pp: p.min_pp_deg.to_radians(),
+        },
+        regime: RegimeOptions {
+            min_pp: p.min_pp_deg.to_radians(),
+            min_cycles: p.min_cycles,
+            tail_fraction: p.tail_fraction,
+            sustain_ratio: p.sustain_ratio,
+        },
+        fft_band: (0.3, if is_bee { 400.0 } else { 10.0 }),
+        stop_tol: p.stop_tol_deg.to_radians(),
+    }
+}
+
+/// (time, K_r) breakpoints of the `kr_schedule` metadata ("0:0,3:0,6:1").
+fn kr_schedule(trial: &Trial) -> Result<Vec<(f64, f64)>> {
+    let s = trial.param("kr_schedule")?;
+    s.split(',')
+        .map(|item| {
+            let (a, b) = item
+                .split_once(':')
+                .ok_or_else(|| anyhow!("kr_schedule item `{item}` is not time:K_r"))?;
+            Ok((a.trim().parse::<f64>()?, b.trim().parse::<f64>()?))
+        })
+        .collect()
+}
+
+/// (time, torque, width) of the `pulses` metadata ("0.5s:0.1Nm:0.1s,13s:0.1Nm:0.1s").
+fn pulses(s: &str) -> Vec<(f64, f64, f64)> {
+    s.split(',')
+        .filter_map(|item| {
+            let mut it = item.split(':');
+            let mut num = |unit: &str| -> Option<f64> {
+                it.next()?.trim().trim_end_matches(unit).parse().ok()
+            };
+            Some((num("s")?, num("Nm")?, num("s")?))
+        })
+        .collect()
+}
+
+/// When the perturbation that starts a run is over: the end of the first
+/// start pulse (roboflapper) or the passage of the vortex (robobee).
+fn perturbation_end(trial: &Trial, p: &Ch34Analysis) -> f64 {
+    if trial.rig == "robobee" {
+        return p.robobee_perturbation_end_s;
+    }
+    let ps = trial.metadata.get("pulses").map(|s| pulses(s)).unwrap_or_default();
+    ps.first().map_or(0.0, |q| q.0 + q.2)
+}
+
+/// What a trial is, from its metadata.
+enum Kind {
+    /// A forced run read over its final window (Ch4 grid, entrainment).
+    Forced,
+    /// K_r changes during the run.
+    Transition(Vec<(f64, f64)>),
+    MassChange(f64),
+    Collision(Block, f64),
+    Free,
+}
+
+fn kind(trial: &Trial) -> Result<Kind> {
+    Ok(match trial.experiment.as_str() {
+        "ch4_grid" | "ch4_entrainment" => Kind::Forced,
+        "ch4_transitions" | "robobee_transitions" => Kind::Transition(kr_schedule(trial)?),
+        _ => {
+            let change = opt(trial, "inertia_change_s");
+            let insert = opt(trial, "obstacle_insert_s");
+            if change.is_finite() {
+                Kind::MassChange(change)
+            } else if insert.is_finite() {
+                let remove = trial.param_f64("obstacle_remove_s")?;
+                let block = Block {
+                    insert_s: insert,
+                    remove_s: remove,
+                    angle: trial.param_f64("obstacle_angle_deg")?.to_radians(),
+                };
+                // the restart: the block's removal, or a pulse after it
+                let restart = trial
+                    .metadata
+                    .get("pulses")
+                    .map(|s| pulses(s))
+                    .unwrap_or_default()
+                    .iter()
+                    .map(|q| q.0)
+                    .filter(|&v| v > remove)
+                    .fold(remove, f64::max);
+                Kind::Collision(block, restart)
+            } else {
+                Kind::Free
+            }
+        }
+    })
+}
+
 fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
     let mut row = Row {
         trial: trial.trial_id.clone(),
@@ -186,9 +365,6 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
     for k in NUMS {
         row.num.insert(k, f64::NAN);
     }
-    let set = |row: &mut Row, k: &'static str, v: f64| {
-        row.num.insert(k, v);
-    };
     let keys: [(&'static str, &str); 10] = [
         ("mu", "mu"),
         ("inertia", "inertia"),
@@ -202,23 +378,21 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
         ("mu_hat", "mu_hat"),
     ];
     for (k, meta) in keys {
-        set(&mut row, k, opt(trial, meta));
+        row.set(k, opt(trial, meta));
     }
     let (t, x) = wing_angle(trial)?;
     let dur = *t.last().ok_or_else(|| anyhow!("empty wing channel"))?;
-    set(&mut row, "duration_s", dur);
+    row.set("duration_s", dur);
     let is_bee = trial.rig == "robobee";
-    let f_max = if is_bee { 400.0 } else { 15.0 };
-    let min_pp = p.min_pp_deg.to_radians();
-    let cyc = osc::cycles(&t, &x, &CycleOptions { f_max, min_pp })?;
+    let o = robot_options(p, is_bee);
+    let rec = Record::new(&t, &x, &o.cycles)?;
     // Decimated trace for the figures (wing angle in degrees and K_r where logged).
-    let fs = (t.len() - 1) as f64 / dur.max(1e-9);
     let rate = if is_bee {
         p.trace_rate_hz * 20.0
     } else {
         p.trace_rate_hz
     };
-    let step = ((fs / rate).round() as usize).max(1);
+    let step = ((rec.fs / rate).round() as usize).max(1);
     let kr = trial.channel(KR).or_else(|_| trial.channel(BEE_KR)).ok();
     if trial.experiment != "ch4_grid" {
         row.trace = (0..t.len())
@@ -233,148 +407,115 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
             })
             .collect();
     }
-    // The perturbation ends before this time; cycles before it are not the robot's own.
-    let t_start = match trial.experiment.as_str() {
-        "robobee_dsa" => 0.35,
-        _ => 0.6,
-    };
-    let ro = RegimeOptions {
-        min_pp,
-        min_cycles: p.min_cycles,
-        tail_fraction: p.tail_fraction,
-        sustain_ratio: p.sustain_ratio,
-    };
-    let deg = |v: f64| v.to_degrees();
-    match trial.experiment.as_str() {
-        "ch4_grid" | "ch4_entrainment" => {
-            let w = if dur >= 2.0 * p.grid_window_s {
-                p.grid_window_s
-            } else {
-                dur / 2.0
-            };
-            let s = osc::steady(&cyc, dur - w, dur + 1.0, min_pp);
-            let i0 = t.partition_point(|&v| v < dur - w);
-            set(&mut row, "pp_deg", deg(s.pp_mean));
-            set(&mut row, "pp_sd_deg", deg(s.pp_sd));
-            set(&mut row, "f_peaks_hz", s.f_mean);
-            if s.cycles < p.min_cycles {
-                row.regime = "no oscillation".into();
-            } else {
-                row.regime = "oscillating".into();
-                set(
-                    &mut row,
-                    "f_fft_hz",
-                    osc::fft_peak_frequency(&x[i0..], fs, 0.3, 10.0)?,
-                );
-                let torque = trial.channel(TORQUE)?;
-                if torque.len() == x.len() {
-                    set(
-                        &mut row,
-                        "power_w",
-                        osc::cycle_power(&t, &x, &torque.values, dur - w)?.0,
-                    );
-                } else {
-                    row.status = format!("torque has {} samples, angle {}", torque.len(), x.len());
+    let t_start = perturbation_end(trial, p);
+    match kind(trial)? {
+        Kind::Forced => forced_row(&mut row, trial, &rec, p, &o)?,
+        Kind::Transition(schedule) => {
+            let tr = osc::robots::transition(&rec, t_start, &schedule, &o);
+            row.regime = oscillating(tr.oscillating);
+            row.motion("", &tr.motion);
+            row.set("pp_cv", tr.pp_cv);
+            for (name, m) in [
+                ("async_first", tr.async_first),
+                ("async_last", tr.async_last),
+                ("sync", tr.sync_first),
+            ] {
+                if let Some(m) = m {
+                    row.estimate(&format!("pp_{name}_deg"), &m.pp, true);
+                    row.estimate(&format!("f_{name}_hz"), &m.f, false);
                 }
             }
         }
-        "ch4_transitions" | "robobee_transitions" => {
-            let s = osc::steady(&cyc, t_start, dur + 1.0, min_pp);
-            set(&mut row, "pp_deg", deg(s.pp_mean));
-            set(&mut row, "f_peaks_hz", s.f_mean);
-            row.regime = if s.cycles >= p.min_cycles {
-                "oscillating".into()
-            } else {
-                "no oscillation".into()
-            };
+        Kind::MassChange(tc) => {
+            let m = osc::robots::mass_change(&rec, t_start, tc, &o);
+            row.regime = m.regime.as_str().into();
+            row.set("t_event_s", tc);
+            row.before_after(&m.before, &m.after);
+            row.motion("", &m.after);
         }
-        _ => {
-            // Ch3: regime, steady amplitude/frequency over the final quarter,
-            // before/after an inertia change or a collision.
-            let t_tail = dur - p.tail_fraction * (dur - t_start);
-            let regime = osc::classify(&cyc, t_start, dur, &ro);
-            row.regime = regime.as_str().into();
-            let change = opt(trial, "inertia_change_s");
-            let insert = opt(trial, "obstacle_insert_s");
-            let (a, b) = if change.is_finite() {
-                (change, change)
-            } else if insert.is_finite() {
-                (insert, opt(trial, "obstacle_remove_s"))
-            } else {
-                (f64::NAN, f64::NAN)
-            };
-            if a.is_finite() {
-                set(&mut row, "t_event_s", a);
-                let before = osc::steady(&cyc, 0.5 * a, a, min_pp);
-                set(&mut row, "before_pp_deg", deg(before.pp_mean));
-                set(&mut row, "before_f_hz", before.f_mean);
-                // After: the second half of what follows the event (or the restart pulse).
-                let restart = trial
-                    .metadata
-                    .get("pulses")
-                    .and_then(|s| last_pulse_time(s))
-                    .filter(|&v| v > b)
-                    .unwrap_or(b);
-                let after = osc::steady(&cyc, restart + 0.5 * (dur - restart), dur + 1.0, min_pp);
-                set(&mut row, "after_pp_deg", deg(after.pp_mean));
-                set(&mut row, "after_f_hz", after.f_mean);
-                if insert.is_finite() && before.f_mean.is_finite() {
-                    let period = 1.0 / before.f_mean;
-                    let stop = osc::time_to_stop(
-                        &t,
-                        &x,
-                        insert,
-                        b,
-                        0.5 * period,
-                        p.stop_tol_deg.to_radians(),
-                    )?;
-                    set(
-                        &mut row,
-                        "stop_periods",
-                        stop.map_or(f64::INFINITY, |s| s / period),
-                    );
-                }
-                let s = osc::steady(&cyc, restart + 0.5 * (dur - restart), dur + 1.0, min_pp);
-                set(&mut row, "pp_deg", deg(s.pp_mean));
-                set(&mut row, "f_peaks_hz", s.f_mean);
-            } else {
-                let s = osc::steady(&cyc, t_tail, dur + 1.0, min_pp);
-                set(&mut row, "pp_deg", deg(s.pp_mean));
-                set(&mut row, "pp_sd_deg", deg(s.pp_sd));
-                set(&mut row, "f_peaks_hz", s.f_mean);
-                if s.cycles >= 2 {
-                    let i0 = t.partition_point(|&v| v < t_tail);
-                    set(
-                        &mut row,
-                        "f_fft_hz",
-                        osc::fft_peak_frequency(
-                            &x[i0..],
-                            fs,
-                            0.3,
-                            if is_bee { 400.0 } else { 10.0 },
-                        )
-                        .unwrap_or(f64::NAN),
-                    );
-                }
+        Kind::Collision(block, restart) => {
+            let c = osc::robots::collision(&rec, t_start, &block, restart, &o)?;
+            row.regime = c.regime.as_str().into();
+            row.set("t_event_s", block.insert_s);
+            row.before_after(&c.before, &c.after);
+            row.motion("", &c.after);
+            row.set("stop_periods", c.stop_periods);
+            if let Some(tc) = c.contact_s {
+                row.set("contact_s", tc);
+                row.guess("contact_s", tc);
+            }
+            if c.stop_periods.is_finite() {
+                row.guess("stop_periods", c.stop_periods);
+            }
+        }
+        Kind::Free => {
+            let f = osc::robots::free_run(&rec, t_start, &o)?;
+            row.regime = f.regime.as_str().into();
+            row.motion("", &f.tail);
+            row.set("f_fft_hz", f.f_fft.unwrap_or(f64::NAN));
+            let stable = f.regime == Regime::Stable;
+            row.guess("oscillates", if stable { 1.0 } else { 0.0 });
+            if stable {
+                row.estimate("pp_deg", &f.tail.pp, true);
+                row.estimate("f_hz", &f.tail.f, false);
             }
         }
     }
-    row.cycles = cyc;
+    row.cycles = rec.cycles;
     Ok(row)
 }
 
-/// The time of the last pulse in the `pulses` metadata ("0.5s:0.1Nm:0.1s,13s:0.1Nm:0.1s").
-fn last_pulse_time(s: &str) -> Option<f64> {
-    s.split(',')
-        .filter_map(|item| {
-            item.split(':')
-                .next()?
-                .trim()
-                .trim_end_matches('s')
-                .parse::<f64>()
-                .ok()
-        })
-        .reduce(f64::max)
+fn oscillating(yes: bool) -> String {
+    if yes { "oscillating" } else { "no oscillation" }.into()
+}
+
+/// A Ch4 grid cell or entrainment run: its final window.
+fn forced_row(
+    row: &mut Row,
+    trial: &Trial,
+    rec: &Record,
+    p: &Ch34Analysis,
+    o: &RobotOptions,
+) -> Result<()> {
+    let torque = trial.channel(TORQUE)?;
+    let tq = (torque.len() == rec.t.len()).then_some(torque.values.as_slice());
+    if tq.is_none() {
+        row.status = format!(
+            "torque has {} samples, angle {}",
+            torque.len(),
+            rec.t.len()
+        );
+    }
+    let w = osc::robots::steady_window(rec, tq, p.grid_window_s, o)?;
+    row.regime = oscillating(w.oscillating);
+    row.motion("", &w.motion);
+    row.set("f_fft_hz", w.f_fft.unwrap_or(f64::NAN));
+    row.set("power_w", w.power.unwrap_or(f64::NAN));
+    row.guess("oscillates", if w.oscillating { 1.0 } else { 0.0 });
+    let periodic = w.motion.summary.f_sd / w.motion.summary.f_mean < p.periodic_cv;
+    if let (Some(f), true) = (w.f_fft, periodic) {
+        row.guess("f_hz", f);
+    }
+    if let Some(pw) = w.power {
+        row.guess("power_w", pw);
+    }
+    if trial.experiment == "ch4_grid" {
+        row.guess("t0_over_tn", opt(trial, "t0_over_tn"));
+        // K_r from the logged synchronous command: its amplitude over F_s
+        if let Ok(sync) = trial.channel(SYNC) {
+            let amp = sync.values.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            row.guess("kr", amp / trial.param_f64("sync_torque")?);
+        }
+    } else {
+        let f_s = opt(trial, "f_s_hz");
+        let locked = w.f_fft.is_some_and(|f| (f / f_s - 1.0).abs() <= p.entrain_tol);
+        row.guess("entrained", if locked { 1.0 } else { 0.0 });
+        let sd = w.motion.summary.pp_sd.to_degrees();
+        if sd >= 1.0 {
+            row.guess("pp_sd_deg", sd);
+        }
+    }
+    Ok(())
 }
 
 fn run_trials(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
@@ -408,6 +549,13 @@ fn run_trials(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
     bar.finish_and_clear();
     ctx.metric("trials", rows.len())?;
     ctx.metric("excluded", rows.iter().filter(|r| r.status != "ok").count())?;
+    // the roboflapper twin's truth is what these estimate (the robobee's is not defined here)
+    let estimates: Vec<Estimate> = rows
+        .iter()
+        .filter(|r| ROBOFLAPPER.contains(&r.experiment.as_str()))
+        .flat_map(|r| r.estimates.iter().cloned())
+        .collect();
+    evidence::write_estimates(ctx, &estimates)?;
     let s = |f: &dyn Fn(&Row) -> String| rows.iter().map(f).collect::<Vec<String>>();
     let mut cols = vec![
         Col::str("trial_id", s(&|r| r.trial.clone())),
@@ -1876,13 +2024,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn pulse_times_parse_the_lab_format() {
+    fn pulses_parse_the_lab_format() {
         assert_eq!(
-            last_pulse_time("0.5s:0.1Nm:0.1s,13s:0.1Nm:0.1s"),
-            Some(13.0)
+            pulses("0.5s:0.1Nm:0.1s,13s:0.2Nm:0.05s"),
+            vec![(0.5, 0.1, 0.1), (13.0, 0.2, 0.05)]
         );
-        assert_eq!(last_pulse_time("0.2s:0.1Nm:0.1s"), Some(0.2));
-        assert_eq!(last_pulse_time(""), None);
+        assert_eq!(pulses(""), vec![]);
     }
 
     #[test]

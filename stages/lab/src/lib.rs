@@ -190,6 +190,7 @@ pub fn run_protocol_with_truth(
         files.push(file);
         values.extend(truth);
     }
+    twins::summarise(p, &trials, &mut values);
     Ok((files, ExperimentTruth::new(&p.experiment.id, values)))
 }
 

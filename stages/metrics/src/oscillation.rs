@@ -20,6 +20,9 @@
 use serde::Serialize;
 
 use crate::MetricError;
+
+pub mod findings;
+pub mod robots;
 use springwing_signal::peaks::{PeakOptions, find_peaks};
 
 /// One cycle of an oscillation.

@@ -16,6 +16,7 @@ pub mod robobee;
 pub mod series;
 pub mod spring_tester;
 pub mod torque;
+pub mod torque_truth;
 
 use torque::{InertiaChange, Obstacle, Pulse};
 
@@ -145,18 +146,49 @@ pub struct Ch3Design {
     pub trials: Vec<Ch3Trial>,
 }
 
-/// Shared part of the Ch4 designs (Table D.2 rig + dSA forcing).
+/// Shared part of the Ch4 designs (Table D.2 rig + start pulse). The
+/// experimenter's tuned settings (t0/T_n of the free run, the asynchronous
+/// gain A and the synchronous torque F_s) are `[twin]` values, fitted by the
+/// protocol's `[calibration]`; the grid's F_s was set by hand (§D.1.5) and is
+/// given here.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Ch4Rig {
     pub stiffness: f64,
     pub inertia: f64,
     pub r4_ratio: f64,
+    /// Synchronous torque amplitude F_s set by hand (N m); without it, the
+    /// tuned `[twin]` value `sync_torque`.
+    pub sync_torque: Option<f64>,
+    pub pulses: Vec<Pulse>,
+}
+
+/// [`Ch4Rig`] with the experimenter's settings resolved.
+#[derive(Debug, Clone)]
+pub struct Ch4Gains {
     /// Asynchronous gain A (DC gain of the unit-area kernel), N m s/rad.
     pub async_gain: f64,
     /// Synchronous torque amplitude F_s, N m.
     pub sync_torque: f64,
-    pub pulses: Vec<Pulse>,
+    /// t0/T_n of the tuned free run (transitions, entrainment).
+    pub t0_over_tn: f64,
+}
+
+impl Ch4Rig {
+    pub fn natural_period(&self) -> f64 {
+        TAU * (self.inertia / self.stiffness).sqrt()
+    }
+    pub fn gains(&self, p: &Protocol) -> Result<Ch4Gains, ProtocolError> {
+        let opt = |k: &str| p.twin.get(k).map(|v| v.value);
+        Ok(Ch4Gains {
+            async_gain: p.param("async_gain")?,
+            sync_torque: match self.sync_torque {
+                Some(v) => v,
+                None => p.param("sync_torque")?,
+            },
+            t0_over_tn: opt("dsa_t0_over_tn").unwrap_or(f64::NAN),
+        })
+    }
 }
 
 /// `ch4_grid` design (E4.2).
@@ -168,14 +200,15 @@ pub struct Ch4GridDesign {
     pub t0_over_tn: Axis,
     pub f_s_hz: f64,
     pub duration_s: f64,
+    /// The free asynchronous frequency the gain is tuned at (Hz).
+    pub f_a_hz: f64,
 }
 
-/// `ch4_transitions` design (E4.4).
+/// `ch4_transitions` design (E4.4); t0/T_n is the tuned `[twin]` value.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Ch4TransDesign {
     pub rig: Ch4Rig,
-    pub t0_over_tn: f64,
     pub f_a_hz: f64,
     pub ratios: Vec<f64>,
     pub hold_async_s: f64,
@@ -184,12 +217,13 @@ pub struct Ch4TransDesign {
     pub cycles: u32,
 }
 
-/// `ch4_entrainment` design (E4.3).
+/// `ch4_entrainment` design (E4.3); t0/T_n is the tuned `[twin]` value.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Ch4EntrainDesign {
     pub rig: Ch4Rig,
-    pub t0_over_tn: f64,
+    /// The free asynchronous frequency the settings are tuned at (Hz).
+    pub f_a_hz: f64,
     pub f_s_hz: Axis,
     /// F_s* as fractions of F_s.
     pub levels: Vec<f64>,
@@ -291,8 +325,10 @@ pub(crate) fn validate(p: &Protocol) -> Result<(), ProtocolError> {
         "spring_tester" => p.expect_params(spring_tester::PARAMS)?,
         "ergometer" => p.expect_params(ergometer::PARAMS)?,
         "robobee_dsa" | "robobee_transitions" => p.expect_params(robobee::PARAMS)?,
-        "ch3_async" | "ch4_grid" | "ch4_transitions" | "ch4_entrainment" => {
-            p.expect_params(torque::PARAMS)?
+        "ch3_async" => p.expect_params(torque::PARAMS)?,
+        "ch4_grid" => p.expect_params(&[torque::PARAMS, torque::CH4_GRID_SETTINGS].concat())?,
+        "ch4_transitions" | "ch4_entrainment" => {
+            p.expect_params(&[torque::PARAMS, torque::CH4_SETTINGS].concat())?
         }
         k => {
             return Err(err(
@@ -753,6 +789,7 @@ pub(crate) fn run(
         }
         Job::Torque(run) => {
             let o = torque::simulate(p, run, rng)?;
+            let truth = torque_trial_truth(p, run, &o, &t.id)?;
             let mut channels = Vec::new();
             for topic in &p.logging.channels {
                 let sensor = topic.rsplit('/').next().unwrap_or("");
@@ -799,13 +836,56 @@ pub(crate) fn run(
                     metadata: BTreeMap::new(),
                     channels,
                 },
-                Vec::new(),
+                truth,
             ))
         }
         Job::SpringStatic { .. } | Job::SpringCyclic { .. } => {
             Ok((spring_tester::run(p, &t.job, rng)?, Vec::new()))
         }
     }
+}
+
+/// The roboflapper's truth about one trial (see [`torque_truth`]).
+fn torque_trial_truth(
+    p: &Protocol,
+    run: &torque::Run,
+    o: &torque::Output,
+    id: &str,
+) -> Result<Vec<Truth>, ProtocolError> {
+    Ok(match p.experiment.kind.as_str() {
+        "ch3_async" => torque_truth::ch3(run, o, id),
+        "ch4_grid" => torque_truth::grid(run, o, id, torque_truth::GRID_WINDOW_S),
+        "ch4_transitions" => {
+            let d: Ch4TransDesign = p.design()?;
+            torque_truth::transitions(o, id, d.hold_async_s, d.ramp_s, d.hold_sync_s)
+        }
+        "ch4_entrainment" => match &run.controller {
+            torque::Controller::Combined { f_s, .. } => {
+                torque_truth::entrainment(o, id, *f_s, torque_truth::GRID_WINDOW_S)
+            }
+            _ => Vec::new(),
+        },
+        _ => Vec::new(),
+    })
+}
+
+/// Truths that need every trial of the protocol (the entrained band of each
+/// forcing level, from the trials' own truth).
+pub(crate) fn summarise(p: &Protocol, trials: &[TrialPlan], values: &mut Vec<Truth>) {
+    if p.experiment.kind != "ch4_entrainment" {
+        return;
+    }
+    let locked: Vec<(f64, f64, bool)> = trials
+        .iter()
+        .filter_map(|t| {
+            let g = |k: &str| t.metadata.get(k)?.parse::<f64>().ok();
+            let e = values
+                .iter()
+                .find(|v| v.trial == t.id && v.quantity == "entrained")?;
+            Some((g("fs_star_over_fs")?, g("f_s_hz")?, e.value == 1.0))
+        })
+        .collect();
+    values.extend(torque_truth::entrained_bands(&locked));
 }
 
 fn plan_ch3(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError> {
@@ -888,14 +968,7 @@ fn plan_ch3(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError>
             m.insert("obstacle_angle_deg".into(), fmt_f(o.angle_deg));
         }
         let pulses = t.pulses.clone().unwrap_or_else(|| d.pulses.clone());
-        m.insert(
-            "pulses".into(),
-            pulses
-                .iter()
-                .map(|q| format!("{}s:{}Nm:{}s", q.time_s, q.torque, q.width_s))
-                .collect::<Vec<_>>()
-                .join(","),
-        );
+        m.insert("pulses".into(), pulses_md(&pulses));
         out.push(TrialPlan {
             id: t.id.clone(),
             metadata: m,
@@ -913,8 +986,18 @@ fn plan_ch3(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError>
     Ok(())
 }
 
+/// Start pulses as trial metadata: `<time>s:<torque>Nm:<width>s`, comma-separated.
+fn pulses_md(pulses: &[Pulse]) -> String {
+    pulses
+        .iter()
+        .map(|q| format!("{}s:{}Nm:{}s", q.time_s, q.torque, q.width_s))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
 fn ch4_job(
     rig: &Ch4Rig,
+    g: &Ch4Gains,
     t0: f64,
     f_s: f64,
     kr: Vec<(f64, f64)>,
@@ -928,8 +1011,8 @@ fn ch4_job(
         controller: torque::Controller::Combined {
             t0,
             r4_ratio: rig.r4_ratio,
-            async_gain: rig.async_gain,
-            sync_torque: rig.sync_torque,
+            async_gain: g.async_gain,
+            sync_torque: g.sync_torque,
             f_s,
             kr,
             sync_fixed,
@@ -940,26 +1023,26 @@ fn ch4_job(
     })
 }
 
-fn rig_md(rig: &Ch4Rig, tn: f64) -> BTreeMap<String, String> {
+fn rig_md(rig: &Ch4Rig, g: &Ch4Gains) -> BTreeMap<String, String> {
     md(&[
+        ("pulses", pulses_md(&rig.pulses)),
         ("stiffness", fmt_f(rig.stiffness)),
         ("inertia", fmt_f(rig.inertia)),
-        ("t_n", fmt_f(tn)),
+        ("t_n", fmt_f(rig.natural_period())),
         ("r4_ratio", fmt_f(rig.r4_ratio)),
-        ("async_gain", fmt_f(rig.async_gain)),
-        ("sync_torque", fmt_f(rig.sync_torque)),
+        ("async_gain", fmt_f(g.async_gain)),
+        ("sync_torque", fmt_f(g.sync_torque)),
     ])
 }
 
 fn plan_ch4(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError> {
-    let tn_of = |r: &Ch4Rig| TAU * (r.inertia / r.stiffness).sqrt();
     match p.experiment.kind.as_str() {
         "ch4_grid" => {
             let d: Ch4GridDesign = p.design()?;
-            let tn = tn_of(&d.rig);
+            let (tn, g) = (d.rig.natural_period(), d.rig.gains(p)?);
             for kr in d.kr.values() {
                 for r in d.t0_over_tn.values() {
-                    let mut m = rig_md(&d.rig, tn);
+                    let mut m = rig_md(&d.rig, &g);
                     m.extend(md(&[
                         ("kr", fmt_f(kr)),
                         ("t0_over_tn", fmt_f(r)),
@@ -970,14 +1053,22 @@ fn plan_ch4(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError>
                     out.push(TrialPlan {
                         id: format!("kr{kr:.3}_t0r{r:.4}"),
                         metadata: m,
-                        job: ch4_job(&d.rig, r * tn, d.f_s_hz, vec![(0.0, kr)], 0.0, d.duration_s),
+                        job: ch4_job(
+                            &d.rig,
+                            &g,
+                            r * tn,
+                            d.f_s_hz,
+                            vec![(0.0, kr)],
+                            0.0,
+                            d.duration_s,
+                        ),
                     });
                 }
             }
         }
         "ch4_transitions" => {
             let d: Ch4TransDesign = p.design()?;
-            let tn = tn_of(&d.rig);
+            let (tn, g) = (d.rig.natural_period(), d.rig.gains(p)?);
             // K_r: 0 for hold_async, ramp to 1, hold_sync, ramp back; `cycles` times
             let mut kr = vec![(0.0, 0.0)];
             let mut t = 0.0;
@@ -994,12 +1085,12 @@ fn plan_ch4(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError>
             t += d.hold_async_s;
             for ratio in &d.ratios {
                 let f_s = ratio * d.f_a_hz;
-                let mut m = rig_md(&d.rig, tn);
+                let mut m = rig_md(&d.rig, &g);
                 m.extend(md(&[
                     ("fs_over_fa", fmt_f(*ratio)),
                     ("f_a_hz", fmt_f(d.f_a_hz)),
                     ("f_s_hz", fmt_f(f_s)),
-                    ("t0_over_tn", fmt_f(d.t0_over_tn)),
+                    ("t0_over_tn", fmt_f(g.t0_over_tn)),
                     (
                         "kr_schedule",
                         kr.iter()
@@ -1012,20 +1103,20 @@ fn plan_ch4(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError>
                 out.push(TrialPlan {
                     id: format!("ratio{ratio:.2}"),
                     metadata: m,
-                    job: ch4_job(&d.rig, d.t0_over_tn * tn, f_s, kr.clone(), 0.0, t),
+                    job: ch4_job(&d.rig, &g, g.t0_over_tn * tn, f_s, kr.clone(), 0.0, t),
                 });
             }
         }
         "ch4_entrainment" => {
             let d: Ch4EntrainDesign = p.design()?;
-            let tn = tn_of(&d.rig);
+            let (tn, g) = (d.rig.natural_period(), d.rig.gains(p)?);
             for lv in &d.levels {
                 for f in d.f_s_hz.values() {
-                    let mut m = rig_md(&d.rig, tn);
+                    let mut m = rig_md(&d.rig, &g);
                     m.extend(md(&[
                         ("fs_star_over_fs", fmt_f(*lv)),
                         ("f_s_hz", fmt_f(f)),
-                        ("t0_over_tn", fmt_f(d.t0_over_tn)),
+                        ("t0_over_tn", fmt_f(g.t0_over_tn)),
                         ("duration_s", fmt_f(d.duration_s)),
                     ]));
                     out.push(TrialPlan {
@@ -1033,10 +1124,11 @@ fn plan_ch4(p: &Protocol, out: &mut Vec<TrialPlan>) -> Result<(), ProtocolError>
                         metadata: m,
                         job: ch4_job(
                             &d.rig,
-                            d.t0_over_tn * tn,
+                            &g,
+                            g.t0_over_tn * tn,
                             f,
                             vec![(0.0, 0.0)],
-                            lv * d.rig.sync_torque,
+                            lv * g.sync_torque,
                             d.duration_s,
                         ),
                     });
@@ -1061,12 +1153,34 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
 /// [`crate::calibration`]): what the rig would show for `quantity` with the
 /// protocol's current `[twin]` values.
 pub(crate) fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
-    Err(err(
-        p,
-        "calibration.targets",
-        format!(
-            "twin kind `{}` has no calibration observable `{quantity}`",
-            p.experiment.kind
-        ),
-    ))
+    let rig_and_fa = || -> Result<(Ch4Rig, f64), ProtocolError> {
+        Ok(match p.experiment.kind.as_str() {
+            "ch4_grid" => {
+                let d: Ch4GridDesign = p.design()?;
+                (d.rig, d.f_a_hz)
+            }
+            "ch4_transitions" => {
+                let d: Ch4TransDesign = p.design()?;
+                (d.rig, d.f_a_hz)
+            }
+            _ => {
+                let d: Ch4EntrainDesign = p.design()?;
+                (d.rig, d.f_a_hz)
+            }
+        })
+    };
+    match p.experiment.kind.as_str() {
+        "ch4_grid" | "ch4_transitions" | "ch4_entrainment" => {
+            let (rig, f_a) = rig_and_fa()?;
+            torque::observe_ch4(p, &rig, &rig.gains(p)?, f_a, quantity)
+        }
+        _ => Err(err(
+            p,
+            "calibration.targets",
+            format!(
+                "twin kind `{}` has no calibration observable `{quantity}`",
+                p.experiment.kind
+            ),
+        )),
+    }
 }

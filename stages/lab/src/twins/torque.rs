@@ -17,6 +17,7 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 
 use serde::Deserialize;
 
+use super::{Ch4Gains, Ch4Rig};
 use crate::daq::{Encoder, hermite, rk4, sample_times};
 use crate::protocol::{Protocol, ProtocolError};
 use crate::rng::Rng;
@@ -59,6 +60,13 @@ pub const PARAMS: &[&str] = &[
     "trial_stiffness_cv",
     "trial_friction_cv",
 ];
+
+/// The experimenter's settings of the Ch4 grid that are tuned (App D.1.5):
+/// t0/T_n of the free run the asynchronous gain is tuned on, and that gain.
+pub const CH4_GRID_SETTINGS: &[&str] = &["dsa_t0_over_tn", "async_gain"];
+/// ... and of the transitions and entrainment runs: also the synchronous
+/// torque that gives the same amplitude at f_s = f_a (E4.4).
+pub const CH4_SETTINGS: &[&str] = &["dsa_t0_over_tn", "async_gain", "sync_torque"];
 
 /// A torque pulse that starts the oscillation.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -127,7 +135,8 @@ pub struct Run {
     pub obstacle: Option<Obstacle>,
 }
 
-/// Logged output.
+/// Logged output, and the twin's own state at the sample instants (never
+/// logged: the truth is computed from it).
 pub struct Output {
     pub time_ns: Vec<u64>,
     pub wing_counts: Vec<i32>,
@@ -136,6 +145,18 @@ pub struct Output {
     pub torque_async: Vec<f32>,
     pub kr: Vec<f32>,
     pub cpr: u32,
+    /// Sample instants (s).
+    pub t: Vec<f64>,
+    /// True wing angle (rad) and angular velocity (rad/s).
+    pub true_angle: Vec<f64>,
+    pub true_velocity: Vec<f64>,
+    /// Torque the motor applies (N m): the command after latency, current
+    /// loop and current limit.
+    pub applied_torque: Vec<f64>,
+    /// Intervals (s) during which the post touches the obstacle.
+    pub contacts: Vec<(f64, f64)>,
+    /// The trial's true stiffness (N m/rad, with its day-to-day variation).
+    pub stiffness: f64,
 }
 
 fn kr_at(s: &[(f64, f64)], t: f64) -> f64 {
@@ -262,7 +283,14 @@ pub fn simulate(p: &Protocol, run: &Run, rng: &mut Rng) -> Result<Output, Protoc
         torque_async: Vec::with_capacity(n),
         kr: Vec::with_capacity(n),
         cpr,
+        t: ts.clone(),
+        true_angle: Vec::with_capacity(n),
+        true_velocity: Vec::with_capacity(n),
+        applied_torque: Vec::with_capacity(n),
+        contacts: Vec::new(),
+        stiffness: run.stiffness * m_k,
     };
+    let mut touching = false;
     let mut x = [0.0f64; N];
     let mut t = 0.0;
     let mut k = 0usize;
@@ -298,6 +326,16 @@ pub fn simulate(p: &Protocol, run: &Run, rng: &mut Rng) -> Result<Output, Protoc
                 None
             }
         };
+        let touch = obstacle.is_some_and(|(ob, side)| side * (x[0] - ob) > 0.0);
+        if touch && !touching {
+            out.contacts.push((t, t));
+        }
+        if touching && !touch {
+            if let Some(c) = out.contacts.last_mut() {
+                c.1 = t;
+            }
+        }
+        touching = touch;
         let pulse: f64 = run
             .pulses
             .iter()
@@ -340,6 +378,9 @@ pub fn simulate(p: &Protocol, run: &Run, rng: &mut Rng) -> Result<Output, Protoc
         while k < n && ts[k] <= t1 {
             let s = ((ts[k] - t) / h).clamp(0.0, 1.0);
             let th = hermite(x[0], x[1], x1[0], x1[1], h, s);
+            out.true_angle.push(th);
+            out.true_velocity.push(x[1] + s * (x1[1] - x[1]));
+            out.applied_torque.push(x[5] + s * (x1[5] - x[5]));
             let c = enc.count(th, &mut r_e);
             let ang = springwing_ingest::counts_to_rad(c, cpr);
             let vel = if k == 0 {
@@ -396,34 +437,47 @@ pub fn simulate(p: &Protocol, run: &Run, rng: &mut Rng) -> Result<Output, Protoc
         x = x1;
         t = t1;
     }
+    if touching && let Some(c) = out.contacts.last_mut() {
+        c.1 = t;
+    }
     Ok(out)
 }
 
-/// Steady motion over the end of a run: frequency from the upward crossings
-/// of the mean angle and mean peak-to-peak amplitude of the cycles between
-/// them (the controller's own encoder record).
+/// Steady motion over a window: frequency from the upward crossings of the
+/// window's mean angle and the mean (and sd) peak-to-peak amplitude of the
+/// cycles between them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Motion {
     pub f_hz: f64,
     pub pp_deg: f64,
     pub cycles: usize,
+    /// Sample sd of the cycles' peak-to-peak amplitudes (deg).
+    pub pp_sd_deg: f64,
+    /// Coefficient of variation of the cycle periods (0 for a periodic motion).
+    pub period_cv: f64,
 }
 
-/// [`Motion`] of `out` over `[t_from, end]` (`None` when fewer than three
-/// cycles of at least 2° peak-to-peak).
+/// [`Motion`] of `out`'s encoder record over `[t_from, end]` (`None` when
+/// fewer than three cycles of at least 2° peak-to-peak).
 pub fn motion(out: &Output, t_from: f64) -> Option<Motion> {
-    let t: Vec<f64> = out.time_ns.iter().map(|&v| v as f64 * 1e-9).collect();
-    let i0 = t.partition_point(|&v| v < t_from);
-    let x: Vec<f64> = out.wing_counts[i0..]
+    let x: Vec<f64> = out
+        .wing_counts
         .iter()
         .map(|&c| springwing_ingest::counts_to_rad(c, out.cpr))
         .collect();
-    let t = &t[i0..];
-    if x.len() < 10 {
+    motion_of(&out.t, &x, t_from, f64::INFINITY)
+}
+
+/// [`Motion`] of the angle `x(t)` (rad) over `[from, to)`; upward crossings
+/// with a hysteresis of 0.5° (against encoder noise on a logged record).
+pub fn motion_of(t: &[f64], x: &[f64], from: f64, to: f64) -> Option<Motion> {
+    let i0 = t.partition_point(|&v| v < from);
+    let i1 = t.partition_point(|&v| v < to);
+    if i1 < i0 + 10 {
         return None;
     }
+    let (t, x) = (&t[i0..i1], &x[i0..i1]);
     let mean = x.iter().sum::<f64>() / x.len() as f64;
-    // upward crossings with a hysteresis of 0.5° against encoder noise
     let hyst = 0.5f64.to_radians();
     let mut ups = Vec::new();
     let mut armed = false;
@@ -447,205 +501,127 @@ pub fn motion(out: &Output, t_from: f64) -> Option<Motion> {
             let (lo, hi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
                 (a.0.min(v), a.1.max(v))
             });
-            hi - lo
+            (hi - lo).to_degrees()
         })
         .collect();
-    let pp_deg = (pp.iter().sum::<f64>() / pp.len() as f64).to_degrees();
+    let periods: Vec<f64> = ups.windows(2).map(|w| w[1].1 - w[0].1).collect();
+    let (pp_deg, pp_sd_deg) = mean_sd(&pp);
     if pp_deg < 2.0 {
         return None;
     }
+    let (p_mean, p_sd) = mean_sd(&periods);
     let n = ups.len() - 1;
     Some(Motion {
         f_hz: n as f64 / (ups[n].1 - ups[0].1),
         pp_deg,
         cycles: n,
+        pp_sd_deg,
+        period_cv: p_sd / p_mean,
     })
 }
 
-/// The Ch4 rig the calibration runs on (Table D.2 values and the start pulse).
-#[derive(Debug, Clone)]
-pub struct Ch4CalibrationRig {
-    pub stiffness: f64,
-    pub inertia: f64,
-    pub r4_ratio: f64,
-    pub pulses: Vec<Pulse>,
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (m, var.sqrt())
 }
 
-/// Targets and settings of the experimenter's calibration (App D.1.4–D.1.5).
-#[derive(Debug, Clone)]
-pub struct Ch4CalibrationTarget {
-    /// Free asynchronous frequency f_a (Hz).
-    pub f_a_hz: f64,
-    /// Free asynchronous peak-to-peak amplitude (deg); F_s is set to give the
-    /// same amplitude alone at f_s = f_a.
-    pub pp_deg: f64,
-    /// Relative tolerance on frequency and amplitude.
-    pub tol: f64,
-    /// Length of each calibration run (s); measured over its second half.
-    pub run_s: f64,
-    /// Starting guesses.
-    pub t0_over_tn: f64,
-    pub async_gain: f64,
-    pub sync_torque: f64,
-    pub max_iterations: usize,
+/// Length of a calibration observation run (s); measured over its second half.
+pub const OBSERVE_RUN_S: f64 = 12.0;
+
+/// The protocol as a nominal rig: no day-to-day variation, no sensor noise,
+/// no DAQ jitter (the twin's noise-free view of itself).
+fn nominal(p: &Protocol) -> Protocol {
+    let mut q = p.clone();
+    for k in [
+        "trial_viscosity_cv",
+        "trial_stiffness_cv",
+        "trial_friction_cv",
+        "encoder_noise_counts",
+        "daq_jitter",
+    ] {
+        if let Some(v) = q.twin.get_mut(k) {
+            v.value = 0.0;
+        }
+    }
+    q
 }
 
-/// Result of the calibration.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Ch4Calibration {
-    pub t0_over_tn: f64,
-    pub async_gain: f64,
-    pub sync_torque: f64,
-    /// Free (K_r = 0) motion at the calibrated t0 and A.
-    pub free: Motion,
-    /// Purely synchronous (K_r = 1) motion at f_s = f_a with the calibrated F_s.
-    pub sync: Motion,
-    /// Calibration runs performed.
-    pub runs: usize,
+thread_local! {
+    /// Observation runs already made (the calibration asks for several
+    /// observables of one run), keyed by the run's twin values and setting.
+    static SEEN: std::cell::RefCell<std::collections::HashMap<String, Option<Motion>>> =
+        Default::default();
 }
 
-fn ch4_run(
-    rig: &Ch4CalibrationRig,
-    t0: f64,
-    gain: f64,
-    f_s: f64,
-    sync: f64,
-    kr: f64,
-    dur: f64,
-) -> Run {
-    Run {
+/// The noise-free steady motion of the Ch4 rig over the second half of an
+/// [`OBSERVE_RUN_S`] run: at K_r = 0 (the free asynchronous run at the tuned
+/// t0/T_n and gain A) or at K_r = 1 (synchronous drive F_s at f_s = f_a).
+fn ch4_motion(p: &Protocol, rig: &Ch4Rig, g: &Ch4Gains, f_a: f64, kr: f64) -> Result<Option<Motion>, ProtocolError> {
+    let q = nominal(p);
+    let key = format!(
+        "{kr} {f_a} {:?} {:?} {:?}",
+        q.twin.iter().map(|(k, v)| (k, v.value.to_bits())).collect::<Vec<_>>(),
+        (rig.stiffness, rig.inertia, rig.r4_ratio),
+        rig.pulses
+    );
+    if let Some(m) = SEEN.with(|c| c.borrow().get(&key).copied()) {
+        return Ok(m);
+    }
+    let run = Run {
         stiffness: rig.stiffness,
         inertia: rig.inertia,
-        duration: dur,
+        duration: OBSERVE_RUN_S,
         controller: Controller::Combined {
-            t0,
+            t0: g.t0_over_tn * rig.natural_period(),
             r4_ratio: rig.r4_ratio,
-            async_gain: gain,
-            sync_torque: sync,
-            f_s,
+            async_gain: g.async_gain,
+            sync_torque: g.sync_torque,
+            f_s: f_a,
             kr: vec![(0.0, kr)],
             sync_fixed: 0.0,
         },
         pulses: rig.pulses.clone(),
         inertia_change: None,
         obstacle: None,
-    }
+    };
+    let out = simulate(&q, &run, &mut Rng::from_seed(0))?;
+    let m = motion_of(&out.t, &out.true_angle, 0.5 * OBSERVE_RUN_S, f64::INFINITY);
+    SEEN.with(|c| c.borrow_mut().insert(key, m));
+    Ok(m)
 }
 
-/// The virtual experimenter's calibration before the Ch4 entrainment and
-/// transition trials, run on the twin itself (one rig, one random stream
-/// `Rng::from_seed(seed)`):
-/// 1. at the current asynchronous gain A, bisect t0/T_n (the free frequency
-///    falls as t0 grows, Fig D.7) until the free K_r = 0 oscillation is at f_a;
-/// 2. iterative force tuning (App D.1.4): scale A by the ratio of the target
-///    to the measured peak-to-peak amplitude; repeat 1–2 until both are
-///    within `tol`;
-/// 3. set F_s (K_r = 1 at f_s = f_a) by secant steps on log amplitude vs
-///    log F_s until it gives the same amplitude within `tol`.
-pub fn calibrate_ch4(
+/// The Ch4 calibration's observables (App D.1.5, E4.4): `free_f_hz` and
+/// `free_pp_deg` of the K_r = 0 run, `sync_pp_deg` of the K_r = 1 run at
+/// f_s = f_a. No oscillation reads as 0° and a NaN frequency.
+pub fn observe_ch4(
     p: &Protocol,
-    rig: &Ch4CalibrationRig,
-    target: &Ch4CalibrationTarget,
-    seed: u64,
-) -> Result<Ch4Calibration, ProtocolError> {
-    let tn = TAU * (rig.inertia / rig.stiffness).sqrt();
-    let dur = target.run_s;
-    let mut runs = 0usize;
-    let free = |t0r: f64, a: f64, runs: &mut usize| -> Result<Option<Motion>, ProtocolError> {
-        *runs += 1;
-        let mut rng = Rng::from_seed(seed);
-        let o = simulate(
-            p,
-            &ch4_run(rig, t0r * tn, a, target.f_a_hz, 0.0, 0.0, dur),
-            &mut rng,
-        )?;
-        Ok(motion(&o, 0.5 * dur))
-    };
-    let (mut t0r, mut a) = (target.t0_over_tn, target.async_gain);
-    let mut last = None;
-    for _ in 0..target.max_iterations {
-        // 1. t0/T_n for f = f_a (bisection in log t0/T_n over [0.01, 1])
-        let (mut lo, mut hi) = (0.01f64, 1.0f64);
-        let mut m = free(t0r, a, &mut runs)?;
-        for _ in 0..40 {
-            if let Some(mm) = m
-                && (mm.f_hz / target.f_a_hz - 1.0).abs() < 0.25 * target.tol
-            {
-                break;
-            }
-            match m {
-                // oscillating too fast: a slower dSA
-                Some(mm) if mm.f_hz > target.f_a_hz => lo = t0r,
-                // too slow, or no oscillation (friction wins at large t0)
-                _ => hi = t0r,
-            }
-            t0r = (lo * hi).sqrt();
-            m = free(t0r, a, &mut runs)?;
-        }
-        let Some(mm) = m else {
+    rig: &Ch4Rig,
+    g: &Ch4Gains,
+    f_a: f64,
+    quantity: &str,
+) -> Result<f64, ProtocolError> {
+    let (kr, what) = match quantity {
+        "free_f_hz" => (0.0, 'f'),
+        "free_pp_deg" => (0.0, 'a'),
+        "sync_pp_deg" => (1.0, 'a'),
+        _ => {
             return Err(ProtocolError {
                 file: p.file.clone(),
-                key: "design".into(),
-                detail: format!("calibration: no free oscillation at A = {a}, t0/T_n = {t0r}"),
+                key: "calibration.targets".into(),
+                detail: format!(
+                    "twin kind `{}` has no calibration observable `{quantity}` (free_f_hz, free_pp_deg, sync_pp_deg)",
+                    p.experiment.kind
+                ),
             });
-        };
-        last = Some(mm);
-        let f_ok = (mm.f_hz / target.f_a_hz - 1.0).abs() < target.tol;
-        let a_ok = (mm.pp_deg / target.pp_deg - 1.0).abs() < target.tol;
-        if f_ok && a_ok {
-            break;
         }
-        // 2. force tuning
-        a *= (target.pp_deg / mm.pp_deg).clamp(0.5, 2.0);
-    }
-    let free_m = last.ok_or_else(|| ProtocolError {
-        file: p.file.clone(),
-        key: "design".into(),
-        detail: "calibration did not run".into(),
-    })?;
-    // 3. F_s
-    let sync_at = |fs: f64, runs: &mut usize| -> Result<Option<Motion>, ProtocolError> {
-        *runs += 1;
-        let mut rng = Rng::from_seed(seed);
-        let o = simulate(
-            p,
-            &ch4_run(rig, t0r * tn, a, target.f_a_hz, fs, 1.0, dur),
-            &mut rng,
-        )?;
-        Ok(motion(&o, 0.5 * dur))
     };
-    let mut fs = target.sync_torque;
-    let mut prev: Option<(f64, f64)> = None;
-    let mut sync_m = None;
-    for _ in 0..target.max_iterations {
-        let m = sync_at(fs, &mut runs)?;
-        let pp = m.map_or(0.0, |m| m.pp_deg);
-        sync_m = m;
-        if (pp / target.pp_deg - 1.0).abs() < target.tol {
-            break;
-        }
-        // amplitude ~ F^e with quadratic drag e = 1/2; then the measured slope
-        let e = match prev {
-            Some((f0, p0)) if p0 > 0.0 && pp > 0.0 && (fs / f0).ln().abs() > 1e-6 => {
-                ((pp / p0).ln() / (fs / f0).ln()).clamp(0.2, 2.0)
-            }
-            _ => 0.5,
-        };
-        prev = Some((fs, pp));
-        let ratio = if pp > 0.0 { target.pp_deg / pp } else { 2.0 };
-        fs *= ratio.powf(1.0 / e).clamp(0.25, 4.0);
-    }
-    let sync_m = sync_m.ok_or_else(|| ProtocolError {
-        file: p.file.clone(),
-        key: "design.rig.sync_torque".into(),
-        detail: "calibration: no synchronous motion".into(),
-    })?;
-    Ok(Ch4Calibration {
-        t0_over_tn: t0r,
-        async_gain: a,
-        sync_torque: fs,
-        free: free_m,
-        sync: sync_m,
-        runs,
+    let m = ch4_motion(p, rig, g, f_a, kr)?;
+    Ok(match (m, what) {
+        (Some(m), 'f') => m.f_hz,
+        (Some(m), _) => m.pp_deg,
+        (None, 'f') => f64::NAN,
+        (None, _) => 0.0,
     })
 }

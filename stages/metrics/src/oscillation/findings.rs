@@ -1,0 +1,543 @@
+//! The thesis's qualitative findings about the oscillating robots, each a
+//! test on a run's numbers (Figs 3.9–3.11, 4.3e–f, 4.6, D.5). Every test
+//! returns whether the finding holds and the numbers it looked at; where a
+//! test needs a threshold the thesis does not give, the threshold is an
+//! argument and the detail prints it.
+
+use serde::Serialize;
+use springwing_signal::fits::{LinearFit, linear_fit};
+
+use super::Regime;
+
+/// Whether a finding holds, and the numbers behind the verdict.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Outcome {
+    pub holds: bool,
+    pub detail: String,
+}
+
+impl Outcome {
+    fn new(holds: bool, detail: String) -> Self {
+        Outcome { holds, detail }
+    }
+    fn untested(why: &str) -> Self {
+        Outcome::new(false, format!("not testable on this run: {why}"))
+    }
+}
+
+/// Sign of a fitted slope: +1 / −1 when its 95 % interval excludes zero, 0
+/// otherwise; `None` with fewer than three points.
+fn trend(x: &[f64], y: &[f64]) -> Option<(i8, LinearFit)> {
+    let fit = linear_fit(x, y).ok()?;
+    let [lo, hi] = fit.slope.ci95;
+    let sign = if lo > 0.0 {
+        1
+    } else if hi < 0.0 {
+        -1
+    } else {
+        0
+    };
+    Some((sign, fit))
+}
+
+fn slope_text(fit: &LinearFit, unit: &str) -> String {
+    format!(
+        "slope {:+.4} {unit} (95 % CI {:+.4} to {:+.4}), R² = {:.3}",
+        fit.slope.value, fit.slope.ci95[0], fit.slope.ci95[1], fit.gof.r_squared
+    )
+}
+
+fn rank(r: Regime) -> u8 {
+    match r {
+        Regime::NoOscillation => 0,
+        Regime::Borderline => 1,
+        Regime::Stable => 2,
+    }
+}
+
+/// Fig 3.9a: with increasing μ a perturbation first decays (no
+/// oscillation), then oscillates a few periods and decays (borderline), then
+/// grows into stable oscillation: all three occur, in that order of μ.
+pub fn regimes_ordered_by_mu(mu: &[f64], regime: &[Regime]) -> Outcome {
+    let mut v: Vec<(f64, Regime)> = mu.iter().copied().zip(regime.iter().copied()).collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let ordered = v.windows(2).all(|w| rank(w[0].1) <= rank(w[1].1));
+    let all = [Regime::NoOscillation, Regime::Borderline, Regime::Stable]
+        .iter()
+        .all(|r| v.iter().any(|x| x.1 == *r));
+    let list: Vec<String> = v
+        .iter()
+        .map(|(m, r)| format!("μ = {m}: {}", r.as_str()))
+        .collect();
+    Outcome::new(
+        ordered && all,
+        format!(
+            "{}; {}; {}",
+            list.join(", "),
+            if all {
+                "all three regimes occur"
+            } else {
+                "not all three regimes occur"
+            },
+            if ordered {
+                "in order of μ"
+            } else {
+                "not in order of μ"
+            }
+        ),
+    )
+}
+
+/// Fig 3.9b: the amplitude of the stable oscillations increases with μ,
+/// roughly linearly (slope's 95 % interval above zero and R² ≥ `min_r2`).
+pub fn amplitude_rises_linearly_with_mu(mu: &[f64], pp_deg: &[f64], min_r2: f64) -> Outcome {
+    match trend(mu, pp_deg) {
+        None => Outcome::untested("fewer than 3 stable trials"),
+        Some((s, fit)) => Outcome::new(
+            s > 0 && fit.gof.r_squared >= min_r2,
+            format!(
+                "peak-to-peak amplitude vs μ over {} stable trials: {} (linear: R² ≥ {min_r2})",
+                mu.len(),
+                slope_text(&fit, "deg per unit μ")
+            ),
+        ),
+    }
+}
+
+/// A quantity falls with another: the fitted slope's 95 % interval is below
+/// zero (Fig 3.9b: frequency with μ).
+pub fn falls_with(x: &[f64], y: &[f64], what: &str) -> Outcome {
+    match trend(x, y) {
+        None => Outcome::untested("fewer than 3 points"),
+        Some((s, fit)) => Outcome::new(
+            s < 0,
+            format!("{what} over {} points: {}", x.len(), slope_text(&fit, "")),
+        ),
+    }
+}
+
+/// Fig 3.10a: after mass is added the wing oscillates at a higher amplitude
+/// and a lower frequency.
+pub fn higher_amplitude_lower_frequency(before: (f64, f64), after: (f64, f64)) -> Outcome {
+    let (bp, bf) = before;
+    let (ap, af) = after;
+    if ![bp, bf, ap, af].iter().all(|v| v.is_finite()) {
+        return Outcome::untested("no steady motion before or after the change");
+    }
+    Outcome::new(
+        ap > bp && af < bf,
+        format!("before {bp:.1}° at {bf:.3} Hz, after {ap:.1}° at {af:.3} Hz"),
+    )
+}
+
+/// Fig 3.10b: over the inertias (ascending), the frequency decreases and the
+/// amplitude increases from each inertia to the next; an inertia without
+/// oscillation (NaN) breaks the trend.
+pub fn inertia_trend(inertia: &[f64], pp_deg: &[f64], f_hz: &[f64]) -> Outcome {
+    if inertia.len() < 2 {
+        return Outcome::untested("fewer than 2 inertias");
+    }
+    let mut v: Vec<(f64, f64, f64)> = (0..inertia.len())
+        .map(|i| (inertia[i], pp_deg[i], f_hz[i]))
+        .collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let f_down = v.windows(2).all(|w| w[1].2 < w[0].2);
+    let a_up = v.windows(2).all(|w| w[1].1 > w[0].1);
+    let list: Vec<String> = v
+        .iter()
+        .map(|(i, p, f)| format!("I = {:.2}e-3: {p:.1}° at {f:.3} Hz", i * 1e3))
+        .collect();
+    Outcome::new(
+        f_down && a_up,
+        format!(
+            "{}; frequency {} and amplitude {} with inertia",
+            list.join(", "),
+            if f_down { "decreases" } else { "does not decrease" },
+            if a_up { "increases" } else { "does not increase" }
+        ),
+    )
+}
+
+/// Fig 3.10b: amplitude × frequency is roughly constant across the
+/// inertias: its coefficient of variation is at most `max_cv`.
+pub fn product_roughly_constant(pp_deg: &[f64], f_hz: &[f64], max_cv: f64) -> Outcome {
+    let prod: Vec<f64> = pp_deg.iter().zip(f_hz).map(|(a, b)| a * b).collect();
+    if prod.len() < 2 {
+        return Outcome::untested("fewer than 2 inertias");
+    }
+    let (m, sd) = super::mean_sd(&prod);
+    let cv = sd / m;
+    Outcome::new(
+        cv.is_finite() && cv <= max_cv,
+        format!(
+            "amplitude × frequency {} deg Hz: coefficient of variation {cv:.3} (roughly constant: ≤ {max_cv})",
+            prod.iter()
+                .map(|p| format!("{p:.1}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    )
+}
+
+/// Fig 3.11: the wing stops within `limit` periods of meeting the obstacle.
+pub fn stops_within(stop_periods: f64, limit: f64) -> Outcome {
+    if stop_periods.is_nan() {
+        return Outcome::untested("no steady motion before the collision");
+    }
+    Outcome::new(
+        stop_periods < limit,
+        if stop_periods.is_infinite() {
+            "the wing does not stop while the obstacle is in place".into()
+        } else {
+            format!("stops {stop_periods:.2} periods after meeting the obstacle (limit {limit})")
+        },
+    )
+}
+
+/// Fig 3.11: once the wing is held, the dSA command falls to (nearly) zero
+/// while a synchronous drive keeps applying its torque. Arguments are the
+/// ranges of the torque command before the collision and while held;
+/// "nearly zero" is at most `fraction` of the range before, "keeps
+/// applying" at least 1 − `fraction` of it.
+pub fn dsa_releases_sync_keeps_pushing(
+    dsa: (f64, f64),
+    sync: Option<(f64, f64)>,
+    fraction: f64,
+) -> Outcome {
+    let released = dsa.1 <= fraction * dsa.0;
+    let mut detail = format!(
+        "dSA command range {:.3} N m before, {:.3} N m while held",
+        dsa.0, dsa.1
+    );
+    let pushing = match sync {
+        Some((b, h)) => {
+            detail.push_str(&format!(
+                "; synchronous command range {b:.3} N m before, {h:.3} N m while held"
+            ));
+            h >= (1.0 - fraction) * b
+        }
+        None => {
+            detail.push_str("; no synchronous trial");
+            false
+        }
+    };
+    Outcome::new(released && pushing, detail)
+}
+
+/// Fig 3.11: after the restart the wing flaps at the same amplitude and
+/// frequency as before the collision (each within `tol`, relative).
+pub fn resumes_same_motion(before: (f64, f64), after: (f64, f64), tol: f64) -> Outcome {
+    let (da, df) = (after.0 / before.0 - 1.0, after.1 / before.1 - 1.0);
+    if !(da.is_finite() && df.is_finite()) {
+        return Outcome::untested("no steady motion before the collision or after the restart");
+    }
+    Outcome::new(
+        da.abs() <= tol && df.abs() <= tol,
+        format!(
+            "before {:.1}° at {:.3} Hz, after {:.1}° at {:.3} Hz ({:+.1} %, {:+.1} %; same: within {:.0} %)",
+            before.0,
+            before.1,
+            after.0,
+            after.1,
+            100.0 * da,
+            100.0 * df,
+            100.0 * tol
+        ),
+    )
+}
+
+/// §4.6.1: at K_r = 0 the robot does not oscillate when t0/T_n exceeds
+/// `claimed` (≈, within `slack`): no cell above `claimed + slack`
+/// oscillates, and one at or below `claimed` does, the largest no lower
+/// than `claimed − slack`.
+pub fn async_cutoff(t0_over_tn: &[f64], oscillating: &[bool], claimed: f64, slack: f64) -> Outcome {
+    let largest = t0_over_tn
+        .iter()
+        .zip(oscillating)
+        .filter(|(_, o)| **o)
+        .map(|(t, _)| *t)
+        .fold(f64::NAN, f64::max);
+    let above: Vec<f64> = t0_over_tn
+        .iter()
+        .zip(oscillating)
+        .filter(|(t, o)| **o && **t > claimed + slack)
+        .map(|(t, _)| *t)
+        .collect();
+    let holds = above.is_empty() && largest.is_finite() && largest >= claimed - slack;
+    Outcome::new(
+        holds,
+        format!(
+            "K_r = 0: largest oscillating t0/T_n = {largest:.3}; {} oscillating cells above {:.2}",
+            above.len(),
+            claimed + slack
+        ),
+    )
+}
+
+/// One cell of the Fig 4.3e–f grid (power in W; NaN without oscillation).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GridCell {
+    pub kr: f64,
+    pub power: f64,
+    pub f_over_fs: f64,
+}
+
+/// Fig 4.3e–f: high power at both ends (the best cell at K_r = 0 and at
+/// K_r = 1 reach at least `share` of the grid's highest power) and a bridge
+/// between them: in every intermediate column (`mid` range of K_r) the
+/// highest-power cell is entrained (|f/f_s − 1| ≤ `tol`).
+pub fn regimes_and_bridge(cells: &[GridCell], share: f64, mid: (f64, f64), tol: f64) -> Outcome {
+    let best = |pred: &dyn Fn(f64) -> bool| {
+        cells
+            .iter()
+            .filter(|c| pred(c.kr) && c.power.is_finite())
+            .max_by(|a, b| a.power.total_cmp(&b.power))
+    };
+    let top = best(&|_| true).map_or(f64::NAN, |c| c.power);
+    let p0 = best(&|k| k.abs() < 1e-9).map_or(f64::NAN, |c| c.power);
+    let p1 = best(&|k| (k - 1.0).abs() < 1e-9).map_or(f64::NAN, |c| c.power);
+    let mut cols: Vec<f64> = cells
+        .iter()
+        .map(|c| c.kr)
+        .filter(|&k| k >= mid.0 && k <= mid.1)
+        .collect();
+    cols.sort_by(f64::total_cmp);
+    cols.dedup();
+    let bridge: Vec<(f64, bool)> = cols
+        .iter()
+        .map(|&k| {
+            let c = best(&|x| (x - k).abs() < 1e-9);
+            (k, c.is_some_and(|c| (c.f_over_fs - 1.0).abs() <= tol))
+        })
+        .collect();
+    let ends = p0 >= share * top && p1 >= share * top;
+    let on_bridge = !bridge.is_empty() && bridge.iter().all(|b| b.1);
+    Outcome::new(
+        ends && on_bridge,
+        format!(
+            "highest power {:.0} mW; best at K_r = 0 {:.0} mW, at K_r = 1 {:.0} mW (high: ≥ {:.0} %); highest-power cell entrained (|f/f_s − 1| ≤ {tol}) in {} of {} columns with {} ≤ K_r ≤ {}",
+            1e3 * top,
+            1e3 * p0,
+            1e3 * p1,
+            100.0 * share,
+            bridge.iter().filter(|b| b.1).count(),
+            bridge.len(),
+            mid.0,
+            mid.1
+        ),
+    )
+}
+
+/// Fig 4.6: the transitions are reversible: after every excursion to
+/// K_r = 1 the wing returns to its asynchronous motion (the amplitude in
+/// the last asynchronous hold within `tol` of the first, every trial).
+pub fn transitions_reversible(first_last_pp: &[(f64, f64, f64)], tol: f64) -> Outcome {
+    if first_last_pp.is_empty() {
+        return Outcome::untested("no transition trials");
+    }
+    let ok = first_last_pp
+        .iter()
+        .all(|(_, a, b)| (b / a - 1.0).abs() <= tol);
+    let list: Vec<String> = first_last_pp
+        .iter()
+        .map(|(r, a, b)| format!("f_s/f_a = {r}: {a:.1}° → {b:.1}°"))
+        .collect();
+    Outcome::new(
+        ok,
+        format!(
+            "asynchronous amplitude in the first and last K_r = 0 holds: {} (returns: within {:.0} %)",
+            list.join(", "),
+            100.0 * tol
+        ),
+    )
+}
+
+/// Fig 4.6: smooth only on the bridge: the trial with f_s = f_a has the
+/// smallest fluctuation of cycle amplitude, and every other trial's is at
+/// least `factor` times larger.
+pub fn smooth_only_when_matched(ratio_fluct: &[(f64, f64)], factor: f64) -> Outcome {
+    let matched = ratio_fluct.iter().find(|(r, _)| (r - 1.0).abs() < 1e-9);
+    let Some(&(_, m)) = matched else {
+        return Outcome::untested("no trial with f_s = f_a");
+    };
+    let others: Vec<&(f64, f64)> = ratio_fluct
+        .iter()
+        .filter(|(r, _)| (r - 1.0).abs() >= 1e-9)
+        .collect();
+    if others.is_empty() {
+        return Outcome::untested("no trial with f_s ≠ f_a");
+    }
+    let ok = others.iter().all(|(_, v)| *v >= factor * m);
+    let list: Vec<String> = ratio_fluct
+        .iter()
+        .map(|(r, v)| format!("f_s/f_a = {r}: {v:.3}"))
+        .collect();
+    Outcome::new(
+        ok,
+        format!(
+            "coefficient of variation of the cycles' peak-to-peak amplitude: {} (smooth only when matched: every other ≥ {factor} × the matched)",
+            list.join(", ")
+        ),
+    )
+}
+
+/// Fig D.5b: the entrained band widens with the forcing: its width grows
+/// strictly from each forcing level to the next (levels ascending).
+pub fn band_widens(level_width: &[(f64, f64)]) -> Outcome {
+    if level_width.len() < 2 {
+        return Outcome::untested("fewer than 2 forcing levels");
+    }
+    let mut v = level_width.to_vec();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let ok = v.windows(2).all(|w| w[1].1 > w[0].1);
+    let list: Vec<String> = v
+        .iter()
+        .map(|(l, w)| format!("F_s*/F_s = {l}: {w:.3} Hz"))
+        .collect();
+    Outcome::new(ok, format!("entrained band width {}", list.join(", ")))
+}
+
+/// Fig D.5c: the amplitude fluctuation grows as f_s approaches f_a from
+/// outside the band and vanishes inside it: at every level, the largest
+/// fluctuation lies at a drive frequency adjacent to the band, and inside
+/// the band it is below `small` (deg) everywhere.
+pub fn fluctuation_peaks_at_band_edge(
+    f_s: &[f64],
+    sd_deg: &[f64],
+    band: (f64, f64),
+    small: f64,
+) -> Outcome {
+    let inside = |f: f64| f >= band.0 - 1e-9 && f <= band.1 + 1e-9;
+    let max_in = f_s
+        .iter()
+        .zip(sd_deg)
+        .filter(|(f, _)| inside(**f))
+        .map(|(_, s)| *s)
+        .fold(0.0, f64::max);
+    let peak = f_s
+        .iter()
+        .zip(sd_deg)
+        .filter(|(f, s)| !inside(**f) && s.is_finite())
+        .max_by(|a, b| a.1.total_cmp(b.1));
+    let steps: Vec<f64> = f_s.windows(2).map(|w| w[1] - w[0]).collect();
+    let step = steps.iter().copied().fold(f64::INFINITY, f64::min);
+    let adjacent = peak.is_some_and(|(f, _)| {
+        (f - band.0).abs() <= 1.5 * step || (f - band.1).abs() <= 1.5 * step
+    });
+    Outcome::new(
+        adjacent && max_in < small,
+        format!(
+            "largest fluctuation outside the band {} ; inside the band at most {max_in:.2}° (vanishes: < {small}°)",
+            peak.map_or("none".to_string(), |(f, s)| format!("{s:.2}° at f_s = {f:.3} Hz")),
+        ),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regimes_must_all_occur_in_order_of_mu() {
+        use Regime::*;
+        let mu = [1.0, 2.0, 3.0, 4.0];
+        assert!(regimes_ordered_by_mu(&mu, &[NoOscillation, Borderline, Stable, Stable]).holds);
+        assert!(!regimes_ordered_by_mu(&mu, &[NoOscillation, Stable, Borderline, Stable]).holds);
+        assert!(!regimes_ordered_by_mu(&mu, &[NoOscillation, NoOscillation, Stable, Stable]).holds);
+    }
+
+    #[test]
+    fn linear_rise_and_a_fall_are_told_apart_from_noise() {
+        let mu = [3.0, 4.0, 5.0, 6.0, 8.0, 10.0];
+        let pp: Vec<f64> = mu.iter().map(|m| 10.0 * m + 5.0).collect();
+        assert!(amplitude_rises_linearly_with_mu(&mu, &pp, 0.9).holds);
+        let curved: Vec<f64> = mu.iter().map(|m| (m - 6.0f64).powi(2)).collect();
+        assert!(!amplitude_rises_linearly_with_mu(&mu, &curved, 0.9).holds);
+        let f: Vec<f64> = mu.iter().map(|m| 5.0 - 0.01 * m).collect();
+        assert!(falls_with(&mu, &f, "frequency").holds);
+        let flat = [5.0, 5.01, 4.99, 5.0, 5.01, 4.99];
+        assert!(!falls_with(&mu, &flat, "frequency").holds);
+        assert!(!falls_with(&mu[..2], &f[..2], "frequency").holds);
+    }
+
+    #[test]
+    fn inertia_findings() {
+        assert!(higher_amplitude_lower_frequency((50.0, 5.0), (60.0, 4.5)).holds);
+        assert!(!higher_amplitude_lower_frequency((50.0, 5.0), (40.0, 4.5)).holds);
+        let i = [1.96e-3, 2.4e-3, 2.9e-3];
+        assert!(inertia_trend(&i, &[50.0, 60.0, 70.0], &[5.0, 4.6, 4.2]).holds);
+        assert!(!inertia_trend(&i, &[50.0, 40.0, 30.0], &[5.0, 4.6, 4.2]).holds);
+        assert!(!inertia_trend(&i, &[50.0, 60.0, f64::NAN], &[5.0, 4.6, f64::NAN]).holds);
+        assert!(product_roughly_constant(&[50.0, 55.0, 60.0], &[5.0, 4.6, 4.2], 0.1).holds);
+        assert!(!product_roughly_constant(&[75.0, 63.0, 39.0], &[5.2, 4.8, 4.4], 0.1).holds);
+    }
+
+    #[test]
+    fn collision_findings() {
+        assert!(stops_within(0.4, 1.0).holds);
+        assert!(!stops_within(1.3, 1.0).holds);
+        assert!(!stops_within(f64::INFINITY, 1.0).holds);
+        assert!(dsa_releases_sync_keeps_pushing((0.6, 0.01), Some((0.2, 0.2)), 0.05).holds);
+        assert!(!dsa_releases_sync_keeps_pushing((0.6, 0.2), Some((0.2, 0.2)), 0.05).holds);
+        assert!(!dsa_releases_sync_keeps_pushing((0.6, 0.01), Some((0.2, 0.05)), 0.05).holds);
+        assert!(resumes_same_motion((75.0, 5.2), (74.0, 5.21), 0.05).holds);
+        assert!(!resumes_same_motion((75.0, 5.2), (60.0, 5.21), 0.05).holds);
+    }
+
+    #[test]
+    fn cutoff_needs_no_oscillation_above_and_some_below() {
+        let t = [0.1, 0.2, 0.3, 0.4, 0.6, 1.0];
+        assert!(async_cutoff(&t, &[true, true, true, false, false, false], 0.3, 0.05).holds);
+        assert!(!async_cutoff(&t, &[true; 6], 0.3, 0.05).holds);
+        assert!(!async_cutoff(&t, &[true, false, false, false, false, false], 0.3, 0.05).holds);
+    }
+
+    #[test]
+    fn bridge_needs_entrained_best_cells_in_the_middle() {
+        let cell = |kr, power, f_over_fs| GridCell {
+            kr,
+            power,
+            f_over_fs,
+        };
+        let good = [
+            cell(0.0, 4.0, 1.3),
+            cell(0.0, 1.0, 1.0),
+            cell(0.5, 3.0, 1.0),
+            cell(0.5, 1.0, 1.4),
+            cell(1.0, 5.0, 1.0),
+        ];
+        assert!(regimes_and_bridge(&good, 0.5, (0.3, 0.7), 0.02).holds);
+        let bad = [
+            cell(0.0, 4.0, 1.3),
+            cell(0.5, 3.0, 1.2),
+            cell(0.5, 1.0, 1.0),
+            cell(1.0, 5.0, 1.0),
+        ];
+        assert!(!regimes_and_bridge(&bad, 0.5, (0.3, 0.7), 0.02).holds);
+        let weak_async = [cell(0.0, 1.0, 1.3), cell(0.5, 3.0, 1.0), cell(1.0, 5.0, 1.0)];
+        assert!(!regimes_and_bridge(&weak_async, 0.5, (0.3, 0.7), 0.02).holds);
+    }
+
+    #[test]
+    fn transition_findings() {
+        assert!(transitions_reversible(&[(0.5, 100.0, 103.0), (1.0, 106.0, 105.0)], 0.1).holds);
+        assert!(!transitions_reversible(&[(0.5, 100.0, 60.0)], 0.1).holds);
+        let f = [(0.5, 0.2), (1.0, 0.02), (1.1, 0.1), (1.5, 0.3)];
+        assert!(smooth_only_when_matched(&f, 2.0).holds);
+        let g = [(0.5, 0.2), (1.0, 0.02), (1.1, 0.03), (1.5, 0.3)];
+        assert!(!smooth_only_when_matched(&g, 2.0).holds);
+    }
+
+    #[test]
+    fn entrainment_findings() {
+        assert!(band_widens(&[(0.3, 0.9), (0.1, 0.3), (0.2, 0.6)]).holds);
+        assert!(!band_widens(&[(0.1, 0.3), (0.2, 0.3), (0.3, 0.9)]).holds);
+        let fs = [2.6, 2.75, 2.9, 3.05, 3.2, 3.35, 3.5, 3.65];
+        let sd = [2.0, 4.0, 9.0, 0.1, 0.1, 0.2, 8.0, 3.0];
+        assert!(fluctuation_peaks_at_band_edge(&fs, &sd, (3.05, 3.35), 1.0).holds);
+        let sd_far = [9.0, 4.0, 2.0, 0.1, 0.1, 0.2, 1.0, 0.5];
+        assert!(!fluctuation_peaks_at_band_edge(&fs, &sd_far, (3.05, 3.35), 1.0).holds);
+        let sd_in = [2.0, 4.0, 9.0, 0.1, 3.0, 0.2, 8.0, 3.0];
+        assert!(!fluctuation_peaks_at_band_edge(&fs, &sd_in, (3.05, 3.35), 1.0).holds);
+    }
+}

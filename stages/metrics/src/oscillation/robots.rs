@@ -1,0 +1,567 @@
+//! One analysis per kind of robot experiment (Ch3 §3.3, Ch4 §4.6, App
+//! D.1.5–D.1.6), each on a wing-angle record and what the protocol says
+//! about the trial (perturbation, inertia change, obstacle, window):
+//!
+//! - [`free_run`]: a dSA run from a perturbation (Figs 3.9, 3.12c, the
+//!   inertia sweep of Fig 3.10): regime and steady motion over the final part
+//!   of the record;
+//! - [`mass_change`]: the motion before and after mass is added (Fig 3.10a);
+//! - [`collision`]: the motion before a block is met, the instant it is met,
+//!   how long the wing takes to stop, and the motion after the restart
+//!   (Fig 3.11);
+//! - [`steady_window`]: the final window of a forced run (Figs 4.3e–f, D.5):
+//!   amplitude, spectral frequency, cycle-averaged power;
+//! - [`transition`]: a run whose K_r changes while it runs (Figs 4.6, D.6).
+//!
+//! Steady means carry a 95 % interval (Student t over the cycles).
+
+use serde::Serialize;
+
+use super::{
+    Cycle, CycleOptions, Regime, RegimeOptions, Steady, classify, cycle_power, cycles,
+    fft_peak_frequency, steady, time_to_stop,
+};
+use crate::MetricError;
+
+/// Settings shared by the robot analyses.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RobotOptions {
+    pub cycles: CycleOptions,
+    pub regime: RegimeOptions,
+    /// Band (Hz) searched for the spectral peak.
+    pub fft_band: (f64, f64),
+    /// The wing counts as stopped when it stays within this range (rad) over
+    /// every half-period window.
+    pub stop_tol: f64,
+}
+
+/// A wing-angle record (time s, angle rad) and its cycles.
+#[derive(Debug, Clone)]
+pub struct Record<'a> {
+    pub t: &'a [f64],
+    pub angle: &'a [f64],
+    pub cycles: Vec<Cycle>,
+    /// Mean sample rate (Hz).
+    pub fs: f64,
+}
+
+impl<'a> Record<'a> {
+    pub fn new(t: &'a [f64], angle: &'a [f64], o: &CycleOptions) -> Result<Self, MetricError> {
+        let cycles = cycles(t, angle, o)?;
+        let fs = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+        Ok(Record {
+            t,
+            angle,
+            cycles,
+            fs,
+        })
+    }
+    /// Time of the last sample.
+    pub fn end(&self) -> f64 {
+        self.t[self.t.len() - 1]
+    }
+    fn index_at(&self, time: f64) -> usize {
+        self.t.partition_point(|&v| v < time)
+    }
+}
+
+/// A mean with its 95 % interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Mean {
+    pub value: f64,
+    pub ci: (f64, f64),
+}
+
+impl Mean {
+    /// Mean ± t(0.975, n − 1)·sd/√n; NaN interval for fewer than two values.
+    fn of(mean: f64, sd: f64, n: usize) -> Self {
+        let half = if n >= 2 {
+            springwing_signal::fits::t_quantile(0.95, n - 1).unwrap_or(f64::NAN) * sd
+                / (n as f64).sqrt()
+        } else {
+            f64::NAN
+        };
+        Mean {
+            value: mean,
+            ci: (mean - half, mean + half),
+        }
+    }
+}
+
+/// Steady amplitude and frequency of the cycles starting in a window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SteadyMotion {
+    pub from: f64,
+    pub to: f64,
+    pub summary: Steady,
+    /// Mean peak-to-peak amplitude (rad).
+    pub pp: Mean,
+    /// Mean cycle frequency (Hz).
+    pub f: Mean,
+}
+
+/// [`SteadyMotion`] of the cycles of at least `min_pp` starting in `[from, to)`.
+pub fn steady_motion(cycles: &[Cycle], from: f64, to: f64, min_pp: f64) -> SteadyMotion {
+    let s = steady(cycles, from, to, min_pp);
+    SteadyMotion {
+        from,
+        to,
+        summary: s,
+        pp: Mean::of(s.pp_mean, s.pp_sd, s.cycles),
+        f: Mean::of(s.f_mean, s.f_sd, s.cycles),
+    }
+}
+
+/// A dSA run from a perturbation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FreeRun {
+    pub regime: Regime,
+    /// Over the final `tail_fraction` of the record after the perturbation.
+    pub tail: SteadyMotion,
+    /// Spectral-peak frequency over the same window (Hz), when it oscillates.
+    pub f_fft: Option<f64>,
+}
+
+/// Regime of the record after `t_start` (the end of the perturbation) and
+/// its motion over the final `tail_fraction` of it.
+pub fn free_run(r: &Record, t_start: f64, o: &RobotOptions) -> Result<FreeRun, MetricError> {
+    let end = r.end();
+    let t_tail = end - o.regime.tail_fraction * (end - t_start);
+    let tail = steady_motion(&r.cycles, t_tail, end + 1.0, o.cycles.min_pp);
+    let f_fft = if tail.summary.cycles >= 2 {
+        fft_peak_frequency(
+            &r.angle[r.index_at(t_tail)..],
+            r.fs,
+            o.fft_band.0,
+            o.fft_band.1,
+        )
+        .ok()
+    } else {
+        None
+    };
+    Ok(FreeRun {
+        regime: classify(&r.cycles, t_start, end, &o.regime),
+        tail,
+        f_fft,
+    })
+}
+
+/// The motion before and after an event at `t_event`: before over
+/// `[t_event/2, t_event)`, after over the second half of `[t_restart, end]`.
+fn before_after(r: &Record, t_event: f64, t_restart: f64, min_pp: f64) -> [SteadyMotion; 2] {
+    let end = r.end();
+    [
+        steady_motion(&r.cycles, 0.5 * t_event, t_event, min_pp),
+        steady_motion(
+            &r.cycles,
+            t_restart + 0.5 * (end - t_restart),
+            end + 1.0,
+            min_pp,
+        ),
+    ]
+}
+
+/// Mass added at `t_change` (Fig 3.10a).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MassChange {
+    pub regime: Regime,
+    pub before: SteadyMotion,
+    pub after: SteadyMotion,
+}
+
+pub fn mass_change(r: &Record, t_start: f64, t_change: f64, o: &RobotOptions) -> MassChange {
+    let [before, after] = before_after(r, t_change, t_change, o.cycles.min_pp);
+    MassChange {
+        regime: classify(&r.cycles, t_start, r.end(), &o.regime),
+        before,
+        after,
+    }
+}
+
+/// A rigid block in the post's path at `angle` (rad) between two times.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Block {
+    pub insert_s: f64,
+    pub remove_s: f64,
+    pub angle: f64,
+}
+
+/// A collision with a block (Fig 3.11).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Collision {
+    pub regime: Regime,
+    pub before: SteadyMotion,
+    pub after: SteadyMotion,
+    /// When the post meets the block (s), see [`contact_time`].
+    pub contact_s: Option<f64>,
+    /// Time from the contact until the wing stays within `stop_tol` over
+    /// every half-period window up to the block's removal (s); `None` if it
+    /// does not stop.
+    pub stop_s: Option<f64>,
+    /// `stop_s` in periods of the motion before the block; ∞ if it does not
+    /// stop, NaN if there was no steady motion before it.
+    pub stop_periods: f64,
+}
+
+/// The instant the post meets the block: the first crossing of the block's
+/// angle after its insertion *into* the side the wing rests on when the block
+/// is removed (the post presses slightly into the block, so it rests just
+/// across its angle). An outward swing past the block's angle before the
+/// block arrives behind the post crosses the other way and is not a contact.
+/// Without such a crossing, the first crossing of either kind.
+pub fn contact_time(t: &[f64], x: &[f64], b: &Block) -> Option<f64> {
+    let i0 = t.partition_point(|&v| v < b.insert_s);
+    let i1 = t.partition_point(|&v| v < b.remove_s);
+    if i1 < i0 + 2 {
+        return None;
+    }
+    // +1 at or above the block's angle, −1 below it
+    let side = |v: f64| if v >= b.angle { 1.0 } else { -1.0 };
+    let rest_side = side(x[i1 - 1]);
+    let crossing = |into: Option<f64>| {
+        (i0 + 1..i1).find_map(|i| {
+            let (from, to) = (side(x[i - 1]), side(x[i]));
+            (from != to && into.is_none_or(|s| to == s)).then(|| {
+                let (a, c) = (x[i - 1] - b.angle, x[i] - b.angle);
+                t[i - 1] + a / (a - c) * (t[i] - t[i - 1])
+            })
+        })
+    };
+    crossing(Some(rest_side)).or_else(|| crossing(None))
+}
+
+/// Motion before the block, the contact, the stop, and the motion after the
+/// restart (`t_restart`: the block's removal or a later perturbation).
+pub fn collision(
+    r: &Record,
+    t_start: f64,
+    block: &Block,
+    t_restart: f64,
+    o: &RobotOptions,
+) -> Result<Collision, MetricError> {
+    let [before, after] = before_after(r, block.insert_s, t_restart, o.cycles.min_pp);
+    let contact_s = contact_time(r.t, r.angle, block);
+    let period = 1.0 / before.f.value;
+    let stop_s = match contact_s {
+        Some(tc) if period.is_finite() => {
+            time_to_stop(r.t, r.angle, tc, block.remove_s, 0.5 * period, o.stop_tol)?
+        }
+        _ => None,
+    };
+    let stop_periods = if !period.is_finite() {
+        f64::NAN
+    } else {
+        stop_s.map_or(f64::INFINITY, |s| s / period)
+    };
+    Ok(Collision {
+        regime: classify(&r.cycles, t_start, r.end(), &o.regime),
+        before,
+        after,
+        contact_s,
+        stop_s,
+        stop_periods,
+    })
+}
+
+/// The final window of a forced run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Window {
+    /// At least `min_cycles` cycles of `min_pp` in the window.
+    pub oscillating: bool,
+    pub motion: SteadyMotion,
+    /// Spectral-peak frequency (Hz), when oscillating.
+    pub f_fft: Option<f64>,
+    /// Cycle-averaged power ∮τ dθ / time (W), when oscillating and a torque
+    /// record is given.
+    pub power: Option<f64>,
+}
+
+/// The last `window_s` of the record (its second half if it is shorter than
+/// two windows).
+pub fn steady_window(
+    r: &Record,
+    torque: Option<&[f64]>,
+    window_s: f64,
+    o: &RobotOptions,
+) -> Result<Window, MetricError> {
+    let end = r.end();
+    let w = if end >= 2.0 * window_s {
+        window_s
+    } else {
+        0.5 * end
+    };
+    let motion = steady_motion(&r.cycles, end - w, end + 1.0, o.cycles.min_pp);
+    let oscillating = motion.summary.cycles >= o.regime.min_cycles;
+    if !oscillating {
+        return Ok(Window {
+            oscillating,
+            motion,
+            f_fft: None,
+            power: None,
+        });
+    }
+    let f_fft = fft_peak_frequency(
+        &r.angle[r.index_at(end - w)..],
+        r.fs,
+        o.fft_band.0,
+        o.fft_band.1,
+    )?;
+    let power = match torque {
+        Some(tq) => Some(cycle_power(r.t, r.angle, tq, end - w)?.0),
+        None => None,
+    };
+    Ok(Window {
+        oscillating,
+        motion,
+        f_fft: Some(f_fft),
+        power,
+    })
+}
+
+/// A run whose K_r changes while it runs (schedule: piecewise-linear
+/// breakpoints (time s, K_r), the last value held to the end).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Transition {
+    pub oscillating: bool,
+    /// Over the whole run after the perturbation.
+    pub motion: SteadyMotion,
+    /// Coefficient of variation of the cycles' peak-to-peak amplitude after
+    /// the perturbation (how smooth the transitions are).
+    pub pp_cv: f64,
+    /// Over the second half of the first and of the last K_r = 0 hold, and of
+    /// the first K_r = 1 hold.
+    pub async_first: Option<SteadyMotion>,
+    pub async_last: Option<SteadyMotion>,
+    pub sync_first: Option<SteadyMotion>,
+}
+
+/// The holds of a K_r schedule at `level`: intervals over which K_r stays
+/// there (the last breakpoint's value lasts until `end`).
+pub fn holds(schedule: &[(f64, f64)], level: f64, end: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for (i, &(t, k)) in schedule.iter().enumerate() {
+        if (k - level).abs() > 1e-9 {
+            continue;
+        }
+        let next = schedule.get(i + 1);
+        match next {
+            Some(&(t1, k1)) if (k1 - level).abs() <= 1e-9 && t1 > t => out.push((t, t1)),
+            None if end > t => out.push((t, end)),
+            _ => {}
+        }
+    }
+    out
+}
+
+pub fn transition(
+    r: &Record,
+    t_start: f64,
+    schedule: &[(f64, f64)],
+    o: &RobotOptions,
+) -> Transition {
+    let end = r.end();
+    let min_pp = o.cycles.min_pp;
+    let motion = steady_motion(&r.cycles, t_start, end + 1.0, min_pp);
+    let half = |h: (f64, f64)| steady_motion(&r.cycles, 0.5 * (h.0 + h.1), h.1, min_pp);
+    let asyn = holds(schedule, 0.0, end);
+    Transition {
+        oscillating: motion.summary.cycles >= o.regime.min_cycles,
+        motion,
+        pp_cv: motion.summary.pp_sd / motion.summary.pp_mean,
+        async_first: asyn.first().map(|&h| half(h)),
+        async_last: asyn.last().map(|&h| half(h)),
+        sync_first: holds(schedule, 1.0, end).first().map(|&h| half(h)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn grid(fs: f64, dur: f64) -> Vec<f64> {
+        (0..(fs * dur) as usize).map(|i| i as f64 / fs).collect()
+    }
+
+    fn opts() -> RobotOptions {
+        RobotOptions {
+            cycles: CycleOptions {
+                f_max: 15.0,
+                min_pp: 2f64.to_radians(),
+            },
+            regime: RegimeOptions::default(),
+            fft_band: (0.3, 10.0),
+            stop_tol: 1f64.to_radians(),
+        }
+    }
+
+    /// Rounds to a 4096-count encoder, as the logs are.
+    fn encoder(x: f64) -> f64 {
+        let q = 2.0 * PI / 4096.0;
+        (x / q).round() * q
+    }
+
+    #[test]
+    fn free_run_recovers_a_limit_cycle_with_intervals_that_cover_it() {
+        let t = grid(1000.0, 20.0);
+        // grows from the pulse to 0.6 rad amplitude (1.2 rad peak-to-peak) at 5.1 Hz
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&s| encoder(0.6 * (1.0 - (-(s / 1.5)).exp()) * (2.0 * PI * 5.1 * s).sin()))
+            .collect();
+        let r = Record::new(&t, &x, &opts().cycles).unwrap();
+        let f = free_run(&r, 0.6, &opts()).unwrap();
+        assert_eq!(f.regime, Regime::Stable);
+        let pp_true = 1.2 * (1.0 - (-(17.0f64 / 1.5)).exp());
+        assert!((f.tail.pp.value / pp_true - 1.0).abs() < 2e-3, "{f:?}");
+        assert!(f.tail.pp.ci.0 <= pp_true + 2e-3 && pp_true - 2e-3 <= f.tail.pp.ci.1);
+        assert!((f.tail.f.value - 5.1).abs() < 5e-3, "{f:?}");
+        assert!(f.tail.f.ci.0 < 5.1 && 5.1 < f.tail.f.ci.1, "{f:?}");
+        assert!((f.f_fft.unwrap() - 5.1).abs() < 5e-3);
+    }
+
+    #[test]
+    fn a_decaying_run_is_no_oscillation_without_a_frequency() {
+        let t = grid(1000.0, 10.0);
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&s| encoder(0.3 * (-4.0 * s).exp() * (2.0 * PI * 2.3 * s).sin()))
+            .collect();
+        let r = Record::new(&t, &x, &opts().cycles).unwrap();
+        let f = free_run(&r, 0.6, &opts()).unwrap();
+        assert_eq!(f.regime, Regime::NoOscillation);
+        assert_eq!(f.tail.summary.cycles, 0);
+        assert_eq!(f.f_fft, None);
+    }
+
+    #[test]
+    fn mass_change_sees_both_motions() {
+        let t = grid(1000.0, 20.0);
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&s| {
+                let (a, f) = if s < 10.0 { (0.5, 5.0) } else { (0.3, 4.0) };
+                encoder(a * (2.0 * PI * f * s).sin())
+            })
+            .collect();
+        let r = Record::new(&t, &x, &opts().cycles).unwrap();
+        let m = mass_change(&r, 0.6, 10.0, &opts());
+        assert!((m.before.pp.value - 1.0).abs() < 3e-3, "{m:?}");
+        assert!((m.before.f.value - 5.0).abs() < 0.01);
+        assert!((m.after.pp.value - 0.6).abs() < 3e-3, "{m:?}");
+        assert!((m.after.f.value - 4.0).abs() < 0.01);
+    }
+
+    /// A wing at 5 Hz, ±40°, meets a block at +20° on its way back at
+    /// `t_c`: it presses 0.5° into it for 5 ms, bounces 5° off it for 60 ms
+    /// and rests pressed into it until the block goes at 12 s. The block
+    /// arrived behind it while it swung outwards, after crossing +20° going up.
+    fn collided(t_c: f64) -> (Vec<f64>, Vec<f64>) {
+        let t = grid(1000.0, 14.0);
+        let b = 20f64.to_radians();
+        let pressed = b - 0.5f64.to_radians();
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&s| {
+                let v = if s < t_c {
+                    40f64.to_radians() * (2.0 * PI * 5.0 * s).sin()
+                } else if s < t_c + 0.005 {
+                    pressed
+                } else if s < t_c + 0.065 {
+                    b + 5f64.to_radians() * (PI * (s - t_c - 0.005) / 0.06).sin()
+                } else if s < 12.0 {
+                    pressed
+                } else {
+                    40f64.to_radians() * (2.0 * PI * 5.0 * (s - 12.0) + 0.5).sin()
+                };
+                encoder(v)
+            })
+            .collect();
+        (t, x)
+    }
+
+    #[test]
+    fn contact_is_the_return_onto_the_block_not_the_outward_swing() {
+        // the wing crosses +20° going up at 10.0138 s, peaks at 10.05 s and
+        // comes back down through +20° at 10.0862 s: that is the contact
+        let t_c = 10.0 + (0.5 - (0.5f64).asin() / PI) / 5.0;
+        let (t, x) = collided(t_c);
+        let b = Block {
+            insert_s: 10.0,
+            remove_s: 12.0,
+            angle: 20f64.to_radians(),
+        };
+        let c = contact_time(&t, &x, &b).unwrap();
+        assert!((c - t_c).abs() < 2e-3, "{c} vs {t_c}");
+        let r = Record::new(&t, &x, &opts().cycles).unwrap();
+        let col = collision(&r, 0.6, &b, 12.0, &opts()).unwrap();
+        // stops when the bounce (5° high, 60 ms) is over
+        let stop = col.stop_s.unwrap();
+        assert!((stop - 0.065).abs() < 0.01, "{col:?}");
+        assert!((col.stop_periods - 0.325).abs() < 0.05, "{col:?}");
+        assert!((col.before.f.value - 5.0).abs() < 0.01);
+        assert!((col.after.f.value - 5.0).abs() < 0.01);
+    }
+
+    #[test]
+    fn a_wing_that_keeps_flapping_never_stops() {
+        let t = grid(1000.0, 14.0);
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&s| encoder(0.5 * (2.0 * PI * 5.0 * s).sin()))
+            .collect();
+        let r = Record::new(&t, &x, &opts().cycles).unwrap();
+        let b = Block {
+            insert_s: 10.0,
+            remove_s: 12.0,
+            angle: 20f64.to_radians(),
+        };
+        let col = collision(&r, 0.6, &b, 12.0, &opts()).unwrap();
+        assert!(col.contact_s.is_some());
+        assert_eq!(col.stop_s, None);
+        assert!(col.stop_periods.is_infinite());
+    }
+
+    #[test]
+    fn holds_of_a_schedule_and_their_motions() {
+        let s = [(0.0, 0.0), (3.0, 0.0), (6.0, 1.0), (9.0, 1.0), (12.0, 0.0)];
+        assert_eq!(holds(&s, 0.0, 15.0), vec![(0.0, 3.0), (12.0, 15.0)]);
+        assert_eq!(holds(&s, 1.0, 15.0), vec![(6.0, 9.0)]);
+        let bee = [(0.0, 1.0), (1.0, 1.0), (3.0, 0.0)];
+        assert_eq!(holds(&bee, 0.0, 5.0), vec![(3.0, 5.0)]);
+        let t = grid(1000.0, 15.0);
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&s| {
+                let a = if (6.0..9.0).contains(&s) { 0.6 } else { 0.5 };
+                encoder(a * (2.0 * PI * 3.2 * s).sin())
+            })
+            .collect();
+        let r = Record::new(&t, &x, &opts().cycles).unwrap();
+        let tr = transition(&r, 0.3, &s, &opts());
+        assert!((tr.async_first.unwrap().pp.value - 1.0).abs() < 3e-3);
+        assert!((tr.async_last.unwrap().pp.value - 1.0).abs() < 3e-3);
+        assert!((tr.sync_first.unwrap().pp.value - 1.2).abs() < 3e-3);
+        assert!((tr.async_last.unwrap().f.value - 3.2).abs() < 0.01);
+        assert!(tr.pp_cv > 0.05 && tr.oscillating);
+    }
+
+    #[test]
+    fn window_power_and_frequency_of_a_driven_sine() {
+        let t = grid(1000.0, 30.0);
+        let (a, w, b) = (0.5, 2.0 * PI * 2.4, 0.02);
+        let x: Vec<f64> = t.iter().map(|&s| a * (w * s).sin()).collect();
+        let tq: Vec<f64> = t.iter().map(|&s| b * a * w * (w * s).cos()).collect();
+        let r = Record::new(&t, &x, &opts().cycles).unwrap();
+        let win = steady_window(&r, Some(&tq), 15.0, &opts()).unwrap();
+        assert!(win.oscillating);
+        assert!((win.f_fft.unwrap() - 2.4).abs() < 2e-3);
+        let exact = b * a * a * w * w / 2.0;
+        assert!((win.power.unwrap() / exact - 1.0).abs() < 1e-3);
+        assert!((win.motion.from - (r.end() - 15.0)).abs() < 1e-12);
+        let still = vec![0.0; t.len()];
+        let r = Record::new(&t, &still, &opts().cycles).unwrap();
+        let win = steady_window(&r, Some(&tq), 15.0, &opts()).unwrap();
+        assert!(!win.oscillating && win.power.is_none());
+    }
+}
