@@ -17,7 +17,7 @@ use springwing_metrics::oscillation::robots::{Block, Mean, Record, RobotOptions,
 use springwing_metrics::oscillation::{self as osc, CycleOptions, Regime, RegimeOptions};
 use springwing_signal::moving_average::moving_average;
 
-use super::evidence::{self, Estimate};
+use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source, data_source};
 use crate::stage::{Ctx, Stage};
 use crate::table::{self, Col};
@@ -191,8 +191,12 @@ impl Row {
     }
 }
 
-const NUMS: [&str; 24] = [
+const NUMS: [&str; 34] = [
     "mu",
+    "stiffness",
+    "r3",
+    "kappa",
+    "gamma",
     "inertia",
     "inertia_after",
     "t_change_s",
@@ -216,6 +220,12 @@ const NUMS: [&str; 24] = [
     "mu_hat",
     "contact_s",
     "pp_cv",
+    "torque_range_before",
+    "torque_range_held",
+    "async_first_pp_deg",
+    "async_last_pp_deg",
+    "async_first_f_hz",
+    "sync_pp_deg",
 ];
 
 /// Wing angle (rad) and time of a trial: encoder for the roboflapper; for the
@@ -365,8 +375,12 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
     for k in NUMS {
         row.num.insert(k, f64::NAN);
     }
-    let keys: [(&'static str, &str); 10] = [
+    let keys: [(&'static str, &str); 14] = [
         ("mu", "mu"),
+        ("stiffness", "stiffness"),
+        ("r3", "r3"),
+        ("kappa", "kappa"),
+        ("gamma", "twin.drag_coefficient_gamma"),
         ("inertia", "inertia"),
         ("inertia_after", "inertia_after"),
         ("t_change_s", "inertia_change_s"),
@@ -421,6 +435,15 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
                 ("sync", tr.sync_first),
             ] {
                 if let Some(m) = m {
+                    match name {
+                        "async_first" => {
+                            row.set("async_first_pp_deg", m.summary.pp_mean.to_degrees());
+                            row.set("async_first_f_hz", m.summary.f_mean);
+                        }
+                        "sync" => row.set("sync_pp_deg", m.summary.pp_mean.to_degrees()),
+                        "async_last" => row.set("async_last_pp_deg", m.summary.pp_mean.to_degrees()),
+                        _ => {}
+                    }
                     row.estimate(&format!("pp_{name}_deg"), &m.pp, true);
                     row.estimate(&format!("f_{name}_hz"), &m.f, false);
                 }
@@ -446,6 +469,22 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
             }
             if c.stop_periods.is_finite() {
                 row.guess("stop_periods", c.stop_periods);
+            }
+            // the command's range before the block and while it holds the wing
+            if let (Ok(tq), Some(stop)) = (trial.channel(TORQUE), c.stop_s.or(c.contact_s)) {
+                let tt = tq.time_s();
+                let range = |a: f64, b: f64| {
+                    let (lo, hi) = tt
+                        .iter()
+                        .zip(&tq.values)
+                        .filter(|(t, _)| **t >= a && **t < b)
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |r, (_, &v)| {
+                            (r.0.min(v), r.1.max(v))
+                        });
+                    hi - lo
+                };
+                row.set("torque_range_before", range(0.5 * block.insert_s, block.insert_s));
+                row.set("torque_range_held", range(stop + 0.1 * (block.remove_s - stop), block.remove_s));
             }
         }
         Kind::Free => {
@@ -774,10 +813,57 @@ fn fig_stage(name: &str, run: fn(&Ctx, &Ch34Analysis) -> Result<()>) -> Stage {
         .outputs(&figure::OUTPUTS)
 }
 
+/// A figure stage that also tests the thesis's findings on its data.
+fn tested_fig_stage(name: &str, run: fn(&Ctx, &Ch34Analysis) -> Result<()>) -> Stage {
+    fig_stage(name, run).outputs(&[evidence::FINDINGS])
+}
+
+/// A finding from an [`osc::findings::Outcome`].
+fn finding(figure: &str, text: &str, place: &str, o: osc::findings::Outcome) -> Finding {
+    Finding::new(figure, text, place, o.holds, o.detail)
+}
+
+/// The thesis's own Ch3 model (Eq 3.15 dSA on Eq 3.25 mechanics, L = T = 1)
+/// at a trial's stated rig and controller: its limit cycle (pp deg, Hz).
+fn ch3_model(t: &Trials, i: usize, inertia: f64) -> (f64, f64) {
+    let g = |k: &str| t.n(k, i);
+    let gamma = t.n("gamma", i);
+    let p = springwing_simulation::async_wing::AsyncWingParams {
+        k: g("stiffness"),
+        inertia,
+        gamma: if gamma.is_finite() { gamma } else { 1.07e-3 },
+        transmission: 1.0,
+        length: 1.0,
+        kappa: g("kappa"),
+        r3: g("r3"),
+        mu: g("mu"),
+    };
+    let lc = springwing_simulation::async_wing::simulate_limit_cycle(&p, &Default::default());
+    if lc.ok && lc.steady {
+        (lc.amplitude_pp_deg, lc.frequency_hz.unwrap_or(f64::NAN))
+    } else {
+        (0.0, f64::NAN)
+    }
+}
+
+/// A regime back from its name in the trials table.
+fn regime_of(name: &str) -> Regime {
+    match name {
+        "stable" => Regime::Stable,
+        "borderline" => Regime::Borderline,
+        _ => Regime::NoOscillation,
+    }
+}
+
+/// Least-squares slope (NaN with fewer than three points).
+fn slope_of(x: &[f64], y: &[f64]) -> f64 {
+    springwing_signal::fits::linear_fit(x, y).map_or(f64::NAN, |f| f.slope.value)
+}
+
 const RULE: &str = "Regimes by our rule (the text describes them in words only): no oscillation when fewer than 3 cycles of at least 2° peak-to-peak follow the start pulse; stable when such cycles continue into the last quarter of the record at no less than half the earlier mean amplitude; borderline otherwise.";
 
 pub fn fig3_9() -> Stage {
-    fig_stage("fig3_9", run_fig3_9)
+    tested_fig_stage("fig3_9", run_fig3_9)
 }
 
 fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
@@ -848,6 +934,58 @@ fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         .iter()
         .map(|&i| format!("μ = {}: {}", t.n("mu", i), t.regime[i]))
         .collect();
+    let all_mu: Vec<f64> = rows.iter().map(|&i| t.n("mu", i)).collect();
+    let all_regime: Vec<Regime> = rows.iter().map(|&i| regime_of(&t.regime[i])).collect();
+    // the thesis's own model at the same rig and μ: which way does it say the frequency goes?
+    let model: Vec<(f64, f64, f64)> = ok
+        .iter()
+        .map(|&i| {
+            let (a, f) = ch3_model(&t, i, t.n("inertia", i));
+            (t.n("mu", i), a, f)
+        })
+        .filter(|m| m.2.is_finite())
+        .collect();
+    let model_slope = slope_of(
+        &model.iter().map(|m| m.0).collect::<Vec<_>>(),
+        &model.iter().map(|m| m.2).collect::<Vec<_>>(),
+    );
+    let mut freq = osc::findings::falls_with(&mu, &f, "frequency vs μ");
+    if model_slope > 0.0 && !freq.holds {
+        freq.detail.push_str(&format!(
+            ". The thesis contradicts itself here: its dSA law (Eq 3.15) adds the stiffness μ r3² (1 − κ²) ω² / |κ r3² − ω² + i r3 (1 + κ) ω|² > 0, which grows with μ, so its own model (Eq 3.25 with Eq 3.15) at these k, I, Γ, r3, κ and μ gives the frequency rising with μ ({model_slope:+.3} Hz per unit μ: {})",
+            model
+                .iter()
+                .map(|m| format!("μ = {}: {:.2} Hz", m.0, m.2))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    let found = [
+        finding(
+            "Figure 3.9",
+            "With μ too low the perturbation decays; at a borderline μ the robot oscillates for a few periods and then decays; above it the oscillation is stable",
+            "§3.3.2, Fig 3.9a",
+            osc::findings::regimes_ordered_by_mu(&all_mu, &all_regime),
+        ),
+        finding(
+            "Figure 3.9",
+            "The amplitude of oscillation increases with μ (a roughly linear relationship)",
+            "§3.3.2, Fig 3.9b",
+            osc::findings::amplitude_rises_linearly_with_mu(&mu, &pp, 0.9),
+        ),
+        finding(
+            "Figure 3.9",
+            "The frequency decreases slightly with increasing μ",
+            "§3.3.2, Fig 3.9b",
+            freq,
+        ),
+    ];
+    evidence::write_findings(ctx, &found)?;
+    let verdicts = found
+        .iter()
+        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+        .collect::<Vec<_>>()
+        .join("; ");
     let svg = grid_svg(
         vec![
             (
@@ -867,7 +1005,7 @@ fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         "Figure 3.9",
         "Experimental control of amplitude and frequency",
         &format!(
-            "dSA-controlled roboflapper (k = 0.416 N m/rad, I = 1.96 × 10⁻³ kg m², r#sub[3] = 35 s⁻¹, κ = 0.5), started by a 0.1 N m, 0.1 s torque pulse. (a) one trial of each regime; (b, c) steady peak-to-peak amplitude and frequency (from peak spacing, last quarter of each run) against μ for the stable runs. {RULE} Outcomes: {}. The μ levels, pulse and durations are our choices (the thesis gives none).{trend}{}",
+            "dSA-controlled roboflapper (k = 0.416 N m/rad, I = 1.96 × 10⁻³ kg m², r#sub[3] = 35 s⁻¹, κ = 0.5), started by a 0.1 N m, 0.1 s torque pulse. (a) one trial of each regime; (b, c) steady peak-to-peak amplitude and frequency (from peak spacing, last quarter of each run) against μ for the stable runs. {RULE} Outcomes: {}. The μ levels, pulse and durations are our choices (the thesis gives none).{trend} Tested findings: {verdicts}.{}",
             regimes.join(", "),
             t.failures("ch3_mu_sweep")
         ),
@@ -878,7 +1016,7 @@ fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
 }
 
 pub fn fig3_10() -> Stage {
-    fig_stage("fig3_10", run_fig3_10)
+    tested_fig_stage("fig3_10", run_fig3_10)
 }
 
 fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
@@ -977,6 +1115,106 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
             ],
         ))?,
     ));
+    let mut found = Vec::new();
+    if let Some(&i) = change.first() {
+        found.push(finding(
+            "Figure 3.10",
+            "As soon as the inertia changes at t = t*, the asynchronous flapper adjusts to the new loads, increasing in amplitude and decreasing in frequency",
+            "§3.3.2, Fig 3.10a",
+            osc::findings::higher_amplitude_lower_frequency(
+                (t.n("before_pp_deg", i), t.n("before_f_hz", i)),
+                (t.n("after_pp_deg", i), t.n("after_f_hz", i)),
+            ),
+        ));
+    }
+    // every inertia of the sweep: one without oscillation has amplitude 0
+    let all_i: Vec<f64> = sweep.iter().map(|&i| t.n("inertia", i)).collect();
+    let all_pp: Vec<f64> = sweep
+        .iter()
+        .map(|&i| {
+            let v = t.n("pp_deg", i);
+            if v.is_finite() { v } else { 0.0 }
+        })
+        .collect();
+    let all_f: Vec<f64> = sweep.iter().map(|&i| t.n("f_peaks_hz", i)).collect();
+    let mut trend = osc::findings::inertia_trend(&all_i, &all_pp, &all_f);
+    // the thesis's own model at the same rig, r3, κ and μ
+    let model: Vec<(f64, f64, f64)> = sweep
+        .iter()
+        .map(|&i| {
+            let (a, f) = ch3_model(&t, i, t.n("inertia", i));
+            (t.n("inertia", i), a, f)
+        })
+        .collect();
+    let model_amp_slope = slope_of(
+        &model.iter().map(|m| m.0).collect::<Vec<_>>(),
+        &model.iter().map(|m| m.1).collect::<Vec<_>>(),
+    );
+    let contradiction = if model_amp_slope < 0.0 {
+        let row = sweep.first().copied();
+        let mu_c: Vec<String> = sweep
+            .iter()
+            .map(|&i| {
+                let (ii, k, r3, ka) = (t.n("inertia", i), t.n("stiffness", i), t.n("r3", i), t.n("kappa", i));
+                format!("{:.2}", ii * (1.0 + ka) / (1.0 - ka) * (ka * r3 * r3 - k / ii))
+            })
+            .collect();
+        format!(
+            ". The thesis contradicts itself at the stated κ and fixed μ{}: by Eq 3.25 with Eq 3.15 the Hopf threshold (Eq 3.31) μ_c = I (1 + κ)/(1 − κ) (κ r3² − k/I) rises with I ({}), so its own model gives the amplitude falling with inertia ({})",
+            row.map_or(String::new(), |i| format!(" = {}", t.n("mu", i))),
+            mu_c.join(", "),
+            model
+                .iter()
+                .map(|m| format!("I = {:.2}e-3: {:.1}° at {:.2} Hz", m.0 * 1e3, m.1, m.2))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    } else {
+        String::new()
+    };
+    if !trend.holds {
+        trend.detail.push_str(&contradiction);
+    }
+    found.push(finding(
+        "Figure 3.10",
+        "Increasing inertia decreases the frequency and increases the amplitude of the wingbeat",
+        "§3.3.2, Fig 3.10b",
+        trend,
+    ));
+    let osc_pp: Vec<f64> = all_pp.iter().copied().filter(|v| *v > 0.0).collect();
+    let osc_f: Vec<f64> = all_pp
+        .iter()
+        .zip(&all_f)
+        .filter(|(p, _)| **p > 0.0)
+        .map(|(_, f)| *f)
+        .collect();
+    let mut product = osc::findings::product_roughly_constant(&osc_pp, &osc_f, 0.1);
+    if osc_pp.len() < all_pp.len() {
+        product.holds = false;
+        product.detail.push_str(&format!(
+            "; {} of the {} inertias do not oscillate",
+            all_pp.len() - osc_pp.len(),
+            all_pp.len()
+        ));
+    }
+    if !product.holds {
+        product.detail.push_str(&contradiction);
+    }
+    found.push(finding(
+        "Figure 3.10",
+        "The product of amplitude and frequency remains roughly constant as inertia increases",
+        "§3.3.2, Fig 3.10b",
+        product,
+    ));
+    evidence::write_findings(ctx, &found)?;
+    text.push_str(&format!(
+        " Tested findings: {}.",
+        found
+            .iter()
+            .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+            .collect::<Vec<_>>()
+            .join("; ")
+    ));
     let svg = grid_svg(panels_, 3)?;
     let mut all = change.clone();
     all.extend(&sweep);
@@ -995,7 +1233,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
 }
 
 pub fn fig3_11() -> Stage {
-    fig_stage("fig3_11", run_fig3_11)
+    tested_fig_stage("fig3_11", run_fig3_11)
 }
 
 fn run_fig3_11(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
@@ -1051,6 +1289,46 @@ fn run_fig3_11(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
             t.n("after_f_hz", i)
         ));
     }
+    let dsa = rows.iter().copied().find(|&i| t.controller[i] != "sync");
+    let sync = rows.iter().copied().find(|&i| t.controller[i] == "sync");
+    let mut found = Vec::new();
+    if let Some(i) = dsa {
+        found.push(finding(
+            "Figure 3.11",
+            "When a post collides with an obstacle the system stops almost immediately, well within a single period",
+            "§3.3.2, Fig 3.11",
+            osc::findings::stops_within(t.n("stop_periods", i), 1.0),
+        ));
+        found.push(finding(
+            "Figure 3.11",
+            "Very shortly after the angular velocity is reduced to zero the dSA feedback goes to zero, while a synchronous actuator continues to apply torque to the stopped wing",
+            "§3.3.2, Fig 3.11",
+            osc::findings::dsa_releases_sync_keeps_pushing(
+                (t.n("torque_range_before", i), t.n("torque_range_held", i)),
+                sync.map(|j| (t.n("torque_range_before", j), t.n("torque_range_held", j))),
+                0.1,
+            ),
+        ));
+        found.push(finding(
+            "Figure 3.11",
+            "As soon as the system is perturbed again, clear of the obstacle, it resumes flapping at the same amplitude and frequency",
+            "§3.3.2, Fig 3.11",
+            osc::findings::resumes_same_motion(
+                (t.n("before_pp_deg", i), t.n("before_f_hz", i)),
+                (t.n("after_pp_deg", i), t.n("after_f_hz", i)),
+                0.05,
+            ),
+        ));
+    }
+    evidence::write_findings(ctx, &found)?;
+    text.push(format!(
+        "tested findings: {}",
+        found
+            .iter()
+            .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+            .collect::<Vec<_>>()
+            .join("; ")
+    ));
     let svg = svg(chart("time (s)", "wing angle (deg)", series))?;
     figure::publish(
         ctx,
@@ -1122,7 +1400,7 @@ fn run_fig3_12c(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
 }
 
 pub fn fig4_3ef() -> Stage {
-    fig_stage("fig4_3ef", run_fig4_3ef)
+    tested_fig_stage("fig4_3ef", run_fig4_3ef)
 }
 
 fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
@@ -1182,6 +1460,53 @@ fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         .map(|i| t.n("t0_over_tn", i))
         .fold(f64::NAN, f64::max);
     ctx.metric("kr0_max_oscillating_t0_over_tn", k0)?;
+    if let Some(&i) = rows.first() {
+        // Eq 4.3 from the trials' stated stiffness and inertia
+        ctx.metric("t_n_s", std::f64::consts::TAU * (t.n("inertia", i) / t.n("stiffness", i)).sqrt())?;
+    }
+    let k0_rows: Vec<usize> = rows
+        .iter()
+        .copied()
+        .filter(|&i| t.n("kr", i).abs() < 1e-9 && t.status[i] == "ok")
+        .collect();
+    let cells: Vec<osc::findings::GridCell> = rows
+        .iter()
+        .filter(|&&i| t.status[i] == "ok")
+        .map(|&i| osc::findings::GridCell {
+            kr: t.n("kr", i),
+            power: if t.regime[i] == "oscillating" {
+                t.n("power_w", i)
+            } else {
+                f64::NAN
+            },
+            f_over_fs: t.n("f_fft_hz", i) / t.n("f_s_hz", i),
+        })
+        .collect();
+    let found = [
+        finding(
+            "Figure 4.3e–f",
+            "At low K_r and high t0/T_n emergent asynchronous wingbeats were not produced due to system friction: at K_r = 0 the robot fails to oscillate when t0/T_n exceeds about 0.3",
+            "§4.6.1, Fig 4.3 caption",
+            osc::findings::async_cutoff(
+                &k0_rows.iter().map(|&i| t.n("t0_over_tn", i)).collect::<Vec<_>>(),
+                &k0_rows.iter().map(|&i| t.regime[i] == "oscillating").collect::<Vec<_>>(),
+                0.3,
+                0.1,
+            ),
+        ),
+        finding(
+            "Figure 4.3e–f",
+            "Qualitatively similar to the simulation: high-power flapping at both extremes of K_r, and at intermediate K_r significant power only along a bridge where the emergent frequency equals the synchronous drive",
+            "§4.6.1, Fig 4.3 caption",
+            osc::findings::regimes_and_bridge(&cells, 0.5, (0.2, 0.8), p.entrain_tol),
+        ),
+    ];
+    evidence::write_findings(ctx, &found)?;
+    let verdicts = found
+        .iter()
+        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+        .collect::<Vec<_>>()
+        .join("; ");
     let hm = |z: Vec<Vec<f64>>, label: &str| Heatmap {
         x: kr.clone(),
         y: tt.clone(),
@@ -1203,7 +1528,7 @@ fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         "Figure 4.3e–f",
         "Synchronous–asynchronous parameter sweep on the roboflapper",
         &format!(
-            "Roboflapper (Table D.2) under the combined law K#sub[r] F#sub[s] sin(2π f#sub[s] t) − (1 − K#sub[r]) A·dSA(θ̇), one 30 s trial per cell of the {}×{} grid (K#sub[r] linear, t0/T#sub[n] log-spaced; spacing and gains are our choices, see the protocol). Per cell, from the last {} s: (e) cycle-averaged power ∮τ dθ over the whole cycles divided by their duration (τ = commanded torque), (f) FFT-peak frequency over f#sub[s]. Grey cells: no oscillation (fewer than 3 cycles of ≥ 2° peak-to-peak in the window: {} cells) or failed analysis ({failed} cells, reasons in the data table). At K#sub[r] = 0 the largest oscillating t0/T#sub[n] is {:.3} (thesis: oscillation fails above ≈ 0.3).",
+            "Roboflapper (Table D.2) under the combined law K#sub[r] F#sub[s] sin(2π f#sub[s] t) − (1 − K#sub[r]) A·dSA(θ̇), one 30 s trial per cell of the {}×{} grid (K#sub[r] linear, t0/T#sub[n] log-spaced; spacing and gains are our choices, see the protocol). Per cell, from the last {} s: (e) cycle-averaged power ∮τ dθ over the whole cycles divided by their duration (τ = commanded torque), (f) FFT-peak frequency over f#sub[s]. Grey cells: no oscillation (fewer than 3 cycles of ≥ 2° peak-to-peak in the window: {} cells) or failed analysis ({failed} cells, reasons in the data table). At K#sub[r] = 0 the largest oscillating t0/T#sub[n] is {:.3} (thesis: oscillation fails above ≈ 0.3; the grid's asynchronous gain, which the thesis does not state, is calibrated on that observation, see the protocol). Tested findings: {verdicts}.",
             kr.len(),
             tt.len(),
             p.grid_window_s,
@@ -1271,7 +1596,7 @@ fn transition_panels(
 }
 
 pub fn fig4_6() -> Stage {
-    fig_stage("fig4_6", run_fig4_6)
+    tested_fig_stage("fig4_6", run_fig4_6)
 }
 
 fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
@@ -1292,13 +1617,48 @@ fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         let (m, sd) = osc::mean_sd(&cpp);
         ctx.metric(&format!("pp_cv_ratio_{}", t.n("fs_over_fa", i)), sd / m)?;
     }
+    // the free asynchronous motion (first K_r = 0 hold) and the synchronous
+    // one of the matched trial (§4.6.2: f_a = 3.2 Hz, ~100°, same amplitude)
+    if let Some(&i) = rows.iter().find(|&&i| (t.n("fs_over_fa", i) - 1.0).abs() < 1e-9) {
+        ctx.metric("async_f_hz_matched", t.n("async_first_f_hz", i))?;
+        ctx.metric("async_pp_deg_matched", t.n("async_first_pp_deg", i))?;
+        ctx.metric("sync_pp_deg_matched", t.n("sync_pp_deg", i))?;
+    }
+    let first_last: Vec<(f64, f64, f64)> = rows
+        .iter()
+        .map(|&i| (t.n("fs_over_fa", i), t.n("async_first_pp_deg", i), t.n("async_last_pp_deg", i)))
+        .collect();
+    let fluct: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|&i| (t.n("fs_over_fa", i), t.n("pp_cv", i)))
+        .collect();
+    let found = [
+        finding(
+            "Figure 4.6",
+            "Transitions across the parameter space are robust and reversible",
+            "§4.6.2, Fig 4.6",
+            osc::findings::transitions_reversible(&first_last, 0.05),
+        ),
+        finding(
+            "Figure 4.6",
+            "Smooth transitions occur only when the synchronous and emergent asynchronous frequencies are matched; in all other cases, including nearly matched, there is interference",
+            "§4.6.2, Fig 4.6 caption",
+            osc::findings::smooth_only_when_matched(&fluct, 2.0),
+        ),
+    ];
+    evidence::write_findings(ctx, &found)?;
+    let verdicts = found
+        .iter()
+        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+        .collect::<Vec<_>>()
+        .join("; ");
     let svg = grid_svg(p, 2)?;
     figure::publish(
         ctx,
         "Figure 4.6",
         "Reversible transitions across the synchronous–asynchronous bridge",
         &format!(
-            "Roboflapper with K#sub[r] ramped between 0 (asynchronous) and 1 (synchronous) while running, one row per f#sub[s]/f#sub[a]: wing angle with the K#sub[r] schedule (dashed, scaled), and each cycle's peak-to-peak amplitude and frequency (5-cycle moving mean) with f#sub[s]. f#sub[a] = 3.2 Hz nominal; holds and ramps of 3 s; t0/T#sub[n], the asynchronous gain and F#sub[s] come from the virtual experimenter's calibration to a free 106° at 3.2 Hz (data/protocols/ch4_transitions.toml), as the thesis's experimenter set them.{}",
+            "Roboflapper with K#sub[r] ramped between 0 (asynchronous) and 1 (synchronous) while running, one row per f#sub[s]/f#sub[a]: wing angle with the K#sub[r] schedule (dashed, scaled), and each cycle's peak-to-peak amplitude and frequency (5-cycle moving mean) with f#sub[s]. f#sub[a] = 3.2 Hz nominal; holds and ramps of 3 s; t0/T#sub[n], the asynchronous gain and F#sub[s] come from the virtual experimenter's calibration to a free 106° at 3.2 Hz (data/protocols/ch4_transitions.toml), as the thesis's experimenter set them. Tested findings: {verdicts}.{}",
             t.failures("ch4_transitions")
         ),
         t.source.clone(),
@@ -1451,7 +1811,7 @@ fn run_fig4_3hi(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
 }
 
 pub fn fig_d5() -> Stage {
-    fig_stage("fig_d5", run_fig_d5)
+    tested_fig_stage("fig_d5", run_fig_d5)
 }
 
 fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
@@ -1465,6 +1825,7 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
     levels.sort_by(|a, b| a.total_cmp(b));
     levels.dedup();
     let (mut fser, mut aser, mut bands_txt) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut widths, mut fluct) = (Vec::new(), Vec::new());
     for (k, &lv) in levels.iter().enumerate() {
         let mut r: Vec<usize> = rows
             .iter()
@@ -1492,7 +1853,10 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         if let Some((lo, hi)) = widest {
             ctx.metric(&format!("band_lo_hz_level{lv}"), lo)?;
             ctx.metric(&format!("band_hi_hz_level{lv}"), hi)?;
+            let sd0: Vec<f64> = sd.iter().map(|v| if v.is_finite() { *v } else { 0.0 }).collect();
+            fluct.push((lv, osc::findings::fluctuation_peaks_at_band_edge(&fs, &sd0, (lo, hi), 1.0)));
         }
+        widths.push((lv, widest.map_or(0.0, |(a, b)| b - a)));
         bands_txt.push(format!(
             "F#sub[s]#super[\\*]\\/F#sub[s] = {lv}: {}",
             if bands.is_empty() {
@@ -1552,12 +1916,40 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         ],
         2,
     )?;
+    let mut found = vec![finding(
+        "Figure D.5",
+        "When the synchronous drive is close enough to the asynchronous frequency the emergent frequency entrains to it (an Arnold tongue, wider at stronger synchronous forcing)",
+        "App D.1.5, Fig D.5 caption",
+        osc::findings::band_widens(&widths),
+    )];
+    let all = fluct.iter().all(|(_, o)| o.holds);
+    found.push(Finding::new(
+        "Figure D.5",
+        "The amplitude fluctuations increase as the synchronous frequency approaches the asynchronous frequency, and disappear once the emergent frequency is entrained",
+        "App D.1.5, Fig D.5 caption",
+        all && !fluct.is_empty(),
+        if fluct.is_empty() {
+            "not testable on this run: no entrained band".into()
+        } else {
+            fluct
+                .iter()
+                .map(|(lv, o)| format!("F_s*/F_s = {lv}: {}", o.detail))
+                .collect::<Vec<_>>()
+                .join("; ")
+        },
+    ));
+    evidence::write_findings(ctx, &found)?;
+    let verdicts = found
+        .iter()
+        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+        .collect::<Vec<_>>()
+        .join("; ");
     figure::publish(
         ctx,
         "Figure D.5",
         "Synchronous entrainment of asynchronous oscillations",
         &format!(
-            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (|f/f#sub[s] − 1| ≤ {}, our threshold): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn.{}",
+            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (|f/f#sub[s] − 1| ≤ {}, our threshold): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn. Tested findings: {verdicts}.{}",
             p.entrain_tol,
             bands_txt.join("; "),
             t.failures("ch4_entrainment")

@@ -261,84 +261,58 @@ fn added_inertia_lowers_the_frequency() {
 const F_A: f64 = 3.2;
 const PP_A: f64 = 106.0;
 
-fn cal_target() -> torque::Ch4CalibrationTarget {
-    torque::Ch4CalibrationTarget {
-        f_a_hz: F_A,
-        pp_deg: PP_A,
-        tol: 0.01,
-        run_s: 12.0,
-        t0_over_tn: 0.1,
-        async_gain: 0.2,
-        sync_torque: 0.3,
-        max_iterations: 30,
-    }
+/// The protocol with its `[calibration]` fitted and applied.
+fn calibrated(name: &str) -> (Protocol, Calibrated) {
+    let p = load(name, Profile::Full);
+    let c = calibrate(&p).unwrap().expect("a [calibration] table");
+    (apply_calibration(&p, &c).unwrap(), c)
 }
 
 fn rig_value(p: &Protocol, key: &str) -> f64 {
     p.design["rig"][key].as_float().unwrap()
 }
 
-/// The calibration reaches its targets, and the Ch4 protocols carry its
-/// output; free runs at those values on other days (trial variation) stay
-/// within the thesis's 106 +- 3 deg at 3.2 Hz.
+/// The transitions' calibration reaches its targets (App D.1.5, E4.4), and
+/// free runs at the fitted settings on other days (trial variation, noise)
+/// stay within the thesis's 106 +- 3 deg at 3.2 Hz.
 #[test]
-fn ch4_calibration_meets_its_targets_and_the_protocols_use_it() {
-    let pe = load("ch4_entrainment.toml", Profile::Full);
-    let rig = torque::Ch4CalibrationRig {
-        stiffness: rig_value(&pe, "stiffness"),
-        inertia: rig_value(&pe, "inertia"),
-        r4_ratio: rig_value(&pe, "r4_ratio"),
-        pulses: vec![torque::Pulse {
-            time_s: 0.2,
-            torque: 0.1,
-            width_s: 0.1,
-        }],
-    };
-    let c = torque::calibrate_ch4(&pe, &rig, &cal_target(), 0).unwrap();
+fn ch4_calibration_meets_its_targets_on_other_days_too() {
+    let (p, c) = calibrated("ch4_transitions.toml");
     println!("{c:?}");
-    assert!((c.free.f_hz / F_A - 1.0).abs() < 0.01);
-    assert!((c.free.pp_deg / PP_A - 1.0).abs() < 0.01);
-    assert!((c.sync.pp_deg / PP_A - 1.0).abs() < 0.01);
-    assert!(
-        (c.sync.f_hz / F_A - 1.0).abs() < 0.01,
-        "sync follows its drive"
-    );
-    for name in ["ch4_entrainment.toml", "ch4_transitions.toml"] {
-        let p = load(name, Profile::Full);
-        let t0r = p.design["t0_over_tn"].as_float().unwrap();
-        let (a, fs) = (rig_value(&p, "async_gain"), rig_value(&p, "sync_torque"));
-        for (v, w) in [(t0r, c.t0_over_tn), (a, c.async_gain), (fs, c.sync_torque)] {
-            assert!((v / w - 1.0).abs() < 0.005, "{name}: {v} vs calibrated {w}");
-        }
+    for t in &c.targets {
+        assert!(
+            (t.twin / t.thesis - 1.0).abs() < 0.01,
+            "{}: twin {} vs thesis {}",
+            t.quantity,
+            t.twin,
+            t.thesis
+        );
     }
-    // F_a is tuned once per system (§D.1.3): the K_r x t0/T_n grid uses it too
-    let a = rig_value(&load("ch4_grid.toml", Profile::Full), "async_gain");
-    assert!(
-        (a / c.async_gain - 1.0).abs() < 0.005,
-        "ch4_grid: {a} vs calibrated {}",
-        c.async_gain
-    );
-    let tn = std::f64::consts::TAU * (rig.inertia / rig.stiffness).sqrt();
+    let tn = std::f64::consts::TAU * (rig_value(&p, "inertia") / rig_value(&p, "stiffness")).sqrt();
     for seed in [1u64, 2, 3] {
         let run = Run {
-            stiffness: rig.stiffness,
-            inertia: rig.inertia,
+            stiffness: rig_value(&p, "stiffness"),
+            inertia: rig_value(&p, "inertia"),
             duration: 12.0,
             controller: Controller::Combined {
-                t0: c.t0_over_tn * tn,
-                r4_ratio: rig.r4_ratio,
-                async_gain: c.async_gain,
-                sync_torque: c.sync_torque,
+                t0: c.parameters["dsa_t0_over_tn"] * tn,
+                r4_ratio: rig_value(&p, "r4_ratio"),
+                async_gain: c.parameters["async_gain"],
+                sync_torque: c.parameters["sync_torque"],
                 f_s: F_A,
                 kr: vec![(0.0, 0.0)],
                 sync_fixed: 0.0,
             },
-            pulses: rig.pulses.clone(),
+            pulses: vec![torque::Pulse {
+                time_s: 0.2,
+                torque: 0.1,
+                width_s: 0.1,
+            }],
             inertia_change: None,
             obstacle: None,
         };
-        let mut rng = Rng::for_trial(seed, "ch4_entrainment", "free");
-        let o = torque::simulate(&pe, &run, &mut rng).unwrap();
+        let mut rng = Rng::for_trial(seed, "ch4_transitions", "free");
+        let o = torque::simulate(&p, &run, &mut rng).unwrap();
         let m = torque::motion(&o, 6.0).unwrap();
         println!("seed {seed}: free {:.3} Hz, {:.1} deg", m.f_hz, m.pp_deg);
         assert!((m.f_hz / F_A - 1.0).abs() < 0.02, "{m:?}");
@@ -346,12 +320,32 @@ fn ch4_calibration_meets_its_targets_and_the_protocols_use_it() {
     }
 }
 
+/// The grid's gain puts the K_r = 0 cut-off where the thesis saw it; a
+/// smaller gain moves it down (less negative damping against the same
+/// friction and drag), a larger one up.
+#[test]
+fn grid_gain_sets_the_kr0_cutoff_and_it_moves_with_the_gain() {
+    let (p, c) = calibrated("ch4_grid.toml");
+    println!("{c:?}");
+    let fit = &c.targets[0];
+    assert!((fit.twin - 0.3).abs() < 0.02, "cut-off {}", fit.twin);
+    let a = c.parameters["async_gain"];
+    let at = |gain: f64| {
+        let mut q = p.clone();
+        q.twin.get_mut("async_gain").unwrap().value = gain;
+        springwing_lab::twins::observe(&q, "kr0_cutoff_t0_over_tn").unwrap()
+    };
+    let (lo, hi) = (at(0.7 * a), at(1.5 * a));
+    println!("cut-off {lo} at 0.7 A, {} at A, {hi} at 1.5 A", fit.twin);
+    assert!(lo < fit.twin && fit.twin < hi);
+}
+
 /// The entrainment sweep: locked (f = f_s) at f_s = f_a, free far from it,
 /// and the locked band is at least as wide at the strongest forcing as at
 /// the weakest.
 #[test]
 fn entrained_band_around_f_a_widens_with_forcing() {
-    let p = load("ch4_entrainment.toml", Profile::Full);
+    let (p, _) = calibrated("ch4_entrainment.toml");
     let mut band = std::collections::BTreeMap::<String, Vec<f64>>::new();
     let plans: Vec<TrialPlan> = plan(&p)
         .unwrap()

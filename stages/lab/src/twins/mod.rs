@@ -200,8 +200,6 @@ pub struct Ch4GridDesign {
     pub t0_over_tn: Axis,
     pub f_s_hz: f64,
     pub duration_s: f64,
-    /// The free asynchronous frequency the gain is tuned at (Hz).
-    pub f_a_hz: f64,
 }
 
 /// `ch4_transitions` design (E4.4); t0/T_n is the tuned `[twin]` value.
@@ -1152,27 +1150,19 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
 /// A twin's noise-free observable, for calibration (see
 /// [`crate::calibration`]): what the rig would show for `quantity` with the
 /// protocol's current `[twin]` values.
-pub(crate) fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
-    let rig_and_fa = || -> Result<(Ch4Rig, f64), ProtocolError> {
-        Ok(match p.experiment.kind.as_str() {
-            "ch4_grid" => {
-                let d: Ch4GridDesign = p.design()?;
-                (d.rig, d.f_a_hz)
-            }
-            "ch4_transitions" => {
-                let d: Ch4TransDesign = p.design()?;
-                (d.rig, d.f_a_hz)
-            }
-            _ => {
-                let d: Ch4EntrainDesign = p.design()?;
-                (d.rig, d.f_a_hz)
-            }
-        })
-    };
+pub fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
     match p.experiment.kind.as_str() {
-        "ch4_grid" | "ch4_transitions" | "ch4_entrainment" => {
-            let (rig, f_a) = rig_and_fa()?;
-            torque::observe_ch4(p, &rig, &rig.gains(p)?, f_a, quantity)
+        "ch4_grid" => {
+            let d: Ch4GridDesign = p.design()?;
+            torque::observe_grid(p, &d.rig, &d.rig.gains(p)?, d.duration_s, quantity)
+        }
+        "ch4_transitions" => {
+            let d: Ch4TransDesign = p.design()?;
+            torque::observe_ch4(p, &d.rig, &d.rig.gains(p)?, d.f_a_hz, quantity)
+        }
+        "ch4_entrainment" => {
+            let d: Ch4EntrainDesign = p.design()?;
+            torque::observe_ch4(p, &d.rig, &d.rig.gains(p)?, d.f_a_hz, quantity)
         }
         _ => Err(err(
             p,

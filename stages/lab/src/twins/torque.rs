@@ -61,9 +61,9 @@ pub const PARAMS: &[&str] = &[
     "trial_friction_cv",
 ];
 
-/// The experimenter's settings of the Ch4 grid that are tuned (App D.1.5):
-/// t0/T_n of the free run the asynchronous gain is tuned on, and that gain.
-pub const CH4_GRID_SETTINGS: &[&str] = &["dsa_t0_over_tn", "async_gain"];
+/// The experimenter's setting of the Ch4 grid that is tuned (App D.1.5): the
+/// asynchronous gain.
+pub const CH4_GRID_SETTINGS: &[&str] = &["async_gain"];
 /// ... and of the transitions and entrainment runs: also the synchronous
 /// torque that gives the same amplitude at f_s = f_a (E4.4).
 pub const CH4_SETTINGS: &[&str] = &["dsa_t0_over_tn", "async_gain", "sync_torque"];
@@ -624,4 +624,88 @@ pub fn observe_ch4(
         (None, 'f') => f64::NAN,
         (None, _) => 0.0,
     })
+}
+
+/// Whether a noise-free K_r = 0 run of the grid rig at `t0_over_tn` still
+/// oscillates over its last [`torque_truth::GRID_WINDOW_S`] (the grid's own
+/// definition, [`torque_truth::grid`]).
+fn kr0_oscillates(
+    q: &Protocol,
+    rig: &Ch4Rig,
+    g: &Ch4Gains,
+    duration: f64,
+    t0_over_tn: f64,
+) -> Result<bool, ProtocolError> {
+    let run = Run {
+        stiffness: rig.stiffness,
+        inertia: rig.inertia,
+        duration,
+        controller: Controller::Combined {
+            t0: t0_over_tn * rig.natural_period(),
+            r4_ratio: rig.r4_ratio,
+            async_gain: g.async_gain,
+            sync_torque: g.sync_torque,
+            f_s: 1.0 / rig.natural_period(),
+            kr: vec![(0.0, 0.0)],
+            sync_fixed: 0.0,
+        },
+        pulses: rig.pulses.clone(),
+        inertia_change: None,
+        obstacle: None,
+    };
+    let out = simulate(q, &run, &mut Rng::from_seed(0))?;
+    let t = super::torque_truth::grid(&run, &out, "cut-off", super::torque_truth::GRID_WINDOW_S);
+    Ok(t.iter().any(|v| v.quantity == "oscillates" && v.value == 1.0))
+}
+
+/// Bisection steps of the K_r = 0 cut-off (resolution 0.9 / 2^8 in t0/T_n).
+const CUTOFF_STEPS: usize = 8;
+
+/// The Ch4 grid's calibration observable `kr0_cutoff_t0_over_tn`: the largest
+/// t0/T_n in [0.1, 1] at which the noise-free K_r = 0 run still oscillates
+/// (bisection from the first of 0.1, 0.15, 0.2 that oscillates; 1 when it
+/// oscillates at 1, 0.1 when none of those does).
+pub fn observe_grid(
+    p: &Protocol,
+    rig: &Ch4Rig,
+    g: &Ch4Gains,
+    duration: f64,
+    quantity: &str,
+) -> Result<f64, ProtocolError> {
+    if quantity != "kr0_cutoff_t0_over_tn" {
+        return Err(ProtocolError {
+            file: p.file.clone(),
+            key: "calibration.targets".into(),
+            detail: format!(
+                "twin kind `{}` has no calibration observable `{quantity}` (kr0_cutoff_t0_over_tn)",
+                p.experiment.kind
+            ),
+        });
+    }
+    let q = nominal(p);
+    let mut hi: f64 = 1.0;
+    if kr0_oscillates(&q, rig, g, duration, hi)? {
+        return Ok(hi);
+    }
+    // the lower end: the first of a few small t0/T_n that oscillates (the
+    // kernel's phase lag is too short for any oscillation at the smallest)
+    let mut lo = f64::NAN;
+    for r in [0.1, 0.15, 0.2] {
+        if kr0_oscillates(&q, rig, g, duration, r)? {
+            lo = r;
+            break;
+        }
+    }
+    if lo.is_nan() {
+        return Ok(0.1);
+    }
+    for _ in 0..CUTOFF_STEPS {
+        let mid = 0.5 * (lo + hi);
+        if kr0_oscillates(&q, rig, g, duration, mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
 }

@@ -146,12 +146,20 @@ pub fn free_run(r: &Record, t_start: f64, o: &RobotOptions) -> Result<FreeRun, M
     })
 }
 
-/// The motion before and after an event at `t_event`: before over
-/// `[t_event/2, t_event)`, after over the second half of `[t_restart, end]`.
+/// The motion before and after an event at `t_event`: before over the
+/// cycles that lie wholly in `[t_event/2, t_event)` (the one the event
+/// interrupts is not the motion before it), after over the second half of
+/// `[t_restart, end]`.
 fn before_after(r: &Record, t_event: f64, t_restart: f64, min_pp: f64) -> [SteadyMotion; 2] {
     let end = r.end();
+    let whole: Vec<Cycle> = r
+        .cycles
+        .iter()
+        .copied()
+        .filter(|c| c.t + c.period <= t_event)
+        .collect();
     [
-        steady_motion(&r.cycles, 0.5 * t_event, t_event, min_pp),
+        steady_motion(&whole, 0.5 * t_event, t_event, min_pp),
         steady_motion(
             &r.cycles,
             t_restart + 0.5 * (end - t_restart),
@@ -548,7 +556,7 @@ mod tests {
 
     #[test]
     fn window_power_and_frequency_of_a_driven_sine() {
-        let t = grid(1000.0, 30.0);
+        let t = grid(1000.0, 30.5);
         let (a, w, b) = (0.5, 2.0 * PI * 2.4, 0.02);
         let x: Vec<f64> = t.iter().map(|&s| a * (w * s).sin()).collect();
         let tq: Vec<f64> = t.iter().map(|&s| b * a * w * (w * s).cos()).collect();
