@@ -259,7 +259,6 @@ fn added_inertia_lowers_the_frequency() {
 }
 
 const F_A: f64 = 3.2;
-const PP_A: f64 = 106.0;
 
 /// The protocol with its `[calibration]` fitted and applied.
 fn calibrated(name: &str) -> (Protocol, Calibrated) {
@@ -274,7 +273,7 @@ fn rig_value(p: &Protocol, key: &str) -> f64 {
 
 /// The transitions' calibration reaches its targets (App D.1.5, E4.4), and
 /// free runs at the fitted settings on other days (trial variation, noise)
-/// stay within the thesis's 106 +- 3 deg at 3.2 Hz.
+/// stay within 4 deg and 2 % of the targeted amplitude and 3.2 Hz.
 #[test]
 fn ch4_calibration_meets_its_targets_on_other_days_too() {
     let (p, c) = calibrated("ch4_transitions.toml");
@@ -315,8 +314,9 @@ fn ch4_calibration_meets_its_targets_on_other_days_too() {
         let o = torque::simulate(&p, &run, &mut rng).unwrap();
         let m = torque::motion(&o, 6.0).unwrap();
         println!("seed {seed}: free {:.3} Hz, {:.1} deg", m.f_hz, m.pp_deg);
+        let pp = c.targets.iter().find(|t| t.quantity == "free_pp_deg").unwrap().thesis;
         assert!((m.f_hz / F_A - 1.0).abs() < 0.02, "{m:?}");
-        assert!((m.pp_deg - PP_A).abs() < 4.0, "{m:?}");
+        assert!((m.pp_deg - pp).abs() < 4.0, "{m:?}");
     }
 }
 
