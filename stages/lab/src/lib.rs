@@ -191,6 +191,8 @@ pub fn run_protocol_with_truth(
         values.extend(truth);
     }
     twins::summarise(p, &trials, &mut values);
+    let derived = twins::derived(p, &values);
+    values.extend(derived);
     Ok((files, ExperimentTruth::new(&p.experiment.id, values)))
 }
 
