@@ -13,9 +13,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle, panels};
 use springwing_ingest::{Trial, read_table};
-use springwing_metrics::oscillation::{self as osc, CycleOptions, RegimeOptions};
+use springwing_metrics::oscillation::robots::{Block, Mean, Record, RobotOptions, SteadyMotion};
+use springwing_metrics::oscillation::{self as osc, CycleOptions, Regime, RegimeOptions};
 use springwing_signal::moving_average::moving_average;
 
+use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source, data_source};
 use crate::stage::{Ctx, Stage};
 use crate::table::{self, Col};
@@ -23,6 +25,7 @@ use crate::table::{self, Col};
 const WING: &str = "/roboflapper/wing_encoder";
 const TORQUE: &str = "/roboflapper/torque_command";
 const KR: &str = "/roboflapper/kr";
+const SYNC: &str = "/roboflapper/torque_sync";
 const BEE: &str = "/robobee/displacement_sensor";
 const BEE_KR: &str = "/robobee/kr";
 const EXPERIMENTS: [&str; 8] = [
@@ -34,6 +37,16 @@ const EXPERIMENTS: [&str; 8] = [
     "ch4_transitions",
     "ch4_entrainment",
     "robobee_transitions",
+];
+
+/// The roboflapper experiments (the rest are the robobee's).
+const ROBOFLAPPER: [&str; 6] = [
+    "ch3_mu_sweep",
+    "ch3_inertia",
+    "ch3_collision",
+    "ch4_grid",
+    "ch4_transitions",
+    "ch4_entrainment",
 ];
 
 /// The analysis of the oscillating robots (§3.3.2, §4.6, App D.1.5–D.1.6).
@@ -59,6 +72,21 @@ pub struct Ch34Analysis {
     pub entrain_tol: f64,
     /// Samples per second kept in the plotted traces.
     pub trace_rate_hz: f64,
+    /// The robobee's vortex (at 0.3 s, 10 ms wide) has passed by this time.
+    #[serde(default = "bee_perturbation_end")]
+    pub robobee_perturbation_end_s: f64,
+    /// A forced run's frequency is stated when its cycle frequencies vary
+    /// by less than this (coefficient of variation): a periodic motion.
+    #[serde(default = "periodic_cv")]
+    pub periodic_cv: f64,
+}
+
+fn bee_perturbation_end() -> f64 {
+    0.35
+}
+
+fn periodic_cv() -> f64 {
+    0.02
 }
 
 impl Default for Ch34Analysis {
@@ -72,6 +100,8 @@ impl Default for Ch34Analysis {
             stop_tol_deg: 1.0,
             entrain_tol: 0.02,
             trace_rate_hz: 200.0,
+            robobee_perturbation_end_s: bee_perturbation_end(),
+            periodic_cv: periodic_cv(),
         }
     }
 }
@@ -95,8 +125,12 @@ fn index_files(ctx: &Ctx, wanted: &[&str]) -> Result<Vec<(PathBuf, String)>> {
 
 pub fn ch3_4_trials() -> Stage {
     let stage = Stage::new("ch3_4_trials", file!(), run_trials).section("ch3_4_analysis");
-    super::ingest::reads(stage, &EXPERIMENTS)
-        .outputs(&["trials.parquet", "cycles.parquet", "traces.parquet"])
+    super::ingest::reads(stage, &EXPERIMENTS).outputs(&[
+        "trials.parquet",
+        "cycles.parquet",
+        "traces.parquet",
+        evidence::ESTIMATES,
+    ])
 }
 
 /// One analysed trial (numbers NaN where not applicable or failed).
@@ -112,10 +146,57 @@ struct Row {
     num: BTreeMap<&'static str, f64>,
     cycles: Vec<osc::Cycle>,
     trace: Vec<(f64, f64, f64)>,
+    /// Estimates of what the twin knows about this trial.
+    estimates: Vec<Estimate>,
 }
 
-const NUMS: [&str; 22] = [
+impl Row {
+    fn set(&mut self, k: &'static str, v: f64) {
+        self.num.insert(k, v);
+    }
+    /// An estimate without an interval.
+    fn guess(&mut self, quantity: &str, v: f64) {
+        if v.is_finite() {
+            self.estimates
+                .push(Estimate::new(&self.experiment, quantity, &self.trial, v));
+        }
+    }
+    /// A steady mean and its 95 % interval (rad → deg when `deg`).
+    fn estimate(&mut self, quantity: &str, m: &Mean, deg: bool) {
+        let u = |v: f64| if deg { v.to_degrees() } else { v };
+        if m.value.is_finite() {
+            let mut e = Estimate::new(&self.experiment, quantity, &self.trial, u(m.value));
+            if m.ci.0.is_finite() && m.ci.1.is_finite() {
+                e = e.interval(u(m.ci.0), u(m.ci.1));
+            }
+            self.estimates.push(e);
+        }
+    }
+    /// The steady motion columns (`pp_deg`, `pp_sd_deg`, `f_peaks_hz`).
+    fn motion(&mut self, _prefix: &str, m: &SteadyMotion) {
+        self.set("pp_deg", m.summary.pp_mean.to_degrees());
+        self.set("pp_sd_deg", m.summary.pp_sd.to_degrees());
+        self.set("f_peaks_hz", m.summary.f_mean);
+    }
+    /// Motion before and after an event: columns and estimates.
+    fn before_after(&mut self, before: &SteadyMotion, after: &SteadyMotion) {
+        self.set("before_pp_deg", before.summary.pp_mean.to_degrees());
+        self.set("before_f_hz", before.summary.f_mean);
+        self.set("after_pp_deg", after.summary.pp_mean.to_degrees());
+        self.set("after_f_hz", after.summary.f_mean);
+        self.estimate("pp_before_deg", &before.pp, true);
+        self.estimate("f_before_hz", &before.f, false);
+        self.estimate("pp_after_deg", &after.pp, true);
+        self.estimate("f_after_hz", &after.f, false);
+    }
+}
+
+const NUMS: [&str; 34] = [
     "mu",
+    "stiffness",
+    "r3",
+    "kappa",
+    "gamma",
     "inertia",
     "inertia_after",
     "t_change_s",
@@ -137,6 +218,14 @@ const NUMS: [&str; 22] = [
     "stop_periods",
     "t_event_s",
     "mu_hat",
+    "contact_s",
+    "pp_cv",
+    "torque_range_before",
+    "torque_range_held",
+    "async_first_pp_deg",
+    "async_last_pp_deg",
+    "async_first_f_hz",
+    "sync_pp_deg",
 ];
 
 /// Wing angle (rad) and time of a trial: encoder for the roboflapper; for the
@@ -169,6 +258,106 @@ fn opt(trial: &Trial, k: &str) -> f64 {
     trial.param_f64(k).unwrap_or(f64::NAN)
 }
 
+/// The analysis settings for one rig (the robobee flaps near 100 Hz).
+fn robot_options(p: &Ch34Analysis, is_bee: bool) -> RobotOptions {
+    let f_max = if is_bee { 400.0 } else { 15.0 };
+    RobotOptions {
+        cycles: CycleOptions {
+            f_max,
+            min_pp: p.min_pp_deg.to_radians(),
+        },
+        regime: RegimeOptions {
+            min_pp: p.min_pp_deg.to_radians(),
+            min_cycles: p.min_cycles,
+            tail_fraction: p.tail_fraction,
+            sustain_ratio: p.sustain_ratio,
+        },
+        fft_band: (0.3, if is_bee { 400.0 } else { 10.0 }),
+        stop_tol: p.stop_tol_deg.to_radians(),
+    }
+}
+
+/// (time, K_r) breakpoints of the `kr_schedule` metadata ("0:0,3:0,6:1").
+fn kr_schedule(trial: &Trial) -> Result<Vec<(f64, f64)>> {
+    let s = trial.param("kr_schedule")?;
+    s.split(',')
+        .map(|item| {
+            let (a, b) = item
+                .split_once(':')
+                .ok_or_else(|| anyhow!("kr_schedule item `{item}` is not time:K_r"))?;
+            Ok((a.trim().parse::<f64>()?, b.trim().parse::<f64>()?))
+        })
+        .collect()
+}
+
+/// (time, torque, width) of the `pulses` metadata ("0.5s:0.1Nm:0.1s,13s:0.1Nm:0.1s").
+fn pulses(s: &str) -> Vec<(f64, f64, f64)> {
+    s.split(',')
+        .filter_map(|item| {
+            let mut it = item.split(':');
+            let mut num = |unit: &str| -> Option<f64> {
+                it.next()?.trim().trim_end_matches(unit).parse().ok()
+            };
+            Some((num("s")?, num("Nm")?, num("s")?))
+        })
+        .collect()
+}
+
+/// When the perturbation that starts a run is over: the end of the first
+/// start pulse (roboflapper) or the passage of the vortex (robobee).
+fn perturbation_end(trial: &Trial, p: &Ch34Analysis) -> f64 {
+    if trial.rig == "robobee" {
+        return p.robobee_perturbation_end_s;
+    }
+    let ps = trial.metadata.get("pulses").map(|s| pulses(s)).unwrap_or_default();
+    ps.first().map_or(0.0, |q| q.0 + q.2)
+}
+
+/// What a trial is, from its metadata.
+enum Kind {
+    /// A forced run read over its final window (Ch4 grid, entrainment).
+    Forced,
+    /// K_r changes during the run.
+    Transition(Vec<(f64, f64)>),
+    MassChange(f64),
+    Collision(Block, f64),
+    Free,
+}
+
+fn kind(trial: &Trial) -> Result<Kind> {
+    Ok(match trial.experiment.as_str() {
+        "ch4_grid" | "ch4_entrainment" => Kind::Forced,
+        "ch4_transitions" | "robobee_transitions" => Kind::Transition(kr_schedule(trial)?),
+        _ => {
+            let change = opt(trial, "inertia_change_s");
+            let insert = opt(trial, "obstacle_insert_s");
+            if change.is_finite() {
+                Kind::MassChange(change)
+            } else if insert.is_finite() {
+                let remove = trial.param_f64("obstacle_remove_s")?;
+                let block = Block {
+                    insert_s: insert,
+                    remove_s: remove,
+                    angle: trial.param_f64("obstacle_angle_deg")?.to_radians(),
+                };
+                // the restart: the block's removal, or a pulse after it
+                let restart = trial
+                    .metadata
+                    .get("pulses")
+                    .map(|s| pulses(s))
+                    .unwrap_or_default()
+                    .iter()
+                    .map(|q| q.0)
+                    .filter(|&v| v > remove)
+                    .fold(remove, f64::max);
+                Kind::Collision(block, restart)
+            } else {
+                Kind::Free
+            }
+        }
+    })
+}
+
 fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
     let mut row = Row {
         trial: trial.trial_id.clone(),
@@ -186,11 +375,12 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
     for k in NUMS {
         row.num.insert(k, f64::NAN);
     }
-    let set = |row: &mut Row, k: &'static str, v: f64| {
-        row.num.insert(k, v);
-    };
-    let keys: [(&'static str, &str); 10] = [
+    let keys: [(&'static str, &str); 14] = [
         ("mu", "mu"),
+        ("stiffness", "stiffness"),
+        ("r3", "r3"),
+        ("kappa", "kappa"),
+        ("gamma", "twin.drag_coefficient_gamma"),
         ("inertia", "inertia"),
         ("inertia_after", "inertia_after"),
         ("t_change_s", "inertia_change_s"),
@@ -202,23 +392,21 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
         ("mu_hat", "mu_hat"),
     ];
     for (k, meta) in keys {
-        set(&mut row, k, opt(trial, meta));
+        row.set(k, opt(trial, meta));
     }
     let (t, x) = wing_angle(trial)?;
     let dur = *t.last().ok_or_else(|| anyhow!("empty wing channel"))?;
-    set(&mut row, "duration_s", dur);
+    row.set("duration_s", dur);
     let is_bee = trial.rig == "robobee";
-    let f_max = if is_bee { 400.0 } else { 15.0 };
-    let min_pp = p.min_pp_deg.to_radians();
-    let cyc = osc::cycles(&t, &x, &CycleOptions { f_max, min_pp })?;
+    let o = robot_options(p, is_bee);
+    let rec = Record::new(&t, &x, &o.cycles)?;
     // Decimated trace for the figures (wing angle in degrees and K_r where logged).
-    let fs = (t.len() - 1) as f64 / dur.max(1e-9);
     let rate = if is_bee {
         p.trace_rate_hz * 20.0
     } else {
         p.trace_rate_hz
     };
-    let step = ((fs / rate).round() as usize).max(1);
+    let step = ((rec.fs / rate).round() as usize).max(1);
     let kr = trial.channel(KR).or_else(|_| trial.channel(BEE_KR)).ok();
     if trial.experiment != "ch4_grid" {
         row.trace = (0..t.len())
@@ -233,148 +421,140 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
             })
             .collect();
     }
-    // The perturbation ends before this time; cycles before it are not the robot's own.
-    let t_start = match trial.experiment.as_str() {
-        "robobee_dsa" => 0.35,
-        _ => 0.6,
-    };
-    let ro = RegimeOptions {
-        min_pp,
-        min_cycles: p.min_cycles,
-        tail_fraction: p.tail_fraction,
-        sustain_ratio: p.sustain_ratio,
-    };
-    let deg = |v: f64| v.to_degrees();
-    match trial.experiment.as_str() {
-        "ch4_grid" | "ch4_entrainment" => {
-            let w = if dur >= 2.0 * p.grid_window_s {
-                p.grid_window_s
-            } else {
-                dur / 2.0
-            };
-            let s = osc::steady(&cyc, dur - w, dur + 1.0, min_pp);
-            let i0 = t.partition_point(|&v| v < dur - w);
-            set(&mut row, "pp_deg", deg(s.pp_mean));
-            set(&mut row, "pp_sd_deg", deg(s.pp_sd));
-            set(&mut row, "f_peaks_hz", s.f_mean);
-            if s.cycles < p.min_cycles {
-                row.regime = "no oscillation".into();
-            } else {
-                row.regime = "oscillating".into();
-                set(
-                    &mut row,
-                    "f_fft_hz",
-                    osc::fft_peak_frequency(&x[i0..], fs, 0.3, 10.0)?,
-                );
-                let torque = trial.channel(TORQUE)?;
-                if torque.len() == x.len() {
-                    set(
-                        &mut row,
-                        "power_w",
-                        osc::cycle_power(&t, &x, &torque.values, dur - w)?.0,
-                    );
-                } else {
-                    row.status = format!("torque has {} samples, angle {}", torque.len(), x.len());
+    let t_start = perturbation_end(trial, p);
+    match kind(trial)? {
+        Kind::Forced => forced_row(&mut row, trial, &rec, p, &o)?,
+        Kind::Transition(schedule) => {
+            let tr = osc::robots::transition(&rec, t_start, &schedule, &o);
+            row.regime = oscillating(tr.oscillating);
+            row.motion("", &tr.motion);
+            row.set("pp_cv", tr.pp_cv);
+            for (name, m) in [
+                ("async_first", tr.async_first),
+                ("async_last", tr.async_last),
+                ("sync", tr.sync_first),
+            ] {
+                if let Some(m) = m {
+                    match name {
+                        "async_first" => {
+                            row.set("async_first_pp_deg", m.summary.pp_mean.to_degrees());
+                            row.set("async_first_f_hz", m.summary.f_mean);
+                        }
+                        "sync" => row.set("sync_pp_deg", m.summary.pp_mean.to_degrees()),
+                        "async_last" => row.set("async_last_pp_deg", m.summary.pp_mean.to_degrees()),
+                        _ => {}
+                    }
+                    row.estimate(&format!("pp_{name}_deg"), &m.pp, true);
+                    row.estimate(&format!("f_{name}_hz"), &m.f, false);
                 }
             }
         }
-        "ch4_transitions" | "robobee_transitions" => {
-            let s = osc::steady(&cyc, t_start, dur + 1.0, min_pp);
-            set(&mut row, "pp_deg", deg(s.pp_mean));
-            set(&mut row, "f_peaks_hz", s.f_mean);
-            row.regime = if s.cycles >= p.min_cycles {
-                "oscillating".into()
-            } else {
-                "no oscillation".into()
-            };
+        Kind::MassChange(tc) => {
+            let m = osc::robots::mass_change(&rec, t_start, tc, &o);
+            row.regime = m.regime.as_str().into();
+            row.set("t_event_s", tc);
+            row.before_after(&m.before, &m.after);
+            row.motion("", &m.after);
         }
-        _ => {
-            // Ch3: regime, steady amplitude/frequency over the final quarter,
-            // before/after an inertia change or a collision.
-            let t_tail = dur - p.tail_fraction * (dur - t_start);
-            let regime = osc::classify(&cyc, t_start, dur, &ro);
-            row.regime = regime.as_str().into();
-            let change = opt(trial, "inertia_change_s");
-            let insert = opt(trial, "obstacle_insert_s");
-            let (a, b) = if change.is_finite() {
-                (change, change)
-            } else if insert.is_finite() {
-                (insert, opt(trial, "obstacle_remove_s"))
-            } else {
-                (f64::NAN, f64::NAN)
-            };
-            if a.is_finite() {
-                set(&mut row, "t_event_s", a);
-                let before = osc::steady(&cyc, 0.5 * a, a, min_pp);
-                set(&mut row, "before_pp_deg", deg(before.pp_mean));
-                set(&mut row, "before_f_hz", before.f_mean);
-                // After: the second half of what follows the event (or the restart pulse).
-                let restart = trial
-                    .metadata
-                    .get("pulses")
-                    .and_then(|s| last_pulse_time(s))
-                    .filter(|&v| v > b)
-                    .unwrap_or(b);
-                let after = osc::steady(&cyc, restart + 0.5 * (dur - restart), dur + 1.0, min_pp);
-                set(&mut row, "after_pp_deg", deg(after.pp_mean));
-                set(&mut row, "after_f_hz", after.f_mean);
-                if insert.is_finite() && before.f_mean.is_finite() {
-                    let period = 1.0 / before.f_mean;
-                    let stop = osc::time_to_stop(
-                        &t,
-                        &x,
-                        insert,
-                        b,
-                        0.5 * period,
-                        p.stop_tol_deg.to_radians(),
-                    )?;
-                    set(
-                        &mut row,
-                        "stop_periods",
-                        stop.map_or(f64::INFINITY, |s| s / period),
-                    );
-                }
-                let s = osc::steady(&cyc, restart + 0.5 * (dur - restart), dur + 1.0, min_pp);
-                set(&mut row, "pp_deg", deg(s.pp_mean));
-                set(&mut row, "f_peaks_hz", s.f_mean);
-            } else {
-                let s = osc::steady(&cyc, t_tail, dur + 1.0, min_pp);
-                set(&mut row, "pp_deg", deg(s.pp_mean));
-                set(&mut row, "pp_sd_deg", deg(s.pp_sd));
-                set(&mut row, "f_peaks_hz", s.f_mean);
-                if s.cycles >= 2 {
-                    let i0 = t.partition_point(|&v| v < t_tail);
-                    set(
-                        &mut row,
-                        "f_fft_hz",
-                        osc::fft_peak_frequency(
-                            &x[i0..],
-                            fs,
-                            0.3,
-                            if is_bee { 400.0 } else { 10.0 },
-                        )
-                        .unwrap_or(f64::NAN),
-                    );
-                }
+        Kind::Collision(block, restart) => {
+            let c = osc::robots::collision(&rec, t_start, &block, restart, &o)?;
+            row.regime = c.regime.as_str().into();
+            row.set("t_event_s", block.insert_s);
+            row.before_after(&c.before, &c.after);
+            row.motion("", &c.after);
+            row.set("stop_periods", c.stop_periods);
+            if let Some(tc) = c.contact_s {
+                row.set("contact_s", tc);
+                row.guess("contact_s", tc);
+            }
+            if c.stop_periods.is_finite() {
+                row.guess("stop_periods", c.stop_periods);
+            }
+            // the command's range before the block and while it holds the wing
+            if let (Ok(tq), Some(stop)) = (trial.channel(TORQUE), c.stop_s.or(c.contact_s)) {
+                let tt = tq.time_s();
+                let range = |a: f64, b: f64| {
+                    let (lo, hi) = tt
+                        .iter()
+                        .zip(&tq.values)
+                        .filter(|(t, _)| **t >= a && **t < b)
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |r, (_, &v)| {
+                            (r.0.min(v), r.1.max(v))
+                        });
+                    hi - lo
+                };
+                row.set("torque_range_before", range(0.5 * block.insert_s, block.insert_s));
+                row.set("torque_range_held", range(stop + 0.1 * (block.remove_s - stop), block.remove_s));
+            }
+        }
+        Kind::Free => {
+            let f = osc::robots::free_run(&rec, t_start, &o)?;
+            row.regime = f.regime.as_str().into();
+            row.motion("", &f.tail);
+            row.set("f_fft_hz", f.f_fft.unwrap_or(f64::NAN));
+            let stable = f.regime == Regime::Stable;
+            row.guess("oscillates", if stable { 1.0 } else { 0.0 });
+            if stable {
+                row.estimate("pp_deg", &f.tail.pp, true);
+                row.estimate("f_hz", &f.tail.f, false);
             }
         }
     }
-    row.cycles = cyc;
+    row.cycles = rec.cycles;
     Ok(row)
 }
 
-/// The time of the last pulse in the `pulses` metadata ("0.5s:0.1Nm:0.1s,13s:0.1Nm:0.1s").
-fn last_pulse_time(s: &str) -> Option<f64> {
-    s.split(',')
-        .filter_map(|item| {
-            item.split(':')
-                .next()?
-                .trim()
-                .trim_end_matches('s')
-                .parse::<f64>()
-                .ok()
-        })
-        .reduce(f64::max)
+fn oscillating(yes: bool) -> String {
+    if yes { "oscillating" } else { "no oscillation" }.into()
+}
+
+/// A Ch4 grid cell or entrainment run: its final window.
+fn forced_row(
+    row: &mut Row,
+    trial: &Trial,
+    rec: &Record,
+    p: &Ch34Analysis,
+    o: &RobotOptions,
+) -> Result<()> {
+    let torque = trial.channel(TORQUE)?;
+    let tq = (torque.len() == rec.t.len()).then_some(torque.values.as_slice());
+    if tq.is_none() {
+        row.status = format!(
+            "torque has {} samples, angle {}",
+            torque.len(),
+            rec.t.len()
+        );
+    }
+    let w = osc::robots::steady_window(rec, tq, p.grid_window_s, o)?;
+    row.regime = oscillating(w.oscillating);
+    row.motion("", &w.motion);
+    row.set("f_fft_hz", w.f_fft.unwrap_or(f64::NAN));
+    row.set("power_w", w.power.unwrap_or(f64::NAN));
+    row.guess("oscillates", if w.oscillating { 1.0 } else { 0.0 });
+    let periodic = w.motion.summary.f_sd / w.motion.summary.f_mean < p.periodic_cv;
+    if let (Some(f), true) = (w.f_fft, periodic) {
+        row.guess("f_hz", f);
+    }
+    if let Some(pw) = w.power {
+        row.guess("power_w", pw);
+    }
+    if trial.experiment == "ch4_grid" {
+        row.guess("t0_over_tn", opt(trial, "t0_over_tn"));
+        // K_r from the logged synchronous command: its amplitude over F_s
+        if let Ok(sync) = trial.channel(SYNC) {
+            let amp = sync.values.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            row.guess("kr", amp / trial.param_f64("sync_torque")?);
+        }
+    } else {
+        let f_s = opt(trial, "f_s_hz");
+        let locked = w.f_fft.is_some_and(|f| (f / f_s - 1.0).abs() <= p.entrain_tol);
+        row.guess("entrained", if locked { 1.0 } else { 0.0 });
+        let sd = w.motion.summary.pp_sd.to_degrees();
+        if sd >= 1.0 {
+            row.guess("pp_sd_deg", sd);
+        }
+    }
+    Ok(())
 }
 
 fn run_trials(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
@@ -408,6 +588,13 @@ fn run_trials(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
     bar.finish_and_clear();
     ctx.metric("trials", rows.len())?;
     ctx.metric("excluded", rows.iter().filter(|r| r.status != "ok").count())?;
+    // the roboflapper twin's truth is what these estimate (the robobee's is not defined here)
+    let estimates: Vec<Estimate> = rows
+        .iter()
+        .filter(|r| ROBOFLAPPER.contains(&r.experiment.as_str()))
+        .flat_map(|r| r.estimates.iter().cloned())
+        .collect();
+    evidence::write_estimates(ctx, &estimates)?;
     let s = |f: &dyn Fn(&Row) -> String| rows.iter().map(f).collect::<Vec<String>>();
     let mut cols = vec![
         Col::str("trial_id", s(&|r| r.trial.clone())),
@@ -626,10 +813,57 @@ fn fig_stage(name: &str, run: fn(&Ctx, &Ch34Analysis) -> Result<()>) -> Stage {
         .outputs(&figure::OUTPUTS)
 }
 
+/// A figure stage that also tests the thesis's findings on its data.
+fn tested_fig_stage(name: &str, run: fn(&Ctx, &Ch34Analysis) -> Result<()>) -> Stage {
+    fig_stage(name, run).outputs(&[evidence::FINDINGS])
+}
+
+/// A finding from an [`osc::findings::Outcome`].
+fn finding(figure: &str, text: &str, place: &str, o: osc::findings::Outcome) -> Finding {
+    Finding::new(figure, text, place, o.holds, o.detail)
+}
+
+/// The thesis's own Ch3 model (Eq 3.15 dSA on Eq 3.25 mechanics, L = T = 1)
+/// at a trial's stated rig and controller: its limit cycle (pp deg, Hz).
+fn ch3_model(t: &Trials, i: usize, inertia: f64) -> (f64, f64) {
+    let g = |k: &str| t.n(k, i);
+    let gamma = t.n("gamma", i);
+    let p = springwing_simulation::async_wing::AsyncWingParams {
+        k: g("stiffness"),
+        inertia,
+        gamma: if gamma.is_finite() { gamma } else { 1.07e-3 },
+        transmission: 1.0,
+        length: 1.0,
+        kappa: g("kappa"),
+        r3: g("r3"),
+        mu: g("mu"),
+    };
+    let lc = springwing_simulation::async_wing::simulate_limit_cycle(&p, &Default::default());
+    if lc.ok && lc.steady {
+        (lc.amplitude_pp_deg, lc.frequency_hz.unwrap_or(f64::NAN))
+    } else {
+        (0.0, f64::NAN)
+    }
+}
+
+/// A regime back from its name in the trials table.
+fn regime_of(name: &str) -> Regime {
+    match name {
+        "stable" => Regime::Stable,
+        "borderline" => Regime::Borderline,
+        _ => Regime::NoOscillation,
+    }
+}
+
+/// Least-squares slope (NaN with fewer than three points).
+fn slope_of(x: &[f64], y: &[f64]) -> f64 {
+    springwing_signal::fits::linear_fit(x, y).map_or(f64::NAN, |f| f.slope.value)
+}
+
 const RULE: &str = "Regimes by our rule (the text describes them in words only): no oscillation when fewer than 3 cycles of at least 2° peak-to-peak follow the start pulse; stable when such cycles continue into the last quarter of the record at no less than half the earlier mean amplitude; borderline otherwise.";
 
 pub fn fig3_9() -> Stage {
-    fig_stage("fig3_9", run_fig3_9)
+    tested_fig_stage("fig3_9", run_fig3_9)
 }
 
 fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
@@ -700,6 +934,58 @@ fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         .iter()
         .map(|&i| format!("μ = {}: {}", t.n("mu", i), t.regime[i]))
         .collect();
+    let all_mu: Vec<f64> = rows.iter().map(|&i| t.n("mu", i)).collect();
+    let all_regime: Vec<Regime> = rows.iter().map(|&i| regime_of(&t.regime[i])).collect();
+    // the thesis's own model at the same rig and μ: which way does it say the frequency goes?
+    let model: Vec<(f64, f64, f64)> = ok
+        .iter()
+        .map(|&i| {
+            let (a, f) = ch3_model(&t, i, t.n("inertia", i));
+            (t.n("mu", i), a, f)
+        })
+        .filter(|m| m.2.is_finite())
+        .collect();
+    let model_slope = slope_of(
+        &model.iter().map(|m| m.0).collect::<Vec<_>>(),
+        &model.iter().map(|m| m.2).collect::<Vec<_>>(),
+    );
+    let mut freq = osc::findings::falls_with(&mu, &f, "frequency vs μ");
+    if model_slope > 0.0 && !freq.holds {
+        freq.detail.push_str(&format!(
+            ". The thesis contradicts itself here: its dSA law (Eq 3.15) adds the stiffness μ r3² (1 − κ²) ω² / |κ r3² − ω² + i r3 (1 + κ) ω|² > 0, which grows with μ, so its own model (Eq 3.25 with Eq 3.15) at these k, I, Γ, r3, κ and μ gives the frequency rising with μ ({model_slope:+.3} Hz per unit μ: {})",
+            model
+                .iter()
+                .map(|m| format!("μ = {}: {:.2} Hz", m.0, m.2))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    let found = [
+        finding(
+            "Figure 3.9",
+            "With μ too low the perturbation decays; at a borderline μ the robot oscillates for a few periods and then decays; above it the oscillation is stable",
+            "§3.3.2, Fig 3.9a",
+            osc::findings::regimes_ordered_by_mu(&all_mu, &all_regime),
+        ),
+        finding(
+            "Figure 3.9",
+            "The amplitude of oscillation increases with μ (a roughly linear relationship)",
+            "§3.3.2, Fig 3.9b",
+            osc::findings::amplitude_rises_linearly_with_mu(&mu, &pp, 0.9),
+        ),
+        finding(
+            "Figure 3.9",
+            "The frequency decreases slightly with increasing μ",
+            "§3.3.2, Fig 3.9b",
+            freq,
+        ),
+    ];
+    evidence::write_findings(ctx, &found)?;
+    let verdicts = found
+        .iter()
+        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+        .collect::<Vec<_>>()
+        .join("; ");
     let svg = grid_svg(
         vec![
             (
@@ -719,7 +1005,7 @@ fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         "Figure 3.9",
         "Experimental control of amplitude and frequency",
         &format!(
-            "dSA-controlled roboflapper (k = 0.416 N m/rad, I = 1.96 × 10⁻³ kg m², r#sub[3] = 35 s⁻¹, κ = 0.5), started by a 0.1 N m, 0.1 s torque pulse. (a) one trial of each regime; (b, c) steady peak-to-peak amplitude and frequency (from peak spacing, last quarter of each run) against μ for the stable runs. {RULE} Outcomes: {}. The μ levels, pulse and durations are our choices (the thesis gives none).{trend}{}",
+            "dSA-controlled roboflapper (k = 0.416 N m/rad, I = 1.96 × 10⁻³ kg m², r#sub[3] = 35 s⁻¹, κ = 0.5), started by a 0.1 N m, 0.1 s torque pulse. (a) one trial of each regime; (b, c) steady peak-to-peak amplitude and frequency (from peak spacing, last quarter of each run) against μ for the stable runs. {RULE} Outcomes: {}. The μ levels, pulse and durations are our choices (the thesis gives none).{trend} Tested findings: {verdicts}.{}",
             regimes.join(", "),
             t.failures("ch3_mu_sweep")
         ),
@@ -730,7 +1016,7 @@ fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
 }
 
 pub fn fig3_10() -> Stage {
-    fig_stage("fig3_10", run_fig3_10)
+    tested_fig_stage("fig3_10", run_fig3_10)
 }
 
 fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
@@ -829,6 +1115,106 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
             ],
         ))?,
     ));
+    let mut found = Vec::new();
+    if let Some(&i) = change.first() {
+        found.push(finding(
+            "Figure 3.10",
+            "As soon as the inertia changes at t = t*, the asynchronous flapper adjusts to the new loads, increasing in amplitude and decreasing in frequency",
+            "§3.3.2, Fig 3.10a",
+            osc::findings::higher_amplitude_lower_frequency(
+                (t.n("before_pp_deg", i), t.n("before_f_hz", i)),
+                (t.n("after_pp_deg", i), t.n("after_f_hz", i)),
+            ),
+        ));
+    }
+    // every inertia of the sweep: one without oscillation has amplitude 0
+    let all_i: Vec<f64> = sweep.iter().map(|&i| t.n("inertia", i)).collect();
+    let all_pp: Vec<f64> = sweep
+        .iter()
+        .map(|&i| {
+            let v = t.n("pp_deg", i);
+            if v.is_finite() { v } else { 0.0 }
+        })
+        .collect();
+    let all_f: Vec<f64> = sweep.iter().map(|&i| t.n("f_peaks_hz", i)).collect();
+    let mut trend = osc::findings::inertia_trend(&all_i, &all_pp, &all_f);
+    // the thesis's own model at the same rig, r3, κ and μ
+    let model: Vec<(f64, f64, f64)> = sweep
+        .iter()
+        .map(|&i| {
+            let (a, f) = ch3_model(&t, i, t.n("inertia", i));
+            (t.n("inertia", i), a, f)
+        })
+        .collect();
+    let model_amp_slope = slope_of(
+        &model.iter().map(|m| m.0).collect::<Vec<_>>(),
+        &model.iter().map(|m| m.1).collect::<Vec<_>>(),
+    );
+    let contradiction = if model_amp_slope < 0.0 {
+        let row = sweep.first().copied();
+        let mu_c: Vec<String> = sweep
+            .iter()
+            .map(|&i| {
+                let (ii, k, r3, ka) = (t.n("inertia", i), t.n("stiffness", i), t.n("r3", i), t.n("kappa", i));
+                format!("{:.2}", ii * (1.0 + ka) / (1.0 - ka) * (ka * r3 * r3 - k / ii))
+            })
+            .collect();
+        format!(
+            ". The thesis contradicts itself at the stated κ and fixed μ{}: by Eq 3.25 with Eq 3.15 the Hopf threshold (Eq 3.31) μ_c = I (1 + κ)/(1 − κ) (κ r3² − k/I) rises with I ({}), so its own model gives the amplitude falling with inertia ({})",
+            row.map_or(String::new(), |i| format!(" = {}", t.n("mu", i))),
+            mu_c.join(", "),
+            model
+                .iter()
+                .map(|m| format!("I = {:.2}e-3: {:.1}° at {:.2} Hz", m.0 * 1e3, m.1, m.2))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    } else {
+        String::new()
+    };
+    if !trend.holds {
+        trend.detail.push_str(&contradiction);
+    }
+    found.push(finding(
+        "Figure 3.10",
+        "Increasing inertia decreases the frequency and increases the amplitude of the wingbeat",
+        "§3.3.2, Fig 3.10b",
+        trend,
+    ));
+    let osc_pp: Vec<f64> = all_pp.iter().copied().filter(|v| *v > 0.0).collect();
+    let osc_f: Vec<f64> = all_pp
+        .iter()
+        .zip(&all_f)
+        .filter(|(p, _)| **p > 0.0)
+        .map(|(_, f)| *f)
+        .collect();
+    let mut product = osc::findings::product_roughly_constant(&osc_pp, &osc_f, 0.1);
+    if osc_pp.len() < all_pp.len() {
+        product.holds = false;
+        product.detail.push_str(&format!(
+            "; {} of the {} inertias do not oscillate",
+            all_pp.len() - osc_pp.len(),
+            all_pp.len()
+        ));
+    }
+    if !product.holds {
+        product.detail.push_str(&contradiction);
+    }
+    found.push(finding(
+        "Figure 3.10",
+        "The product of amplitude and frequency remains roughly constant as inertia increases",
+        "§3.3.2, Fig 3.10b",
+        product,
+    ));
+    evidence::write_findings(ctx, &found)?;
+    text.push_str(&format!(
+        " Tested findings: {}.",
+        found
+            .iter()
+            .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+            .collect::<Vec<_>>()
+            .join("; ")
+    ));
     let svg = grid_svg(panels_, 3)?;
     let mut all = change.clone();
     all.extend(&sweep);
@@ -847,7 +1233,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
 }
 
 pub fn fig3_11() -> Stage {
-    fig_stage("fig3_11", run_fig3_11)
+    tested_fig_stage("fig3_11", run_fig3_11)
 }
 
 fn run_fig3_11(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
@@ -903,6 +1289,46 @@ fn run_fig3_11(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
             t.n("after_f_hz", i)
         ));
     }
+    let dsa = rows.iter().copied().find(|&i| t.controller[i] != "sync");
+    let sync = rows.iter().copied().find(|&i| t.controller[i] == "sync");
+    let mut found = Vec::new();
+    if let Some(i) = dsa {
+        found.push(finding(
+            "Figure 3.11",
+            "When a post collides with an obstacle the system stops almost immediately, well within a single period",
+            "§3.3.2, Fig 3.11",
+            osc::findings::stops_within(t.n("stop_periods", i), 1.0),
+        ));
+        found.push(finding(
+            "Figure 3.11",
+            "Very shortly after the angular velocity is reduced to zero the dSA feedback goes to zero, while a synchronous actuator continues to apply torque to the stopped wing",
+            "§3.3.2, Fig 3.11",
+            osc::findings::dsa_releases_sync_keeps_pushing(
+                (t.n("torque_range_before", i), t.n("torque_range_held", i)),
+                sync.map(|j| (t.n("torque_range_before", j), t.n("torque_range_held", j))),
+                0.1,
+            ),
+        ));
+        found.push(finding(
+            "Figure 3.11",
+            "As soon as the system is perturbed again, clear of the obstacle, it resumes flapping at the same amplitude and frequency",
+            "§3.3.2, Fig 3.11",
+            osc::findings::resumes_same_motion(
+                (t.n("before_pp_deg", i), t.n("before_f_hz", i)),
+                (t.n("after_pp_deg", i), t.n("after_f_hz", i)),
+                0.05,
+            ),
+        ));
+    }
+    evidence::write_findings(ctx, &found)?;
+    text.push(format!(
+        "tested findings: {}",
+        found
+            .iter()
+            .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+            .collect::<Vec<_>>()
+            .join("; ")
+    ));
     let svg = svg(chart("time (s)", "wing angle (deg)", series))?;
     figure::publish(
         ctx,
@@ -974,7 +1400,7 @@ fn run_fig3_12c(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
 }
 
 pub fn fig4_3ef() -> Stage {
-    fig_stage("fig4_3ef", run_fig4_3ef)
+    tested_fig_stage("fig4_3ef", run_fig4_3ef)
 }
 
 fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
@@ -1034,6 +1460,53 @@ fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         .map(|i| t.n("t0_over_tn", i))
         .fold(f64::NAN, f64::max);
     ctx.metric("kr0_max_oscillating_t0_over_tn", k0)?;
+    if let Some(&i) = rows.first() {
+        // Eq 4.3 from the trials' stated stiffness and inertia
+        ctx.metric("t_n_s", std::f64::consts::TAU * (t.n("inertia", i) / t.n("stiffness", i)).sqrt())?;
+    }
+    let k0_rows: Vec<usize> = rows
+        .iter()
+        .copied()
+        .filter(|&i| t.n("kr", i).abs() < 1e-9 && t.status[i] == "ok")
+        .collect();
+    let cells: Vec<osc::findings::GridCell> = rows
+        .iter()
+        .filter(|&&i| t.status[i] == "ok")
+        .map(|&i| osc::findings::GridCell {
+            kr: t.n("kr", i),
+            power: if t.regime[i] == "oscillating" {
+                t.n("power_w", i)
+            } else {
+                f64::NAN
+            },
+            f_over_fs: t.n("f_fft_hz", i) / t.n("f_s_hz", i),
+        })
+        .collect();
+    let found = [
+        finding(
+            "Figure 4.3e–f",
+            "At low K_r and high t0/T_n emergent asynchronous wingbeats were not produced due to system friction: at K_r = 0 the robot fails to oscillate when t0/T_n exceeds about 0.3",
+            "§4.6.1, Fig 4.3 caption",
+            osc::findings::async_cutoff(
+                &k0_rows.iter().map(|&i| t.n("t0_over_tn", i)).collect::<Vec<_>>(),
+                &k0_rows.iter().map(|&i| t.regime[i] == "oscillating").collect::<Vec<_>>(),
+                0.3,
+                0.1,
+            ),
+        ),
+        finding(
+            "Figure 4.3e–f",
+            "Qualitatively similar to the simulation: high-power flapping at both extremes of K_r, and at intermediate K_r significant power only along a bridge where the emergent frequency equals the synchronous drive",
+            "§4.6.1, Fig 4.3 caption",
+            osc::findings::regimes_and_bridge(&cells, 0.5, (0.2, 0.8), p.entrain_tol),
+        ),
+    ];
+    evidence::write_findings(ctx, &found)?;
+    let verdicts = found
+        .iter()
+        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+        .collect::<Vec<_>>()
+        .join("; ");
     let hm = |z: Vec<Vec<f64>>, label: &str| Heatmap {
         x: kr.clone(),
         y: tt.clone(),
@@ -1055,7 +1528,7 @@ fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         "Figure 4.3e–f",
         "Synchronous–asynchronous parameter sweep on the roboflapper",
         &format!(
-            "Roboflapper (Table D.2) under the combined law K#sub[r] F#sub[s] sin(2π f#sub[s] t) − (1 − K#sub[r]) A·dSA(θ̇), one 30 s trial per cell of the {}×{} grid (K#sub[r] linear, t0/T#sub[n] log-spaced; spacing and gains are our choices, see the protocol). Per cell, from the last {} s: (e) cycle-averaged power ∮τ dθ over the whole cycles divided by their duration (τ = commanded torque), (f) FFT-peak frequency over f#sub[s]. Grey cells: no oscillation (fewer than 3 cycles of ≥ 2° peak-to-peak in the window: {} cells) or failed analysis ({failed} cells, reasons in the data table). At K#sub[r] = 0 the largest oscillating t0/T#sub[n] is {:.3} (thesis: oscillation fails above ≈ 0.3).",
+            "Roboflapper (Table D.2) under the combined law K#sub[r] F#sub[s] sin(2π f#sub[s] t) − (1 − K#sub[r]) A·dSA(θ̇), one 30 s trial per cell of the {}×{} grid (K#sub[r] linear, t0/T#sub[n] log-spaced; spacing and gains are our choices, see the protocol). Per cell, from the last {} s: (e) cycle-averaged power ∮τ dθ over the whole cycles divided by their duration (τ = commanded torque), (f) FFT-peak frequency over f#sub[s]. Grey cells: no oscillation (fewer than 3 cycles of ≥ 2° peak-to-peak in the window: {} cells) or failed analysis ({failed} cells, reasons in the data table). At K#sub[r] = 0 the largest oscillating t0/T#sub[n] is {:.3} (thesis: oscillation fails above ≈ 0.3; the grid's asynchronous gain, which the thesis does not state, is calibrated on that observation, see the protocol). Tested findings: {verdicts}.",
             kr.len(),
             tt.len(),
             p.grid_window_s,
@@ -1123,7 +1596,7 @@ fn transition_panels(
 }
 
 pub fn fig4_6() -> Stage {
-    fig_stage("fig4_6", run_fig4_6)
+    tested_fig_stage("fig4_6", run_fig4_6)
 }
 
 fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
@@ -1144,13 +1617,48 @@ fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         let (m, sd) = osc::mean_sd(&cpp);
         ctx.metric(&format!("pp_cv_ratio_{}", t.n("fs_over_fa", i)), sd / m)?;
     }
+    // the free asynchronous motion (first K_r = 0 hold) and the synchronous
+    // one of the matched trial (§4.6.2: f_a = 3.2 Hz, ~100°, same amplitude)
+    if let Some(&i) = rows.iter().find(|&&i| (t.n("fs_over_fa", i) - 1.0).abs() < 1e-9) {
+        ctx.metric("async_f_hz_matched", t.n("async_first_f_hz", i))?;
+        ctx.metric("async_pp_deg_matched", t.n("async_first_pp_deg", i))?;
+        ctx.metric("sync_pp_deg_matched", t.n("sync_pp_deg", i))?;
+    }
+    let first_last: Vec<(f64, f64, f64)> = rows
+        .iter()
+        .map(|&i| (t.n("fs_over_fa", i), t.n("async_first_pp_deg", i), t.n("async_last_pp_deg", i)))
+        .collect();
+    let fluct: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|&i| (t.n("fs_over_fa", i), t.n("pp_cv", i)))
+        .collect();
+    let found = [
+        finding(
+            "Figure 4.6",
+            "Transitions across the parameter space are robust and reversible",
+            "§4.6.2, Fig 4.6",
+            osc::findings::transitions_reversible(&first_last, 0.05),
+        ),
+        finding(
+            "Figure 4.6",
+            "Smooth transitions occur only when the synchronous and emergent asynchronous frequencies are matched; in all other cases, including nearly matched, there is interference",
+            "§4.6.2, Fig 4.6 caption",
+            osc::findings::smooth_only_when_matched(&fluct, 2.0),
+        ),
+    ];
+    evidence::write_findings(ctx, &found)?;
+    let verdicts = found
+        .iter()
+        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+        .collect::<Vec<_>>()
+        .join("; ");
     let svg = grid_svg(p, 2)?;
     figure::publish(
         ctx,
         "Figure 4.6",
         "Reversible transitions across the synchronous–asynchronous bridge",
         &format!(
-            "Roboflapper with K#sub[r] ramped between 0 (asynchronous) and 1 (synchronous) while running, one row per f#sub[s]/f#sub[a]: wing angle with the K#sub[r] schedule (dashed, scaled), and each cycle's peak-to-peak amplitude and frequency (5-cycle moving mean) with f#sub[s]. f#sub[a] = 3.2 Hz nominal; holds and ramps of 3 s; t0/T#sub[n], the asynchronous gain and F#sub[s] come from the virtual experimenter's calibration to a free 106° at 3.2 Hz (data/protocols/ch4_transitions.toml), as the thesis's experimenter set them.{}",
+            "Roboflapper with K#sub[r] ramped between 0 (asynchronous) and 1 (synchronous) while running, one row per f#sub[s]/f#sub[a]: wing angle with the K#sub[r] schedule (dashed, scaled), and each cycle's peak-to-peak amplitude and frequency (5-cycle moving mean) with f#sub[s]. f#sub[a] = 3.2 Hz nominal; holds and ramps of 3 s; t0/T#sub[n], the asynchronous gain and F#sub[s] come from the virtual experimenter's calibration to a free 106° at 3.2 Hz (data/protocols/ch4_transitions.toml), as the thesis's experimenter set them. Tested findings: {verdicts}.{}",
             t.failures("ch4_transitions")
         ),
         t.source.clone(),
@@ -1160,7 +1668,7 @@ fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
 }
 
 pub fn fig_d5() -> Stage {
-    fig_stage("fig_d5", run_fig_d5)
+    tested_fig_stage("fig_d5", run_fig_d5)
 }
 
 fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
@@ -1174,6 +1682,7 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
     levels.sort_by(|a, b| a.total_cmp(b));
     levels.dedup();
     let (mut fser, mut aser, mut bands_txt) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut widths, mut fluct) = (Vec::new(), Vec::new());
     for (k, &lv) in levels.iter().enumerate() {
         let mut r: Vec<usize> = rows
             .iter()
@@ -1201,7 +1710,10 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         if let Some((lo, hi)) = widest {
             ctx.metric(&format!("band_lo_hz_level{lv}"), lo)?;
             ctx.metric(&format!("band_hi_hz_level{lv}"), hi)?;
+            let sd0: Vec<f64> = sd.iter().map(|v| if v.is_finite() { *v } else { 0.0 }).collect();
+            fluct.push((lv, osc::findings::fluctuation_peaks_at_band_edge(&fs, &sd0, (lo, hi), 1.0)));
         }
+        widths.push((lv, widest.map_or(0.0, |(a, b)| b - a)));
         bands_txt.push(format!(
             "F#sub[s]#super[\\*]\\/F#sub[s] = {lv}: {}",
             if bands.is_empty() {
@@ -1261,12 +1773,40 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         ],
         2,
     )?;
+    let mut found = vec![finding(
+        "Figure D.5",
+        "When the synchronous drive is close enough to the asynchronous frequency the emergent frequency entrains to it (an Arnold tongue, wider at stronger synchronous forcing)",
+        "App D.1.5, Fig D.5 caption",
+        osc::findings::band_widens(&widths),
+    )];
+    let all = fluct.iter().all(|(_, o)| o.holds);
+    found.push(Finding::new(
+        "Figure D.5",
+        "The amplitude fluctuations increase as the synchronous frequency approaches the asynchronous frequency, and disappear once the emergent frequency is entrained",
+        "App D.1.5, Fig D.5 caption",
+        all && !fluct.is_empty(),
+        if fluct.is_empty() {
+            "not testable on this run: no entrained band".into()
+        } else {
+            fluct
+                .iter()
+                .map(|(lv, o)| format!("F_s*/F_s = {lv}: {}", o.detail))
+                .collect::<Vec<_>>()
+                .join("; ")
+        },
+    ));
+    evidence::write_findings(ctx, &found)?;
+    let verdicts = found
+        .iter()
+        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
+        .collect::<Vec<_>>()
+        .join("; ");
     figure::publish(
         ctx,
         "Figure D.5",
         "Synchronous entrainment of asynchronous oscillations",
         &format!(
-            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (|f/f#sub[s] − 1| ≤ {}, our threshold): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn.{}",
+            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (|f/f#sub[s] − 1| ≤ {}, our threshold): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn. Tested findings: {verdicts}.{}",
             p.entrain_tol,
             bands_txt.join("; "),
             t.failures("ch4_entrainment")
@@ -1282,13 +1822,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn pulse_times_parse_the_lab_format() {
+    fn pulses_parse_the_lab_format() {
         assert_eq!(
-            last_pulse_time("0.5s:0.1Nm:0.1s,13s:0.1Nm:0.1s"),
-            Some(13.0)
+            pulses("0.5s:0.1Nm:0.1s,13s:0.2Nm:0.05s"),
+            vec![(0.5, 0.1, 0.1), (13.0, 0.2, 0.05)]
         );
-        assert_eq!(last_pulse_time("0.2s:0.1Nm:0.1s"), Some(0.2));
-        assert_eq!(last_pulse_time(""), None);
+        assert_eq!(pulses(""), vec![]);
     }
 
 }
