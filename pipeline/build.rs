@@ -129,9 +129,7 @@ fn main() {
     ));
     let versions: Vec<String> = ["typst", "polars", "plotters", "mcap", "rayon", "serde"]
         .iter()
-        .filter_map(|p| {
-            locked_version(&lock_text, p).map(|v| format!("({p:?}, {v:?})"))
-        })
+        .filter_map(|p| locked_version(&lock_text, p).map(|v| format!("({p:?}, {v:?})")))
         .collect();
     out.push_str(&format!(
         "pub const LOCKED: &[(&str, &str)] = &[{}];\n",

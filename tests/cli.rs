@@ -524,7 +524,11 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
     std::os::unix::fs::symlink(&sweep, sweep.join("loop")).unwrap();
 
     ok(&springwing(root, &["run", "ingest_ch1_sweep"], &[]));
-    let status = ok(&springwing(root, &["status", "ingest_ch1_sweep", "--paths"], &[]));
+    let status = ok(&springwing(
+        root,
+        &["status", "ingest_ch1_sweep", "--paths"],
+        &[],
+    ));
     let out = PathBuf::from(
         status
             .lines()
@@ -540,7 +544,11 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
         "ch1_sweep/{}",
         logs[0].file_name().unwrap().to_string_lossy()
     );
-    let mut found: Vec<(&str, &str)> = files.iter().map(|f| f.as_str()).zip(kinds.iter().map(|k| k.as_str())).collect();
+    let mut found: Vec<(&str, &str)> = files
+        .iter()
+        .map(|f| f.as_str())
+        .zip(kinds.iter().map(|k| k.as_str()))
+        .collect();
     found.sort();
     let mut expected = vec![
         (cut_name.as_str(), "truncated"),
@@ -554,7 +562,10 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
     let messages = springwing::table::strs(&excl, "message", &excl_path).unwrap();
     let here = root.to_string_lossy().to_string();
     assert!(messages.iter().all(|m| !m.contains(&here)), "{messages:?}");
-    assert!(messages.iter().any(|m| m.contains(&cut_name)), "{messages:?}");
+    assert!(
+        messages.iter().any(|m| m.contains(&cut_name)),
+        "{messages:?}"
+    );
 
     // every other log is a table, and a table holds exactly what its log holds
     let index_path = out.join("trials.parquet");
@@ -580,19 +591,26 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
     let out = springwing(root, &["run", "ingest_ch1_sweep"], &[]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("no logs found in") && err.contains("ch1_sweep"), "{err}");
+    assert!(
+        err.contains("no logs found in") && err.contains("ch1_sweep"),
+        "{err}"
+    );
 }
 
 /// Each stage's output digests in a run's manifest.
 fn output_digests(root: &Path) -> std::collections::BTreeMap<String, serde_json::Value> {
     let manifest: serde_json::Value =
-        serde_json::from_slice(&fs::read(root.join("reports/out/manifest.json")).unwrap())
-            .unwrap();
+        serde_json::from_slice(&fs::read(root.join("reports/out/manifest.json")).unwrap()).unwrap();
     manifest["stages"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|s| (s["stage"].as_str().unwrap().to_string(), s["outputs"].clone()))
+        .map(|s| {
+            (
+                s["stage"].as_str().unwrap().to_string(),
+                s["outputs"].clone(),
+            )
+        })
         .collect()
 }
 
@@ -602,10 +620,8 @@ fn no_analysis_reads_the_twins_truth() {
     let root = dir.path();
     ok(&springwing(root, &["run"], &[]));
     let with_truth = output_digests(root);
-    let recovery: serde_json::Value = serde_json::from_slice(
-        &fs::read(root.join("reports/out/manifest.json")).unwrap(),
-    )
-    .unwrap();
+    let recovery: serde_json::Value =
+        serde_json::from_slice(&fs::read(root.join("reports/out/manifest.json")).unwrap()).unwrap();
     let rows = recovery["stages"]
         .as_array()
         .unwrap()
@@ -636,7 +652,10 @@ fn no_analysis_reads_the_twins_truth() {
     ok(&springwing(root, &args, &[]));
     let without = output_digests(root);
     for a in &analyses {
-        assert_eq!(with_truth[a], without[a], "stage `{a}` changed without the truth");
+        assert_eq!(
+            with_truth[a], without[a],
+            "stage `{a}` changed without the truth"
+        );
     }
     // and the truth really was absent
     assert_ne!(with_truth["recovery"], without["recovery"]);
@@ -698,7 +717,10 @@ fn a_run_killed_after_its_manifest_or_its_exports_leaves_nothing_disagreeing_uns
             // the new manifest beside the old files: status names each one
             "@manifest" => {
                 let why = published_agree(root).unwrap_err();
-                assert!(status.contains("differs from the manifest"), "{why}\n{status}");
+                assert!(
+                    status.contains("differs from the manifest"),
+                    "{why}\n{status}"
+                );
             }
             _ => {
                 published_agree(root).unwrap();
@@ -706,7 +728,10 @@ fn a_run_killed_after_its_manifest_or_its_exports_leaves_nothing_disagreeing_uns
             }
         }
         let resumed = ok(&springwing(root, &["run"], &[]));
-        assert!(!resumed.contains(" ran "), "only exports were missing: {resumed}");
+        assert!(
+            !resumed.contains(" ran "),
+            "only exports were missing: {resumed}"
+        );
         published_agree(root).unwrap();
         assert!(ok(&springwing(root, &["status"], &[])).contains(": 0 stale"));
     }
@@ -717,23 +742,46 @@ fn status_gates_ci_and_dry_run_says_what_would_run_without_running_it() {
     let dir = project();
     let root = dir.path();
     let dry = ok(&springwing(root, &["run", "fig1_9b", "--dry-run"], &[]));
-    assert!(dry.contains("would run  efficiency_theory") && dry.contains("never run"), "{dry}");
+    assert!(
+        dry.contains("would run  efficiency_theory") && dry.contains("never run"),
+        "{dry}"
+    );
     assert!(dry.contains("2 of 2 stages would run"), "{dry}");
-    assert!(!root.join(".springwing/cache/entries").exists() || fs::read_dir(root.join(".springwing/cache/entries")).unwrap().next().is_none());
+    assert!(
+        !root.join(".springwing/cache/entries").exists()
+            || fs::read_dir(root.join(".springwing/cache/entries"))
+                .unwrap()
+                .next()
+                .is_none()
+    );
 
     let check = springwing(root, &["status", "fig1_9b", "--check"], &[]);
     assert_eq!(check.status.code(), Some(1), "stale stages fail the check");
     ok(&springwing(root, &["run", "fig1_9b"], &[]));
-    let json = ok(&springwing(root, &["status", "fig1_9b", "--json", "--check"], &[]));
+    let json = ok(&springwing(
+        root,
+        &["status", "fig1_9b", "--json", "--check"],
+        &[],
+    ));
     let rows: serde_json::Value = serde_json::from_str(&json).unwrap();
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 2);
-    assert!(rows.iter().all(|r| r["fresh"] == true && r["key"].is_string()), "{json}");
+    assert!(
+        rows.iter()
+            .all(|r| r["fresh"] == true && r["key"].is_string()),
+        "{json}"
+    );
 
     let mermaid = ok(&springwing(root, &["dag", "--format", "mermaid"], &[]));
-    assert!(mermaid.starts_with("flowchart LR") && mermaid.contains("efficiency_theory -->|"), "{mermaid}");
+    assert!(
+        mermaid.starts_with("flowchart LR") && mermaid.contains("efficiency_theory -->|"),
+        "{mermaid}"
+    );
     let bash = ok(&springwing(root, &["completions", "bash"], &[]));
     assert!(bash.contains("springwing") && bash.contains("--dry-run"));
     let help = ok(&springwing(root, &["asr", "--help"], &[]));
-    assert!(help.contains("ER") && help.contains("ARD") && help.contains("fitzjohn"), "{help}");
+    assert!(
+        help.contains("ER") && help.contains("ARD") && help.contains("fitzjohn"),
+        "{help}"
+    );
 }

@@ -319,7 +319,11 @@ fn a_panicking_stage_fails_cleanly_and_releases_the_store() {
         );
         // the other stages completed, and nothing half-written is left
         let status = p.status(&["join".to_string()]).unwrap();
-        assert!(status.iter().all(|(_, s)| matches!(s, Standing::Fresh { .. })));
+        assert!(
+            status
+                .iter()
+                .all(|(_, s)| matches!(s, Standing::Fresh { .. }))
+        );
         assert!(
             fs::read_dir(p.store.root().join("tmp"))
                 .unwrap()
@@ -374,7 +378,9 @@ fn one_worker_starts_the_longest_chain_first() {
     let dir = setup();
     let s = |name: &str, ups: &[&str]| {
         ups.iter()
-            .fold(Stage::new(name, file!(), noting), |st, u| st.input(u, "n.txt"))
+            .fold(Stage::new(name, file!(), noting), |st, u| {
+                st.input(u, "n.txt")
+            })
             .outputs(&["n.txt"])
     };
     let all = vec![

@@ -169,7 +169,11 @@ pub fn lock_closure(lock: &BTreeMap<String, Vec<Locked>>, roots: &[String]) -> V
     }
     seen.into_iter()
         .map(|(n, v)| {
-            let source = &lock[&n].iter().find(|p| p.version == v).expect("seen").source;
+            let source = &lock[&n]
+                .iter()
+                .find(|p| p.version == v)
+                .expect("seen")
+                .source;
             format!("{n} {v} {source}")
         })
         .collect()
@@ -224,7 +228,10 @@ mod tests {
             rust_tokens("const C: &str = \"a\";")
         );
         // an attribute other than doc or cfg(test) is code
-        assert_ne!(base, rust_tokens("#[inline] fn f(x: f64) -> f64 { x * 2.0 }"));
+        assert_ne!(
+            base,
+            rust_tokens("#[inline] fn f(x: f64) -> f64 { x * 2.0 }")
+        );
         assert_ne!(
             rust_tokens("#[cfg(feature = \"x\")] fn g() {}"),
             rust_tokens("fn g() {}")
@@ -297,14 +304,20 @@ source = "registry+https://github.com/rust-lang/crates.io-index"
         );
         // `name version` picks one of several locked versions
         let r = lock_closure(&lock, &["rand 0.9.1".to_string()]);
-        assert_eq!(r, ["rand 0.9.1 registry+https://github.com/rust-lang/crates.io-index"]);
+        assert_eq!(
+            r,
+            ["rand 0.9.1 registry+https://github.com/rust-lang/crates.io-index"]
+        );
         assert_eq!(lock_closure(&lock, &["rand".to_string()]).len(), 2);
     }
 
     #[test]
     fn named_crates_are_path_roots_only() {
         let lock = parse_lock(LOCK);
-        let named = crates_named("use serde::Serialize; let x = app::clap::Y; std::fs::x();", &lock);
+        let named = crates_named(
+            "use serde::Serialize; let x = app::clap::Y; std::fs::x();",
+            &lock,
+        );
         assert_eq!(
             named.into_iter().collect::<Vec<_>>(),
             ["app".to_string(), "serde".to_string()]

@@ -37,7 +37,9 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run stages (default: everything the report needs), reusing cached results.
-    #[command(after_help = "Examples:\n  springwing run                 # the whole report\n  springwing run fig1_7 -j 1     # one figure and what it needs\n  springwing run --dry-run       # what would run, and why")]
+    #[command(
+        after_help = "Examples:\n  springwing run                 # the whole report\n  springwing run fig1_7 -j 1     # one figure and what it needs\n  springwing run --dry-run       # what would run, and why"
+    )]
     Run {
         targets: Vec<String>,
         /// Parallel stages (default: number of cores).
@@ -59,7 +61,9 @@ enum Command {
         jobs: Option<usize>,
     },
     /// Whether each stage is fresh or stale, and why.
-    #[command(after_help = "Examples:\n  springwing status\n  springwing status --check || echo 'something is stale'\n  springwing status --json fig1_7")]
+    #[command(
+        after_help = "Examples:\n  springwing status\n  springwing status --check || echo 'something is stale'\n  springwing status --json fig1_7"
+    )]
     Status {
         targets: Vec<String>,
         /// Also print where each fresh stage's outputs are (e.g. ingest's tables).
@@ -73,7 +77,9 @@ enum Command {
         check: bool,
     },
     /// The stage graph.
-    #[command(after_help = "Examples:\n  springwing dag --format dot | dot -Tsvg > dag.svg\n  springwing dag --format mermaid")]
+    #[command(
+        after_help = "Examples:\n  springwing dag --format dot | dot -Tsvg > dag.svg\n  springwing dag --format mermaid"
+    )]
     Dag {
         #[arg(long, value_enum, default_value_t = DagFormat::Text)]
         format: DagFormat,
@@ -225,7 +231,12 @@ fn real_main() -> Result<ExitCode> {
         } => return asr(tree, states, *model, fix, *root_prior, *json),
         Command::Completions { shell } => {
             use clap::CommandFactory;
-            clap_complete::generate(*shell, &mut Cli::command(), "springwing", &mut std::io::stdout());
+            clap_complete::generate(
+                *shell,
+                &mut Cli::command(),
+                "springwing",
+                &mut std::io::stdout(),
+            );
             return Ok(ExitCode::SUCCESS);
         }
         Command::Simulate {
@@ -332,7 +343,11 @@ fn real_main() -> Result<ExitCode> {
                     })
                     .collect();
                 println!("{}", serde_json::to_string_pretty(&rows)?);
-                return Ok(if *check && stale > 0 { ExitCode::FAILURE } else { ExitCode::SUCCESS });
+                return Ok(if *check && stale > 0 {
+                    ExitCode::FAILURE
+                } else {
+                    ExitCode::SUCCESS
+                });
             }
             for (name, standing) in standings {
                 match standing {

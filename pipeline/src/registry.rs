@@ -191,9 +191,9 @@ mod tests {
         let readers: Vec<String> = stages(&facts())
             .iter()
             .filter(|s| {
-                s.inputs.iter().any(
-                    |i| matches!(i, Input::Stage { output, .. } if output == "truth.json"),
-                )
+                s.inputs
+                    .iter()
+                    .any(|i| matches!(i, Input::Stage { output, .. } if output == "truth.json"))
             })
             .map(|s| s.name.clone())
             .collect();

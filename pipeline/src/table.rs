@@ -107,6 +107,50 @@ pub fn strs(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<String>> {
     Ok(ca.iter().map(|v| v.unwrap_or("").to_string()).collect())
 }
 
+/// A long table of per-trial series: one row per (trial id, three numbers),
+/// as `names` = [id column, x, y, z]. Read back with [`read_series`].
+pub fn write_series<'a>(
+    path: &Path,
+    names: [&str; 4],
+    rows: impl IntoIterator<Item = (&'a str, [f64; 3])>,
+) -> Result<()> {
+    let (mut id, mut x, mut y, mut z) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (trial, [a, b, c]) in rows {
+        id.push(trial.to_string());
+        x.push(a);
+        y.push(b);
+        z.push(c);
+    }
+    write(
+        path,
+        vec![
+            Col::str(names[0], id),
+            Col::f64(names[1], x),
+            Col::f64(names[2], y),
+            Col::f64(names[3], z),
+        ],
+    )
+}
+
+/// A table written by [`write_series`], grouped by trial id (rows in order).
+pub fn read_series(
+    path: &Path,
+    names: [&str; 4],
+) -> Result<std::collections::BTreeMap<String, Vec<[f64; 3]>>> {
+    let df = read(path)?;
+    let id = strs(&df, names[0], path)?;
+    let (x, y, z) = (
+        f64s(&df, names[1], path)?,
+        f64s(&df, names[2], path)?,
+        f64s(&df, names[3], path)?,
+    );
+    let mut m: std::collections::BTreeMap<String, Vec<[f64; 3]>> = Default::default();
+    for i in 0..id.len() {
+        m.entry(id[i].clone()).or_default().push([x[i], y[i], z[i]]);
+    }
+    Ok(m)
+}
+
 /// A table as CSV (header row, then one line per row; text quoted). Floats
 /// are written in their shortest round-trip form (not polars' display,
 /// which rounds), so the CSV reads back to the Parquet's bits.
@@ -142,8 +186,32 @@ mod tests {
     use super::*;
 
     #[test]
+    fn series_read_back_grouped_in_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.parquet");
+        let rows = [
+            ("b", [1.0, 2.0, 3.0]),
+            ("a", [4.0, 5.0, 6.0]),
+            ("b", [7.0, 8.0, 9.0]),
+        ];
+        write_series(&path, ["trial_id", "t", "x", "y"], rows).unwrap();
+        let m = read_series(&path, ["trial_id", "t", "x", "y"]).unwrap();
+        assert_eq!(m["b"], vec![[1.0, 2.0, 3.0], [7.0, 8.0, 9.0]]);
+        assert_eq!(m["a"], vec![[4.0, 5.0, 6.0]]);
+        let e = read_series(&path, ["trial_id", "t", "x", "z"]).unwrap_err();
+        assert!(e.to_string().contains("no column `z`"), "{e}");
+    }
+
+    #[test]
     fn csv_floats_read_back_bit_for_bit() {
-        let xs = vec![0.1 + 0.2, std::f64::consts::PI * 1e-9, 12_345_678.901_234_567, -2.5e300, 5e-324, 1.0 / 3.0];
+        let xs = vec![
+            0.1 + 0.2,
+            std::f64::consts::PI * 1e-9,
+            12_345_678.901_234_567,
+            -2.5e300,
+            5e-324,
+            1.0 / 3.0,
+        ];
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.parquet");
         write(&path, vec![Col::f64("x", xs.clone())]).unwrap();

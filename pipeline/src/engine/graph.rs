@@ -40,7 +40,6 @@ impl Project {
         Ok(order)
     }
 
-
     /// Each stage's priority: its own cost plus the costliest chain of stages
     /// below it (critical path), so the scheduler starts long chains first.
     /// A stage's cost is its last run's duration when the store has it, else

@@ -36,20 +36,38 @@ pub enum Dirty {
     /// Its last entry is gone from the store (cleaned).
     EntryRemoved,
     /// Its entry failed the integrity check.
-    Corrupt { why: String },
+    Corrupt {
+        why: String,
+    },
     /// An upstream stage will rerun first (status only).
-    UpstreamReruns { stage: String },
-    Code { old: String, new: String },
+    UpstreamReruns {
+        stage: String,
+    },
+    Code {
+        old: String,
+        new: String,
+    },
     Dependencies,
     Parameter {
         name: String,
         old: serde_json::Value,
         new: serde_json::Value,
     },
-    InputChanged { id: String, old: String, new: String },
-    InputAdded { id: String },
-    InputRemoved { id: String },
-    Seed { old: Option<u64>, new: Option<u64> },
+    InputChanged {
+        id: String,
+        old: String,
+        new: String,
+    },
+    InputAdded {
+        id: String,
+    },
+    InputRemoved {
+        id: String,
+    },
+    Seed {
+        old: Option<u64>,
+        new: Option<u64>,
+    },
     Context {
         key: String,
         old: Option<String>,
@@ -57,7 +75,10 @@ pub enum Dirty {
     },
     /// A published copy is missing or differs from the cached output (status
     /// only: the next run exports it again, without rerunning the stage).
-    Unpublished { file: String, missing: bool },
+    Unpublished {
+        file: String,
+        missing: bool,
+    },
 }
 
 impl fmt::Display for Dirty {
@@ -66,11 +87,20 @@ impl fmt::Display for Dirty {
         match self {
             Dirty::NeverRun => write!(f, "never run"),
             Dirty::Forced => write!(f, "forced"),
-            Dirty::Unpublished { file, missing: true } => {
+            Dirty::Unpublished {
+                file,
+                missing: true,
+            } => {
                 write!(f, "published {file} is missing (the next run exports it)")
             }
-            Dirty::Unpublished { file, missing: false } => {
-                write!(f, "published {file} differs from the manifest (the next run exports it again)")
+            Dirty::Unpublished {
+                file,
+                missing: false,
+            } => {
+                write!(
+                    f,
+                    "published {file} differs from the manifest (the next run exports it again)"
+                )
             }
             Dirty::EntryRemoved => write!(f, "cached entry was removed"),
             Dirty::Corrupt { why } => write!(f, "cached entry is corrupt ({why})"),
@@ -237,6 +267,9 @@ mod tests {
         new.seed = Some(7);
         assert_ne!(new.key(), old.key());
         let why: Vec<String> = new.reasons(&old).iter().map(|r| r.to_string()).collect();
-        assert_eq!(why, ["parameter b.c: 2 → 3", "new input y", "seed: none → 7"]);
+        assert_eq!(
+            why,
+            ["parameter b.c: 2 → 3", "new input y", "seed: none → 7"]
+        );
     }
 }

@@ -218,10 +218,16 @@ impl Project {
                     .display()
                     .to_string();
                 if !path.is_file() {
-                    return Some(Dirty::Unpublished { file, missing: true });
+                    return Some(Dirty::Unpublished {
+                        file,
+                        missing: true,
+                    });
                 }
                 let same = store::hash_file(&path).ok().as_ref() == outputs.get(output);
-                (!same).then_some(Dirty::Unpublished { file, missing: false })
+                (!same).then_some(Dirty::Unpublished {
+                    file,
+                    missing: false,
+                })
             })
             .collect()
     }
@@ -263,7 +269,9 @@ impl Project {
                         if unpublished.is_empty() {
                             Standing::Fresh { key }
                         } else {
-                            Standing::Stale { reasons: unpublished }
+                            Standing::Stale {
+                                reasons: unpublished,
+                            }
                         }
                     }
                     Check::Corrupt(why) => Standing::Stale {
@@ -274,7 +282,11 @@ impl Project {
                             None => vec![Dirty::NeverRun],
                             Some(old) => {
                                 let r = parts.reasons(&old);
-                                if r.is_empty() { vec![Dirty::EntryRemoved] } else { r }
+                                if r.is_empty() {
+                                    vec![Dirty::EntryRemoved]
+                                } else {
+                                    r
+                                }
                             }
                         };
                         Standing::Stale { reasons }
@@ -407,7 +419,6 @@ impl Project {
             outputs: entry.outputs,
         })
     }
-
 }
 
 /// The message a panic carried (a `&str` or `String` payload).

@@ -147,5 +147,4 @@ impl Project {
         log.event(&end);
         Ok(outcomes)
     }
-
 }

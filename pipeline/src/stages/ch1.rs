@@ -234,9 +234,18 @@ fn run_wing_constants(ctx: &Ctx, _: &crate::stage::NoParams) -> Result<()> {
     let (ch1, a1) = (WingGeometry::chapter1(), WingGeometry::appendix_a1());
     ctx.metric("added_mass_inertia_ch1_wing", added_mass_inertia(&ch1))?;
     ctx.metric("added_mass_inertia_a1_inputs", added_mass_inertia(&a1))?;
-    ctx.metric("drag_torque_coefficient_ch1_wing", drag_torque_coefficient(&ch1))?;
-    ctx.metric("drag_torque_coefficient_a1_inputs", drag_torque_coefficient(&a1))?;
-    ctx.metric("drag_coefficient_eq_a7_alpha0", dickinson_drag_coefficient(0.0))?;
+    ctx.metric(
+        "drag_torque_coefficient_ch1_wing",
+        drag_torque_coefficient(&ch1),
+    )?;
+    ctx.metric(
+        "drag_torque_coefficient_a1_inputs",
+        drag_torque_coefficient(&a1),
+    )?;
+    ctx.metric(
+        "drag_coefficient_eq_a7_alpha0",
+        dickinson_drag_coefficient(0.0),
+    )?;
     ctx.metric("drag_coefficient_ch1_input", ch1.drag_coefficient())?;
     Ok(())
 }

@@ -74,10 +74,7 @@ const EXPERIMENT: &str = "ch1_sweep";
 
 /// Each spring's bench-test stiffness curve, by name (springs whose curve
 /// could not be fitted are absent).
-pub(crate) fn spring_curves(
-    ctx: &Ctx,
-    p: &Ch1Analysis,
-) -> Result<BTreeMap<String, SpringCurve>> {
+pub(crate) fn spring_curves(ctx: &Ctx, p: &Ch1Analysis) -> Result<BTreeMap<String, SpringCurve>> {
     let mut out = BTreeMap::new();
     if !p.springs_from_bench_tests {
         return Ok(out);
@@ -222,7 +219,11 @@ fn run_trials(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
         }
     }
     evidence::write_estimates(ctx, &estimates)?;
-    let etas: Vec<f64> = rows.iter().filter(|r| r.status == "ok").map(|r| r.eta).collect();
+    let etas: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.status == "ok")
+        .map(|r| r.eta)
+        .collect();
     ctx.metric("eta_max", etas.iter().copied().fold(f64::NAN, f64::max))?;
     ctx.metric("eta_above_one", etas.iter().filter(|e| **e > 1.0).count())?;
     ctx.metric("excluded", rows.iter().filter(|r| r.status != "ok").count())?;
@@ -414,14 +415,22 @@ fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
             ));
             // Q (half-power width) is an estimate of the linearised Q of the
             // motion at resonance: filed under the test nearest f_r.
-            let (f_r, q) = (out["f_r_hz"].last().copied(), out["Q_half_power"].last().copied());
+            let (f_r, q) = (
+                out["f_r_hz"].last().copied(),
+                out["Q_half_power"].last().copied(),
+            );
             if let (Some(f_r), Some(q)) = (f_r, q)
                 && q.is_finite()
                 && let Some(&on) = curve
                     .iter()
                     .min_by(|&&a, &&b| (t.f[a] - f_r).abs().total_cmp(&(t.f[b] - f_r).abs()))
             {
-                estimates.push(Estimate::new(EXPERIMENT, "linearised_q", t.trial[on].clone(), q));
+                estimates.push(Estimate::new(
+                    EXPERIMENT,
+                    "linearised_q",
+                    t.trial[on].clone(),
+                    q,
+                ));
             }
         }
     }
@@ -711,14 +720,18 @@ fn run_fig1_5(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
             "resonant frequency decreases as motor amplitude increases",
             "§1.4.1",
             n_ridge > 0 && ok_ridge == n_ridge,
-            format!("{ok_ridge} of {n_ridge} configurations with two or more bracketed resonances: f_r at the largest amplitude below f_r at the smallest, negative slope of f_r against amplitude"),
+            format!(
+                "{ok_ridge} of {n_ridge} configurations with two or more bracketed resonances: f_r at the largest amplitude below f_r at the smallest, negative slope of f_r against amplitude"
+            ),
         ),
         Finding::new(
             "Figure 1.5",
             "peak G_K at the lowest actuation amplitudes for all combinations",
             "§1.4.1",
             n_peak > 0 && ok_peak == n_peak,
-            format!("{ok_peak} of {n_peak} configurations have their largest peak gain at their smallest bracketed amplitude"),
+            format!(
+                "{ok_peak} of {n_peak} configurations have their largest peak gain at their smallest bracketed amplitude"
+            ),
         ),
     ];
     evidence::write_findings(ctx, &findings)?;
@@ -734,7 +747,9 @@ fn run_fig1_5(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         ctx,
         "Figure 1.5",
         "Parameter sweep experiments: kinematic gain",
-        &format!("Kinematic gain $G_K = theta_0 \\/ phi_0$ (Eq. 1.15) of every trial of the series-elastic sweep, one panel per spring and inertia, against driving frequency and motor amplitude; dashed: the resonant frequency of each amplitude's curve (5th-order polynomial on the 12 points nearest the peak). Solid black: the resonance of the same sweep simulated with the quasi-steady model (Eq. 1.2, Γ = 1.07 × 10#super[−3] kg m²) and analysed identically, where the simulated configuration matches. Grey cells are trials excluded by the analysis (the reason is in the data table).{finding_text}"),
+        &format!(
+            "Kinematic gain $G_K = theta_0 \\/ phi_0$ (Eq. 1.15) of every trial of the series-elastic sweep, one panel per spring and inertia, against driving frequency and motor amplitude; dashed: the resonant frequency of each amplitude's curve (5th-order polynomial on the 12 points nearest the peak). Solid black: the resonance of the same sweep simulated with the quasi-steady model (Eq. 1.2, Γ = 1.07 × 10#super[−3] kg m²) and analysed identically, where the simulated configuration matches. Grey cells are trials excluded by the analysis (the reason is in the data table).{finding_text}"
+        ),
         source,
         &svg,
         vec![
@@ -804,14 +819,19 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
             "dynamic efficiency η = W_aero/W_tot is at most 1",
             "§1.3.3, Eq 1.21",
             !ok_eta.is_empty() && above == 0,
-            format!("{above} of {} analysed trials above 1; largest η {eta_max:.3}", ok_eta.len()),
+            format!(
+                "{above} of {} analysed trials above 1; largest η {eta_max:.3}",
+                ok_eta.len()
+            ),
         ),
         Finding::new(
             "Figure 1.7",
             "η is maximal along the resonance curves",
             "§1.4.3",
             n_curves > 0 && near * 10 >= n_curves * 9,
-            format!("{near} of {n_curves} bracketed curves have their largest η within one frequency step ({step} Hz) of their resonance (holds for ≥ 90 %)"),
+            format!(
+                "{near} of {n_curves} bracketed curves have their largest η within one frequency step ({step} Hz) of their resonance (holds for ≥ 90 %)"
+            ),
         ),
     ];
     evidence::write_findings(ctx, &findings)?;
@@ -820,7 +840,13 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         ctx,
         "Figure 1.7",
         "Dynamic efficiency of the experimental system",
-        &format!("Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20) with each spring's stiffness at the driving frequency and loss factor from its bench tests (Fig. 1.3). The aerodynamic work is the work the spring delivers to the wing less the inertial work (inverse dynamics, T#sub[aero] = T#sub[motor] − I#sub[t] θ̈), not Γ|θ̇|θ̇ with the model's Γ: where the water takes less than the quasi-steady model, the model's aerodynamic work exceeds the motor's and η comes out above 1. The rectified actuator work is taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance; solid black: the simulated resonance (same model and analysis as Figure 1.5). Tested on these data: η ≤ 1 {} ({}); η maximal along the resonance curves {} ({}).", verdict(&findings[0]), findings[0].detail, verdict(&findings[1]), findings[1].detail),
+        &format!(
+            "Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20) with each spring's stiffness at the driving frequency and loss factor from its bench tests (Fig. 1.3). The aerodynamic work is the work the spring delivers to the wing less the inertial work (inverse dynamics, T#sub[aero] = T#sub[motor] − I#sub[t] θ̈), not Γ|θ̇|θ̇ with the model's Γ: where the water takes less than the quasi-steady model, the model's aerodynamic work exceeds the motor's and η comes out above 1. The rectified actuator work is taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance; solid black: the simulated resonance (same model and analysis as Figure 1.5). Tested on these data: η ≤ 1 {} ({}); η maximal along the resonance curves {} ({}).",
+            verdict(&findings[0]),
+            findings[0].detail,
+            verdict(&findings[1]),
+            findings[1].detail
+        ),
         t.source.clone(),
         &svg,
         vec![
@@ -928,7 +954,12 @@ fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         match &fit {
             Some(f) => format!(
                 "Q = {:.3} N + {:.3}, slope 95 % CI [{:.3}, {:.3}], R² = {:.3} over {} curves (holds if the slope is positive beyond its interval and R² ≥ 0.5)",
-                f.slope.value, f.intercept.value, f.slope.ci95[0], f.slope.ci95[1], f.gof.r_squared, n.len()
+                f.slope.value,
+                f.intercept.value,
+                f.slope.ci95[0],
+                f.slope.ci95[1],
+                f.gof.r_squared,
+                n.len()
             ),
             None => format!("{} usable curves: too few to fit", n.len()),
         },
@@ -949,7 +980,11 @@ fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         &format!(
             "Q = ω#sub[r]/Δω (Eq. 1.16) with Δω the full width at half maximum of the resonance's power, i.e. where G#sub[K] falls to 1/√2 of its peak, against N of the test nearest resonance (Eq. 1.6), for the {} resonance curves whose peak lies inside the tested range and whose half-power crossings exist. (The width at half the peak gain, an amplitude, is √3 times wider for a linear oscillator and gives Q/√3; it is kept in the resonance table as Q_half_maximum.) {fit_text}; the thesis reports c#sub[1] = 0.18 ± 0.01, c#sub[2] = 1.11 ± 0.03. Tested on these data: Q growing linearly with N {} ({}).",
             n.len(),
-            if finding.holds { "holds" } else { "does not hold" },
+            if finding.holds {
+                "holds"
+            } else {
+                "does not hold"
+            },
             finding.detail
         ),
         r.source.clone(),
@@ -1003,7 +1038,9 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         match &gof {
             Some(g) => format!(
                 "R² = {:.3}, RMSE = {:.3} over {} curves; {below_one} with K̂ < 1 (Eq 1.25 gives K̂ > 1); holds if R² ≥ 0.8 (thesis 0.868)",
-                g.r_squared, g.rmse, n.len()
+                g.r_squared,
+                g.rmse,
+                n.len()
             ),
             None => format!("{} usable curves: too few", n.len()),
         },
@@ -1042,7 +1079,11 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         "Reduced stiffness against Weis-Fogh number",
         &format!(
             "K̂ = k#sub[s]/(I#sub[t] ω#sub[r]²) at each curve's resonance against N, with the optimal stiffness–damping relation of Eq. 1.25; k#sub[s] is the spring's storage stiffness at f#sub[r] from its bench tests (Fig. 1.3): the silicone is stiffer at the resonance than in a static test, and the static slope puts every point below Eq. 1.25. {agreement} (thesis: R² = 0.868, RMSE = 0.22). Tested on these data: agreement with Eq. 1.25 {} ({}).",
-            if finding.holds { "holds" } else { "does not hold" },
+            if finding.holds {
+                "holds"
+            } else {
+                "does not hold"
+            },
             finding.detail
         ),
         r.source.clone(),

@@ -610,7 +610,11 @@ fn run_fig1_6a(ctx: &Ctx, _: &Ch1Simulation) -> Result<()> {
         "Natural frequency against measured low-amplitude resonance",
         &format!(
             "f#sub[n] = √(k#sub[s]/I#sub[t])/2π for each spring and inertia, with k#sub[s] the spring's storage stiffness at f#sub[n] from its bench tests (Fig. 1.3; the silicone is stiffer at a few hertz than in a static test), against the resonant frequency of its lowest-amplitude curve (5th-order polynomial peak); dashed: identity. {stats} The thesis reports \"extremely good agreement\" and no statistic. Tested on these data: {} ({}).",
-            if finding.holds { "holds" } else { "does not hold" },
+            if finding.holds {
+                "holds"
+            } else {
+                "does not hold"
+            },
             finding.detail
         ),
         experiment_source(ctx)?,

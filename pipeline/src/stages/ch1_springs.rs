@@ -15,8 +15,8 @@ use springwing_metrics::ch1::{TrialOptions, analyze_trial, resonance_summary};
 use springwing_metrics::damping::{LoopFit, compare_models};
 use springwing_metrics::resonance::PeakFitOptions;
 use springwing_metrics::spring_tests::{
-    CyclicOptions, Plateau, PlateauOptions, cyclic_loop, r4_coefficient, static_plateaus,
-    SpringCurve, static_stiffness,
+    CyclicOptions, Plateau, PlateauOptions, SpringCurve, cyclic_loop, r4_coefficient,
+    static_plateaus, static_stiffness,
 };
 use springwing_metrics::torques::SeriesParams;
 use springwing_signal::pipeline::kinematics;
@@ -222,7 +222,12 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
                         trial.clone(),
                         l.stiffness,
                     ));
-                    estimates.push(Estimate::new(EXPERIMENT, "loss_factor", trial, l.loss_factor));
+                    estimates.push(Estimate::new(
+                        EXPERIMENT,
+                        "loss_factor",
+                        trial,
+                        l.loss_factor,
+                    ));
                 }
                 if let Some(tr) = trace {
                     loops.push((spring.clone(), amp_deg, f_hz, tr));
@@ -360,8 +365,10 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
     table::write(&ctx.output("springs.parquet")?, cols)?;
     evidence::write_estimates(ctx, &estimates)?;
     let linear: Vec<&(String, f64, f64, f64)> = checks.iter().filter(|c| c.1.is_finite()).collect();
-    let compared: Vec<&(String, f64, f64, f64)> =
-        checks.iter().filter(|c| c.2.is_finite() && c.3.is_finite()).collect();
+    let compared: Vec<&(String, f64, f64, f64)> = checks
+        .iter()
+        .filter(|c| c.2.is_finite() && c.3.is_finite())
+        .collect();
     let list = |v: &[&(String, f64, f64, f64)], f: &dyn Fn(&(String, f64, f64, f64)) -> String| {
         v.iter().map(|c| f(c)).collect::<Vec<_>>().join("; ")
     };

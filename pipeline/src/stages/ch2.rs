@@ -3,11 +3,10 @@
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{LineChart, Series, SeriesStyle};
-use springwing_metrics::ch2::{table_2_2_closed_forms, table_2_1_springs, table_2_2};
+use springwing_metrics::ch2::{table_2_1_springs, table_2_2, table_2_2_closed_forms};
 use springwing_metrics::dimensionless::{peak_aero_torque, weis_fogh_from_powers};
 use springwing_simulation::oscillator::{
-    StepResponseSpec, measured_startup_t95, rise_time_curves, secant_quality_factor,
-    step_response,
+    StepResponseSpec, measured_startup_t95, rise_time_curves, secant_quality_factor, step_response,
 };
 use springwing_simulation::spring_wing::GAMMA_DRAG;
 

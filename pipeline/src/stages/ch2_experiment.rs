@@ -12,12 +12,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Arrow, ErrorBarChart, ErrorSeries, LineChart, Series, SeriesStyle};
 use springwing_ingest::read_table_expect;
+use springwing_metrics::ch2::findings::{self as claims, Tested};
 use springwing_metrics::ch2::{
     Exclusion, SelectionConstraints, SelectionPolicy, TipSpeed, TransientOptions, TransientResult,
-    actual_n, analyze_transient, check_table_2_2, crossflow, select_configurations,
-    t95_strokes, table_2_1_inertias, table_2_1_springs, table_2_2,
+    actual_n, analyze_transient, check_table_2_2, crossflow, select_configurations, t95_strokes,
+    table_2_1_inertias, table_2_1_springs, table_2_2,
 };
-use springwing_metrics::ch2::findings::{self as claims, Tested};
 use springwing_metrics::comparison::group_spread;
 use springwing_signal::fits::{linear_fit, power_law, power_law_inverse};
 use springwing_signal::pipeline::{KinematicsOptions, kinematics};
@@ -120,7 +120,7 @@ fn record_findings(ctx: &Ctx, tested: Vec<Result<Option<Tested>, String>>) -> Re
                 text.push(format!(
                     "Thesis finding ({}): “{}” — {} on this run: {}.",
                     t.claim.place,
-                    t.claim.finding,
+                    springwing_figures::caption::escape_markup(t.claim.finding),
                     if t.holds { "holds" } else { "does not hold" },
                     t.detail
                 ));
@@ -133,7 +133,9 @@ fn record_findings(ctx: &Ctx, tested: Vec<Result<Option<Tested>, String>>) -> Re
                 ));
             }
             Ok(None) => {}
-            Err(e) => text.push(format!("A thesis finding could not be tested on this run ({e}).")),
+            Err(e) => text.push(format!(
+                "A thesis finding could not be tested on this run ({e})."
+            )),
         }
     }
     evidence::write_findings(ctx, &rows)?;
@@ -825,7 +827,11 @@ fn run_fig2_4a(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         })
         .context("no analysed Experiment 1 trial to draw")?;
     let rel = t.file[i].clone();
-    let a = transient_of(&ctx.input("ingest_ch2_step", "samples/")?.join(&rel), &rel, p)?;
+    let a = transient_of(
+        &ctx.input("ingest_ch2_step", "samples/")?.join(&rel),
+        &rel,
+        p,
+    )?;
     let (m, wing, motor, fs) = (&a.m, &a.wing, &a.motor, a.fs);
     let r = a.r.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
     let every = (wing.len() / 3000).max(1);
@@ -1417,7 +1423,12 @@ fn run_crossflow(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
             &t.m.trial,
             f.amplitude,
         ));
-        est.push(Estimate::new("ch2_crossflow", nrmse_name, &t.m.trial, f.nrmse));
+        est.push(Estimate::new(
+            "ch2_crossflow",
+            nrmse_name,
+            &t.m.trial,
+            f.nrmse,
+        ));
     }
     // Pair pump off with pump on per (goal N, repeat).
     let mut pairs: BTreeMap<(i64, i64), PumpPair> = BTreeMap::new();

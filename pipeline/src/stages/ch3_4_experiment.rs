@@ -309,7 +309,11 @@ fn perturbation_end(trial: &Trial, p: &Ch34Analysis) -> f64 {
     if trial.rig == "robobee" {
         return p.robobee_perturbation_end_s;
     }
-    let ps = trial.metadata.get("pulses").map(|s| pulses(s)).unwrap_or_default();
+    let ps = trial
+        .metadata
+        .get("pulses")
+        .map(|s| pulses(s))
+        .unwrap_or_default();
     ps.first().map_or(0.0, |q| q.0 + q.2)
 }
 
@@ -441,7 +445,9 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
                             row.set("async_first_f_hz", m.summary.f_mean);
                         }
                         "sync" => row.set("sync_pp_deg", m.summary.pp_mean.to_degrees()),
-                        "async_last" => row.set("async_last_pp_deg", m.summary.pp_mean.to_degrees()),
+                        "async_last" => {
+                            row.set("async_last_pp_deg", m.summary.pp_mean.to_degrees())
+                        }
                         _ => {}
                     }
                     row.estimate(&format!("pp_{name}_deg"), &m.pp, true);
@@ -483,8 +489,14 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
                         });
                     hi - lo
                 };
-                row.set("torque_range_before", range(0.5 * block.insert_s, block.insert_s));
-                row.set("torque_range_held", range(stop + 0.1 * (block.remove_s - stop), block.remove_s));
+                row.set(
+                    "torque_range_before",
+                    range(0.5 * block.insert_s, block.insert_s),
+                );
+                row.set(
+                    "torque_range_held",
+                    range(stop + 0.1 * (block.remove_s - stop), block.remove_s),
+                );
             }
         }
         Kind::Free => {
@@ -519,11 +531,7 @@ fn forced_row(
     let torque = trial.channel(TORQUE)?;
     let tq = (torque.len() == rec.t.len()).then_some(torque.values.as_slice());
     if tq.is_none() {
-        row.status = format!(
-            "torque has {} samples, angle {}",
-            torque.len(),
-            rec.t.len()
-        );
+        row.status = format!("torque has {} samples, angle {}", torque.len(), rec.t.len());
     }
     let w = osc::robots::steady_window(rec, tq, p.grid_window_s, o)?;
     row.regime = oscillating(w.oscillating);
@@ -547,7 +555,9 @@ fn forced_row(
         }
     } else {
         let f_s = opt(trial, "f_s_hz");
-        let locked = w.f_fft.is_some_and(|f| (f / f_s - 1.0).abs() <= p.entrain_tol);
+        let locked = w
+            .f_fft
+            .is_some_and(|f| (f / f_s - 1.0).abs() <= p.entrain_tol);
         row.guess("entrained", if locked { 1.0 } else { 0.0 });
         let sd = w.motion.summary.pp_sd.to_degrees();
         if sd >= 1.0 {
@@ -610,41 +620,29 @@ fn run_trials(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
             .map(|&k| Col::f64(k, rows.iter().map(|r| r.num[k]).collect())),
     );
     table::write(&ctx.output("trials.parquet")?, cols)?;
-    let (mut ct, mut cx, mut cpp, mut cf) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut tt, mut tx, mut ty, mut tk) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for r in &rows {
-        for c in &r.cycles {
-            ct.push(r.trial.clone());
-            cx.push(c.t);
-            cpp.push(c.pp.to_degrees());
-            cf.push(c.frequency());
-        }
-        for &(a, b, k) in &r.trace {
-            tt.push(r.trial.clone());
-            tx.push(a);
-            ty.push(b);
-            tk.push(k);
-        }
-    }
-    table::write(
+    table::write_series(
         &ctx.output("cycles.parquet")?,
-        vec![
-            Col::str("trial_id", ct),
-            Col::f64("t", cx),
-            Col::f64("pp_deg", cpp),
-            Col::f64("f_hz", cf),
-        ],
+        CYCLES,
+        rows.iter().flat_map(|r| {
+            r.cycles
+                .iter()
+                .map(|c| (r.trial.as_str(), [c.t, c.pp.to_degrees(), c.frequency()]))
+        }),
     )?;
-    table::write(
+    table::write_series(
         &ctx.output("traces.parquet")?,
-        vec![
-            Col::str("trial_id", tt),
-            Col::f64("t", tx),
-            Col::f64("angle_deg", ty),
-            Col::f64("kr", tk),
-        ],
+        TRACES,
+        rows.iter().flat_map(|r| {
+            r.trace
+                .iter()
+                .map(|&(a, b, k)| (r.trial.as_str(), [a, b, k]))
+        }),
     )
 }
+
+/// Columns of the per-trial cycle and trace tables.
+pub(super) const CYCLES: [&str; 4] = ["trial_id", "t", "pp_deg", "f_hz"];
+pub(super) const TRACES: [&str; 4] = ["trial_id", "t", "angle_deg", "kr"];
 
 /// The analysed trials read back.
 struct Trials {
@@ -655,8 +653,8 @@ struct Trials {
     regime: Vec<String>,
     controller: Vec<String>,
     num: BTreeMap<String, Vec<f64>>,
-    cycles: BTreeMap<String, Vec<(f64, f64, f64)>>,
-    traces: BTreeMap<String, Vec<(f64, f64, f64)>>,
+    cycles: BTreeMap<String, Vec<[f64; 3]>>,
+    traces: BTreeMap<String, Vec<[f64; 3]>>,
 }
 
 impl Trials {
@@ -668,25 +666,7 @@ impl Trials {
         for k in NUMS {
             num.insert(k.to_string(), table::f64s(&df, k, path)?);
         }
-        let group = |out: &str,
-                     a: &str,
-                     b: &str,
-                     c: &str|
-         -> Result<BTreeMap<String, Vec<(f64, f64, f64)>>> {
-            let path = ctx.input("ch3_4_trials", out)?;
-            let df = table::read(path)?;
-            let id = table::strs(&df, "trial_id", path)?;
-            let (x, y, z) = (
-                table::f64s(&df, a, path)?,
-                table::f64s(&df, b, path)?,
-                table::f64s(&df, c, path)?,
-            );
-            let mut m: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
-            for i in 0..id.len() {
-                m.entry(id[i].clone()).or_default().push((x[i], y[i], z[i]));
-            }
-            Ok(m)
-        };
+        let group = |out: &str, names| table::read_series(ctx.input("ch3_4_trials", out)?, names);
         let origin = s("source")?;
         let seeds = s("twin_seed")?;
         Ok(Trials {
@@ -697,8 +677,8 @@ impl Trials {
             regime: s("regime")?,
             controller: s("controller")?,
             num,
-            cycles: group("cycles.parquet", "t", "pp_deg", "f_hz")?,
-            traces: group("traces.parquet", "t", "angle_deg", "kr")?,
+            cycles: group("cycles.parquet", CYCLES)?,
+            traces: group("traces.parquet", TRACES)?,
         })
     }
     fn of(&self, exp: &str) -> Vec<usize> {
@@ -712,17 +692,17 @@ impl Trials {
     fn trace(&self, i: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let v = self.traces.get(&self.trial[i]).cloned().unwrap_or_default();
         (
-            v.iter().map(|a| a.0).collect(),
-            v.iter().map(|a| a.1).collect(),
-            v.iter().map(|a| a.2).collect(),
+            v.iter().map(|a| a[0]).collect(),
+            v.iter().map(|a| a[1]).collect(),
+            v.iter().map(|a| a[2]).collect(),
         )
     }
     fn cyc(&self, i: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let v = self.cycles.get(&self.trial[i]).cloned().unwrap_or_default();
         (
-            v.iter().map(|a| a.0).collect(),
-            v.iter().map(|a| a.1).collect(),
-            v.iter().map(|a| a.2).collect(),
+            v.iter().map(|a| a[0]).collect(),
+            v.iter().map(|a| a[1]).collect(),
+            v.iter().map(|a| a[2]).collect(),
         )
     }
     /// Trials of `exp` whose analysis failed, as caption text.
@@ -981,11 +961,8 @@ fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         ),
     ];
     evidence::write_findings(ctx, &found)?;
-    let verdicts = found
-        .iter()
-        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
-        .collect::<Vec<_>>()
-        .join("; ");
+    let verdicts =
+        springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)));
     let svg = grid_svg(
         vec![
             (
@@ -1155,8 +1132,16 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         let mu_c: Vec<String> = sweep
             .iter()
             .map(|&i| {
-                let (ii, k, r3, ka) = (t.n("inertia", i), t.n("stiffness", i), t.n("r3", i), t.n("kappa", i));
-                format!("{:.2}", ii * (1.0 + ka) / (1.0 - ka) * (ka * r3 * r3 - k / ii))
+                let (ii, k, r3, ka) = (
+                    t.n("inertia", i),
+                    t.n("stiffness", i),
+                    t.n("r3", i),
+                    t.n("kappa", i),
+                );
+                format!(
+                    "{:.2}",
+                    ii * (1.0 + ka) / (1.0 - ka) * (ka * r3 * r3 - k / ii)
+                )
             })
             .collect();
         format!(
@@ -1209,11 +1194,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     evidence::write_findings(ctx, &found)?;
     text.push_str(&format!(
         " Tested findings: {}.",
-        found
-            .iter()
-            .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
-            .collect::<Vec<_>>()
-            .join("; ")
+        springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)))
     ));
     let svg = grid_svg(panels_, 3)?;
     let mut all = change.clone();
@@ -1323,11 +1304,7 @@ fn run_fig3_11(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     evidence::write_findings(ctx, &found)?;
     text.push(format!(
         "tested findings: {}",
-        found
-            .iter()
-            .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
-            .collect::<Vec<_>>()
-            .join("; ")
+        springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)))
     ));
     let svg = svg(chart("time (s)", "wing angle (deg)", series))?;
     figure::publish(
@@ -1462,7 +1439,10 @@ fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
     ctx.metric("kr0_max_oscillating_t0_over_tn", k0)?;
     if let Some(&i) = rows.first() {
         // Eq 4.3 from the trials' stated stiffness and inertia
-        ctx.metric("t_n_s", std::f64::consts::TAU * (t.n("inertia", i) / t.n("stiffness", i)).sqrt())?;
+        ctx.metric(
+            "t_n_s",
+            std::f64::consts::TAU * (t.n("inertia", i) / t.n("stiffness", i)).sqrt(),
+        )?;
     }
     let k0_rows: Vec<usize> = rows
         .iter()
@@ -1488,8 +1468,14 @@ fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
             "At low K_r and high t0/T_n emergent asynchronous wingbeats were not produced due to system friction: at K_r = 0 the robot fails to oscillate when t0/T_n exceeds about 0.3",
             "§4.6.1, Fig 4.3 caption",
             osc::findings::async_cutoff(
-                &k0_rows.iter().map(|&i| t.n("t0_over_tn", i)).collect::<Vec<_>>(),
-                &k0_rows.iter().map(|&i| t.regime[i] == "oscillating").collect::<Vec<_>>(),
+                &k0_rows
+                    .iter()
+                    .map(|&i| t.n("t0_over_tn", i))
+                    .collect::<Vec<_>>(),
+                &k0_rows
+                    .iter()
+                    .map(|&i| t.regime[i] == "oscillating")
+                    .collect::<Vec<_>>(),
                 0.3,
                 0.1,
             ),
@@ -1502,11 +1488,8 @@ fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         ),
     ];
     evidence::write_findings(ctx, &found)?;
-    let verdicts = found
-        .iter()
-        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
-        .collect::<Vec<_>>()
-        .join("; ");
+    let verdicts =
+        springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)));
     let hm = |z: Vec<Vec<f64>>, label: &str| Heatmap {
         x: kr.clone(),
         y: tt.clone(),
@@ -1619,14 +1602,23 @@ fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     }
     // the free asynchronous motion (first K_r = 0 hold) and the synchronous
     // one of the matched trial (§4.6.2: f_a = 3.2 Hz, ~100°, same amplitude)
-    if let Some(&i) = rows.iter().find(|&&i| (t.n("fs_over_fa", i) - 1.0).abs() < 1e-9) {
+    if let Some(&i) = rows
+        .iter()
+        .find(|&&i| (t.n("fs_over_fa", i) - 1.0).abs() < 1e-9)
+    {
         ctx.metric("async_f_hz_matched", t.n("async_first_f_hz", i))?;
         ctx.metric("async_pp_deg_matched", t.n("async_first_pp_deg", i))?;
         ctx.metric("sync_pp_deg_matched", t.n("sync_pp_deg", i))?;
     }
     let first_last: Vec<(f64, f64, f64)> = rows
         .iter()
-        .map(|&i| (t.n("fs_over_fa", i), t.n("async_first_pp_deg", i), t.n("async_last_pp_deg", i)))
+        .map(|&i| {
+            (
+                t.n("fs_over_fa", i),
+                t.n("async_first_pp_deg", i),
+                t.n("async_last_pp_deg", i),
+            )
+        })
         .collect();
     let fluct: Vec<(f64, f64)> = rows
         .iter()
@@ -1647,11 +1639,8 @@ fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         ),
     ];
     evidence::write_findings(ctx, &found)?;
-    let verdicts = found
-        .iter()
-        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
-        .collect::<Vec<_>>()
-        .join("; ");
+    let verdicts =
+        springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)));
     let svg = grid_svg(p, 2)?;
     figure::publish(
         ctx,
@@ -1710,8 +1699,14 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         if let Some((lo, hi)) = widest {
             ctx.metric(&format!("band_lo_hz_level{lv}"), lo)?;
             ctx.metric(&format!("band_hi_hz_level{lv}"), hi)?;
-            let sd0: Vec<f64> = sd.iter().map(|v| if v.is_finite() { *v } else { 0.0 }).collect();
-            fluct.push((lv, osc::findings::fluctuation_peaks_at_band_edge(&fs, &sd0, (lo, hi), 1.0)));
+            let sd0: Vec<f64> = sd
+                .iter()
+                .map(|v| if v.is_finite() { *v } else { 0.0 })
+                .collect();
+            fluct.push((
+                lv,
+                osc::findings::fluctuation_peaks_at_band_edge(&fs, &sd0, (lo, hi), 1.0),
+            ));
         }
         widths.push((lv, widest.map_or(0.0, |(a, b)| b - a)));
         bands_txt.push(format!(
@@ -1796,11 +1791,8 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         },
     ));
     evidence::write_findings(ctx, &found)?;
-    let verdicts = found
-        .iter()
-        .map(|f| format!("“{}”: {}", f.finding, if f.holds { "holds" } else { "does not hold" }))
-        .collect::<Vec<_>>()
-        .join("; ");
+    let verdicts =
+        springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)));
     figure::publish(
         ctx,
         "Figure D.5",
@@ -1829,5 +1821,4 @@ mod tests {
         );
         assert_eq!(pulses(""), vec![]);
     }
-
 }

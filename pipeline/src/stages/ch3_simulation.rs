@@ -5,11 +5,11 @@
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
+use springwing_simulation::async_wing::LimitCycle;
 use springwing_simulation::async_wing::{
     AsyncWingParams, Fig37Grid, LimitCycleSettings, hopf_boundary, simulate_limit_cycle,
     sweep_fig37, transmission_from_stroke,
 };
-use springwing_simulation::async_wing::LimitCycle;
 use springwing_simulation::async_wing_findings::{
     amplitude_rises_with_mu, boundary_divides, frequency_side,
 };
@@ -541,16 +541,32 @@ fn fig3_7_findings(ctx: &Ctx, p: &Fig37, d: &Fig37Data, amplitude: bool) -> Resu
     let window_s = p.window * p.periods * 2.0 * std::f64::consts::PI / wn;
     let tests: Vec<(&str, (bool, String))> = if amplitude {
         vec![
-            ("The stability boundary in Eq. 3.31 does divide the plane into oscillatory and non-oscillatory regions", boundary_divides(&d.cells, window_s)),
-            ("When μ > 0, increasing μ always increases amplitude", amplitude_rises_with_mu(&d.cells, 0.005)),
+            (
+                "The stability boundary in Eq. 3.31 does divide the plane into oscillatory and non-oscillatory regions",
+                boundary_divides(&d.cells, window_s),
+            ),
+            (
+                "When μ > 0, increasing μ always increases amplitude",
+                amplitude_rises_with_mu(&d.cells, 0.005),
+            ),
         ]
     } else {
         vec![
-            ("Systems in the region where μ < 0 oscillate at frequencies below the natural frequency", frequency_side(&d.cells, fn_hz, true)),
-            ("When μ > 0, systems oscillate at frequencies above the natural frequency", frequency_side(&d.cells, fn_hz, false)),
+            (
+                "Systems in the region where μ < 0 oscillate at frequencies below the natural frequency",
+                frequency_side(&d.cells, fn_hz, true),
+            ),
+            (
+                "When μ > 0, systems oscillate at frequencies above the natural frequency",
+                frequency_side(&d.cells, fn_hz, false),
+            ),
         ]
     };
-    let figure = if amplitude { "Figure 3.7a" } else { "Figure 3.7b" };
+    let figure = if amplitude {
+        "Figure 3.7a"
+    } else {
+        "Figure 3.7b"
+    };
     let findings: Vec<Finding> = tests
         .iter()
         .map(|(f, (holds, detail))| Finding::new(figure, f, "§3.2.7", *holds, detail.clone()))
@@ -559,7 +575,14 @@ fn fig3_7_findings(ctx: &Ctx, p: &Fig37, d: &Fig37Data, amplitude: bool) -> Resu
     Ok(tests
         .iter()
         .map(|(f, (holds, detail))| {
-            format!("{} the thesis's finding \"{f}\" ({detail}).", if *holds { "This run shows" } else { "This run does not show" })
+            format!(
+                "{} the thesis's finding \"{f}\" ({detail}).",
+                if *holds {
+                    "This run shows"
+                } else {
+                    "This run does not show"
+                }
+            )
         })
         .collect::<Vec<_>>()
         .join(" "))

@@ -116,8 +116,15 @@ fn moth_one(trial: &Trial, p: &MothAnalysis) -> Result<Moth> {
     let csa = trial.param_f64("csa_m2")?;
     let l0 = trial.param_f64("muscle_length_m")?;
     let t = force.time_s();
-    let a = mt::analyse(&t, &len.values, &force.values, &stim.values, csa, &p.options())
-        .map_err(|e| anyhow!("{}: {e}", trial.file.display()))?;
+    let a = mt::analyse(
+        &t,
+        &len.values,
+        &force.values,
+        &stim.values,
+        csa,
+        &p.options(),
+    )
+    .map_err(|e| anyhow!("{}: {e}", trial.file.display()))?;
     let (ph, d) = (&a.phases, &a.dsa);
     let mut m = Moth::new(
         trial.trial_id.clone(),
@@ -196,7 +203,9 @@ fn run_moth(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
     ctx.metric("individuals", rows.len())?;
     ctx.metric(
         "excluded",
-        rows.iter().filter(|r| r.status.starts_with("excluded")).count(),
+        rows.iter()
+            .filter(|r| r.status.starts_with("excluded"))
+            .count(),
     )?;
     let strs = |f: &dyn Fn(&Moth) -> String| rows.iter().map(f).collect::<Vec<_>>();
     let mut cols = vec![
@@ -210,23 +219,16 @@ fn run_moth(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
             .map(|&k| Col::f64(k, rows.iter().map(|r| r.num[k]).collect())),
     );
     table::write(&ctx.output("trials.parquet")?, cols)?;
-    let (mut id, mut tt, mut st, mut nm) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for r in &rows {
-        for &(k, s, n) in &r.trace {
-            id.push(r.id.clone());
-            tt.push(k);
-            st.push(s);
-            nm.push(n);
-        }
-    }
-    table::write(
+    table::write_series(
         &ctx.output("traces.parquet")?,
-        vec![
-            Col::str("trial_id", id),
-            Col::f64("t_from_stretch_end_s", tt),
-            Col::f64("strain_pct", st),
-            Col::f64("stress_over_tetanus", nm),
+        [
+            "trial_id",
+            "t_from_stretch_end_s",
+            "strain_pct",
+            "stress_over_tetanus",
         ],
+        rows.iter()
+            .flat_map(|r| r.trace.iter().map(|&(k, s, n)| (r.id.as_str(), [k, s, n]))),
     )?;
     evidence::write_estimates(ctx, &estimates(&rows))
 }
@@ -307,7 +309,12 @@ impl Individuals {
     }
     /// Mean and SD over the individuals that have the number.
     fn stat(&self, k: &str) -> (f64, f64) {
-        let v: Vec<f64> = self.v(k).iter().copied().filter(|x| x.is_finite()).collect();
+        let v: Vec<f64> = self
+            .v(k)
+            .iter()
+            .copied()
+            .filter(|x| x.is_finite())
+            .collect();
         mean_sd(&v)
     }
     fn ratio_pct(&self) -> Vec<f64> {
@@ -388,7 +395,12 @@ fn run_fig4_2(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
     }
     let s = |k: &str| stats.iter().find(|x| x.0 == k).unwrap().1;
     // Eq D.1 on the mean normalised stress over the hold, and its IIR correction.
-    let hold_s = ind.v("hold_ms").iter().copied().fold(f64::INFINITY, f64::min) * 1e-3;
+    let hold_s = ind
+        .v("hold_ms")
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min)
+        * 1e-3;
     let (ht, hy): (Vec<f64>, Vec<f64>) = tr
         .mean
         .iter()
@@ -402,7 +414,10 @@ fn run_fig4_2(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
         .ok()
         .map(|f| muscle::iir_correction(&f.values(), ramp_s));
     if let Ok(f) = &d1 {
-        for (n, e) in ["K2", "r2", "K3", "r3", "K4", "r4", "c"].iter().zip(&f.params) {
+        for (n, e) in ["K2", "r2", "K3", "r3", "K4", "r4", "c"]
+            .iter()
+            .zip(&f.params)
+        {
             ctx.metric(&format!("eq_d1_{n}"), e.value)?;
         }
         ctx.metric("eq_d1_r_squared", f.r_squared)?;
@@ -410,7 +425,10 @@ fn run_fig4_2(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
     let iir_ok = iir.as_ref().and_then(|r| r.as_ref().ok());
     let iir_factor = iir_ok.map_or(f64::NAN, |c| c.factor);
     ctx.metric("iir_factor", iir_factor)?;
-    ctx.metric("f_a_pct_tetanus_iir_mean", s("f_a_pct_tetanus").0 * iir_factor)?;
+    ctx.metric(
+        "f_a_pct_tetanus_iir_mean",
+        s("f_a_pct_tetanus").0 * iir_factor,
+    )?;
     let share = muscle::async_force_ratio(s("f_a_kpa").0, s("tetanus_kpa").0);
     ctx.metric("eq_d11_async_share", share)?;
     let found = findings(&ind, &d1, iir_factor);
@@ -430,7 +448,10 @@ fn run_fig4_2(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
         eq_d1: d1.as_ref().ok().map(|f| f.values()),
         iir_factor: iir_ok.map(|c| c.factor),
     };
-    std::fs::write(ctx.output("fits.json")?, serde_json::to_string_pretty(&fits)?)?;
+    std::fs::write(
+        ctx.output("fits.json")?,
+        serde_json::to_string_pretty(&fits)?,
+    )?;
     let svg = fig4_2_svg(&ind, &tr, &ht, &d1)?;
     let caption = fig4_2_caption(&ind, &stats, &d1, iir_ok, share, &found);
     figure::publish(
@@ -466,7 +487,11 @@ struct Found {
     worst_dip_pct: f64,
 }
 
-fn findings(ind: &Individuals, d1: &Result<SumExpFit, springwing_metrics::MetricError>, iir: f64) -> Found {
+fn findings(
+    ind: &Individuals,
+    d1: &Result<SumExpFit, springwing_metrics::MetricError>,
+    iir: f64,
+) -> Found {
     let v = |k: &str, i: usize| ind.v(k)[i];
     let rises: Vec<mt::Rise> = (0..ind.id.len())
         .map(|i| mt::Rise {
@@ -556,7 +581,13 @@ fn findings(ind: &Individuals, d1: &Result<SumExpFit, springwing_metrics::Metric
     }
 }
 
-fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, colour: usize, style: SeriesStyle) -> Series {
+fn line(
+    label: impl Into<String>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    colour: usize,
+    style: SeriesStyle,
+) -> Series {
     Series {
         label: label.into(),
         x,
@@ -645,11 +676,19 @@ fn fig4_2_svg(
     let panels = vec![
         (
             "b".to_string(),
-            chart("time from end of stretch (ms)", "stress / tetanic stress", b)?,
+            chart(
+                "time from end of stretch (ms)",
+                "stress / tetanic stress",
+                b,
+            )?,
         ),
         (
             "c".to_string(),
-            chart("time from end of stretch (ms)", "stress / tetanic stress", c)?,
+            chart(
+                "time from end of stretch (ms)",
+                "stress / tetanic stress",
+                c,
+            )?,
         ),
         ("e".to_string(), e.to_svg().map_err(anyhow::Error::msg)?),
     ];
@@ -705,7 +744,11 @@ fn fig4_2_caption(
             f.params[1].value,
             f.kappa.value,
             f.r_squared,
-            if f.at_bound { " (a parameter ended on a bound)" } else { "" }
+            if f.at_bound {
+                " (a parameter ended on a bound)"
+            } else {
+                ""
+            }
         ),
         Err(e) => format!("The Eq D.1 fit to the mean failed: {e}."),
     };

@@ -300,14 +300,22 @@ fn run_fig4_1c(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
     let origin = inp.tree.mrca(&p.origin_clade)? + 1;
     let p_async = node_probs(ctx)?
         .get(&origin)
-        .ok_or_else(|| anyhow!("origin node {origin} missing from asr.json"))?[state_index(&inp.data, "async")?];
+        .ok_or_else(|| anyhow!("origin node {origin} missing from asr.json"))?
+        [state_index(&inp.data, "async")?];
     let (holds, detail) = node_in_state(p_async, "async");
     let verdict = if holds {
-        format!("It is asynchronous with marginal probability {p_async:.2} under this model, as the thesis finds (86 % at its Node 200).")
+        format!(
+            "It is asynchronous with marginal probability {p_async:.2} under this model, as the thesis finds (86 % at its Node 200)."
+        )
     } else {
-        format!("Here it is asynchronous with marginal probability only {p_async:.2}: the thesis's finding (86 % at its Node 200) does not hold on this tree and coding.")
+        format!(
+            "Here it is asynchronous with marginal probability only {p_async:.2}: the thesis's finding (86 % at its Node 200) does not hold on this tree and coding."
+        )
     };
-    let caption = format!("Marginal ancestral-state probabilities of synchronous (blue) and asynchronous (vermillion) flight muscle under the {} Mk model, drawn as pies at every internal node; tips are coloured by their coded state (split pies: unknown or ambiguous). The ringed node is the crown of Thysanoptera + Hemiptera + Psocodea + Holometabola, where the thesis places the single origin of asynchrony. {verdict} {TREE_NOTE}", p.model);
+    let caption = format!(
+        "Marginal ancestral-state probabilities of synchronous (blue) and asynchronous (vermillion) flight muscle under the {} Mk model, drawn as pies at every internal node; tips are coloured by their coded state (split pies: unknown or ambiguous). The ringed node is the crown of Thysanoptera + Hemiptera + Psocodea + Holometabola, where the thesis places the single origin of asynchrony. {verdict} {TREE_NOTE}",
+        p.model
+    );
     evidence::write_findings(
         ctx,
         &[Finding::new(
@@ -318,7 +326,18 @@ fn run_fig4_1c(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
             format!("{detail} (node {origin} of this tree, {} model)", p.model),
         )],
     )?;
-    tree_figure(ctx, p, "Figure 4.1c", "Ancestral states of flight-muscle type", &caption, TreeStyle { pies: true, node_numbers: false, mark_origin: true })
+    tree_figure(
+        ctx,
+        p,
+        "Figure 4.1c",
+        "Ancestral states of flight-muscle type",
+        &caption,
+        TreeStyle {
+            pies: true,
+            node_numbers: false,
+            mark_origin: true,
+        },
+    )
 }
 
 pub fn fig_d1() -> Stage {
@@ -423,7 +442,10 @@ fn run_models(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
     }
     // §4.2.2: the best-fit model (all rates different, wingless ambiguous) "gives 100 %".
     for r in &rows {
-        ctx.metric(&format!("p_async_origin {} ({})", r.model, r.coding), p_async(r))?;
+        ctx.metric(
+            &format!("p_async_origin {} ({})", r.model, r.coding),
+            p_async(r),
+        )?;
     }
     let body = TableBody {
         header,
@@ -448,7 +470,9 @@ fn run_models(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
         "Table S-IIA",
         "Model comparison of the ancestral-state reconstruction",
         "Every rate model (equal rates, symmetric, all rates different, and two-rate-class hidden-rates models) fitted to every coding of the tips, with AIC within each coding and the probability of asynchrony at the putative origin. The thesis reports that single-rate-class models all place a single origin there and that hidden-rates models overfit by AIC, but gives no AIC values.",
-        reconstruction("Mk and hidden-rates models fitted by maximum likelihood, compared by AIC".into()),
+        reconstruction(
+            "Mk and hidden-rates models fitted by maximum likelihood, compared by AIC".into(),
+        ),
         &body,
         vec![
             Col::str("coding", rows.iter().map(|r| r.coding.clone()).collect()),
@@ -549,7 +573,10 @@ fn run_simmap(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
             p.model,
             100.0 * summary.p_single_origin
         ),
-        reconstruction(format!("stochastic character maps on the {} Mk model's ML rates", p.model)),
+        reconstruction(format!(
+            "stochastic character maps on the {} Mk model's ML rates",
+            p.model
+        )),
         &svg,
         vec![
             Col::f64(
@@ -588,9 +615,17 @@ fn run_lineage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
     ctx.metric("p_lepidoptera_synchronous_ancestry", result.product)?;
     let (secondary, detail) = secondarily_in_state(&result);
     let verdict = if secondary {
-        format!("a descent synchronous all along is the less likely history ({:.2}), so {} are most likely secondarily synchronous, as the thesis concludes", result.product, p.lineage_target)
+        format!(
+            "a descent synchronous all along is the less likely history ({:.2}), so {} are most likely secondarily synchronous, as the thesis concludes",
+            result.product, p.lineage_target
+        )
     } else {
-        format!("a descent synchronous all along is the more likely history ({:.2} against {:.2} for a secondary return), so on this tree and coding the procedure does not support the thesis's conclusion that {} are secondarily synchronous", result.product, 1.0 - result.product, p.lineage_target)
+        format!(
+            "a descent synchronous all along is the more likely history ({:.2} against {:.2} for a secondary return), so on this tree and coding the procedure does not support the thesis's conclusion that {} are secondarily synchronous",
+            result.product,
+            1.0 - result.product,
+            p.lineage_target
+        )
     };
     evidence::write_findings(
         ctx,
@@ -599,7 +634,10 @@ fn run_lineage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
             "Lepidoptera (including M. sexta) are most likely secondarily synchronous",
             "§4.2.1, Fig 4.1d",
             secondary,
-            format!("{detail} ({} model; the thesis does not print its product)", p.model),
+            format!(
+                "{detail} ({} model; the thesis does not print its product)",
+                p.model
+            ),
         )],
     )?;
     let ages: Vec<f64> = result.steps.iter().map(|s| s.age).collect();
@@ -628,7 +666,10 @@ fn run_lineage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
             probs.len(),
             result.product
         ),
-        reconstruction(format!("§D.1.1 constrained-lineage procedure on the {} Mk model", p.model)),
+        reconstruction(format!(
+            "§D.1.1 constrained-lineage procedure on the {} Mk model",
+            p.model
+        )),
         &svg,
         vec![
             Col::i64(

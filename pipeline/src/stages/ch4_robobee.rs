@@ -4,7 +4,6 @@
 //! summarised by `springwing_metrics::transition`, and the figures with the
 //! thesis's findings tested.
 
-use std::collections::BTreeMap;
 
 use anyhow::{Result, anyhow};
 use springwing_figures::{LineChart, Series, SeriesStyle, panels};
@@ -62,23 +61,9 @@ fn read(ctx: &Ctx) -> Result<Runs> {
     let seeds = s("twin_seed")?;
     let pick = |v: &[String]| bee.iter().map(|&i| v[i].clone()).collect::<Vec<_>>();
     let source = data_source(&pick(&origin), &pick(&seeds));
-    let group = |out: &str, a: &str, b: &str, c: &str| -> Result<BTreeMap<String, Vec<[f64; 3]>>> {
-        let path = ctx.input("ch3_4_trials", out)?;
-        let df = table::read(path)?;
-        let tid = table::strs(&df, "trial_id", path)?;
-        let (x, y, z) = (
-            table::f64s(&df, a, path)?,
-            table::f64s(&df, b, path)?,
-            table::f64s(&df, c, path)?,
-        );
-        let mut m: BTreeMap<String, Vec<[f64; 3]>> = BTreeMap::new();
-        for i in 0..tid.len() {
-            m.entry(tid[i].clone()).or_default().push([x[i], y[i], z[i]]);
-        }
-        Ok(m)
-    };
-    let cyc = group("cycles.parquet", "t", "pp_deg", "f_hz")?;
-    let trc = group("traces.parquet", "t", "angle_deg", "kr")?;
+    use super::ch3_4_experiment::{CYCLES, TRACES};
+    let cyc = table::read_series(ctx.input("ch3_4_trials", "cycles.parquet")?, CYCLES)?;
+    let trc = table::read_series(ctx.input("ch3_4_trials", "traces.parquet")?, TRACES)?;
     let runs = bee
         .iter()
         .map(|&i| Run {
@@ -259,13 +244,20 @@ fn panels_of(run: &Run) -> Result<[(String, String); 2]> {
     }
     Ok([
         (format!("f_s = {} Hz: full course", run.f_s), full),
-        (format!("f_s = {} Hz: onset of asynchrony", run.f_s), svg(z)?),
+        (
+            format!("f_s = {} Hz: onset of asynchrony", run.f_s),
+            svg(z)?,
+        ),
     ])
 }
 
 /// The transitions sorted by f_s, with their summaries (or why none).
 fn transitions(r: &Runs) -> Result<Vec<(&Run, Result<TransitionSummary>)>> {
-    let mut v: Vec<&Run> = r.runs.iter().filter(|r| r.experiment == TRANSITIONS).collect();
+    let mut v: Vec<&Run> = r
+        .runs
+        .iter()
+        .filter(|r| r.experiment == TRANSITIONS)
+        .collect();
     if v.is_empty() {
         return Err(anyhow!("no robobee_transitions trials"));
     }
@@ -310,12 +302,19 @@ fn matched_and_mismatched<'a>(
         _ => f64::NAN,
     };
     let ok: Vec<usize> = (0..v.len()).filter(|&i| gap(i).is_finite()).collect();
-    let h = ok.iter().copied().min_by(|&a, &b| gap(a).total_cmp(&gap(b)));
+    let h = ok
+        .iter()
+        .copied()
+        .min_by(|&a, &b| gap(a).total_cmp(&gap(b)));
     let i = ok
         .iter()
         .copied()
         .find(|&i| v[i].0.f_s == 20.0)
-        .or_else(|| ok.iter().copied().max_by(|&a, &b| gap(a).total_cmp(&gap(b))))
+        .or_else(|| {
+            ok.iter()
+                .copied()
+                .max_by(|&a, &b| gap(a).total_cmp(&gap(b)))
+        })
         .filter(|&i| Some(i) != h);
     (h, i)
 }
@@ -441,7 +440,10 @@ fn run_fig_d6(ctx: &Ctx, _: &NoParams) -> Result<()> {
         p.extend(panels_of(run)?);
         if let Ok(s) = s {
             ctx.metric(&format!("async_f_hz_fs{}", run.f_s), s.async_f)?;
-            ctx.metric(&format!("ramp_pp_fluctuation_fs{}", run.f_s), s.ramp_pp_fluctuation)?;
+            ctx.metric(
+                &format!("ramp_pp_fluctuation_fs{}", run.f_s),
+                s.ramp_pp_fluctuation,
+            )?;
         }
     }
     let found: Vec<Finding> = findings(&v)
@@ -480,8 +482,14 @@ fn run_fig4_3hi(ctx: &Ctx, _: &NoParams) -> Result<()> {
         let [(title, full), _] = panels_of(v[k].0)?;
         p.push((format!("({panel}) {title}"), full));
         if let Ok(s) = &v[k].1 {
-            ctx.metric(&format!("mismatch_hz_{panel}"), (v[k].0.f_s - s.async_f).abs())?;
-            ctx.metric(&format!("ramp_pp_fluctuation_{panel}"), s.ramp_pp_fluctuation)?;
+            ctx.metric(
+                &format!("mismatch_hz_{panel}"),
+                (v[k].0.f_s - s.async_f).abs(),
+            )?;
+            ctx.metric(
+                &format!("ramp_pp_fluctuation_{panel}"),
+                s.ramp_pp_fluctuation,
+            )?;
             ctx.metric(&format!("ramp_f_fluctuation_{panel}"), s.ramp_f_fluctuation)?;
             ctx.metric(&format!("ramp_pp_min_ratio_{panel}"), s.ramp_pp_min_ratio)?;
         }
@@ -496,22 +504,19 @@ fn run_fig4_3hi(ctx: &Ctx, _: &NoParams) -> Result<()> {
         .collect();
     evidence::write_findings(ctx, &found)?;
     let runs: Vec<String> = shown.iter().map(|&k| describe(v[k].0, &v[k].1)).collect();
-    let sub: Vec<(&Run, Result<TransitionSummary>)> = shown
-        .iter()
-        .map(|&k| {
-            (
-                v[k].0,
-                v[k].0.summary(),
-            )
-        })
-        .collect();
+    let sub: Vec<(&Run, Result<TransitionSummary>)> =
+        shown.iter().map(|&k| (v[k].0, v[k].0.summary())).collect();
     figure::publish(
         ctx,
         "Figure 4.3h–i",
         "Real-time synchronous-to-asynchronous transitions in the robobee wing",
         &format!(
             "{ROBOBEE} (h) the run whose f#sub[s] lies nearest the wing's own asynchronous frequency; (i) the thesis's mismatched case f#sub[s] = 20 Hz{}. {}. {} All runs are in Fig. D.6.",
-            if i.is_none() { " (not run in this profile)" } else { "" },
+            if i.is_none() {
+                " (not run in this profile)"
+            } else {
+                ""
+            },
             runs.join("; "),
             verdicts(&found)
         ),

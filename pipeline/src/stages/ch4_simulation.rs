@@ -29,8 +29,8 @@ use springwing_simulation::synch_asynch::{
 };
 
 use springwing_simulation::hawkmoth_findings::{
-    Cell, entrained_near_bridge, frequency_falls_with_t0,
-    oscillation_emerges_with_t0, power_only_on_bridge,
+    Cell, entrained_near_bridge, frequency_falls_with_t0, oscillation_emerges_with_t0,
+    power_only_on_bridge,
 };
 
 use super::ch3_simulation::marker;
@@ -478,7 +478,12 @@ impl Cells {
 }
 
 /// Writes a figure's findings and returns the caption's sentence on them.
-fn publish_findings(ctx: &Ctx, figure: &str, place: &str, tests: &[(&str, (bool, String))]) -> Result<String> {
+fn publish_findings(
+    ctx: &Ctx,
+    figure: &str,
+    place: &str,
+    tests: &[(&str, (bool, String))],
+) -> Result<String> {
     let rows: Vec<Finding> = tests
         .iter()
         .map(|(f, (holds, detail))| Finding::new(figure, f, place, *holds, detail.clone()))
@@ -489,7 +494,11 @@ fn publish_findings(ctx: &Ctx, figure: &str, place: &str, tests: &[(&str, (bool,
         .map(|(f, (holds, detail))| {
             format!(
                 "{} the thesis's finding \"{f}\" ({detail}).",
-                if *holds { "This run shows" } else { "This run does not show" }
+                if *holds {
+                    "This run shows"
+                } else {
+                    "This run does not show"
+                }
             )
         })
         .collect::<Vec<_>>()
@@ -569,7 +578,11 @@ fn run_fig4_3c(ctx: &Ctx, _: &NoParams) -> Result<()> {
         "§4.5.2",
         &[(
             "As the synchronous forcing becomes stronger relative to the asynchronous dynamics, the region near the bridge origin (t0/T_n ≈ 0.2) becomes entrained to the synchronous frequency",
-            entrained_near_bridge(&c.finding_cells(), origin.unwrap_or(f64::NAN), ENTRAINED_TOL),
+            entrained_near_bridge(
+                &c.finding_cells(),
+                origin.unwrap_or(f64::NAN),
+                ENTRAINED_TOL,
+            ),
         )],
     )?;
     let mut map = c.heatmap("f_over_fs", 1.0, "f / f_s")?;
@@ -885,7 +898,9 @@ fn run_fig_d7(ctx: &Ctx, p: &FigD7) -> Result<()> {
             (
                 "As the time to peak force from delayed stretch activation (t0) is increased the system undergoes a bifurcation in which steady wingbeats emerge",
                 oscillation_emerges_with_t0(
-                    &pts.iter().map(|q| (q.t0_over_tn, q.sim_amplitude_pp_deg)).collect::<Vec<_>>(),
+                    &pts.iter()
+                        .map(|q| (q.t0_over_tn, q.sim_amplitude_pp_deg))
+                        .collect::<Vec<_>>(),
                     p.min_amplitude_deg,
                     cp.t0_over_tn,
                 ),
@@ -893,7 +908,9 @@ fn run_fig_d7(ctx: &Ctx, p: &FigD7) -> Result<()> {
             (
                 "The emergent wingbeat frequency in simulation decreases as t0 is increased",
                 frequency_falls_with_t0(
-                    &osc.iter().map(|q| (q.t0_over_tn, q.sim_f_over_fs)).collect::<Vec<_>>(),
+                    &osc.iter()
+                        .map(|q| (q.t0_over_tn, q.sim_f_over_fs))
+                        .collect::<Vec<_>>(),
                     resolution,
                 ),
             ),
@@ -1191,7 +1208,13 @@ pub fn ch4_estimates() -> Stage {
 /// K_r (Eq D.11 = D.12) and t0/T_n of M. sexta from a dSA/total force ratio
 /// and a dSA delay after a stretch ramp of width `ramp_s`: the largest
 /// asynchronous force of the purely asynchronous wingbeat at that t0/T_n.
-fn kr_and_t0(ctx: &Ctx, b: &Base, ratio: f64, delay_s: f64, ramp_s: f64) -> Result<(f64, f64, f64)> {
+fn kr_and_t0(
+    ctx: &Ctx,
+    b: &Base,
+    ratio: f64,
+    delay_s: f64,
+    ramp_s: f64,
+) -> Result<(f64, f64, f64)> {
     let tn = b.model.mech.natural_period();
     let t0_ratio = (delay_s + ramp_s) / tn;
     let s = simulate(&b.model.with_point(0.0, t0_ratio), &b.opt, &Keep::default()).summary;
@@ -1229,7 +1252,10 @@ fn run_estimates(ctx: &Ctx, p: &Ch4Estimates) -> Result<()> {
     ctx.metric("kr_estimate_from_stresses", est_stress.k_r)?;
     ctx.metric("iir_correction_factor", iir.factor)?;
     // Eq D.11 from the mean stresses of §4.3.1 (the text prints ≈ 0.12)
-    ctx.metric("async_ratio_from_stresses", async_ratio(p.f_a_kpa, p.f_tet_kpa))?;
+    ctx.metric(
+        "async_ratio_from_stresses",
+        async_ratio(p.f_a_kpa, p.f_tet_kpa),
+    )?;
     ctx.metric("dsa_over_tetanus_iir", iir.factor * p.f_a_kpa / p.f_tet_kpa)?;
     let out = Estimates {
         k_r,

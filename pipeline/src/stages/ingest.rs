@@ -76,7 +76,8 @@ fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
     let source = ctx.context("raw_data")?;
     let experiment = ctx.context("experiment")?;
     let dir: PathBuf = if source == "virtual lab" {
-        ctx.input(&lab::stage_name(experiment), "logs/")?.to_path_buf()
+        ctx.input(&lab::stage_name(experiment), "logs/")?
+            .to_path_buf()
     } else {
         // logs are listed relative to raw_data, as `<experiment>/<file>`
         ctx.path(source)?
@@ -137,7 +138,10 @@ fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
                             trial: Some(trial.trial_id.clone()),
                             kind: "duplicate".into(),
                             field: Some("trial_id".into()),
-                            message: format!("trial id `{}` is also the id of {first}", trial.trial_id),
+                            message: format!(
+                                "trial id `{}` is also the id of {first}",
+                                trial.trial_id
+                            ),
                         });
                     }
                     None => index.push(rel, &trial),
@@ -212,7 +216,10 @@ struct TrialIndex {
 impl TrialIndex {
     /// The log already listed under `trial`, if any.
     fn log_of(&self, trial: &str) -> Option<&str> {
-        self.trial.iter().position(|t| t == trial).map(|i| self.log[i].as_str())
+        self.trial
+            .iter()
+            .position(|t| t == trial)
+            .map(|i| self.log[i].as_str())
     }
 
     fn push(&mut self, log: &Path, t: &springwing_ingest::Trial) {

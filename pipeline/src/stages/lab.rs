@@ -127,17 +127,22 @@ fn run_lab(ctx: &Ctx, p: &Lab) -> Result<()> {
     }
     let bar = ctx.progress(plan(&protocol)?.len() as u64, "virtual-lab trials");
     let out = ctx.output("logs/")?;
-    let (written, truth) =
-        run_protocol_with_truth(&protocol, ctx.seed()?, &out, &|_: &springwing_lab::Progress| {
-            bar.inc(1)
-        })?;
+    let (written, truth) = run_protocol_with_truth(
+        &protocol,
+        ctx.seed()?,
+        &out,
+        &|_: &springwing_lab::Progress| bar.inc(1),
+    )?;
     bar.finish_and_clear();
     let truth = if p.truth {
         truth
     } else {
         ExperimentTruth::new(experiment, Vec::new())
     };
-    std::fs::write(ctx.output("truth.json")?, serde_json::to_string_pretty(&truth)?)?;
+    std::fs::write(
+        ctx.output("truth.json")?,
+        serde_json::to_string_pretty(&truth)?,
+    )?;
     ctx.metric("trials", written.len())?;
     ctx.metric("bytes", written.iter().map(|w| w.bytes).sum::<u64>())?;
     ctx.metric("truth values", truth.values.len())?;

@@ -76,7 +76,10 @@ fn run_recovery(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let mut report = Vec::new();
     for (exp, rs) in &by_exp {
         let summary = summarise(rs.iter().copied());
-        ctx.metric(&format!("{exp} median |rel error|"), summary.median_abs_rel_error)?;
+        ctx.metric(
+            &format!("{exp} median |rel error|"),
+            summary.median_abs_rel_error,
+        )?;
         if let Some(c) = summary.coverage() {
             ctx.metric(&format!("{exp} coverage"), c)?;
         }
@@ -178,7 +181,10 @@ pub fn findings(stages: &[Stage]) -> Stage {
     let mut stage = Stage::new("findings", file!(), run_findings)
         .outputs(&["findings.json", "findings.csv"])
         .export("findings.csv", "findings.csv");
-    for s in stages.iter().filter(|s| s.outputs.iter().any(|o| o == FINDINGS)) {
+    for s in stages
+        .iter()
+        .filter(|s| s.outputs.iter().any(|o| o == FINDINGS))
+    {
         stage = stage.input(&s.name, FINDINGS);
     }
     stage

@@ -123,7 +123,10 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
             // cells are markup; one that does not parse is shown as plain text
             for cell in body.header.iter_mut().chain(body.rows.iter_mut().flatten()) {
                 if check_markup(cell).is_err() {
-                    warnings.push(format!("a cell of {} is not valid Typst markup; shown as plain text: {cell:?}", meta.number));
+                    warnings.push(format!(
+                        "a cell of {} is not valid Typst markup; shown as plain text: {cell:?}",
+                        meta.number
+                    ));
                     *cell = escape_markup(cell);
                 }
             }
@@ -165,7 +168,9 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
             .input_digests()
             .keys()
             .filter(|k| k.ends_with(":calibration.json"))
-            .map(|k| read_json(ctx.input(k.trim_end_matches(":calibration.json"), "calibration.json")?))
+            .map(|k| {
+                read_json(ctx.input(k.trim_end_matches(":calibration.json"), "calibration.json")?)
+            })
             .collect::<Result<_>>()?,
         exclusions: read_exclusions(ctx)?,
     };
@@ -211,7 +216,8 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
 
 /// Every ingest stage's exclusions, in stage-name order.
 fn read_json(path: &std::path::Path) -> Result<serde_json::Value> {
-    serde_json::from_slice(&std::fs::read(path)?).with_context(|| format!("reading {}", path.display()))
+    serde_json::from_slice(&std::fs::read(path)?)
+        .with_context(|| format!("reading {}", path.display()))
 }
 
 fn read_exclusions(ctx: &Ctx) -> Result<Vec<BTreeMap<String, String>>> {
@@ -221,7 +227,10 @@ fn read_exclusions(ctx: &Ctx) -> Result<Vec<BTreeMap<String, String>>> {
         .keys()
         .filter(|k| k.ends_with(":exclusions.parquet"))
     {
-        let path = ctx.input(id.trim_end_matches(":exclusions.parquet"), "exclusions.parquet")?;
+        let path = ctx.input(
+            id.trim_end_matches(":exclusions.parquet"),
+            "exclusions.parquet",
+        )?;
         let df = crate::table::read(path)?;
         let cols = ["file", "trial", "kind", "field", "message"];
         let values = cols

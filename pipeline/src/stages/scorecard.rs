@@ -227,7 +227,10 @@ pub fn scorecard(stages: &[Stage]) -> Stage {
         .path(HEADLINES, &[".toml"])
         .path(TOLERANCES, &[])
         .path(super::lab::PROTOCOLS, &[".toml"])
-        .context("lab stages", lab_stages(stages).into_iter().collect::<Vec<_>>().join(","))
+        .context(
+            "lab stages",
+            lab_stages(stages).into_iter().collect::<Vec<_>>().join(","),
+        )
         .outputs(&["scorecard.json", "scorecard.csv"])
         .export("scorecard.csv", "scorecard.csv");
     for s in stages {

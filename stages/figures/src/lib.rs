@@ -4,6 +4,7 @@
 //! what to plot, this crate only decides how it looks.
 
 pub mod bias;
+pub mod caption;
 pub mod compare;
 pub mod errorbar;
 pub mod heatmap;

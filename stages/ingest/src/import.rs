@@ -367,7 +367,9 @@ pub fn import_csv(
     out_dir: &Path,
 ) -> Result<Vec<PathBuf>, IngestError> {
     let plain = |s: &str| {
-        !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        !s.is_empty()
+            && s.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
     };
     if !plain(&mapping.experiment) {
         return Err(IngestError::Mapping {
@@ -398,9 +400,7 @@ pub fn import_csv(
     }
     let mut written = Vec::new();
     for (id, (_, t)) in trials {
-        let out = out_dir
-            .join(&mapping.experiment)
-            .join(format!("{id}.mcap"));
+        let out = out_dir.join(&mapping.experiment).join(format!("{id}.mcap"));
         write_log(&out, &t, &WriteConfig::default())?;
         written.push(out);
     }

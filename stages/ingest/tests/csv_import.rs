@@ -143,8 +143,13 @@ fn a_quoted_field_holding_the_delimiter_is_one_field() {
     let csv = dir.path().join("q.csv");
     std::fs::write(&csv, "\"t\",\"a, volts\",\"b\"\n\"0.001\",\"3,5\",\"4\"\n").unwrap();
     // `3,5` (a decimal comma) is not a number: a named error, not a = 3, b = 5
-    let e = csv_to_trial(&scalar_mapping(), &csv).unwrap_err().to_string();
-    assert!(e.contains("q.csv") && e.contains("line 2") && e.contains("`3,5`"), "{e}");
+    let e = csv_to_trial(&scalar_mapping(), &csv)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("q.csv") && e.contains("line 2") && e.contains("`3,5`"),
+        "{e}"
+    );
     std::fs::write(&csv, "\"t\",\"a, volts\",\"b\"\n\"0.001\",\"3.5\",\"4\"\n").unwrap();
     let t = csv_to_trial(&scalar_mapping(), &csv).unwrap();
     let values = |i: usize| match &t.channels[i].data {
@@ -167,7 +172,9 @@ fn an_experiment_name_cannot_leave_the_output_folder_and_stems_cannot_collide() 
     }
     let mut m = scalar_mapping();
     m.experiment = "../../etc".into();
-    let e = import_csv(&m, &[a.join("run.csv")], &out).unwrap_err().to_string();
+    let e = import_csv(&m, &[a.join("run.csv")], &out)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not a plain experiment name"), "{e}");
     let m = scalar_mapping();
     let e = import_csv(&m, &[a.join("run.csv"), b.join("run.csv")], &out)

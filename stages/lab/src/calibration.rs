@@ -104,7 +104,10 @@ impl CalibrationSpec {
         for f in &self.parameters {
             let key = format!("calibration.parameters.{}", f.name);
             let start = p.param(&f.name).map_err(|_| {
-                err(key.clone(), format!("`{}` is not a [twin] parameter", f.name))
+                err(
+                    key.clone(),
+                    format!("`{}` is not a [twin] parameter", f.name),
+                )
             })?;
             if !(f.lower < f.upper) || (f.log && f.lower <= 0.0) {
                 return Err(err(key, format!("bad bounds [{}, {}]", f.lower, f.upper)));
@@ -170,7 +173,10 @@ pub fn calibrate(p: &Protocol) -> Result<Option<Calibrated>, ProtocolError> {
 pub type Observe = dyn Fn(&Protocol, &str) -> Result<f64, ProtocolError>;
 
 /// [`calibrate`] with the observables given.
-pub fn calibrate_with(p: &Protocol, observe: &Observe) -> Result<Option<Calibrated>, ProtocolError> {
+pub fn calibrate_with(
+    p: &Protocol,
+    observe: &Observe,
+) -> Result<Option<Calibrated>, ProtocolError> {
     let Some(spec) = &p.calibration else {
         return Ok(None);
     };
@@ -220,10 +226,13 @@ pub fn calibrate_with(p: &Protocol, observe: &Observe) -> Result<Option<Calibrat
         detail: format!("optimiser: {e}"),
     };
     let best: Vec<f64> = if start.len() == 1 {
-        let res = Executor::new(Cost1(&cost), BrentOpt::new(0.0, 1.0).set_tolerance(1e-6, 1e-9))
-            .configure(|s| s.max_iters(max))
-            .run()
-            .map_err(solver_err)?;
+        let res = Executor::new(
+            Cost1(&cost),
+            BrentOpt::new(0.0, 1.0).set_tolerance(1e-6, 1e-9),
+        )
+        .configure(|s| s.max_iters(max))
+        .run()
+        .map_err(solver_err)?;
         vec![*res.state().get_best_param().unwrap_or(&start[0])]
     } else {
         let mut simplex = vec![start.clone()];
@@ -294,7 +303,8 @@ mod tests {
     fn protocol(calibration: &str) -> Protocol {
         let dir = tempfile::tempdir().unwrap();
         let text = std::fs::read_to_string(
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/protocols/ch1_sweep.toml"),
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../data/protocols/ch1_sweep.toml"),
         )
         .unwrap();
         let f = dir.path().join("ch1_sweep.toml");
@@ -342,8 +352,14 @@ mod tests {
         );
         // a + b/100 = 0.04 and b = 20 a: a = 0.03333, b = 0.6667
         let c = calibrate_with(&p, &observe).unwrap().unwrap();
-        assert!((c.parameters["wake_lag"] - 1.0 / 30.0).abs() < 1e-3, "{c:?}");
-        assert!((c.parameters["wake_fraction"] - 2.0 / 3.0).abs() < 2e-2, "{c:?}");
+        assert!(
+            (c.parameters["wake_lag"] - 1.0 / 30.0).abs() < 1e-3,
+            "{c:?}"
+        );
+        assert!(
+            (c.parameters["wake_fraction"] - 2.0 / 3.0).abs() < 2e-2,
+            "{c:?}"
+        );
     }
 
     #[test]
@@ -355,6 +371,10 @@ mod tests {
         let e = calibrate_with(&p, &observe).unwrap_err();
         assert!(e.to_string().contains("nonesuch"), "{e}");
         let e = calibrate(&p).unwrap_err();
-        assert!(e.to_string().contains("no calibration observable `nonesuch`"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("no calibration observable `nonesuch`"),
+            "{e}"
+        );
     }
 }

@@ -253,7 +253,9 @@ impl Protocol {
                 // gone: name the line of the key's first assignment
                 let place = name.and_then(|k| self.line_of(k));
                 match place {
-                    Some((line, col)) => self.err(&key, format!("line {line}, column {col}: {msg}")),
+                    Some((line, col)) => {
+                        self.err(&key, format!("line {line}, column {col}: {msg}"))
+                    }
                     None => self.err(&key, msg),
                 }
             })

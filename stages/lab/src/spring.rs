@@ -153,8 +153,14 @@ mod tests {
             }
             let (re, im) = s.complex_stiffness(w);
             let (re_run, im_run) = (2.0 * ss / n as f64, 2.0 * sc / n as f64);
-            assert!((re_run / re - 1.0).abs() < 2e-3, "f {f}: storage {re_run} vs {re}");
-            assert!((im_run / im - 1.0).abs() < 5e-3, "f {f}: loss {im_run} vs {im}");
+            assert!(
+                (re_run / re - 1.0).abs() < 2e-3,
+                "f {f}: storage {re_run} vs {re}"
+            );
+            assert!(
+                (im_run / im - 1.0).abs() < 5e-3,
+                "f {f}: loss {im_run} vs {im}"
+            );
         }
     }
 

@@ -43,8 +43,15 @@ fn unknown_and_missing_keys_name_file_and_key() {
     assert!(e.to_string().contains("duraton"), "{e}");
     // the line named is the offending key's own line, with its column
     let text = std::fs::read_to_string(protocols().join("ch1_sweep.toml")).unwrap();
-    let line = text.lines().position(|l| l.contains("duration_s = 30.0")).unwrap() + 2;
-    assert!(e.to_string().contains(&format!("line {line}, column 1")), "{e}");
+    let line = text
+        .lines()
+        .position(|l| l.contains("duration_s = 30.0"))
+        .unwrap()
+        + 2;
+    assert!(
+        e.to_string().contains(&format!("line {line}, column 1")),
+        "{e}"
+    );
     let e = with_text("ch1_sweep.toml", |t| {
         t.replace("rate_hz = 1000.0", "rate_hz = 1000.0\nrate = 3")
     })
@@ -328,12 +335,17 @@ fn run_all_quick_then_list_and_read_everything() {
 fn a_comment_leaves_the_protocol_hash_and_a_value_changes_it() {
     let plain = with_text("ch1_sweep.toml", |t| t).unwrap();
     let commented = with_text("ch1_sweep.toml", |t| {
-        format!("# a note on the sweep\n{}\n\n# trailing remark\n", t.replace("[logging]", "[logging]   # DAQ"))
+        format!(
+            "# a note on the sweep\n{}\n\n# trailing remark\n",
+            t.replace("[logging]", "[logging]   # DAQ")
+        )
     })
     .unwrap();
     assert_eq!(plain.hash, commented.hash);
-    let changed =
-        with_text("ch1_sweep.toml", |t| t.replace("duration_s = 30.0", "duration_s = 31.0")).unwrap();
+    let changed = with_text("ch1_sweep.toml", |t| {
+        t.replace("duration_s = 30.0", "duration_s = 31.0")
+    })
+    .unwrap();
     assert_ne!(plain.hash, changed.hash);
 }
 
@@ -356,7 +368,10 @@ fn a_calibration_must_fit_unknowns_within_bounds() {
          targets = [{ quantity = \"q\", value = 1.0, where = \"§1\" }]\n",
     )
     .unwrap_err();
-    assert!(e.to_string().contains("calibration.parameters.added_mass"), "{e}");
+    assert!(
+        e.to_string().contains("calibration.parameters.added_mass"),
+        "{e}"
+    );
     assert!(e.to_string().contains("the thesis gives this value"), "{e}");
     // the start must lie within the bounds, and names must exist
     let e = calibrated(

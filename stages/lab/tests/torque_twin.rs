@@ -314,7 +314,12 @@ fn ch4_calibration_meets_its_targets_on_other_days_too() {
         let o = torque::simulate(&p, &run, &mut rng).unwrap();
         let m = torque::motion(&o, 6.0).unwrap();
         println!("seed {seed}: free {:.3} Hz, {:.1} deg", m.f_hz, m.pp_deg);
-        let pp = c.targets.iter().find(|t| t.quantity == "free_pp_deg").unwrap().thesis;
+        let pp = c
+            .targets
+            .iter()
+            .find(|t| t.quantity == "free_pp_deg")
+            .unwrap()
+            .thesis;
         assert!((m.f_hz / F_A - 1.0).abs() < 0.02, "{m:?}");
         assert!((m.pp_deg - pp).abs() < 4.0, "{m:?}");
     }

@@ -535,12 +535,24 @@ pub fn iir_correction(fit: &[f64; 7], pulse_s: f64) -> Result<IirCorrection, Met
     }
     let spread = |r: f64| {
         let x = r * pulse_s;
-        if x > 1e-12 { (1.0 - (-x).exp()) / x } else { 1.0 }
+        if x > 1e-12 {
+            (1.0 - (-x).exp()) / x
+        } else {
+            1.0
+        }
     };
     let [k2, r2, k3, r3, k4, r4, c] = *fit;
     let k3i = k3 / spread(r3);
     // K3 (1 − e^(−r3 t)) + c: only −K3 e^(−r3 t) is scaled, K3 + c stays
-    let iir = [k2 / spread(r2), r2, k3i, r3, k4 / spread(r4), r4, k3 + c - k3i];
+    let iir = [
+        k2 / spread(r2),
+        r2,
+        k3i,
+        r3,
+        k4 / spread(r4),
+        r4,
+        k3 + c - k3i,
+    ];
     let (fm, im) = (dsa_magnitude(fit), dsa_magnitude(&iir));
     if !(fm > 0.0) {
         return Err(MetricError::Invalid(format!(
@@ -695,7 +707,6 @@ mod tests {
         assert!(phases(&[0.0; 10]).is_err());
     }
 
-
     /// The response to the ramp actually imposed, by numerical convolution of
     /// an ideal step response with the rectangular strain-rate pulse, sampled
     /// from the end of the ramp (an independent reference for the IIR factor).
@@ -736,7 +747,10 @@ mod tests {
         );
         // the deconvolved response is the ideal one
         for &x in &[0.002, 0.01, 0.03, 0.1] {
-            let (a, b) = (sum_of_exponentials(x, &c.iir), sum_of_exponentials(x, &ideal));
+            let (a, b) = (
+                sum_of_exponentials(x, &c.iir),
+                sum_of_exponentials(x, &ideal),
+            );
             assert!((a - b).abs() < 0.01 * b.abs(), "t = {x}: {a} vs {b}");
         }
     }

@@ -371,7 +371,9 @@ impl SpringCurve {
     pub fn fit(fits: &[LoopFit]) -> Result<SpringCurve, MetricError> {
         let ok: Vec<&LoopFit> = fits
             .iter()
-            .filter(|l| l.stiffness.is_finite() && l.loss_factor.is_finite() && l.frequency_hz > 0.0)
+            .filter(|l| {
+                l.stiffness.is_finite() && l.loss_factor.is_finite() && l.frequency_hz > 0.0
+            })
             .collect();
         let x: Vec<f64> = ok.iter().map(|l| l.frequency_hz.ln()).collect();
         let y: Vec<f64> = ok.iter().map(|l| l.stiffness).collect();
@@ -437,7 +439,10 @@ mod curve_tests {
         let w = std::f64::consts::TAU * f;
         assert!((i * w * w / c.at(f) - 1.0).abs() < 1e-10);
         assert!(f > (a / i).sqrt() / std::f64::consts::TAU);
-        let flat: Vec<LoopFit> = [1.0, 3.0, 9.0].iter().map(|&f| fit_at(f, 0.416, 0.1)).collect();
+        let flat: Vec<LoopFit> = [1.0, 3.0, 9.0]
+            .iter()
+            .map(|&f| fit_at(f, 0.416, 0.1))
+            .collect();
         let c = SpringCurve::fit(&flat).unwrap();
         let expect = (0.416f64 / i).sqrt() / std::f64::consts::TAU;
         assert!((c.natural_frequency_hz(i) / expect - 1.0).abs() < 1e-10);

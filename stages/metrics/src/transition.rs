@@ -231,7 +231,10 @@ mod tests {
     #[test]
     fn matched_frequencies_transition_smoothly() {
         let s = summary(67.0, 67.0);
-        assert!((s.sync_f - 67.0).abs() < 0.5 && (s.async_f - 67.0).abs() < 0.5, "{s:?}");
+        assert!(
+            (s.sync_f - 67.0).abs() < 0.5 && (s.async_f - 67.0).abs() < 0.5,
+            "{s:?}"
+        );
         assert!((s.sync_pp - 2.0).abs() < 0.01 && (s.async_pp - 2.0).abs() < 0.01);
         assert!(s.smooth() && !s.fluctuates(), "{s:?}");
         assert!(s.both_modes_oscillate(1.0));
@@ -241,7 +244,10 @@ mod tests {
     fn mismatched_frequencies_beat_during_the_ramp() {
         // 20 Hz drive, 67 Hz own oscillation: the sum beats while both act
         let s = summary(20.0, 67.0);
-        assert!((s.sync_f - 20.0).abs() < 0.5 && (s.async_f - 67.0).abs() < 0.5, "{s:?}");
+        assert!(
+            (s.sync_f - 20.0).abs() < 0.5 && (s.async_f - 67.0).abs() < 0.5,
+            "{s:?}"
+        );
         assert!(!s.smooth() && s.fluctuates(), "{s:?}");
         // the amplitude passes below its synchronous level (destructive interference)
         assert!(s.ramp_pp_min_ratio < 0.8, "{s:?}");
@@ -251,7 +257,9 @@ mod tests {
     fn fluctuation_of_a_slow_trend_is_small() {
         let v: Vec<f64> = (0..200).map(|i| 1.0 + i as f64 / 200.0).collect();
         assert!(fluctuation(&v) < 0.01);
-        let alt: Vec<f64> = (0..200).map(|i| if i % 2 == 0 { 1.0 } else { 1.5 }).collect();
+        let alt: Vec<f64> = (0..200)
+            .map(|i| if i % 2 == 0 { 1.0 } else { 1.5 })
+            .collect();
         assert!(fluctuation(&alt) > 0.3);
         assert!(fluctuation(&[1.0]).is_nan());
     }

@@ -17,7 +17,8 @@ use springwing_metrics::resonance::{
     quality_factor, resonance_peak,
 };
 use springwing_metrics::torques::{
-    AeroWork, EfficiencyOptions, SeriesParams, WorkVariable, dynamic_efficiency, torques, whole_cycles,
+    AeroWork, EfficiencyOptions, SeriesParams, WorkVariable, dynamic_efficiency, torques,
+    whole_cycles,
 };
 use springwing_signal::peaks::{PeakOptions, abs_peaks, exp_rise_fit};
 
@@ -243,14 +244,28 @@ fn geometry_reproduces_the_catalogue_checks() {
 fn table_2_2_closed_forms_are_the_independent_checks() {
     // figures.md [check] values, computed with python from Table 2.1 and
     // Γ = 1.07e-3: θ0 = I/(ΓN) and Eq A.15 for the printed configurations
-    let amp = [56.22, 39.89, 18.74, 19.95, 24.95, 42.48, 36.41, 31.86, 28.32, 25.49];
-    let f = [1.330, 1.404, 2.890, 2.515, 2.049, 1.786, 1.798, 1.806, 1.812, 1.816];
+    let amp = [
+        56.22, 39.89, 18.74, 19.95, 24.95, 42.48, 36.41, 31.86, 28.32, 25.49,
+    ];
+    let f = [
+        1.330, 1.404, 2.890, 2.515, 2.049, 1.786, 1.798, 1.806, 1.812, 1.816,
+    ];
     let rows = ch2::table_2_2_closed_forms(1.07e-3);
     assert_eq!(rows.len(), 10);
     for (i, r) in rows.iter().enumerate() {
         assert_eq!(r.n, (i + 1) as f64);
-        assert!((r.amplitude_deg - amp[i]).abs() < 0.006, "N = {}: {}", r.n, r.amplitude_deg);
-        assert!((r.frequency_hz - f[i]).abs() < 6e-4, "N = {}: {}", r.n, r.frequency_hz);
+        assert!(
+            (r.amplitude_deg - amp[i]).abs() < 0.006,
+            "N = {}: {}",
+            r.n,
+            r.amplitude_deg
+        );
+        assert!(
+            (r.frequency_hz - f[i]).abs() < 6e-4,
+            "N = {}: {}",
+            r.n,
+            r.frequency_hz
+        );
     }
     // θ0 ∝ 1/Γ
     let half = ch2::table_2_2_closed_forms(2.14e-3);
@@ -554,12 +569,20 @@ fn efficiency_by_inverse_dynamics_needs_no_drag_model() {
         ..Default::default()
     };
     let e_qs = dynamic_efficiency(&t, &thd, &phid, fs, &qs).unwrap();
-    assert!((e_qs.eta - 1.0 / 0.7).abs() < 1e-3, "quasi-steady η {}", e_qs.eta);
+    assert!(
+        (e_qs.eta - 1.0 / 0.7).abs() < 1e-3,
+        "quasi-steady η {}",
+        e_qs.eta
+    );
     let e = dynamic_efficiency(&t, &thd, &phid, fs, &EfficiencyOptions::default()).unwrap();
     assert!((e.eta - 1.0).abs() < 1e-4, "inverse-dynamics η {}", e.eta);
     // the aerodynamic work is the rig's own: (8/3) Γ_rig θ0³ ω² per cycle
     let w_aero = 4.0 * 8.0 / 3.0 * rig.drag_coefficient * theta0.powi(3) * w_r * w_r;
-    assert!((e.w_aero / w_aero - 1.0).abs() < 1e-3, "{} vs {w_aero}", e.w_aero);
+    assert!(
+        (e.w_aero / w_aero - 1.0).abs() < 1e-3,
+        "{} vs {w_aero}",
+        e.w_aero
+    );
     // off resonance, any drag: η stays below 1
     for (f, g) in [(0.6, 0.5), (1.4, 1.3), (2.0, 1.0)] {
         let r = SeriesParams {
@@ -569,6 +592,10 @@ fn efficiency_by_inverse_dynamics_needs_no_drag_model() {
         let [th, thd, thdd, phi, phid] = series_motion(&r, theta0, f * w_r, fs, 4);
         let t = torques(&th, &thd, &thdd, &phi, &phid, f * w_r, &model).unwrap();
         let e = dynamic_efficiency(&t, &thd, &phid, fs, &EfficiencyOptions::default()).unwrap();
-        assert!(e.eta <= 1.0 + 1e-9 && e.eta > 0.0, "f {f} drag {g}: η {}", e.eta);
+        assert!(
+            e.eta <= 1.0 + 1e-9 && e.eta > 0.0,
+            "f {f} drag {g}: η {}",
+            e.eta
+        );
     }
 }

@@ -76,7 +76,10 @@ fn tip_liks(t: &Tree, csv: &str, states: &[&str]) -> Vec<Vec<f64>> {
             }
         }
     }
-    assert!(out.iter().all(|r| r.iter().sum::<f64>() > 0.0), "every tip coded");
+    assert!(
+        out.iter().all(|r| r.iter().sum::<f64>() > 0.0),
+        "every tip coded"
+    );
     out
 }
 
@@ -87,7 +90,13 @@ fn p_er(k: usize, q: f64, t: f64) -> Vec<Vec<f64>> {
     (0..k)
         .map(|i| {
             (0..k)
-                .map(|j| if i == j { 1.0 / kf + (kf - 1.0) / kf * e } else { (1.0 - e) / kf })
+                .map(|j| {
+                    if i == j {
+                        1.0 / kf + (kf - 1.0) / kf * e
+                    } else {
+                        (1.0 - e) / kf
+                    }
+                })
                 .collect()
         })
         .collect()
@@ -98,7 +107,10 @@ fn p_ard2(a: f64, b: f64, t: f64) -> Vec<Vec<f64>> {
     let s = a + b;
     let e = (-s * t).exp();
     let (p0, p1) = (b / s, a / s);
-    vec![vec![p0 + p1 * e, p1 * (1.0 - e)], vec![p0 * (1.0 - e), p1 + p0 * e]]
+    vec![
+        vec![p0 + p1 * e, p1 * (1.0 - e)],
+        vec![p0 * (1.0 - e), p1 + p0 * e],
+    ]
 }
 
 /// Likelihood (flat root prior 1/k) with some internal nodes fixed to states.
@@ -183,8 +195,12 @@ fn fit_er(tr: &Arrays, liks: &[Vec<f64>], fixed: &[(usize, usize)]) -> (f64, f64
     let ll = |lq: f64| likelihood(tr, liks, &|t| p_er(k, lq.exp(), t), fixed).ln();
     let (lo, hi) = log_bounds(tr);
     // a coarse scan picks the basin, golden section refines it
-    let grid: Vec<f64> = (0..=400).map(|i| lo + (hi - lo) * i as f64 / 400.0).collect();
-    let i = (0..grid.len()).max_by(|&a, &b| ll(grid[a]).total_cmp(&ll(grid[b]))).unwrap();
+    let grid: Vec<f64> = (0..=400)
+        .map(|i| lo + (hi - lo) * i as f64 / 400.0)
+        .collect();
+    let i = (0..grid.len())
+        .max_by(|&a, &b| ll(grid[a]).total_cmp(&ll(grid[b])))
+        .unwrap();
     let lq = golden_max(&ll, grid[i.saturating_sub(1)], grid[(i + 1).min(400)]);
     (lq.exp(), ll(lq))
 }
@@ -219,7 +235,14 @@ fn fit_ard(tr: &Arrays, liks: &[Vec<f64>]) -> ((f64, f64), f64) {
 /// Brute force over all 2^25 assignments of two states to the internal nodes
 /// at rate q (ER): (L, Σ over assignments with `v` in `s`, Σ with every node
 /// of `path` in `s`), each with the flat root prior.
-fn enumerate(tr: &Arrays, liks: &[Vec<f64>], q: f64, v: usize, path: &[usize], s: usize) -> [f64; 3] {
+fn enumerate(
+    tr: &Arrays,
+    liks: &[Vec<f64>],
+    q: f64,
+    v: usize,
+    path: &[usize],
+    s: usize,
+) -> [f64; 3] {
     let internal: Vec<usize> = (tr.n_tips..tr.parent.len()).collect();
     let bit = |u: usize| internal.iter().position(|&x| x == u).unwrap();
     // edges between internal nodes, and each internal node's tip factor
@@ -263,19 +286,34 @@ fn enumerate(tr: &Arrays, liks: &[Vec<f64>], q: f64, v: usize, path: &[usize], s
 /// exp(A) of a small dense matrix: scaling and squaring of a Taylor series.
 fn expm(a: &[Vec<f64>]) -> Vec<Vec<f64>> {
     let n = a.len();
-    let norm = a.iter().map(|r| r.iter().map(|x| x.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let norm = a
+        .iter()
+        .map(|r| r.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
     let squarings = (norm / 0.25).log2().ceil().max(0.0) as i32;
     let scale = 0.5f64.powi(squarings);
     let mul = |x: &[Vec<f64>], y: &[Vec<f64>]| -> Vec<Vec<f64>> {
         (0..n)
-            .map(|i| (0..n).map(|j| (0..n).map(|k| x[i][k] * y[k][j]).sum()).collect())
+            .map(|i| {
+                (0..n)
+                    .map(|j| (0..n).map(|k| x[i][k] * y[k][j]).sum())
+                    .collect()
+            })
             .collect()
     };
-    let s: Vec<Vec<f64>> = a.iter().map(|r| r.iter().map(|x| x * scale).collect()).collect();
-    let mut out: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| f64::from(i == j)).collect()).collect();
+    let s: Vec<Vec<f64>> = a
+        .iter()
+        .map(|r| r.iter().map(|x| x * scale).collect())
+        .collect();
+    let mut out: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| f64::from(i == j)).collect())
+        .collect();
     let mut term = out.clone();
     for m in 1..30 {
-        term = mul(&term, &s).into_iter().map(|r| r.into_iter().map(|x| x / m as f64).collect()).collect();
+        term = mul(&term, &s)
+            .into_iter()
+            .map(|r| r.into_iter().map(|x| x / m as f64).collect())
+            .collect();
         for i in 0..n {
             for j in 0..n {
                 out[i][j] += term[i][j];
@@ -313,7 +351,12 @@ fn exact_single_origin(tr: &Arrays, liks: &[Vec<f64>], a: f64, b: f64) -> (f64, 
         let mut acc = [[1.0, 0.0, 0.0]; 2];
         for &c in &tr.children[v] {
             let t = tr.length[c];
-            let m = expm(&generator.iter().map(|r| r.iter().map(|x| x * t).collect()).collect::<Vec<_>>());
+            let m = expm(
+                &generator
+                    .iter()
+                    .map(|r| r.iter().map(|x| x * t).collect())
+                    .collect::<Vec<_>>(),
+            );
             for s in 0..2 {
                 // message: gains on the branch above c and below it
                 let mut msg = [0.0; G];
@@ -431,7 +474,11 @@ fn path_down(tr: &Arrays, origin: usize, tip: usize) -> Vec<usize> {
         }
         v = tr.parent[u];
     }
-    assert_eq!(up.last(), Some(&origin), "origin is an ancestor of the target");
+    assert_eq!(
+        up.last(),
+        Some(&origin),
+        "origin is an ancestor of the target"
+    );
     up.reverse();
     up
 }
@@ -454,7 +501,11 @@ fn dissertation_analysis_matches_independent_references() {
     assert_eq!(a.states, ["sync", "async"]);
     let liks = tip_liks(&tree, PRIMARY, &["sync", "async"]);
     let origin = a.origin_node - 1;
-    assert_eq!(a.origin_tips.len(), 12, "Thysanoptera + Hemiptera + Psocodea + Holometabola");
+    assert_eq!(
+        a.origin_tips.len(),
+        12,
+        "Thysanoptera + Hemiptera + Psocodea + Holometabola"
+    );
     check_against_phytools(&a, &a.origin_tips);
 
     // ER fit and marginal at the origin: own ML rate, then brute force
@@ -472,7 +523,12 @@ fn dissertation_analysis_matches_independent_references() {
         1.0,
         1e-9, // 2^25 terms summed in order: rounding of ~1e-10
     );
-    close("P(async) at the origin (enumeration)", a.headline.origin_p_async, 1.0 - origin_sync / total, 1e-9);
+    close(
+        "P(async) at the origin (enumeration)",
+        a.headline.origin_p_async,
+        1.0 - origin_sync / total,
+        1e-9,
+    );
     close(
         "P(whole path synchronous) at the ML rate (enumeration)",
         a.headline.lepidoptera_sync_joint_fixed_rates,
@@ -480,7 +536,12 @@ fn dissertation_analysis_matches_independent_references() {
         1e-9,
     );
     let height = (0..tr.n_tips).map(|v| depth(&tr, v)).fold(0.0, f64::max);
-    close("age of the origin (Myr)", a.headline.origin_age, height - depth(&tr, origin), 1e-9);
+    close(
+        "age of the origin (Myr)",
+        a.headline.origin_age,
+        height - depth(&tr, origin),
+        1e-9,
+    );
 
     // §D.1.1: constrain each node in turn (cumulatively), refit, record P(sync) at the next
     assert_eq!(a.lineage.steps.len(), path.len());
@@ -490,10 +551,20 @@ fn dissertation_analysis_matches_independent_references() {
         let (qi, _) = fit_er(&tr, &liks, &fixed);
         let p = conditional(&tr, &liks, &|t| p_er(2, qi, t), &fixed, v, sync);
         assert_eq!(a.lineage.steps[i].node, v + 1);
-        close(&format!("lineage step {i} (node {})", v + 1), a.lineage.steps[i].probability, p, 1e-6);
+        close(
+            &format!("lineage step {i} (node {})", v + 1),
+            a.lineage.steps[i].probability,
+            p,
+            1e-6,
+        );
         product *= p;
     }
-    close("Lepidoptera synchronous-ancestry product", a.headline.lepidoptera_sync_product, product, 1e-6);
+    close(
+        "Lepidoptera synchronous-ancestry product",
+        a.headline.lepidoptera_sync_product,
+        product,
+        1e-6,
+    );
 
     // ARD (the text's best-fit model) on the primary coding
     let ((ra, rb), ll_ard) = fit_ard(&tr, &liks);
@@ -504,7 +575,12 @@ fn dissertation_analysis_matches_independent_references() {
         .expect("ARD row");
     close("ARD log L", ard.log_likelihood, ll_ard, 1e-6);
     let p_ard = conditional(&tr, &liks, &|t| p_ard2(ra, rb, t), &[], origin, async_);
-    close("ARD P(async) at the origin", ard.origin_p_async, p_ard, 1e-5);
+    close(
+        "ARD P(async) at the origin",
+        ard.origin_p_async,
+        p_ard,
+        1e-5,
+    );
 
     // three-state ER on the wingless coding
     let liks3 = tip_liks(&tree, WINGLESS, &["sync", "async", "wingless"]);
@@ -518,7 +594,12 @@ fn dissertation_analysis_matches_independent_references() {
     close("three-state ER log L", er3.log_likelihood, ll3, 1e-8);
     for s in 0..3 {
         let p = conditional(&tr, &liks3, &|t| p_er(3, q3, t), &[], origin, s);
-        close(&format!("three-state P({}) at the origin", er3.states[s]), er3.origin_probs[s], p, 1e-6);
+        close(
+            &format!("three-state P({}) at the origin", er3.states[s]),
+            er3.origin_probs[s],
+            p,
+            1e-6,
+        );
     }
 
     // stochastic maps: Monte Carlo against the exact probabilities
@@ -528,7 +609,12 @@ fn dissertation_analysis_matches_independent_references() {
         ("exactly one gain", a.headline.p_exactly_one_gain, one_gain),
     ] {
         let se = (exact * (1.0 - exact) / N_SIMS as f64).sqrt();
-        close(&format!("stochastic maps: {what} ({N_SIMS} maps, 4 SE)"), mc, exact, 4.0 * se);
+        close(
+            &format!("stochastic maps: {what} ({N_SIMS} maps, 4 SE)"),
+            mc,
+            exact,
+            4.0 * se,
+        );
     }
     assert_eq!(a.comparison.len(), 4 * 3);
     assert_eq!(a.sensitivity.len(), 2 * 2 + 2 * 3);

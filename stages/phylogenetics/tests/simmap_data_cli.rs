@@ -213,11 +213,17 @@ fn bad_input_is_a_clear_error() {
     o3.fixed = vec![parse_fix("A=y").expect("fix")];
     let e = run_asr(tree, ok, &o3).unwrap_err();
     assert!(e.to_string().contains("contradicts tip A"), "{e}");
-    o3.fixed = vec![parse_fix("A,B=x").expect("fix"), parse_fix("5=y").expect("fix")];
+    o3.fixed = vec![
+        parse_fix("A,B=x").expect("fix"),
+        parse_fix("5=y").expect("fix"),
+    ];
     let e = run_asr(tree, ok, &o3).unwrap_err();
     assert!(e.to_string().contains("already fixed to x"), "{e}");
     // the same fix twice is no contradiction
-    o3.fixed = vec![parse_fix("A,B=x").expect("fix"), parse_fix("A,B=x").expect("fix")];
+    o3.fixed = vec![
+        parse_fix("A,B=x").expect("fix"),
+        parse_fix("A,B=x").expect("fix"),
+    ];
     assert!(run_asr(tree, ok, &o3).is_ok());
 }
 

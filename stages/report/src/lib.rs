@@ -67,17 +67,7 @@ pub fn check_markup(text: &str) -> Result<(), String> {
     }
 }
 
-/// Text made literal in Typst markup (every markup character escaped).
-pub fn escape_markup(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        if "\\*_$#[]<>@`~=-+/'\"".contains(c) {
-            out.push('\\');
-        }
-        out.push(c);
-    }
-    out
-}
+pub use springwing_figures::caption::escape_markup;
 
 fn fonts() -> &'static (LazyHash<FontBook>, Vec<Font>) {
     static FONTS: OnceLock<(LazyHash<FontBook>, Vec<Font>)> = OnceLock::new();

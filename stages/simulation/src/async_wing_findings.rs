@@ -53,11 +53,19 @@ pub fn frequency_side(cells: &[LimitCycle], natural_hz: f64, below: bool) -> (bo
         .collect();
     let ok = side
         .iter()
-        .filter(|&&f| if below { f < natural_hz } else { f > natural_hz })
+        .filter(|&&f| {
+            if below {
+                f < natural_hz
+            } else {
+                f > natural_hz
+            }
+        })
         .count();
     let (lo, hi) = side
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| (a.min(f), b.max(f)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &f| {
+            (a.min(f), b.max(f))
+        });
     (
         !side.is_empty() && ok == side.len(),
         format!(
@@ -87,7 +95,10 @@ pub fn amplitude_rises_with_mu(cells: &[LimitCycle], resolution: f64) -> (bool, 
         for w in col.windows(2) {
             pairs += 1;
             if w[1].amplitude_pp_deg < w[0].amplitude_pp_deg * (1.0 - resolution) {
-                falls.push(format!("r3 = {r:.2} ω_n, μ {:.1} → {:.1}", w[0].mu, w[1].mu));
+                falls.push(format!(
+                    "r3 = {r:.2} ω_n, μ {:.1} → {:.1}",
+                    w[0].mu, w[1].mu
+                ));
             }
         }
     }
@@ -100,7 +111,10 @@ pub fn amplitude_rises_with_mu(cells: &[LimitCycle], resolution: f64) -> (bool, 
             if falls.is_empty() {
                 String::new()
             } else {
-                format!("; falls at {}", falls.iter().take(3).cloned().collect::<Vec<_>>().join("; "))
+                format!(
+                    "; falls at {}",
+                    falls.iter().take(3).cloned().collect::<Vec<_>>().join("; ")
+                )
             }
         ),
     )
@@ -141,7 +155,10 @@ mod tests {
         let mut bad = good.to_vec();
         bad.push(cell(4.0, 20.0, 0.0, None, f64::NAN, 5.0));
         let (holds, detail) = boundary_divides(&bad, 1.0);
-        assert!(!holds && detail.contains("1 unstable but not oscillating, 0 stable"), "{detail}");
+        assert!(
+            !holds && detail.contains("1 unstable but not oscillating, 0 stable"),
+            "{detail}"
+        );
     }
 
     #[test]

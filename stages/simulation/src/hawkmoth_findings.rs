@@ -47,7 +47,10 @@ pub fn entrained_near_bridge(cells: &[Cell], origin: f64, tol: f64) -> (bool, St
             if off.is_empty() {
                 String::new()
             } else {
-                format!("; not at {}", off.iter().take(3).cloned().collect::<Vec<_>>().join(", "))
+                format!(
+                    "; not at {}",
+                    off.iter().take(3).cloned().collect::<Vec<_>>().join(", ")
+                )
             }
         ),
     )
@@ -98,7 +101,12 @@ pub fn frequency_falls_with_t0(points: &[(f64, f64)], resolution: f64) -> (bool,
     let rises: Vec<String> = p
         .windows(2)
         .filter(|w| w[1].1 > w[0].1 + resolution)
-        .map(|w| format!("t0/T_n {:.3} → {:.3}: f/f_s {:.3} → {:.3}", w[0].0, w[1].0, w[0].1, w[1].1))
+        .map(|w| {
+            format!(
+                "t0/T_n {:.3} → {:.3}: f/f_s {:.3} → {:.3}",
+                w[0].0, w[1].0, w[0].1, w[1].1
+            )
+        })
         .collect();
     let span = match (p.first(), p.last()) {
         (Some(a), Some(b)) => format!(
@@ -116,7 +124,10 @@ pub fn frequency_falls_with_t0(points: &[(f64, f64)], resolution: f64) -> (bool,
             if rises.is_empty() {
                 String::new()
             } else {
-                format!(" ({})", rises.iter().take(3).cloned().collect::<Vec<_>>().join("; "))
+                format!(
+                    " ({})",
+                    rises.iter().take(3).cloned().collect::<Vec<_>>().join("; ")
+                )
             }
         ),
     )
@@ -145,7 +156,10 @@ pub fn oscillation_emerges_with_t0(
             p[i].0,
             p.len()
         ),
-        Some(_) => format!("the shortest t0/T_n run already oscillates; {switches} switch(es) over {} runs", p.len()),
+        Some(_) => format!(
+            "the shortest t0/T_n run already oscillates; {switches} switch(es) over {} runs",
+            p.len()
+        ),
         None => format!("no run of {} oscillates", p.len()),
     };
     (holds, detail)

@@ -369,7 +369,10 @@ mod tests {
                 // N = 7's printed 36.8° is N = 6.93 (Table 2.3: 6.9)
                 let theta0 = (i / (gamma * n)).to_degrees();
                 let tol = if c.n == 7 { 0.5 } else { 0.15 };
-                assert!((theta0 - c.amplitude_deg).abs() < tol, "{name} N = {n}: θ0 {theta0:.2}");
+                assert!(
+                    (theta0 - c.amplitude_deg).abs() < tol,
+                    "{name} N = {n}: θ0 {theta0:.2}"
+                );
             }
         }
     }

@@ -600,7 +600,9 @@ pub fn dsa_truth(p: &Protocol, d: &ErgoDesign, moth: &Moth) -> Result<DsaTruth, 
         });
     }
     let imin = i;
-    let ipk = (imin..r).max_by(|&a, &b| avg[a].total_cmp(&avg[b])).unwrap();
+    let ipk = (imin..r)
+        .max_by(|&a, &b| avg[a].total_cmp(&avg[b]))
+        .unwrap();
     Ok(DsaTruth {
         tetanus_pa: moth.stress,
         f_a_pa: avg[ipk] - avg[imin],

@@ -287,7 +287,10 @@ pub const MIN_TRUE_PP_DEG: f64 = 0.5;
 /// in `[t0, t1)`, if it oscillates there.
 pub fn truths(trial: &str, out: &BeeOutput, t0: f64, t1: f64) -> Vec<Truth> {
     let t: Vec<f64> = out.time_ns.iter().map(|&n| n as f64 * 1e-9).collect();
-    let (a, b) = (t.partition_point(|&v| v < t0), t.partition_point(|&v| v < t1));
+    let (a, b) = (
+        t.partition_point(|&v| v < t0),
+        t.partition_point(|&v| v < t1),
+    );
     // beyond the window by 0.1 s (two periods at 20 Hz), so the cycles that
     // start in it are whole
     let b = t.partition_point(|&v| v < t[b.min(t.len() - 1)] + 0.1);
@@ -296,11 +299,7 @@ pub fn truths(trial: &str, out: &BeeOutput, t0: f64, t1: f64) -> Vec<Truth> {
         .into_iter()
         .filter(|c| c.0 >= t0 && c.0 < t1)
         .collect();
-    if cycles.len() < 3
-        || cycles
-            .iter()
-            .any(|c| c.1.to_degrees() < MIN_TRUE_PP_DEG)
-    {
+    if cycles.len() < 3 || cycles.iter().any(|c| c.1.to_degrees() < MIN_TRUE_PP_DEG) {
         return Vec::new();
     }
     let n = cycles.len() as f64;
@@ -310,7 +309,11 @@ pub fn truths(trial: &str, out: &BeeOutput, t0: f64, t1: f64) -> Vec<Truth> {
             trial,
             cycles.iter().map(|c| c.1.to_degrees()).sum::<f64>() / n,
         ),
-        Truth::new("frequency_hz", trial, cycles.iter().map(|c| c.2).sum::<f64>() / n),
+        Truth::new(
+            "frequency_hz",
+            trial,
+            cycles.iter().map(|c| c.2).sum::<f64>() / n,
+        ),
     ]
 }
 

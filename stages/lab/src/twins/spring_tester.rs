@@ -163,7 +163,11 @@ pub(crate) fn run(
     Ok((raw, truth))
 }
 
-fn run_job(p: &Protocol, job: &Job, rng: &mut Rng) -> Result<(RawTrial, SpringModel), ProtocolError> {
+fn run_job(
+    p: &Protocol,
+    job: &Job,
+    rng: &mut Rng,
+) -> Result<(RawTrial, SpringModel), ProtocolError> {
     match job {
         Job::SpringStatic {
             k_s,

@@ -558,11 +558,20 @@ thread_local! {
 /// The noise-free steady motion of the Ch4 rig over the second half of an
 /// [`OBSERVE_RUN_S`] run: at K_r = 0 (the free asynchronous run at the tuned
 /// t0/T_n and gain A) or at K_r = 1 (synchronous drive F_s at f_s = f_a).
-fn ch4_motion(p: &Protocol, rig: &Ch4Rig, g: &Ch4Gains, f_a: f64, kr: f64) -> Result<Option<Motion>, ProtocolError> {
+fn ch4_motion(
+    p: &Protocol,
+    rig: &Ch4Rig,
+    g: &Ch4Gains,
+    f_a: f64,
+    kr: f64,
+) -> Result<Option<Motion>, ProtocolError> {
     let q = nominal(p);
     let key = format!(
         "{kr} {f_a} {:?} {:?} {:?}",
-        q.twin.iter().map(|(k, v)| (k, v.value.to_bits())).collect::<Vec<_>>(),
+        q.twin
+            .iter()
+            .map(|(k, v)| (k, v.value.to_bits()))
+            .collect::<Vec<_>>(),
         (rig.stiffness, rig.inertia, rig.r4_ratio),
         rig.pulses
     );
@@ -655,7 +664,8 @@ fn kr0_oscillates(
     };
     let out = simulate(q, &run, &mut Rng::from_seed(0))?;
     let t = super::torque_truth::grid(&run, &out, "cut-off", super::torque_truth::GRID_WINDOW_S);
-    Ok(t.iter().any(|v| v.quantity == "oscillates" && v.value == 1.0))
+    Ok(t.iter()
+        .any(|v| v.quantity == "oscillates" && v.value == 1.0))
 }
 
 /// Bisection steps of the K_r = 0 cut-off (resolution 0.9 / 2^8 in t0/T_n).

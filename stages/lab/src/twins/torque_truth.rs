@@ -89,7 +89,9 @@ fn stop_time(t: &[f64], x: &[f64], t_contact: f64, t_until: f64, window: f64) ->
         let k = t.partition_point(|&v| v < t[s] + window).min(i1);
         let (lo, hi) = x[s..k]
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| (a.0.min(v), a.1.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
+                (a.0.min(v), a.1.max(v))
+            });
         if hi - lo >= tol {
             break;
         }
@@ -126,7 +128,11 @@ pub fn ch3(run: &Run, out: &Output, trial: &str) -> Vec<Truth> {
             .fold(ob.remove_s, f64::max);
         let after = r.motion(restart + 0.5 * (end - restart), end + 1.0);
         r.push_motion(after, "pp_after_deg", "f_after_hz");
-        let contact = out.contacts.iter().find(|c| c.0 >= ob.insert_s).map(|c| c.0);
+        let contact = out
+            .contacts
+            .iter()
+            .find(|c| c.0 >= ob.insert_s)
+            .map(|c| c.0);
         if let Some(tc) = contact {
             r.push("contact_s", tc);
             if let Some(b) = before {
@@ -214,7 +220,13 @@ pub fn grid(run: &Run, out: &Output, trial: &str, window_s: f64) -> Vec<Truth> {
 /// A K_r transition run: the asynchronous motion over the second half of
 /// its first and last K_r = 0 holds, the synchronous motion over the second
 /// half of its first K_r = 1 hold.
-pub fn transitions(out: &Output, trial: &str, hold_async: f64, ramp: f64, hold_sync: f64) -> Vec<Truth> {
+pub fn transitions(
+    out: &Output,
+    trial: &str,
+    hold_async: f64,
+    ramp: f64,
+    hold_sync: f64,
+) -> Vec<Truth> {
     let mut r = Rec {
         out,
         trial,
@@ -242,7 +254,8 @@ pub fn entrainment(out: &Output, trial: &str, f_s: f64, window_s: f64) -> Vec<Tr
     };
     let (from, to) = forced_window(r.end(), window_s);
     let m = r.motion(from, to);
-    let locked = m.is_some_and(|m| m.period_cv < PERIODIC_CV && (m.f_hz / f_s - 1.0).abs() < LOCK_TOL);
+    let locked =
+        m.is_some_and(|m| m.period_cv < PERIODIC_CV && (m.f_hz / f_s - 1.0).abs() < LOCK_TOL);
     r.push("entrained", if locked { 1.0 } else { 0.0 });
     if let Some(m) = m {
         if m.period_cv < PERIODIC_CV {
@@ -318,7 +331,11 @@ mod tests {
             (0.3, 3.0, false),
         ];
         let b = entrained_bands(&t);
-        let get = |q: &str, id: &str| b.iter().find(|x| x.quantity == q && x.trial == id).map(|x| x.value);
+        let get = |q: &str, id: &str| {
+            b.iter()
+                .find(|x| x.quantity == q && x.trial == id)
+                .map(|x| x.value)
+        };
         assert_eq!(get("band_lo_hz", "level0.1"), Some(3.2));
         assert_eq!(get("band_hi_hz", "level0.1"), Some(3.2));
         assert_eq!(get("band_lo_hz", "level0.2"), Some(3.2));
@@ -332,7 +349,13 @@ mod tests {
         // moving until 1.3 s, then still
         let x: Vec<f64> = t
             .iter()
-            .map(|&s| if s < 1.3 { (20.0 * s).sin() } else { (20.0f64 * 1.3).sin() })
+            .map(|&s| {
+                if s < 1.3 {
+                    (20.0 * s).sin()
+                } else {
+                    (20.0f64 * 1.3).sin()
+                }
+            })
             .collect();
         let s = stop_time(&t, &x, 1.0, 3.5, 0.1).unwrap();
         assert!((s - 0.3).abs() < 2e-3, "{s}");

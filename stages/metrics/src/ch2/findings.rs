@@ -130,7 +130,10 @@ pub fn increases_linearly(claim: Claim, n: &[f64], t95: &[f64]) -> Result<Tested
 
 /// Mean t̂95 of the goals 1, 2 at most one stroke and of the goals 8–10 at
 /// least four; `None` unless the run has every one of those goals.
-pub fn strokes_to_full_amplitude(goals: &[f64], t95: &[f64]) -> Result<Option<Tested>, MetricError> {
+pub fn strokes_to_full_amplitude(
+    goals: &[f64],
+    t95: &[f64],
+) -> Result<Option<Tested>, MetricError> {
     let g = group_spread(goals, t95)?;
     let mean = |k: f64| g.iter().find(|x| x.key == k).map(|x| x.values.mean);
     let (fast, slow): (Option<Vec<f64>>, Option<Vec<f64>>) = (
@@ -175,9 +178,10 @@ pub fn step_lowers_n(n_start: &[f64], n_step: &[f64]) -> Result<Tested, MetricEr
 }
 
 fn min_max(v: &[f64]) -> (f64, f64) {
-    v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-        (lo.min(x), hi.max(x))
-    })
+    v.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        })
 }
 
 /// One trial's move in the (N, t̂95) plane after the input step.
@@ -207,7 +211,10 @@ impl Arrow {
 /// longer for larger starting N.
 pub fn arrow_findings(arrows: &[Arrow], trend_slope: f64) -> Result<Vec<Tested>, MetricError> {
     let n = arrows.len();
-    let down = arrows.iter().filter(|a| a.dn() < 0.0 && a.dt() < 0.0).count();
+    let down = arrows
+        .iter()
+        .filter(|a| a.dn() < 0.0 && a.dt() < 0.0)
+        .count();
     let ratios: Vec<f64> = arrows.iter().map(|a| a.slope() / trend_slope).collect();
     let aligned = ratios
         .iter()
@@ -324,7 +331,9 @@ pub fn crossflow_findings(
         tested(
             AMPLITUDE_REDUCED,
             reduced == k && k > 0,
-            format!("amplitude with flow below amplitude without in {reduced} of {k} configurations"),
+            format!(
+                "amplitude with flow below amplitude without in {reduced} of {k} configurations"
+            ),
         ),
         tested(
             REDUCTION_REGARDLESS,
@@ -393,7 +402,11 @@ mod tests {
         assert!(!slow.unwrap().holds);
         let fast = strokes_to_full_amplitude(&goals, &[0.3, 0.9, 3.6, 4.5, 5.0]).unwrap();
         assert!(!fast.unwrap().holds);
-        assert!(strokes_to_full_amplitude(&[3.0, 8.0], &[1.0, 4.0]).unwrap().is_none());
+        assert!(
+            strokes_to_full_amplitude(&[3.0, 8.0], &[1.0, 4.0])
+                .unwrap()
+                .is_none()
+        );
     }
 
     #[test]
@@ -454,7 +467,9 @@ mod tests {
         let n: Vec<f64> = (1..=10).map(f64::from).collect();
         let off = vec![0.008; 10];
         let on: Vec<f64> = n.iter().map(|x| 0.073 * x.powf(-1.745) + 0.0076).collect();
-        let rel: Vec<f64> = (0..10).map(|k| 0.84 + 0.01 * ((k * 3) % 5) as f64).collect();
+        let rel: Vec<f64> = (0..10)
+            .map(|k| 0.84 + 0.01 * ((k * 3) % 5) as f64)
+            .collect();
         let f = crossflow_findings(&n, &off, &on, &rel).unwrap();
         assert!(f.iter().all(|t| t.holds), "{f:?}");
         // error rising with N, no-flow error large, amplitude up, strong trend
@@ -476,6 +491,10 @@ mod tests {
         assert!(!small_spread(&goals, &n, &wide).unwrap().unwrap().holds);
         let none = [0.5, 0.5, 2.4, 2.5];
         assert!(!small_spread(&goals, &n, &none).unwrap().unwrap().holds);
-        assert!(small_spread(&[1.0, 5.0], &[1.0, 5.0], &[0.5, 2.4]).unwrap().is_none());
+        assert!(
+            small_spread(&[1.0, 5.0], &[1.0, 5.0], &[0.5, 2.4])
+                .unwrap()
+                .is_none()
+        );
     }
 }

@@ -348,12 +348,20 @@ mod tests {
         // 1 N over 1e-5 m² = 100 kN/m²; the ripple is averaged out
         assert!((a.dsa.tetanus - 100.0).abs() < 0.5, "{:?}", a.dsa);
         let f_a = reference_f_a(0.2);
-        assert!(f_a > 5.0 && (a.dsa.f_a - f_a).abs() < 0.02 * f_a, "{:?} vs {f_a}", a.dsa);
+        assert!(
+            f_a > 5.0 && (a.dsa.f_a - f_a).abs() < 0.02 * f_a,
+            "{:?} vs {f_a}",
+            a.dsa
+        );
         // the Eq D.2 fit sees the bump's rates through the period mean and the
         // phase-2 tail, so only roughly
         let k = a.kernel.as_ref().unwrap();
         assert!((k.r3.value - 60.0).abs() < 25.0, "{k:?}");
-        assert!(a.shortening_dip_kpa.clone().unwrap() < 0.2, "{:?}", a.shortening_dip_kpa);
+        assert!(
+            a.shortening_dip_kpa.clone().unwrap() < 0.2,
+            "{:?}",
+            a.shortening_dip_kpa
+        );
         let r = Rise {
             tetanus: a.dsa.tetanus,
             f_a: a.dsa.f_a,

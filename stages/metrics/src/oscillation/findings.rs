@@ -152,8 +152,16 @@ pub fn inertia_trend(inertia: &[f64], pp_deg: &[f64], f_hz: &[f64]) -> Outcome {
         format!(
             "{}; frequency {} and amplitude {} with inertia",
             list.join(", "),
-            if f_down { "decreases" } else { "does not decrease" },
-            if a_up { "increases" } else { "does not increase" }
+            if f_down {
+                "decreases"
+            } else {
+                "does not decrease"
+            },
+            if a_up {
+                "increases"
+            } else {
+                "does not increase"
+            }
         ),
     )
 }
@@ -421,14 +429,15 @@ pub fn fluctuation_peaks_at_band_edge(
         .max_by(|a, b| a.1.total_cmp(b.1));
     let steps: Vec<f64> = f_s.windows(2).map(|w| w[1] - w[0]).collect();
     let step = steps.iter().copied().fold(f64::INFINITY, f64::min);
-    let adjacent = peak.is_some_and(|(f, _)| {
-        (f - band.0).abs() <= 1.5 * step || (f - band.1).abs() <= 1.5 * step
-    });
+    let adjacent = peak
+        .is_some_and(|(f, _)| (f - band.0).abs() <= 1.5 * step || (f - band.1).abs() <= 1.5 * step);
     Outcome::new(
         adjacent && max_in < small,
         format!(
             "largest fluctuation outside the band {} ; inside the band at most {max_in:.2}° (vanishes: < {small}°)",
-            peak.map_or("none".to_string(), |(f, s)| format!("{s:.2}° at f_s = {f:.3} Hz")),
+            peak.map_or("none".to_string(), |(f, s)| format!(
+                "{s:.2}° at f_s = {f:.3} Hz"
+            )),
         ),
     )
 }
@@ -514,7 +523,11 @@ mod tests {
             cell(1.0, 5.0, 1.0),
         ];
         assert!(!regimes_and_bridge(&bad, 0.5, (0.3, 0.7), 0.02).holds);
-        let weak_async = [cell(0.0, 1.0, 1.3), cell(0.5, 3.0, 1.0), cell(1.0, 5.0, 1.0)];
+        let weak_async = [
+            cell(0.0, 1.0, 1.3),
+            cell(0.5, 3.0, 1.0),
+            cell(1.0, 5.0, 1.0),
+        ];
         assert!(!regimes_and_bridge(&weak_async, 0.5, (0.3, 0.7), 0.02).holds);
     }
 
