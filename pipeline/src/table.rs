@@ -53,57 +53,45 @@ pub fn read(path: &Path) -> Result<DataFrame> {
         .map_err(|e| anyhow!("reading table {}: {e}", path.display()))
 }
 
-/// A float column as a vector (nulls become NaN), with an error naming the table and column.
-pub fn f64s(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<f64>> {
-    let col = df.column(name).map_err(|_| {
+/// A column by name, with an error naming the table and its columns.
+fn column<'d>(df: &'d DataFrame, name: &str, table: &Path) -> Result<&'d Column> {
+    df.column(name).map_err(|_| {
         anyhow!(
             "table {} has no column `{name}` (columns: {:?})",
             table.display(),
             df.get_column_names()
         )
-    })?;
-    let ca = col.f64().map_err(|_| {
-        anyhow!(
-            "column `{name}` of {} is not a float column",
-            table.display()
-        )
-    })?;
+    })
+}
+
+fn wrong_type(name: &str, table: &Path, kind: &str) -> anyhow::Error {
+    anyhow!(
+        "column `{name}` of {} is not {kind} column",
+        table.display()
+    )
+}
+
+/// A float column as a vector (nulls become NaN), with an error naming the table and column.
+pub fn f64s(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<f64>> {
+    let ca = column(df, name, table)?
+        .f64()
+        .map_err(|_| wrong_type(name, table, "a float"))?;
     Ok(ca.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
 }
 
 /// An integer column as a vector (nulls become 0), with an error naming the table and column.
 pub fn i64s(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<i64>> {
-    let col = df.column(name).map_err(|_| {
-        anyhow!(
-            "table {} has no column `{name}` (columns: {:?})",
-            table.display(),
-            df.get_column_names()
-        )
-    })?;
-    let ca = col.i64().map_err(|_| {
-        anyhow!(
-            "column `{name}` of {} is not an integer column",
-            table.display()
-        )
-    })?;
+    let ca = column(df, name, table)?
+        .i64()
+        .map_err(|_| wrong_type(name, table, "an integer"))?;
     Ok(ca.iter().map(|v| v.unwrap_or(0)).collect())
 }
 
 /// A text column as a vector (nulls become empty), with an error naming the table and column.
 pub fn strs(df: &DataFrame, name: &str, table: &Path) -> Result<Vec<String>> {
-    let col = df.column(name).map_err(|_| {
-        anyhow!(
-            "table {} has no column `{name}` (columns: {:?})",
-            table.display(),
-            df.get_column_names()
-        )
-    })?;
-    let ca = col.str().map_err(|_| {
-        anyhow!(
-            "column `{name}` of {} is not a text column",
-            table.display()
-        )
-    })?;
+    let ca = column(df, name, table)?
+        .str()
+        .map_err(|_| wrong_type(name, table, "a text"))?;
     Ok(ca.iter().map(|v| v.unwrap_or("").to_string()).collect())
 }
 

@@ -16,7 +16,7 @@ use springwing_simulation::async_wing_findings::{
 use springwing_simulation::dsa::{DsaParams, frequency_response};
 use springwing_simulation::ode::Tolerances;
 
-use super::evidence::{self, Finding};
+use super::evidence;
 use super::figure::{self, Source, TableBody};
 use crate::stage::{Ctx, NoParams, Stage};
 use crate::table::{self, Col};
@@ -567,25 +567,7 @@ fn fig3_7_findings(ctx: &Ctx, p: &Fig37, d: &Fig37Data, amplitude: bool) -> Resu
     } else {
         "Figure 3.7b"
     };
-    let findings: Vec<Finding> = tests
-        .iter()
-        .map(|(f, (holds, detail))| Finding::new(figure, f, "§3.2.7", *holds, detail.clone()))
-        .collect();
-    evidence::write_findings(ctx, &findings)?;
-    Ok(tests
-        .iter()
-        .map(|(f, (holds, detail))| {
-            format!(
-                "{} the thesis's finding \"{f}\" ({detail}).",
-                if *holds {
-                    "This run shows"
-                } else {
-                    "This run does not show"
-                }
-            )
-        })
-        .collect::<Vec<_>>()
-        .join(" "))
+    evidence::publish_findings(ctx, figure, "§3.2.7", &tests)
 }
 
 fn fig3_7_panel(ctx: &Ctx, p: &Fig37, amplitude: bool) -> Result<()> {

@@ -4,7 +4,6 @@
 //! summarised by `springwing_metrics::transition`, and the figures with the
 //! thesis's findings tested.
 
-
 use anyhow::{Result, anyhow};
 use springwing_figures::{LineChart, Series, SeriesStyle, panels};
 use springwing_metrics::oscillation::{Cycle, mean_sd};

@@ -34,7 +34,7 @@ use springwing_simulation::hawkmoth_findings::{
 };
 
 use super::ch3_simulation::marker;
-use super::evidence::{self, Finding};
+use super::evidence;
 use super::figure::{self, Source, TableBody};
 use crate::stage::{Ctx, NoParams, Stage};
 use crate::table::{self, Col};
@@ -477,34 +477,6 @@ impl Cells {
     }
 }
 
-/// Writes a figure's findings and returns the caption's sentence on them.
-fn publish_findings(
-    ctx: &Ctx,
-    figure: &str,
-    place: &str,
-    tests: &[(&str, (bool, String))],
-) -> Result<String> {
-    let rows: Vec<Finding> = tests
-        .iter()
-        .map(|(f, (holds, detail))| Finding::new(figure, f, place, *holds, detail.clone()))
-        .collect();
-    evidence::write_findings(ctx, &rows)?;
-    Ok(tests
-        .iter()
-        .map(|(f, (holds, detail))| {
-            format!(
-                "{} the thesis's finding \"{f}\" ({detail}).",
-                if *holds {
-                    "This run shows"
-                } else {
-                    "This run does not show"
-                }
-            )
-        })
-        .collect::<Vec<_>>()
-        .join(" "))
-}
-
 /// Entrained: |f/f_s − 1| below this (as the sweep's `cells_entrained`).
 const ENTRAINED_TOL: f64 = 0.01;
 
@@ -527,7 +499,7 @@ fn run_fig4_3b(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let b = load(ctx)?;
     let c = read_cells(ctx)?;
     let (kr, t0) = msexta_point(ctx)?;
-    let verdict = publish_findings(
+    let verdict = evidence::publish_findings(
         ctx,
         "Figure 4.3b",
         "Fig 4.3b caption, §4.5.2",
@@ -572,7 +544,7 @@ fn run_fig4_3c(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(ctx.input("fig4_3_sweep", "summary.json")?)?)?;
     let origin = summary["bridge_origin_t0_over_tn"].as_f64();
-    let verdict = publish_findings(
+    let verdict = evidence::publish_findings(
         ctx,
         "Figure 4.3c",
         "§4.5.2",
@@ -890,7 +862,7 @@ fn run_fig_d7(ctx: &Ctx, p: &FigD7) -> Result<()> {
         .collect();
     // the FFT's bin over f_s is the resolution of the simulated f/f_s
     let resolution = 1.0 / (b.tuned.sim.duration * b.tuned.sim.window * b.model.forcing.freq_sync);
-    let verdict = publish_findings(
+    let verdict = evidence::publish_findings(
         ctx,
         "Figure D.7",
         "App D.1.4, Fig D.7",

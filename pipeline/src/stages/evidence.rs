@@ -97,6 +97,33 @@ pub fn write_findings(ctx: &Ctx, findings: &[Finding]) -> Result<()> {
     Ok(())
 }
 
+/// Writes a figure's tested findings (`(finding, (holds, detail))`, stated
+/// in `place`) and returns the caption's sentence on them.
+pub fn publish_findings(
+    ctx: &Ctx,
+    figure: &str,
+    place: &str,
+    tests: &[(&str, (bool, String))],
+) -> Result<String> {
+    let rows: Vec<Finding> = tests
+        .iter()
+        .map(|(f, (holds, detail))| Finding::new(figure, f, place, *holds, detail.clone()))
+        .collect();
+    write_findings(ctx, &rows)?;
+    Ok(tests
+        .iter()
+        .map(|(f, (holds, detail))| {
+            let shows = if *holds {
+                "This run shows"
+            } else {
+                "This run does not show"
+            };
+            format!("{shows} the thesis's finding \"{f}\" ({detail}).")
+        })
+        .collect::<Vec<_>>()
+        .join(" "))
+}
+
 /// Reads every `kind` file (estimates or findings) among a stage's inputs.
 pub fn gather<T: serde::de::DeserializeOwned>(ctx: &Ctx, kind: &str) -> Result<Vec<T>> {
     let suffix = format!(":{kind}");
