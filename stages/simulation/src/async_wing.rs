@@ -275,9 +275,10 @@ pub struct LimitCycle {
 pub fn simulate_limit_cycle(p: &AsyncWingParams, s: &LimitCycleSettings) -> LimitCycle {
     let wn = p.omega_n();
     let tn = 2.0 * std::f64::consts::PI / wn;
-    let n = (s.periods * s.samples_per_period as f64).round() as usize;
+    // at least a few samples, and a window inside the run, whatever was asked
+    let n = ((s.periods * s.samples_per_period as f64).round() as usize).max(4);
     let dt = s.periods * tn / n as f64;
-    let n_win = ((s.window * n as f64) as usize).max(2);
+    let n_win = ((s.window * n as f64) as usize).clamp(2, n);
     let start_win = n - n_win;
     let start_prev = start_win.saturating_sub(n_win);
     let sys = ScaledAsyncWing::new(p);

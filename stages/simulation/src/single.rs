@@ -288,6 +288,50 @@ fn require_positive(model: &str, params: &Value, keys: &[&str]) -> Result<(), Si
     Ok(())
 }
 
+/// The most drive cycles (or natural periods) one `simulate` may run, and the
+/// most fixed steps of a hybrid model: a request beyond them is refused with
+/// the number it would need, instead of running for hours.
+pub const MAX_CYCLES: f64 = 100_000.0;
+pub const MAX_STEPS: f64 = 20_000_000.0;
+
+/// Refuses a run whose length (in cycles, or fixed steps) exceeds the budget.
+fn require_budget(model: &str, params: &Value) -> Result<(), SimulateError> {
+    let get = |k: &str| params.get(k).and_then(Value::as_f64);
+    let (key, need, limit, unit) = match model {
+        SERIES | PARALLEL => match (get("duration"), get("frequency")) {
+            (Some(d), Some(f)) => ("duration", d * f, MAX_CYCLES, "drive cycles"),
+            _ => return Ok(()),
+        },
+        NONDIM | OSC => ("cycles", get("cycles").unwrap_or(0.0), MAX_CYCLES, "drive cycles"),
+        ASYNC => match get("samples_per_period") {
+            // the run's length in samples is what costs
+            Some(spp) => ("periods", get("periods").unwrap_or(0.0) * spp, MAX_STEPS, "samples"),
+            None => ("periods", get("periods").unwrap_or(0.0), MAX_CYCLES, "natural periods"),
+        },
+        _ => match (get("duration"), get("dt")) {
+            (Some(d), Some(dt)) => ("duration", d / dt, MAX_STEPS, "steps of dt"),
+            _ => return Ok(()),
+        },
+    };
+    if unit == "steps of dt" && !(need >= 2.0) {
+        return Err(invalid(
+            model,
+            "dt",
+            get("dt").unwrap_or(f64::NAN),
+            &format!("gives {need:.3e} steps over the duration; at least 2 are needed"),
+        ));
+    }
+    if need > limit {
+        return Err(invalid(
+            model,
+            key,
+            get(key).unwrap_or(f64::NAN),
+            &format!("would need {need:.3e} {unit}; the limit is {limit:.0e}"),
+        ));
+    }
+    Ok(())
+}
+
 fn failed(model: &str, e: impl fmt::Display) -> SimulateError {
     SimulateError::Failed {
         model: model.into(),
@@ -790,18 +834,21 @@ pub fn simulate(
         SERIES => {
             let (w, r, p) = configure(name, &SeriesWing::default(), &DimRun::default(), sets)?;
             require_positive(name, &p, &["inertia", "stiffness", "frequency", "duration"])?;
+            require_budget(name, &p)?;
             let (s, t) = run_dimensional(name, &w, &r, true, want_trajectory)?;
             (p, s, t)
         }
         PARALLEL => {
             let (w, r, p) = configure(name, &ParallelWing::default(), &DimRun::default(), sets)?;
             require_positive(name, &p, &["inertia", "stiffness", "frequency", "duration"])?;
+            require_budget(name, &p)?;
             let (s, t) = run_dimensional(name, &w, &r, false, want_trajectory)?;
             (p, s, t)
         }
         NONDIM => {
             let (w, r, p) = configure(name, &NondimWing::default(), &NondimRun::default(), sets)?;
             require_positive(name, &p, &["n", "cycles", "measure_cycles"])?;
+            require_budget(name, &p)?;
             let (s, t) = run_nondim(name, w, &r, want_trajectory)?;
             (p, s, t)
         }
@@ -813,6 +860,7 @@ pub fn simulate(
                 &p,
                 &["omega_n", "q", "omega", "cycles", "measure_cycles"],
             )?;
+            require_budget(name, &p)?;
             let (s, t) = run_oscillator(name, &o, &r, want_trajectory)?;
             (p, s, t)
         }
@@ -835,6 +883,7 @@ pub fn simulate(
                     "window",
                 ],
             )?;
+            require_budget(name, &p)?;
             let (s, t) = run_async(name, &a.0, &r, want_trajectory)?;
             (p, s, t)
         }
@@ -864,6 +913,7 @@ pub fn simulate(
                     "duration",
                 ],
             )?;
+            require_budget(name, &p)?;
             if h.kappa.is_nan() || h.kappa >= 1.0 {
                 return Err(invalid(name, "kappa", h.kappa, "must be below 1"));
             }

@@ -831,7 +831,10 @@ pub fn solve_unit_amplitude(
     let efold_cycles = 2.0 / ((gamma * khat + 4.0 / (PI * n)) * 2.0 * PI);
     let cycles_for = |efolds: f64, cap: usize| -> usize {
         let c = (efolds * efold_cycles).ceil() as usize + so.measure_cycles;
-        c.clamp(so.measure_cycles + 4, cap.max(so.measure_cycles + 1))
+        // at least four settling cycles, but never beyond the cap (a short
+        // user-set run wins over the settling rule instead of panicking)
+        c.max(so.measure_cycles + 4)
+            .min(cap.max(so.measure_cycles + 1))
     };
     if opts.adaptive {
         so.total_cycles = cycles_for(opts.settle_efolds, opts.steady.total_cycles);
