@@ -785,3 +785,41 @@ fn status_gates_ci_and_dry_run_says_what_would_run_without_running_it() {
         "{help}"
     );
 }
+
+#[test]
+fn a_parameter_outside_its_range_is_refused_naming_stage_key_and_value() {
+    // edits of the quick profile's own values (the profile these tests run)
+    for (section, from, to, expected) in [
+        (
+            "ch1_simulation",
+            "amplitude_step_deg = 18.0",
+            "amplitude_step_deg = 0.0",
+            "`amplitude_step_deg` = 0: must be a positive finite number",
+        ),
+        (
+            "ch1_simulation",
+            "window_s = 4.0",
+            "window_s = 1000.0",
+            "`window_s` = 1000: must not exceed `duration_s`",
+        ),
+        (
+            "fig3_6",
+            "frequencies = 60",
+            "frequencies = 1",
+            "`frequencies` = 1: must be at least 2",
+        ),
+    ] {
+        let dir = project();
+        let cfg = dir.path().join("pipeline.toml");
+        let text = fs::read_to_string(&cfg).unwrap();
+        assert!(text.contains(from), "{from}");
+        fs::write(&cfg, text.replacen(from, to, 1)).unwrap();
+        let out = springwing(dir.path(), &["params"], &[]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{to} accepted");
+        assert!(
+            err.contains(&format!("[stages.{section}]")) && err.contains(expected),
+            "{err}"
+        );
+    }
+}

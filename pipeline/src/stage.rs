@@ -48,6 +48,33 @@ impl Input {
 
 type RunFn = Box<dyn Fn(&Ctx, &serde_json::Value) -> Result<()> + Send + Sync>;
 type ParseFn = fn(&toml::Table) -> Result<serde_json::Value>;
+type CheckFn = Box<dyn Fn(&serde_json::Value) -> Result<(), String> + Send + Sync>;
+
+/// Range rules for a stage's [`Stage::check`]: each error names the key, its
+/// value and what it must be.
+pub mod rules {
+    /// A positive, finite number.
+    pub fn positive(key: &str, v: f64) -> Result<(), String> {
+        (v > 0.0 && v.is_finite())
+            .then_some(())
+            .ok_or_else(|| format!("`{key}` = {v}: must be a positive finite number"))
+    }
+    /// A count of at least `min`.
+    pub fn at_least(key: &str, v: usize, min: usize) -> Result<(), String> {
+        (v >= min)
+            .then_some(())
+            .ok_or_else(|| format!("`{key}` = {v}: must be at least {min}"))
+    }
+    /// A part (`inner`) no longer than the whole (`outer`).
+    pub fn within(inner: (&str, f64), outer: (&str, f64)) -> Result<(), String> {
+        (inner.1 <= outer.1).then_some(()).ok_or_else(|| {
+            format!(
+                "`{}` = {}: must not exceed `{}` = {}",
+                inner.0, inner.1, outer.0, outer.1
+            )
+        })
+    }
+}
 
 /// A stage of the DAG.
 pub struct Stage {
@@ -66,6 +93,7 @@ pub struct Stage {
     /// they are part of the key like parameters.
     pub context: BTreeMap<String, String>,
     parse: ParseFn,
+    check: Option<CheckFn>,
     defaults: fn() -> serde_json::Value,
     run: RunFn,
 }
@@ -87,12 +115,23 @@ impl Stage {
             uses_seed: false,
             context: BTreeMap::new(),
             parse: parse_params::<P>,
+            check: None,
             defaults: || serde_json::to_value(P::default()).expect("defaults serialize"),
             run: Box::new(move |ctx: &Ctx, value: &serde_json::Value| {
                 let params: P = serde_json::from_value(value.clone())?;
                 run(ctx, &params)
             }),
         }
+    }
+
+    /// Checks the stage's parameters when the project loads (see [`rules`]),
+    /// so a value outside its range is refused before anything runs.
+    pub fn check<P: Params>(mut self, f: fn(&P) -> Result<(), String>) -> Self {
+        self.check = Some(Box::new(move |value: &serde_json::Value| {
+            let params: P = serde_json::from_value(value.clone()).map_err(|e| e.to_string())?;
+            f(&params)
+        }));
+        self
     }
 
     pub fn section(mut self, section: &str) -> Self {
@@ -143,12 +182,17 @@ impl Stage {
     /// Validates a parameter table and returns the effective parameters
     /// (defaults overlaid with the table) in canonical form.
     pub fn resolve_params(&self, table: &toml::Table) -> Result<serde_json::Value> {
-        (self.parse)(table).with_context(|| {
+        let context = || {
             format!(
                 "parameters of stage `{}` (section [stages.{}])",
                 self.name, self.section
             )
-        })
+        };
+        let value = (self.parse)(table).with_context(context)?;
+        if let Some(check) = &self.check {
+            check(&value).map_err(|e| anyhow!("{}: {e}", context()))?;
+        }
+        Ok(value)
     }
 
     pub fn default_params(&self) -> serde_json::Value {

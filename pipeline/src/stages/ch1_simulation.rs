@@ -74,6 +74,17 @@ impl Default for Ch1Simulation {
 }
 
 impl Ch1Simulation {
+    /// Steps and durations positive, the analysed window inside the run.
+    fn check(&self) -> Result<(), String> {
+        use crate::stage::rules::{at_least, positive, within};
+        positive("amplitude_step_deg", self.amplitude_step_deg)?;
+        positive("frequency_step_hz", self.frequency_step_hz)?;
+        positive("duration_s", self.duration_s)?;
+        positive("window_s", self.window_s)?;
+        within(("window_s", self.window_s), ("duration_s", self.duration_s))?;
+        at_least("samples_per_cycle", self.samples_per_cycle, 4)
+    }
+
     fn grid(&self) -> Ch1Grid {
         let mut g = Ch1Grid::thesis_3249();
         g.springs = self.springs.clone();
@@ -100,6 +111,7 @@ impl Ch1Simulation {
 
 pub fn ch1_sim_sweep() -> Stage {
     Stage::new("ch1_sim_sweep", file!(), run_sweep)
+        .check(Ch1Simulation::check)
         .section("ch1_simulation")
         .outputs(&["sweep.parquet"])
 }

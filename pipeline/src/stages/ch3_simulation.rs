@@ -56,7 +56,10 @@ impl Default for Fig36 {
 }
 
 pub fn fig3_6() -> Stage {
-    Stage::new("fig3_6", file!(), run_fig3_6).outputs(&figure::OUTPUTS)
+    Stage::new("fig3_6", file!(), run_fig3_6)
+        // a response curve needs two frequencies at least
+        .check(|p: &Fig36| crate::stage::rules::at_least("frequencies", p.frequencies, 2))
+        .outputs(&figure::OUTPUTS)
 }
 
 fn run_fig3_6(ctx: &Ctx, p: &Fig36) -> Result<()> {

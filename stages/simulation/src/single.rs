@@ -302,11 +302,26 @@ fn require_budget(model: &str, params: &Value) -> Result<(), SimulateError> {
             (Some(d), Some(f)) => ("duration", d * f, MAX_CYCLES, "drive cycles"),
             _ => return Ok(()),
         },
-        NONDIM | OSC => ("cycles", get("cycles").unwrap_or(0.0), MAX_CYCLES, "drive cycles"),
+        NONDIM | OSC => (
+            "cycles",
+            get("cycles").unwrap_or(0.0),
+            MAX_CYCLES,
+            "drive cycles",
+        ),
         ASYNC => match get("samples_per_period") {
             // the run's length in samples is what costs
-            Some(spp) => ("periods", get("periods").unwrap_or(0.0) * spp, MAX_STEPS, "samples"),
-            None => ("periods", get("periods").unwrap_or(0.0), MAX_CYCLES, "natural periods"),
+            Some(spp) => (
+                "periods",
+                get("periods").unwrap_or(0.0) * spp,
+                MAX_STEPS,
+                "samples",
+            ),
+            None => (
+                "periods",
+                get("periods").unwrap_or(0.0),
+                MAX_CYCLES,
+                "natural periods",
+            ),
         },
         _ => match (get("duration"), get("dt")) {
             (Some(d), Some(dt)) => ("duration", d / dt, MAX_STEPS, "steps of dt"),

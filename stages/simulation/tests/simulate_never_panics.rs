@@ -41,7 +41,10 @@ fn a_run_beyond_the_budget_is_refused_with_what_it_would_need() {
         let e = simulate(model, &set, false).unwrap_err();
         let text = e.to_string();
         assert!(matches!(e, SimulateError::BadValue { .. }), "{text}");
-        assert!(text.contains("would need") && text.contains("the limit is"), "{text}");
+        assert!(
+            text.contains("would need") && text.contains("the limit is"),
+            "{text}"
+        );
     }
 }
 
