@@ -183,16 +183,17 @@ pub fn lock_closure(lock: &BTreeMap<String, Vec<Locked>>, roots: &[String]) -> V
 /// read as `-` when the lock knows it so), among the packages of `lock`.
 pub fn crates_named(text: &str, lock: &BTreeMap<String, Vec<Locked>>) -> BTreeSet<String> {
     let mut out = BTreeSet::new();
-    let bytes = text.as_bytes();
     for (i, _) in text.match_indices("::") {
-        let start = text[..i]
+        // source text writes `a::b`, the token text of `rust_tokens` `a ::b`
+        let head = text[..i].trim_end();
+        let start = head
             .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
             .map_or(0, |j| j + 1);
         // `a::b::c` names `a` only; skip the inner segments
-        if start >= 2 && &bytes[start - 2..start] == b"::" {
+        if head[..start].trim_end().ends_with("::") {
             continue;
         }
-        let ident = &text[start..i];
+        let ident = &head[start..];
         if ident.is_empty() {
             continue;
         }
@@ -324,5 +325,13 @@ source = "registry+https://github.com/rust-lang/crates.io-index"
         );
         let named = crates_named("serde_derive::X", &lock);
         assert!(named.contains("serde_derive"));
+        // the token text the code versions digest names them just the same
+        let tokens =
+            rust_tokens("use serde::Serialize; let x = app::clap::Y; std::fs::x();").unwrap();
+        assert_eq!(
+            crates_named(&tokens, &lock).into_iter().collect::<Vec<_>>(),
+            ["app".to_string(), "serde".to_string()],
+            "{tokens}"
+        );
     }
 }

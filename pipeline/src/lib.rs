@@ -13,6 +13,7 @@ pub mod registry;
 pub mod review;
 pub mod source_tree;
 pub mod stage;
+pub mod stage_versions;
 pub mod stages;
 pub mod store;
 pub mod table;
