@@ -11,7 +11,7 @@ use springwing_figures::{QuantityBias, bias_chart};
 use springwing_lab::ExperimentTruth;
 use springwing_metrics::recovery::{Guess, Known, Recovered, Summary, pair, summarise};
 
-use super::evidence::{ESTIMATES, Estimate, FINDINGS, Finding, gather};
+use super::evidence::{ESTIMATES, FINDINGS, Finding, gather};
 use crate::stage::{Ctx, NoParams, Stage};
 
 pub fn recovery(stages: &[Stage]) -> Stage {
@@ -56,17 +56,8 @@ fn run_recovery(ctx: &Ctx, _: &NoParams) -> Result<()> {
             truth: v.value,
         }));
     }
-    let guesses: Vec<Guess> = gather::<Estimate>(ctx, ESTIMATES)?
-        .into_iter()
-        .map(|e| Guess {
-            experiment: e.experiment,
-            quantity: e.quantity,
-            trial: e.trial,
-            estimate: e.estimate,
-            ci_low: e.ci_low,
-            ci_high: e.ci_high,
-        })
-        .collect();
+    // an estimate's JSON (`evidence::Estimate`) reads as a metrics `Guess`
+    let guesses: Vec<Guess> = gather(ctx, ESTIMATES)?;
     let (rows, orphans, _unestimated) = pair(&known, &guesses);
     ctx.metric("estimates without a truth", orphans.len())?;
     let mut by_exp: BTreeMap<&str, Vec<&Recovered>> = BTreeMap::new();
@@ -215,4 +206,24 @@ fn run_findings(ctx: &Ctx, _: &NoParams) -> Result<()> {
         serde_json::to_string_pretty(&rows)?,
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::evidence::Estimate;
+    use super::*;
+
+    #[test]
+    fn an_estimate_reads_back_as_the_guess_recovery_pairs() {
+        let e = Estimate::new("ch1_sweep", "q", "t1", 2.5).interval(2.0, 3.0);
+        let g: Guess = serde_json::from_str(&serde_json::to_string(&e).unwrap()).unwrap();
+        assert_eq!(
+            (g.experiment.as_str(), g.quantity.as_str(), g.trial.as_str()),
+            ("ch1_sweep", "q", "t1")
+        );
+        assert_eq!(
+            (g.estimate, g.ci_low, g.ci_high),
+            (2.5, Some(2.0), Some(3.0))
+        );
+    }
 }
