@@ -788,25 +788,41 @@ fn status_gates_ci_and_dry_run_says_what_would_run_without_running_it() {
 
 #[test]
 fn a_parameter_outside_its_range_is_refused_naming_stage_key_and_value() {
-    // edits of the quick profile's own values (the profile these tests run)
-    for (section, from, to, expected) in [
+    // edits of the quick profile's own values (the profile these tests run),
+    // and of a section the quick profile overrides: each error names the
+    // file's line and table, the stage, the key and its value
+    for (from, to, expected) in [
         (
-            "ch1_simulation",
             "amplitude_step_deg = 18.0",
             "amplitude_step_deg = 0.0",
-            "`amplitude_step_deg` = 0: must be a positive finite number",
+            "pipeline.toml:48 [profile.quick.stages.ch1_simulation]: parameters of stage `ch1_sim_sweep`: `amplitude_step_deg` = 0: must be a positive finite number",
         ),
         (
-            "ch1_simulation",
             "window_s = 4.0",
             "window_s = 1000.0",
-            "`window_s` = 1000: must not exceed `duration_s`",
+            "pipeline.toml:51 [profile.quick.stages.ch1_simulation]: parameters of stage `ch1_sim_sweep`: `window_s` = 1000: must not exceed `duration_s`",
         ),
         (
-            "fig3_6",
             "frequencies = 60",
             "frequencies = 1",
-            "`frequencies` = 1: must be at least 2",
+            "pipeline.toml:24 [profile.quick.stages.fig3_6]: parameters of stage `fig3_6`: `frequencies` = 1: must be at least 2",
+        ),
+        (
+            "frequencies = 60",
+            "frequencies = nan",
+            "pipeline.toml:24 [profile.quick.stages.fig3_6]: parameters of stage `fig3_6`: `frequencies` = nan: must be a finite number",
+        ),
+        (
+            "frequencies = 60",
+            "frequencies = \"many\"",
+            "pipeline.toml:24 [profile.quick.stages.fig3_6]: parameters of stage `fig3_6`: `frequencies` = \"many\": invalid type: string \"many\", expected usize",
+        ),
+        (
+            // a wrong type in a section is reported even where the run's
+            // profile overrides the key
+            "crossflow_fit_periods = 5.0\n",
+            "crossflow_fit_periods = 5.0\n[stages.ch1_simulation]\nwindow_s = \"ten\"\n",
+            "pipeline.toml:71 [stages.ch1_simulation]: parameters of stage `ch1_sim_sweep`: `window_s` = \"ten\": invalid type: string \"ten\", expected f64",
         ),
     ] {
         let dir = project();
@@ -817,9 +833,6 @@ fn a_parameter_outside_its_range_is_refused_naming_stage_key_and_value() {
         let out = springwing(dir.path(), &["params"], &[]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{to} accepted");
-        assert!(
-            err.contains(&format!("[stages.{section}]")) && err.contains(expected),
-            "{err}"
-        );
+        assert!(err.contains(expected), "{err}");
     }
 }

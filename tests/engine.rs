@@ -11,7 +11,7 @@ use anyhow::Result;
 use serde::{Deserialize, Serialize};
 use springwing::config::Config;
 use springwing::engine::{Outcome, Project, RunOptions, Standing};
-use springwing::stage::{Ctx, NoParams, Stage};
+use springwing::stage::{Ctx, NoParams, Params, Stage};
 
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -21,6 +21,11 @@ struct Scale {
 impl Default for Scale {
     fn default() -> Self {
         Scale { factor: 2 }
+    }
+}
+impl Params for Scale {
+    fn check(&self) -> springwing::rules::Rule {
+        Ok(())
     }
 }
 

@@ -40,6 +40,9 @@ pub struct Config {
     pub stages: BTreeMap<String, toml::Table>,
     #[serde(default)]
     pub profile: BTreeMap<String, Profile>,
+    /// The file's name and text, to say on which line a key is written.
+    #[serde(skip)]
+    pub source: Option<(PathBuf, String)>,
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]
@@ -68,7 +71,9 @@ impl Config {
     pub fn load(path: &Path) -> Result<Self> {
         let text =
             std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        Self::parse(&text).with_context(|| format!("in {}", path.display()))
+        let mut config = Self::parse(&text).with_context(|| format!("in {}", path.display()))?;
+        config.source = Some((path.to_path_buf(), text));
+        Ok(config)
     }
 
     pub fn parse(text: &str) -> Result<Self> {
@@ -85,6 +90,46 @@ impl Config {
             }
         }
         Ok(table)
+    }
+
+    /// The profiles a section can be read under: `full` (the stages'
+    /// defaults and their sections) and every profile of the file.
+    pub fn profiles(&self) -> Vec<&str> {
+        let mut names = vec!["full"];
+        names.extend(
+            self.profile
+                .keys()
+                .map(String::as_str)
+                .filter(|p| *p != "full"),
+        );
+        names
+    }
+
+    /// Where `key` of `section` is written under `profile`: the table header
+    /// that sets it (the profile's override, else the section) and, when the
+    /// file is known, its line, e.g. `pipeline.toml:42 [profile.quick.stages.x]`.
+    pub fn locate(&self, section: &str, profile: &str, key: &str) -> String {
+        let overridden = self
+            .profile
+            .get(profile)
+            .and_then(|p| p.stages.get(section))
+            .is_some_and(|t| t.contains_key(key));
+        let header = if overridden {
+            format!("[profile.{profile}.stages.{section}]")
+        } else {
+            format!("[stages.{section}]")
+        };
+        let line = self
+            .source
+            .as_ref()
+            .and_then(|(path, text)| Some((path, line_of(text, &header, key)?)));
+        match line {
+            Some((path, n)) => format!(
+                "{}:{n} {header}",
+                path.file_name().unwrap_or_default().to_string_lossy()
+            ),
+            None => header,
+        }
     }
 
     fn profile(&self, name: &str) -> Result<Option<&Profile>> {
@@ -128,6 +173,22 @@ impl Config {
     }
 }
 
+/// The 1-based line of `key = …` under the table `header` (or of the header
+/// itself when the key is not written there).
+fn line_of(text: &str, header: &str, key: &str) -> Option<usize> {
+    let lines: Vec<&str> = text.lines().collect();
+    let start = lines.iter().position(|l| l.trim() == header)?;
+    let in_table = lines[start + 1..]
+        .iter()
+        .take_while(|l| !l.trim_start().starts_with('['))
+        .position(|l| {
+            l.trim_start()
+                .strip_prefix(key)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        });
+    Some(start + 1 + in_table.map_or(0, |i| i + 1))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -153,6 +214,23 @@ mod tests {
         );
         let err = cfg.section("a", "fast").unwrap_err().to_string();
         assert!(err.contains("`fast`"), "{err}");
+    }
+
+    #[test]
+    fn a_key_is_located_in_the_table_that_sets_it() {
+        let text = "seed = 1\n[stages.a]\nx = 1\ny = 2\n[profile.quick.stages.a]\n y = 3\n";
+        let mut cfg = Config::parse(text).unwrap();
+        cfg.source = Some(("dir/pipeline.toml".into(), text.into()));
+        assert_eq!(
+            cfg.locate("a", "quick", "y"),
+            "pipeline.toml:6 [profile.quick.stages.a]"
+        );
+        assert_eq!(cfg.locate("a", "quick", "x"), "pipeline.toml:3 [stages.a]");
+        assert_eq!(cfg.locate("a", "full", "y"), "pipeline.toml:4 [stages.a]");
+        // a key not written anywhere (a default) points at the section, or names it
+        assert_eq!(cfg.locate("a", "full", "z"), "pipeline.toml:2 [stages.a]");
+        assert_eq!(cfg.locate("b", "full", "z"), "[stages.b]");
+        assert_eq!(cfg.profiles(), ["full", "quick"]);
     }
 
     #[test]

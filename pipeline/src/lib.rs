@@ -11,6 +11,7 @@ pub mod engine;
 pub mod project;
 pub mod registry;
 pub mod review;
+pub mod rules;
 pub mod source_tree;
 pub mod stage;
 pub mod stage_versions;

@@ -233,4 +233,125 @@ mod tests {
         assert_eq!(reads("moth_trials"), ["ingest_moth_ergometer"]);
         assert_eq!(reads("spring_tests"), ["ingest_spring_characterization"]);
     }
+
+    /// A numeric value of every kind a hand-edited file may hold.
+    fn any_number() -> impl proptest::strategy::Strategy<Value = toml::Value> {
+        use proptest::prelude::*;
+        prop_oneof![
+            prop::sample::select(vec![
+                0.0,
+                -0.0,
+                -1.0,
+                1.0,
+                0.5,
+                1e-300,
+                1e300,
+                -1e300,
+                f64::NAN,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ])
+            .prop_map(toml::Value::Float),
+            any::<f64>().prop_map(toml::Value::Float),
+            (-1.0e6..1.0e6f64).prop_map(toml::Value::Float),
+            prop::sample::select(vec![0i64, -1, 1, 2, 3, 1 << 40, i64::MAX, i64::MIN])
+                .prop_map(toml::Value::Integer),
+            (-1000i64..100_000).prop_map(toml::Value::Integer),
+            Just(toml::Value::String("ten".into())),
+        ]
+    }
+
+    fn numbers(v: &serde_json::Value) -> Option<Vec<f64>> {
+        match v {
+            serde_json::Value::Number(n) => Some(vec![n.as_f64()?]),
+            serde_json::Value::Array(items) => items.iter().map(|x| x.as_f64()).collect(),
+            _ => None,
+        }
+    }
+
+    /// Every numeric parameter of every stage, set to any value (alone, or
+    /// as one element of its list): the project takes it exactly as written
+    /// or refuses it with an error that names the key, and never panics.
+    #[test]
+    fn any_value_of_any_parameter_is_taken_as_written_or_refused_naming_its_key() {
+        use proptest::test_runner::{Config, TestCaseError, TestRunner};
+        let all = stages(&facts());
+        let mut slots: Vec<(usize, String, Vec<f64>)> = Vec::new();
+        for (i, s) in all.iter().enumerate() {
+            let defaults = s.default_params();
+            for (key, value) in defaults.as_object().into_iter().flatten() {
+                if let Some(numbers) = numbers(value) {
+                    slots.push((i, key.clone(), numbers));
+                }
+            }
+        }
+        assert!(slots.len() > 150, "{} numeric parameters", slots.len());
+        let cases = std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|c| c.parse().ok())
+            .unwrap_or(2000);
+        let mut runner = TestRunner::new(Config {
+            cases,
+            failure_persistence: None,
+            ..Config::default()
+        });
+        let input = (
+            0..slots.len(),
+            any_number(),
+            proptest::prelude::any::<proptest::sample::Index>(),
+        );
+        runner
+            .run(&input, |(slot, x, at)| {
+                let (i, key, defaults) = &slots[slot];
+                let stage = &all[*i];
+                // a list keeps its other elements; a scalar is replaced
+                let given = if defaults.len() > 1 || stage.default_params()[key].is_array() {
+                    let mut items: Vec<toml::Value> =
+                        defaults.iter().map(|d| toml::Value::Float(*d)).collect();
+                    if !items.is_empty() {
+                        items[at.index(defaults.len())] = x;
+                    }
+                    toml::Value::Array(items)
+                } else {
+                    x
+                };
+                let table = toml::Table::from_iter([(key.clone(), given.clone())]);
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    stage.resolve_params(&table)
+                }))
+                .map_err(|_| {
+                    TestCaseError::fail(format!("{}: `{key}` = {given} panicked", stage.name))
+                })?;
+                match result {
+                    Err(e) => {
+                        let text = format!("{e:#}");
+                        proptest::prop_assert!(
+                            text.contains(key.as_str()) && text.contains(stage.name.as_str()),
+                            "{}: `{key}` = {given}: the error does not name it: {text}",
+                            stage.name
+                        );
+                    }
+                    Ok(resolved) => {
+                        let written = numbers(&serde_json::to_value(&given).unwrap());
+                        proptest::prop_assert_eq!(
+                            numbers(&resolved[key]),
+                            written,
+                            "{}: `{}`",
+                            stage.name,
+                            key
+                        );
+                    }
+                }
+                Ok(())
+            })
+            .unwrap();
+    }
+
+    #[test]
+    fn every_stage_accepts_its_own_defaults() {
+        for s in stages(&facts()) {
+            s.resolve_params(&toml::Table::new())
+                .unwrap_or_else(|e| panic!("{}: {e:#}", s.name));
+        }
+    }
 }

@@ -9,17 +9,29 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
+use crate::rules::{Refusal, Rule};
+
 /// A stage's parameters: a typed section of `pipeline.toml`.
 ///
 /// Implementors derive `Deserialize` with `#[serde(deny_unknown_fields)]`
-/// and `Default` with the thesis's values (the `full` profile).
-pub trait Params: Serialize + DeserializeOwned + Default + 'static {}
-impl<T: Serialize + DeserializeOwned + Default + 'static> Params for T {}
+/// and `Default` with the thesis's values (the `full` profile), and state
+/// their range rules in [`Params::check`].
+pub trait Params: Serialize + DeserializeOwned + Default + 'static {
+    /// The range rules (see [`crate::rules`]), checked when the project loads,
+    /// so a value outside its range is refused before anything runs.
+    fn check(&self) -> Rule;
+}
 
 /// Parameters for stages that have none.
 #[derive(Debug, Default, Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NoParams {}
+
+impl Params for NoParams {
+    fn check(&self) -> Rule {
+        Ok(())
+    }
+}
 
 /// Where an input comes from.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
@@ -47,34 +59,7 @@ impl Input {
 }
 
 type RunFn = Box<dyn Fn(&Ctx, &serde_json::Value) -> Result<()> + Send + Sync>;
-type ParseFn = fn(&toml::Table) -> Result<serde_json::Value>;
-type CheckFn = Box<dyn Fn(&serde_json::Value) -> Result<(), String> + Send + Sync>;
-
-/// Range rules for a stage's [`Stage::check`]: each error names the key, its
-/// value and what it must be.
-pub mod rules {
-    /// A positive, finite number.
-    pub fn positive(key: &str, v: f64) -> Result<(), String> {
-        (v > 0.0 && v.is_finite())
-            .then_some(())
-            .ok_or_else(|| format!("`{key}` = {v}: must be a positive finite number"))
-    }
-    /// A count of at least `min`.
-    pub fn at_least(key: &str, v: usize, min: usize) -> Result<(), String> {
-        (v >= min)
-            .then_some(())
-            .ok_or_else(|| format!("`{key}` = {v}: must be at least {min}"))
-    }
-    /// A part (`inner`) no longer than the whole (`outer`).
-    pub fn within(inner: (&str, f64), outer: (&str, f64)) -> Result<(), String> {
-        (inner.1 <= outer.1).then_some(()).ok_or_else(|| {
-            format!(
-                "`{}` = {}: must not exceed `{}` = {}",
-                inner.0, inner.1, outer.0, outer.1
-            )
-        })
-    }
-}
+type ParseFn = fn(&toml::Table) -> Result<serde_json::Value, Refusal>;
 
 /// A stage of the DAG.
 pub struct Stage {
@@ -93,7 +78,6 @@ pub struct Stage {
     /// they are part of the key like parameters.
     pub context: BTreeMap<String, String>,
     parse: ParseFn,
-    check: Option<CheckFn>,
     defaults: fn() -> serde_json::Value,
     run: RunFn,
 }
@@ -115,23 +99,12 @@ impl Stage {
             uses_seed: false,
             context: BTreeMap::new(),
             parse: parse_params::<P>,
-            check: None,
             defaults: || serde_json::to_value(P::default()).expect("defaults serialize"),
             run: Box::new(move |ctx: &Ctx, value: &serde_json::Value| {
                 let params: P = serde_json::from_value(value.clone())?;
                 run(ctx, &params)
             }),
         }
-    }
-
-    /// Checks the stage's parameters when the project loads (see [`rules`]),
-    /// so a value outside its range is refused before anything runs.
-    pub fn check<P: Params>(mut self, f: fn(&P) -> Result<(), String>) -> Self {
-        self.check = Some(Box::new(move |value: &serde_json::Value| {
-            let params: P = serde_json::from_value(value.clone()).map_err(|e| e.to_string())?;
-            f(&params)
-        }));
-        self
     }
 
     pub fn section(mut self, section: &str) -> Self {
@@ -180,19 +153,11 @@ impl Stage {
     }
 
     /// Validates a parameter table and returns the effective parameters
-    /// (defaults overlaid with the table) in canonical form.
+    /// (defaults overlaid with the table) in canonical form. A refused value
+    /// is a [`Refusal`] under the error's context, naming its key.
     pub fn resolve_params(&self, table: &toml::Table) -> Result<serde_json::Value> {
-        let context = || {
-            format!(
-                "parameters of stage `{}` (section [stages.{}])",
-                self.name, self.section
-            )
-        };
-        let value = (self.parse)(table).with_context(context)?;
-        if let Some(check) = &self.check {
-            check(&value).map_err(|e| anyhow!("{}: {e}", context()))?;
-        }
-        Ok(value)
+        let context = || format!("parameters of stage `{}`", self.name);
+        (self.parse)(table).context(context())
     }
 
     pub fn default_params(&self) -> serde_json::Value {
@@ -212,16 +177,51 @@ impl Stage {
     }
 }
 
-fn parse_params<P: Params>(table: &toml::Table) -> Result<serde_json::Value> {
-    let defaults = toml::Table::try_from(P::default()).map_err(|e| anyhow!("{e}"))?;
-    let mut merged = defaults;
-    for (k, v) in table {
-        merged.insert(k.clone(), v.clone());
+fn parse_params<P: Params>(table: &toml::Table) -> Result<serde_json::Value, Refusal> {
+    let defaults =
+        toml::Table::try_from(P::default()).map_err(|e| Refusal::new("", e.to_string()))?;
+    for (key, value) in table {
+        if has_non_finite(value) {
+            // serde_json has no NaN or infinity: refuse here, naming the key
+            return Err(Refusal::new(
+                key,
+                format!("= {value}: must be a finite number"),
+            ));
+        }
     }
-    let typed: P = merged
-        .try_into()
-        .map_err(|e: toml::de::Error| anyhow!("{}", e.message()))?;
-    Ok(serde_json::to_value(typed)?)
+    let overlay = |keys: &mut dyn Iterator<Item = (&String, &toml::Value)>| {
+        let mut merged = defaults.clone();
+        for (k, v) in keys {
+            merged.insert(k.clone(), v.clone());
+        }
+        merged
+            .try_into::<P>()
+            .map_err(|e: toml::de::Error| e.message().to_string())
+    };
+    match overlay(&mut table.iter()) {
+        Ok(typed) => {
+            typed.check()?;
+            serde_json::to_value(typed).map_err(|e| Refusal::new("", e.to_string()))
+        }
+        // name the key whose value alone is refused (a wrong type, an unknown key)
+        Err(message) => Err(table
+            .iter()
+            .find_map(|(k, v)| {
+                overlay(&mut std::iter::once((k, v)))
+                    .err()
+                    .map(|m| Refusal::new(k, format!("= {v}: {m}")))
+            })
+            .unwrap_or_else(|| Refusal::new("", message))),
+    }
+}
+
+fn has_non_finite(value: &toml::Value) -> bool {
+    match value {
+        toml::Value::Float(x) => !x.is_finite(),
+        toml::Value::Array(items) => items.iter().any(has_non_finite),
+        toml::Value::Table(t) => t.values().any(has_non_finite),
+        _ => false,
+    }
 }
 
 /// What a running stage sees: its resolved inputs, where to write outputs,

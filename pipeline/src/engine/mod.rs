@@ -26,6 +26,7 @@ use manifest::RunLog;
 
 use crate::code_version;
 use crate::config::Config;
+use crate::rules::Refusal;
 use crate::stage::{Ctx, Input, Stage};
 use crate::store::{self, Check, Store};
 
@@ -124,9 +125,27 @@ impl Project {
         }
         let sections: BTreeSet<&str> = stages.iter().map(|s| s.section.as_str()).collect();
         config.check_sections(&sections.iter().copied().collect::<Vec<_>>())?;
+        config.section("", &profile)?; // an unknown profile is named first
         let mut params = Vec::new();
         for s in &stages {
-            params.push(s.resolve_params(&config.section(&s.section, &profile)?)?);
+            // every profile's values are checked, not only this run's: a bad
+            // value is reported where it is written, whichever profile runs
+            for p in config.profiles() {
+                let value = s
+                    .resolve_params(&config.section(&s.section, p)?)
+                    .map_err(|e| {
+                        let at = e
+                            .downcast_ref::<Refusal>()
+                            .map(|r| config.locate(&s.section, p, &r.key));
+                        match at {
+                            Some(at) => e.context(at),
+                            None => e,
+                        }
+                    })?;
+                if p == profile {
+                    params.push(value);
+                }
+            }
         }
         let store = Store::open(&root.join(&config.cache_dir))?;
         let project = Project {
@@ -333,7 +352,7 @@ impl Project {
                     });
                 }
                 Check::Corrupt(why) => {
-                    let _ = multi.println(format!("  corrupt {name}: {why}; recomputing"));
+                    say(multi, format!("  corrupt {name}: {why}; recomputing"));
                     log.event(&serde_json::json!({"event": "corrupt", "stage": name, "key": key, "why": why}));
                     self.store.evict(&key)?;
                 }
@@ -403,10 +422,15 @@ impl Project {
             &self.store.state_path(name),
             serde_json::to_string_pretty(&parts)?.as_bytes(),
         )?;
-        let _ = multi.println(format!(
-            "  ran     {name:<28} {seconds:>8.2} s   ({})",
-            reasons.join("; ")
-        ));
+        if !opts.quiet {
+            say(
+                multi,
+                format!(
+                    "  ran     {name:<28} {seconds:>8.2} s   ({})",
+                    reasons.join("; ")
+                ),
+            );
+        }
         log.event(
             &serde_json::json!({"event": "ran", "stage": name, "key": key, "seconds": seconds}),
         );
@@ -437,5 +461,15 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 pub(crate) fn fault_point(point: &str) {
     if std::env::var("SPRINGWING_FAULT_ABORT").is_ok_and(|s| s == point) {
         std::process::abort();
+    }
+}
+
+/// A line for whoever runs the pipeline: above the progress bars on a
+/// terminal, else on stderr, so logs of unattended runs keep it.
+pub(crate) fn say(multi: &indicatif::MultiProgress, line: String) {
+    if multi.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        let _ = multi.println(line);
     }
 }

@@ -104,7 +104,7 @@ impl Project {
                             }
                             Err(e) => {
                                 let msg = format!("{e:#}");
-                                let _ = multi.println(format!("  FAILED  {name}: {msg}"));
+                                super::say(&multi, format!("  FAILED  {name}: {msg}"));
                                 log.event(&serde_json::json!({"event": "failed", "stage": name, "error": msg}));
                                 s.failed.insert(name, msg);
                             }

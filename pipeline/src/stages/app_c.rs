@@ -14,7 +14,8 @@ use springwing_figures::{ErrorBarChart, ErrorSeries, LineChart, Series, SeriesSt
 use springwing_metrics::muscle::{SumExpFit, SumExpOptions, fit_sum_of_exponentials};
 
 use super::figure::{self, Source};
-use crate::stage::{Ctx, Stage};
+use crate::rules::{Rule, between};
+use crate::stage::{Ctx, Params, Stage};
 use crate::table::Col;
 
 pub const DIR: &str = "data/literature/molloy1987";
@@ -64,6 +65,12 @@ impl Default for MolloyFits {
             kappa_max: 0.5,
             c_below_last: true,
         }
+    }
+}
+
+impl Params for MolloyFits {
+    fn check(&self) -> Rule {
+        between("kappa_max", self.kappa_max, 0.0, 1.0)
     }
 }
 

@@ -11,7 +11,8 @@ use springwing_simulation::spring_wing::{
 };
 
 use super::figure::{self, Source};
-use crate::stage::{Ctx, Stage};
+use crate::rules::{MAX_POINTS, Rule, at_least, at_most, non_negative, positive, within};
+use crate::stage::{Ctx, Params, Stage};
 use crate::table::{self, Col};
 
 /// Eq 1.30 over a grid of N for each structural loss factor γ.
@@ -36,6 +37,17 @@ impl Default for EfficiencyTheory {
             n_max: 10.0,
             n_points: 201,
         }
+    }
+}
+
+impl Params for EfficiencyTheory {
+    fn check(&self) -> Rule {
+        positive("gamma_step", self.gamma_step)?;
+        non_negative("gamma_max", self.gamma_max)?;
+        non_negative("n_min", self.n_min)?;
+        within(("n_min", self.n_min), ("n_max", self.n_max))?;
+        at_least("n_points", self.n_points, 2)?;
+        at_most("n_points", self.n_points, MAX_POINTS)
     }
 }
 
@@ -153,6 +165,16 @@ impl Default for WeisFoghDiagram {
             gamma: 0.1,
             points: 201,
         }
+    }
+}
+
+impl Params for WeisFoghDiagram {
+    fn check(&self) -> Rule {
+        positive("n", self.n)?;
+        positive("khat", self.khat)?;
+        non_negative("gamma", self.gamma)?;
+        at_least("points", self.points, 2)?;
+        at_most("points", self.points, MAX_POINTS)
     }
 }
 

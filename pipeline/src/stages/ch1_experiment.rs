@@ -21,7 +21,8 @@ use springwing_signal::fits::linear_fit;
 
 use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source, data_source};
-use crate::stage::{Ctx, Stage};
+use crate::rules::{Rule, between, non_negative, positive};
+use crate::stage::{Ctx, Params, Stage};
 use crate::table::{self, Col};
 
 const MOTOR: &str = "/roboflapper/motor_encoder";
@@ -57,6 +58,16 @@ impl Default for Ch1Analysis {
             loss_factor: 0.0,
             springs_from_bench_tests: true,
         }
+    }
+}
+
+impl Params for Ch1Analysis {
+    fn check(&self) -> Rule {
+        between("filter_order", self.filter_order as f64, 1.0, 10.0)?;
+        positive("cutoff_hz", self.cutoff_hz)?;
+        non_negative("skip_s", self.skip_s)?;
+        positive("drag_coefficient", self.drag_coefficient)?;
+        non_negative("loss_factor", self.loss_factor)
     }
 }
 

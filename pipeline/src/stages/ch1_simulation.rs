@@ -21,7 +21,12 @@ use springwing_simulation::spring_wing::{Arrangement, NondimOptions};
 
 use super::ch1_experiment::{Curve, resonance_row, sorted_unique, sweep_grid};
 use super::figure::{self, Source};
-use crate::stage::{Ctx, Stage};
+use springwing_simulation::single::MAX_STEPS;
+
+use crate::rules::{
+    MAX_POINTS, Rule, all_positive, at_least, at_most, grid, non_negative, positive, within,
+};
+use crate::stage::{Ctx, Params, Stage};
 use crate::table::{self, Col};
 
 const MODEL: &str = "series spring-wing, Eq. 1.2 with Eq. 1.5 damping (Dormand–Prince 5(4), tolerances 1e-3 / 1e-6)";
@@ -73,18 +78,57 @@ impl Default for Ch1Simulation {
     }
 }
 
-impl Ch1Simulation {
-    /// Steps and durations positive, the analysed window inside the run.
-    fn check(&self) -> Result<(), String> {
-        use crate::stage::rules::{at_least, positive, within};
+/// Steps and durations positive, the analysed window inside the run, and
+/// the grid and each run within the simulation budget.
+impl Params for Ch1Simulation {
+    fn check(&self) -> Rule {
+        all_positive("springs", &self.springs)?;
+        all_positive("inertias", &self.inertias)?;
         positive("amplitude_step_deg", self.amplitude_step_deg)?;
+        within(
+            ("amplitude_start_deg", self.amplitude_start_deg),
+            ("amplitude_stop_deg", self.amplitude_stop_deg),
+        )?;
         positive("frequency_step_hz", self.frequency_step_hz)?;
+        positive("frequency_start_hz", self.frequency_start_hz)?;
+        within(
+            ("frequency_start_hz", self.frequency_start_hz),
+            ("frequency_stop_hz", self.frequency_stop_hz),
+        )?;
         positive("duration_s", self.duration_s)?;
         positive("window_s", self.window_s)?;
         within(("window_s", self.window_s), ("duration_s", self.duration_s))?;
-        at_least("samples_per_cycle", self.samples_per_cycle, 4)
+        at_least("samples_per_cycle", self.samples_per_cycle, 4)?;
+        let steps = self.duration_s * self.frequency_stop_hz * self.samples_per_cycle as f64;
+        at_most(
+            "duration_s × frequency_stop_hz × samples_per_cycle",
+            steps as usize,
+            MAX_STEPS as usize,
+        )?;
+        // saturating: a huge range is refused, never an overflow
+        let count = |[a, b, step]: [f64; 3]| (((b - a) / step) as usize).saturating_add(1);
+        let tests = count([
+            self.amplitude_start_deg,
+            self.amplitude_stop_deg,
+            self.amplitude_step_deg,
+        ])
+        .saturating_mul(count([
+            self.frequency_start_hz,
+            self.frequency_stop_hz,
+            self.frequency_step_hz,
+        ]));
+        at_most(
+            "tests: (amplitude_stop_deg − amplitude_start_deg) / amplitude_step_deg × \
+             (frequency_stop_hz − frequency_start_hz) / frequency_step_hz",
+            tests,
+            MAX_POINTS,
+        )?;
+        non_negative("drag_coefficient", self.drag_coefficient)?;
+        non_negative("loss_factor", self.loss_factor)
     }
+}
 
+impl Ch1Simulation {
     fn grid(&self) -> Ch1Grid {
         let mut g = Ch1Grid::thesis_3249();
         g.springs = self.springs.clone();
@@ -111,7 +155,6 @@ impl Ch1Simulation {
 
 pub fn ch1_sim_sweep() -> Stage {
     Stage::new("ch1_sim_sweep", file!(), run_sweep)
-        .check(Ch1Simulation::check)
         .section("ch1_simulation")
         .outputs(&["sweep.parquet"])
 }
@@ -788,6 +831,23 @@ impl Default for Ch1Nondim {
             map_gammas: vec![0.0, 0.1, 0.2, 0.3],
             curve_n: [1.0, 10.0, 0.1],
             curve_gammas: [0.0, 0.5, 0.05],
+        }
+    }
+}
+
+impl Params for Ch1Nondim {
+    fn check(&self) -> Rule {
+        grid("map_n", self.map_n)?;
+        positive("map_n", self.map_n[0])?;
+        grid("map_khat", self.map_khat)?;
+        positive("map_khat", self.map_khat[0])?;
+        grid("curve_n", self.curve_n)?;
+        positive("curve_n", self.curve_n[0])?;
+        grid("curve_gammas", self.curve_gammas)?;
+        non_negative("curve_gammas", self.curve_gammas[0])?;
+        match self.map_gammas.iter().find(|g| !(**g >= 0.0)) {
+            Some(g) => non_negative("map_gammas", *g),
+            None => at_least("map_gammas", self.map_gammas.len(), 1),
         }
     }
 }

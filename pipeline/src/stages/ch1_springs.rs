@@ -24,7 +24,8 @@ use springwing_signal::pipeline::kinematics;
 use super::ch1_experiment::Ch1Analysis;
 use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source};
-use crate::stage::{Ctx, NoParams, Stage};
+use crate::rules::{Rule, all_positive, between, positive, within};
+use crate::stage::{Ctx, NoParams, Params, Stage};
 use crate::table::{self, Col};
 
 const ANGLE: &str = "/spring_tester/angle_encoder";
@@ -72,6 +73,24 @@ impl Default for SpringTests {
             ]),
             loop_spring: "K2".into(),
         }
+    }
+}
+
+impl Params for SpringTests {
+    fn check(&self) -> Rule {
+        between("min_hold_fraction", self.min_hold_fraction, 0.0, 1.0)?;
+        positive("hold_tolerance_deg", self.hold_tolerance_deg)?;
+        between("settle_fraction", self.settle_fraction, 0.0, 0.99)?;
+        positive("cyclic_fs", self.cyclic_fs)?;
+        between("cyclic_order", self.cyclic_order as f64, 1.0, 10.0)?;
+        positive("cyclic_cutoff_hz", self.cyclic_cutoff_hz)?;
+        // a digital low-pass cuts below the Nyquist frequency
+        within(
+            ("cyclic_cutoff_hz", self.cyclic_cutoff_hz),
+            ("cyclic_fs / 2", self.cyclic_fs / 2.0),
+        )?;
+        let radii: Vec<f64> = self.radii_mm.values().copied().collect();
+        all_positive("radii_mm", &radii)
     }
 }
 

@@ -11,7 +11,8 @@ use springwing_simulation::oscillator::{
 use springwing_simulation::spring_wing::GAMMA_DRAG;
 
 use super::figure::{self, Source};
-use crate::stage::{Ctx, Stage};
+use crate::rules::{MAX_POINTS, Rule, all_positive, at_least, at_most, below, between, positive};
+use crate::stage::{Ctx, Params, Stage};
 use crate::table::Col;
 
 /// Fig 2.2: transients of a linear spring-mass-damper forced at resonance.
@@ -38,6 +39,20 @@ impl Default for RiseTime {
             q_max: 20.0,
             q_points: 80,
         }
+    }
+}
+
+impl Params for RiseTime {
+    fn check(&self) -> Rule {
+        all_positive("q_panels", &self.q_panels)?;
+        match self.p_values.iter().find(|p| !(**p > 0.0 && **p < 1.0)) {
+            Some(p) => between("p_values", *p, f64::MIN_POSITIVE, 1.0 - f64::EPSILON),
+            None => at_least("p_values", self.p_values.len(), 1),
+        }?;
+        positive("q_min", self.q_min)?;
+        below(("q_min", self.q_min), ("q_max", self.q_max))?;
+        at_least("q_points", self.q_points, 2)?;
+        at_most("q_points", self.q_points, MAX_POINTS)
     }
 }
 
@@ -180,6 +195,14 @@ impl Default for Ch2ClosedForms {
             paratuposa_inertial_w_kg: 7.8,
             paratuposa_aero_w_kg: 110.0,
         }
+    }
+}
+
+impl Params for Ch2ClosedForms {
+    fn check(&self) -> Rule {
+        positive("flow_torque_nm", self.flow_torque_nm)?;
+        positive("paratuposa_inertial_w_kg", self.paratuposa_inertial_w_kg)?;
+        positive("paratuposa_aero_w_kg", self.paratuposa_aero_w_kg)
     }
 }
 

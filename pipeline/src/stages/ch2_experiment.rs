@@ -25,7 +25,8 @@ use springwing_signal::sine_fit::{SineFit, SineFitOptions, sine_fit_uniform};
 
 use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source, TableBody, data_source};
-use crate::stage::{Ctx, NoParams, Stage};
+use crate::rules::{Rule, all_positive, between, non_negative, positive};
+use crate::stage::{Ctx, NoParams, Params, Stage};
 use crate::table::{self, Col};
 
 const MOTOR: &str = "/roboflapper/motor_encoder";
@@ -77,6 +78,19 @@ impl Default for Ch2Analysis {
             example_n: 5.0,
             phase_plot_n: vec![1.0, 2.0, 4.0, 7.0, 9.0, 10.0],
         }
+    }
+}
+
+impl Params for Ch2Analysis {
+    fn check(&self) -> Rule {
+        between("filter_order", self.filter_order as f64, 1.0, 10.0)?;
+        positive("cutoff_hz", self.cutoff_hz)?;
+        positive("drag_coefficient", self.drag_coefficient)?;
+        positive("fit_last_periods", self.fit_last_periods)?;
+        positive("crossflow_fit_periods", self.crossflow_fit_periods)?;
+        positive("phase_plot_periods", self.phase_plot_periods)?;
+        positive("example_n", self.example_n)?;
+        all_positive("phase_plot_n", &self.phase_plot_n)
     }
 }
 
@@ -232,6 +246,13 @@ impl Default for Table22Params {
             kinematic_viscosity: c.kinematic_viscosity,
             min_amplitude_deg: c.min_amplitude_deg.unwrap_or(0.0),
         }
+    }
+}
+
+impl Params for Table22Params {
+    fn check(&self) -> Rule {
+        positive("kinematic_viscosity", self.kinematic_viscosity)?;
+        non_negative("min_amplitude_deg", self.min_amplitude_deg)
     }
 }
 

@@ -9,7 +9,8 @@ use springwing_simulation::dsa::{DsaParams, frequency_response, step_response_ta
 use springwing_simulation::synch_asynch::Mechanics;
 
 use super::figure::{self, Source};
-use crate::stage::{Ctx, Stage};
+use crate::rules::{MAX_POINTS, Rule, at_least, at_most, below, positive};
+use crate::stage::{Ctx, Params, Stage};
 use crate::table::Col;
 
 /// The dSA model of §3.2 with the Fig 3.3 example parameters.
@@ -42,6 +43,21 @@ impl Default for Dsa {
             f_max_hz: 1000.0,
             frequencies: 300,
         }
+    }
+}
+
+impl Params for Dsa {
+    fn check(&self) -> Rule {
+        positive("r3", self.r3)?;
+        positive("psi", self.psi)?;
+        positive("kappa", self.kappa)?;
+        positive("t_max", self.t_max)?;
+        at_least("samples", self.samples, 2)?;
+        at_most("samples", self.samples, MAX_POINTS)?;
+        positive("f_min_hz", self.f_min_hz)?;
+        below(("f_min_hz", self.f_min_hz), ("f_max_hz", self.f_max_hz))?;
+        at_least("frequencies", self.frequencies, 2)?;
+        at_most("frequencies", self.frequencies, MAX_POINTS)
     }
 }
 
@@ -245,6 +261,15 @@ impl Default for DsaRateRatios {
             roboflapper_inertia: 1.96e-3,
             robobee_r3_hz: 225.0,
         }
+    }
+}
+
+impl Params for DsaRateRatios {
+    fn check(&self) -> Rule {
+        positive("roboflapper_r3", self.roboflapper_r3)?;
+        positive("roboflapper_k", self.roboflapper_k)?;
+        positive("roboflapper_inertia", self.roboflapper_inertia)?;
+        positive("robobee_r3_hz", self.robobee_r3_hz)
     }
 }
 

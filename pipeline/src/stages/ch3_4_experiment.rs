@@ -19,7 +19,8 @@ use springwing_signal::moving_average::moving_average;
 
 use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source, data_source};
-use crate::stage::{Ctx, Stage};
+use crate::rules::{Rule, at_least, between, non_negative, positive};
+use crate::stage::{Ctx, Params, Stage};
 use crate::table::{self, Col};
 
 const WING: &str = "/roboflapper/wing_encoder";
@@ -103,6 +104,24 @@ impl Default for Ch34Analysis {
             robobee_perturbation_end_s: bee_perturbation_end(),
             periodic_cv: periodic_cv(),
         }
+    }
+}
+
+impl Params for Ch34Analysis {
+    fn check(&self) -> Rule {
+        non_negative("min_pp_deg", self.min_pp_deg)?;
+        at_least("min_cycles", self.min_cycles, 1)?;
+        between("tail_fraction", self.tail_fraction, 0.0, 1.0)?;
+        between("sustain_ratio", self.sustain_ratio, 0.0, 1.0)?;
+        positive("grid_window_s", self.grid_window_s)?;
+        positive("stop_tol_deg", self.stop_tol_deg)?;
+        positive("entrain_tol", self.entrain_tol)?;
+        positive("trace_rate_hz", self.trace_rate_hz)?;
+        non_negative(
+            "robobee_perturbation_end_s",
+            self.robobee_perturbation_end_s,
+        )?;
+        positive("periodic_cv", self.periodic_cv)
     }
 }
 

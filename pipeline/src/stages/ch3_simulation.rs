@@ -18,8 +18,12 @@ use springwing_simulation::ode::Tolerances;
 
 use super::evidence;
 use super::figure::{self, Source, TableBody};
-use crate::stage::{Ctx, NoParams, Stage};
+use crate::rules::{
+    MAX_POINTS, Rule, at_least, at_most, below, between, increasing, non_negative, positive,
+};
+use crate::stage::{Ctx, NoParams, Params, Stage};
 use crate::table::{self, Col};
+use springwing_simulation::single::MAX_CYCLES;
 
 // ---------------------------------------------------------------------------
 // Fig 3.6: work and power against frequency for several phase-2 gains.
@@ -55,11 +59,25 @@ impl Default for Fig36 {
     }
 }
 
-pub fn fig3_6() -> Stage {
-    Stage::new("fig3_6", file!(), run_fig3_6)
+impl Params for Fig36 {
+    fn check(&self) -> Rule {
+        positive("r3", self.r3)?;
+        positive("psi", self.psi)?;
+        positive("kappa", self.kappa)?;
+        match self.k2.iter().find(|k| !(**k >= 0.0)) {
+            Some(k) => non_negative("k2", *k),
+            None => at_least("k2", self.k2.len(), 1),
+        }?;
+        positive("w_min", self.w_min)?;
+        below(("w_min", self.w_min), ("w_max", self.w_max))?;
         // a response curve needs two frequencies at least
-        .check(|p: &Fig36| crate::stage::rules::at_least("frequencies", p.frequencies, 2))
-        .outputs(&figure::OUTPUTS)
+        at_least("frequencies", self.frequencies, 2)?;
+        at_most("frequencies", self.frequencies, MAX_POINTS)
+    }
+}
+
+pub fn fig3_6() -> Stage {
+    Stage::new("fig3_6", file!(), run_fig3_6).outputs(&figure::OUTPUTS)
 }
 
 fn run_fig3_6(ctx: &Ctx, p: &Fig36) -> Result<()> {
@@ -298,6 +316,30 @@ impl Default for Fig37 {
             bumblebee_r3_over_wn: 2.55,
             bumblebee_mu: 175.0,
         }
+    }
+}
+
+impl Params for Fig37 {
+    fn check(&self) -> Rule {
+        at_least("n_r3", self.n_r3, 2)?;
+        at_least("n_mu", self.n_mu, 2)?;
+        at_most(
+            "n_r3 × n_mu",
+            self.n_r3.saturating_mul(self.n_mu),
+            MAX_POINTS,
+        )?;
+        increasing("r3_over_wn", self.r3_over_wn)?;
+        non_negative("r3_over_wn", self.r3_over_wn.0)?;
+        increasing("mu", self.mu)?;
+        positive("theta0", self.theta0)?;
+        positive("periods", self.periods)?;
+        at_most("periods", self.periods as usize, MAX_CYCLES as usize)?;
+        between("window", self.window, f64::MIN_POSITIVE, 1.0)?;
+        at_least("samples_per_period", self.samples_per_period, 4)?;
+        positive("abs_tol", self.abs_tol)?;
+        positive("rel_tol", self.rel_tol)?;
+        non_negative("bumblebee_r3_over_wn", self.bumblebee_r3_over_wn)?;
+        between("bumblebee_mu", self.bumblebee_mu, -1e6, 1e6)
     }
 }
 

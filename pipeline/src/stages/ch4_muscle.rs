@@ -16,7 +16,8 @@ use springwing_metrics::oscillation::mean_sd;
 
 use super::evidence::{self, ESTIMATES, Estimate, FINDINGS, Finding};
 use super::figure::{self, Source, data_source};
-use crate::stage::{Ctx, Stage};
+use crate::rules::{Rule, positive};
+use crate::stage::{Ctx, Params, Stage};
 use crate::table::{self, Col};
 
 const EXPERIMENT: &str = "moth_ergometer";
@@ -44,6 +45,15 @@ impl Default for MothAnalysis {
             min_search_s: 0.015,
             trace_rate_hz: 2000.0,
         }
+    }
+}
+
+impl Params for MothAnalysis {
+    fn check(&self) -> Rule {
+        positive("stimulation_hz", self.stimulation_hz)?;
+        positive("tetanus_window_s", self.tetanus_window_s)?;
+        positive("min_search_s", self.min_search_s)?;
+        positive("trace_rate_hz", self.trace_rate_hz)
     }
 }
 

@@ -19,7 +19,8 @@ use springwing_phylogenetics::{Tree, parse_newick};
 
 use super::evidence::{self, Finding};
 use super::figure::{self, Source, TableBody};
-use crate::stage::{Ctx, Stage};
+use crate::rules::{Rule, at_least, at_most, one_of};
+use crate::stage::{Ctx, Params, Stage};
 use crate::table::Col;
 
 const DATA: &str = "data/phylogeny";
@@ -87,6 +88,15 @@ impl Default for Reconstruction {
             n_maps: 10_000,
             hidden_rates: true,
         }
+    }
+}
+
+impl Params for Reconstruction {
+    fn check(&self) -> Rule {
+        one_of("model", &self.model, &["ER", "SYM", "ARD"])?;
+        one_of("root_prior", &self.root_prior, &["equal", "fitzjohn"])?;
+        at_least("origin_clade", self.origin_clade.len(), 2)?;
+        at_most("n_maps", self.n_maps, 1_000_000)
     }
 }
 

@@ -36,8 +36,13 @@ use springwing_simulation::hawkmoth_findings::{
 use super::ch3_simulation::marker;
 use super::evidence;
 use super::figure::{self, Source, TableBody};
-use crate::stage::{Ctx, NoParams, Stage};
+use crate::rules::{
+    MAX_POINTS, Rule, all_positive, at_least, at_most, between, non_negative, one_of, positive,
+    positive_range,
+};
+use crate::stage::{Ctx, NoParams, Params, Stage};
 use crate::table::{self, Col};
+use springwing_simulation::single::MAX_STEPS;
 
 const MODEL: &str = "hawkmoth spring-wing (Eq. 4.2, Table D.1) with antagonistic synchronous + dSA muscles (Eq. 4.1, D.2, D.7), fixed-step ode3";
 
@@ -103,6 +108,40 @@ impl Default for Ch4Sim {
             tuning_points: 12,
             tuning_t0_range: (0.01, 1.0),
         }
+    }
+}
+
+impl Params for Ch4Sim {
+    fn check(&self) -> Rule {
+        positive("dt", self.dt)?;
+        positive("duration", self.duration)?;
+        // the same budget as `simulate`: a run longer than this is refused
+        at_most(
+            "duration / dt",
+            (self.duration / self.dt) as usize,
+            MAX_STEPS as usize,
+        )?;
+        between("window", self.window, f64::MIN_POSITIVE, 1.0)?;
+        at_least("power_cycles", self.power_cycles, 1)?;
+        one_of("method", &self.method, &["euler", "ode3", "rk4"])?;
+        one_of(
+            "dsa",
+            &self.dsa,
+            &["recursive", "fir", "recursive_untruncated"],
+        )?;
+        one_of("fir", &self.fir, &["text", "reference"])?;
+        one_of(
+            "velocity",
+            &self.velocity,
+            &["exact", "backward_difference"],
+        )?;
+        positive("freq_sync", self.freq_sync)?;
+        positive("kappa", self.kappa)?;
+        positive("target_pp_deg", self.target_pp_deg)?;
+        positive("f_sync_start", self.f_sync_start)?;
+        positive("async_gain_start", self.async_gain_start)?;
+        at_least("tuning_points", self.tuning_points, 1)?;
+        positive_range("tuning_t0_range", self.tuning_t0_range)
     }
 }
 
@@ -307,6 +346,22 @@ impl Default for Ch4Sweep {
             bridge_bracket: (0.1, 0.4),
             bridge_iterations: 12,
         }
+    }
+}
+
+impl Params for Ch4Sweep {
+    fn check(&self) -> Rule {
+        at_least("n_kr", self.n_kr, 2)?;
+        at_least("n_t0", self.n_t0, 2)?;
+        at_most(
+            "n_kr × n_t0",
+            self.n_kr.saturating_mul(self.n_t0),
+            MAX_POINTS,
+        )?;
+        positive_range("t0_range", self.t0_range)?;
+        positive_range("bridge_bracket", self.bridge_bracket)?;
+        at_least("bridge_iterations", self.bridge_iterations, 1)?;
+        at_most("bridge_iterations", self.bridge_iterations, 60)
     }
 }
 
@@ -608,6 +663,20 @@ impl Default for Fig44a {
     }
 }
 
+impl Params for Fig44a {
+    fn check(&self) -> Rule {
+        positive("r3", self.r3)?;
+        positive("kappa", self.kappa)?;
+        positive("dt", self.dt)?;
+        positive("duration", self.duration)?;
+        at_most(
+            "duration / dt",
+            (self.duration / self.dt) as usize,
+            MAX_STEPS as usize,
+        )
+    }
+}
+
 pub fn fig4_4a() -> Stage {
     Stage::new("fig4_4a", file!(), run_fig4_4a).outputs(&figure::OUTPUTS)
 }
@@ -717,6 +786,17 @@ impl Default for Fig45 {
             fmax_hz: 75.0,
             frequency_bins: 100,
         }
+    }
+}
+
+impl Params for Fig45 {
+    fn check(&self) -> Rule {
+        all_positive("rows", &self.rows)?;
+        at_least("n_kr", self.n_kr, 2)?;
+        at_most("n_kr", self.n_kr, 10_000)?;
+        positive("fmax_hz", self.fmax_hz)?;
+        at_least("frequency_bins", self.frequency_bins, 1)?;
+        at_most("frequency_bins", self.frequency_bins, 10_000)
     }
 }
 
@@ -831,6 +911,15 @@ impl Default for FigD7 {
             t0_range: (0.01, 1.0),
             min_amplitude_deg: 1.0,
         }
+    }
+}
+
+impl Params for FigD7 {
+    fn check(&self) -> Rule {
+        at_least("n_points", self.n_points, 2)?;
+        at_most("n_points", self.n_points, 10_000)?;
+        positive_range("t0_range", self.t0_range)?;
+        non_negative("min_amplitude_deg", self.min_amplitude_deg)
     }
 }
 
@@ -998,6 +1087,15 @@ impl Default for FigD8 {
     }
 }
 
+impl Params for FigD8 {
+    fn check(&self) -> Rule {
+        between("k_r", self.k_r, 0.0, 1.0)?;
+        all_positive("t0_over_tn", &self.t0_over_tn)?;
+        positive("show_s", self.show_s)?;
+        non_negative("offset_deg", self.offset_deg)
+    }
+}
+
 pub fn fig_d8a() -> Stage {
     with_tuning(Stage::new("fig_d8a", file!(), run_fig_d8a).section("fig_d8"))
         .outputs(&figure::OUTPUTS)
@@ -1159,6 +1257,18 @@ impl Default for Ch4Estimates {
             r3: 123.4,
             kappa: KAPPA_MSEXTA,
         }
+    }
+}
+
+impl Params for Ch4Estimates {
+    fn check(&self) -> Rule {
+        between("ratio", self.ratio, f64::MIN_POSITIVE, 1.0 - f64::EPSILON)?;
+        positive("f_a_kpa", self.f_a_kpa)?;
+        positive("f_tet_kpa", self.f_tet_kpa)?;
+        positive("dsa_delay_s", self.dsa_delay_s)?;
+        positive("wingbeat_hz", self.wingbeat_hz)?;
+        positive("r3", self.r3)?;
+        positive("kappa", self.kappa)
     }
 }
 

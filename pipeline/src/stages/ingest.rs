@@ -8,10 +8,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use springwing_ingest::{Exclusion, list_logs, read_log, table_path, write_table};
 
-use crate::stage::{Ctx, Stage};
+use crate::stage::{Ctx, NoParams, Stage};
 use crate::stages::lab;
 use crate::table::{self, Col};
 
@@ -65,14 +64,10 @@ pub fn ingest(experiment: &str, raw_data: Option<&Path>) -> Stage {
     }
 }
 
-#[derive(Debug, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Ingest {}
-
 /// Reads every log into a table in physical units (`samples/`, one Parquet
 /// file per trial, see [`springwing_ingest::write_table`]), lists the trials
 /// and the files left out.
-fn run_ingest(ctx: &Ctx, _: &Ingest) -> Result<()> {
+fn run_ingest(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let source = ctx.context("raw_data")?;
     let experiment = ctx.context("experiment")?;
     let dir: PathBuf = if source == "virtual lab" {

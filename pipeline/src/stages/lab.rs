@@ -10,7 +10,8 @@ use springwing_lab::{
     plan, run_protocol_with_truth,
 };
 
-use crate::stage::{Ctx, NoParams, Stage};
+use crate::rules::{Rule, one_of};
+use crate::stage::{Ctx, NoParams, Params, Stage};
 
 pub const PROTOCOLS: &str = "data/protocols";
 
@@ -62,6 +63,12 @@ impl Default for Lab {
             protocols: "full".into(),
             truth: true,
         }
+    }
+}
+
+impl Params for Lab {
+    fn check(&self) -> Rule {
+        one_of("protocols", &self.protocols, &["full", "quick"])
     }
 }
 
