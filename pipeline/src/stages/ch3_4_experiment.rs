@@ -248,28 +248,26 @@ const NUMS: [&str; 34] = [
 ];
 
 /// Wing angle (rad) and time of a trial: encoder for the roboflapper; for the
-/// robobee the sensor voltage through the linearised calibration the
-/// controller uses (twin parameters in the metadata) times the transmission.
+/// robobee the sensor voltage through the sensor's calibration curve (twin
+/// parameters in the metadata) times the transmission. The curve is
+/// inverted exactly on its front slope: its linearisation about the
+/// standoff (what the real-time controller uses for the velocity) stretches
+/// the stroke by its curvature, by several percent at 40° peak-to-peak.
 fn wing_angle(trial: &Trial) -> Result<(Vec<f64>, Vec<f64>)> {
     if let Ok(ch) = trial.channel(WING) {
         return Ok((ch.time_s(), ch.values.clone()));
     }
     let ch = trial.channel(BEE)?;
     let g = |k: &str| trial.param_f64(&format!("twin.{k}"));
-    let (vp, gp, g0, tr) = (
-        g("sensor_peak_volts")?,
-        g("sensor_peak_gap")?,
-        g("sensor_standoff")?,
-        g("transmission")?,
-    );
-    let curve = |x: f64| {
-        let gap = (g0 + x).max(0.0);
-        vp * (gap / gp) * (1.0 - gap / gp).exp()
+    let curve = springwing_metrics::oscillation::FrontSlope {
+        peak_volts: g("sensor_peak_volts")?,
+        peak_gap: g("sensor_peak_gap")?,
+        standoff: g("sensor_standoff")?,
     };
-    let (v0, slope) = (curve(0.0), (curve(1e-6) - curve(-1e-6)) / 2e-6);
+    let tr = g("transmission")?;
     Ok((
         ch.time_s(),
-        ch.values.iter().map(|v| tr * (v - v0) / slope).collect(),
+        ch.values.iter().map(|&v| tr * curve.displacement(v)).collect(),
     ))
 }
 
@@ -422,7 +420,14 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
     row.set("duration_s", dur);
     let is_bee = trial.rig == "robobee";
     let o = robot_options(p, is_bee);
-    let rec = Record::new(&t, &x, &o.cycles)?;
+    // the encoder's count is the record's resolution (the robobee's ADC step
+    // lies far below its sensor noise)
+    let q = trial
+        .channel(WING)
+        .ok()
+        .and_then(|c| c.counts_per_rev)
+        .map_or(0.0, |cpr| std::f64::consts::TAU / cpr as f64);
+    let rec = Record::new(&t, &x, &o.cycles)?.with_resolution(q);
     // Decimated trace for the figures (wing angle in degrees and K_r where logged).
     let rate = if is_bee {
         p.trace_rate_hz * 20.0
@@ -493,29 +498,21 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
                 row.guess("contact_s", tc);
             }
             if c.stop_periods.is_finite() {
-                row.guess("stop_periods", c.stop_periods);
+                let (lo, hi) = c.stop_periods_bounds;
+                let mut e = Estimate::new(&row.experiment, "stop_periods", &row.trial, c.stop_periods);
+                if lo.is_finite() && hi.is_finite() {
+                    e = e.interval(lo.min(c.stop_periods), hi.max(c.stop_periods));
+                }
+                row.estimates.push(e);
             }
             // the command's range before the block and while it holds the wing
-            if let (Ok(tq), Some(stop)) = (trial.channel(TORQUE), c.stop_s.or(c.contact_s)) {
-                let tt = tq.time_s();
-                let range = |a: f64, b: f64| {
-                    let (lo, hi) = tt
-                        .iter()
-                        .zip(&tq.values)
-                        .filter(|(t, _)| **t >= a && **t < b)
-                        .fold((f64::INFINITY, f64::NEG_INFINITY), |r, (_, &v)| {
-                            (r.0.min(v), r.1.max(v))
-                        });
-                    hi - lo
-                };
-                row.set(
-                    "torque_range_before",
-                    range(0.5 * block.insert_s, block.insert_s),
-                );
-                row.set(
-                    "torque_range_held",
-                    range(stop + 0.1 * (block.remove_s - stop), block.remove_s),
-                );
+            if let Ok(tq) = trial.channel(TORQUE) {
+                if let Some((before, held)) =
+                    osc::robots::command_ranges(&tq.time_s(), &tq.values, &block, &c)
+                {
+                    row.set("torque_range_before", before);
+                    row.set("torque_range_held", held);
+                }
             }
         }
         Kind::Free => {

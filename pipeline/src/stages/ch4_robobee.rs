@@ -322,6 +322,22 @@ fn matched_and_mismatched<'a>(
 /// thesis sets f_s "to match the emergent oscillation frequency").
 const MATCH_TOL: f64 = 0.05;
 
+/// The thesis's matched case against its own model: §4.6.3 matches f_s to
+/// an asynchronous frequency of 67 Hz, but the combined forcing at K_r = 0
+/// only stiffens the wing ([`tr::dsa_added_stiffness`]), so f_a lies above
+/// the natural frequency of Table D.3 (k = 197.7 N/m at the actuator,
+/// I = 5.55e-11 kg m², T = 3333 rad/m; r3 = 225 s⁻¹, r4 = 135 s⁻¹).
+fn matched_frequency_note() -> String {
+    let (k, inertia, t): (f64, f64, f64) = (197.7, 5.55e-11, 3333.0);
+    let (r3, r4) = (225.0, 135.0);
+    let f_n = (k / (t * t) / inertia).sqrt() / std::f64::consts::TAU;
+    let w = std::f64::consts::TAU * 67.0;
+    format!(
+        "The thesis contradicts itself here: it matches f_s to f_a = 67 Hz (§4.6.3), but by Eq 4.1 with Eq D.7 at K_r = 0 the asynchronous term adds the stiffness (F_a/T)·r3 r4 (r3 + r4) ω² / ((r3 r4 − ω²)² + (r3 + r4)² ω²) > 0 ({:.0} s⁻¹ × F_a/T at 67 Hz), so for any gain and any r3, r4 > 0 the emergent frequency lies above f_n = {f_n:.1} Hz of Table D.3 (k = {k} N/m, I = {inertia:e} kg m², T = {t} rad/m) and 67 Hz cannot be the asynchronous frequency of that wing",
+        tr::dsa_added_stiffness(r3, r4, w)
+    )
+}
+
 fn findings(v: &[(&Run, Result<TransitionSummary>)]) -> Vec<Finding> {
     let (h, i) = matched_and_mismatched(v);
     let mut out = Vec::new();
@@ -342,6 +358,7 @@ fn findings(v: &[(&Run, Result<TransitionSummary>)]) -> Vec<Finding> {
         ))
     });
     let (holds, detail) = smooth.unwrap_or((false, "no transition could be summarised".into()));
+    let detail = format!("{detail}. {}", matched_frequency_note());
     out.push(Finding::new(
         "Figure 4.3h",
         "when f_s = f_a, there is no appreciable change in amplitude, and high-power oscillations are maintained across the full range of K_r",

@@ -9,6 +9,9 @@
 //!   the next, its frequency 1/(time between the maxima). Maxima closer than
 //!   `1/f_max` are merged (the higher is kept) and must stand out by half of
 //!   `min_pp` (prominence), so sensor noise and quantisation are not cycles.
+//!   Both extremes are read from a harmonic fit over the period around them
+//!   ([`extremum`]), not from the single highest and lowest samples, which
+//!   overshoot by the noise in every cycle alike.
 //! - The regime rule (§3.3.2 describes the three cases in words only):
 //!   *no oscillation* when fewer than [`RegimeOptions::min_cycles`] cycles of
 //!   at least `min_pp` follow the perturbation; *stable* when cycles of at
@@ -84,16 +87,182 @@ pub fn cycles(t: &[f64], x: &[f64], opts: &CycleOptions) -> Result<Vec<Cycle>, M
         },
     )?;
     let mut out = Vec::with_capacity(peaks.len());
-    for w in peaks.windows(2) {
+    let idx: Vec<usize> = peaks.iter().map(|p| p.index).collect();
+    for (j, w) in peaks.windows(2).enumerate() {
         let (a, b) = (w[0].index, w[1].index);
-        let lo = x[a..b].iter().copied().fold(f64::INFINITY, f64::min);
+        let i_lo = (a..b)
+            .min_by(|&i, &j| x[i].total_cmp(&x[j]))
+            .unwrap_or(a);
+        // the fit's period: the mean spacing of the maxima over the nine
+        // cycles around this one (a single spacing of noisy maxima is off
+        // by a few samples, and a fit at the wrong period misplaces the
+        // extremes; the sum of spacings telescopes, so the error shrinks
+        // with the span)
+        let (l, h) = (
+            (j + 1).saturating_sub(PERIOD_SPAN / 2),
+            (j + 1 + PERIOD_SPAN / 2).min(idx.len() - 1),
+        );
+        let period = (idx[h] - idx[l]) as f64 / (h - l) as f64;
+        let hi = extremum(x, a, period, true).unwrap_or(x[a]);
+        let lo = extremum(x, i_lo, period, false).unwrap_or(x[i_lo]);
         out.push(Cycle {
             t: t[a],
-            pp: x[a] - lo,
+            pp: hi - lo,
             period: t[b] - t[a],
         });
     }
     Ok(out)
+}
+
+/// Harmonics of the one-period fit around an extremum ([`extremum`]): the
+/// third carries a limit cycle's asymmetry of peak shape (stiffening,
+/// quadratic drag); more harmonics follow the noise more closely.
+pub const EXTREMUM_HARMONICS: usize = 3;
+
+/// Cycles over which the period of the extremum fits is averaged.
+const PERIOD_SPAN: usize = 9;
+
+/// The highest (`peak`) or lowest value of the least-squares Fourier series
+/// (mean and [`EXTREMUM_HARMONICS`] harmonics of the period 2·`half` + 1
+/// samples) fitted to the one period of samples centred on a sampled
+/// extremum `i`, searched within a quarter of that period of it.
+///
+/// The single highest (lowest) sample of a noisy record overshoots its peak
+/// (trough) by about the noise, the same way in every cycle, so raw maxima
+/// minus minima are biased outward and the bias does not average out over
+/// cycles; an encoder reads the same counts at the peaks of every cycle of a
+/// steady motion. The fit uses the whole period, so it averages the noise
+/// and dithers the rounding, and five harmonics follow a peak that is not a
+/// sine's. `None` when the period leaves the record or is too short.
+pub fn extremum(x: &[f64], i: usize, period: f64, peak: bool) -> Option<f64> {
+    let k = EXTREMUM_HARMONICS;
+    let m = 2 * k + 1;
+    let half = (0.5 * period).floor() as usize;
+    if !(period.is_finite()) || half < m || i < half || i + half >= x.len() {
+        return None;
+    }
+    let basis = |u: f64, out: &mut [f64]| {
+        out[0] = 1.0;
+        for h in 1..=k {
+            let w = std::f64::consts::TAU * h as f64 * u / period;
+            out[2 * h - 1] = w.cos();
+            out[2 * h] = w.sin();
+        }
+    };
+    // normal equations
+    let mut ata = vec![0.0; m * m];
+    let mut aty = vec![0.0; m];
+    let mut row = vec![0.0; m];
+    for (j, &v) in x[i - half..=i + half].iter().enumerate() {
+        basis(j as f64 - half as f64, &mut row);
+        for r in 0..m {
+            aty[r] += row[r] * v;
+            for c in 0..m {
+                ata[r * m + c] += row[r] * row[c];
+            }
+        }
+    }
+    let coef = solve(ata, aty, m)?;
+    let value = |u: f64, row: &mut [f64]| {
+        basis(u, row);
+        row.iter().zip(&coef).map(|(a, b)| a * b).sum::<f64>()
+    };
+    // search ±period/4 at a quarter sample, then a parabola through the best three
+    let steps = (period as usize).max(4); // quarter period in quarter samples
+    let sign = if peak { 1.0 } else { -1.0 };
+    let mut best = (f64::NEG_INFINITY, 0.0);
+    for s in 0..=2 * steps {
+        let u = 0.25 * (s as f64 - steps as f64);
+        let v = sign * value(u, &mut row);
+        if v > best.0 {
+            best = (v, u);
+        }
+    }
+    let (ym, y0, yp) = (
+        sign * value(best.1 - 0.25, &mut row),
+        best.0,
+        sign * value(best.1 + 0.25, &mut row),
+    );
+    let curv = ym - 2.0 * y0 + yp;
+    let top = if curv < 0.0 {
+        y0 - (yp - ym).powi(2) / (8.0 * curv)
+    } else {
+        y0
+    };
+    top.is_finite().then_some(sign * top)
+}
+
+/// Solves the symmetric positive system `a x = b` (n × n, row-major) by
+/// Gaussian elimination with partial pivoting; `None` if singular.
+fn solve(mut a: Vec<f64>, mut b: Vec<f64>, n: usize) -> Option<Vec<f64>> {
+    for col in 0..n {
+        let p = (col..n).max_by(|&r, &s| a[r * n + col].abs().total_cmp(&a[s * n + col].abs()))?;
+        if a[p * n + col].abs() < 1e-12 {
+            return None;
+        }
+        if p != col {
+            for c in 0..n {
+                a.swap(p * n + c, col * n + c);
+            }
+            b.swap(p, col);
+        }
+        for r in col + 1..n {
+            let f = a[r * n + col] / a[col * n + col];
+            for c in col..n {
+                a[r * n + c] -= f * a[col * n + c];
+            }
+            b[r] -= f * b[col];
+        }
+    }
+    let mut out = vec![0.0; n];
+    for r in (0..n).rev() {
+        let s: f64 = (r + 1..n).map(|c| a[r * n + c] * out[c]).sum();
+        out[r] = (b[r] - s) / a[r * n + r];
+    }
+    Some(out)
+}
+
+/// A fibre-optic displacement sensor's front-slope calibration curve
+/// (robobee, App D.1.6): output V(gap) = V_p (gap/g_p) e^(1 − gap/g_p),
+/// rising up to its optical peak V_p at gap g_p; the probe sits at
+/// `standoff` at zero displacement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrontSlope {
+    pub peak_volts: f64,
+    pub peak_gap: f64,
+    pub standoff: f64,
+}
+
+impl FrontSlope {
+    /// Sensor output (V) at displacement `x` (m) from the standoff.
+    pub fn volts(&self, x: f64) -> f64 {
+        let u = ((self.standoff + x) / self.peak_gap).max(0.0);
+        self.peak_volts * u * (1.0 - u).exp()
+    }
+    /// Displacement (m) that reads `v` volts: the curve inverted on its
+    /// front slope by Newton's method (outputs at or above the peak map to
+    /// the peak, at or below zero to zero gap).
+    pub fn displacement(&self, v: f64) -> f64 {
+        let r = v / self.peak_volts;
+        let u = if r >= 1.0 {
+            1.0
+        } else if r <= 0.0 {
+            0.0
+        } else {
+            // f(u) = u e^(1−u) − r, f' = (1 − u) e^(1−u); start below the peak
+            let mut u = (self.standoff / self.peak_gap).min(0.9);
+            for _ in 0..50 {
+                let e = (1.0 - u).exp();
+                let step = (u * e - r) / ((1.0 - u) * e);
+                u = (u - step).clamp(1e-12, 1.0 - 1e-9);
+                if step.abs() < 1e-14 {
+                    break;
+                }
+            }
+            u
+        };
+        u * self.peak_gap - self.standoff
+    }
 }
 
 /// Mean and sample standard deviation (NaN sd for one value; NaN for none).
@@ -398,6 +567,25 @@ mod tests {
         let s = steady(&c, 2.0, 10.0, 0.05);
         assert!((s.pp_mean - 0.8).abs() < 1e-3, "{s:?}");
         assert!((s.f_mean - 2.3).abs() < 0.01, "{s:?}");
+    }
+
+    #[test]
+    fn front_slope_calibration_inverts_exactly() {
+        let c = FrontSlope {
+            peak_volts: 5.0,
+            peak_gap: 6e-4,
+            standoff: 3e-4,
+        };
+        for x in [-2.5e-4, -1e-4, 0.0, 3e-5, 1.5e-4, 2.9e-4] {
+            let back = c.displacement(c.volts(x));
+            assert!((back - x).abs() < 1e-12, "{x} -> {back}");
+        }
+        assert!((c.displacement(6.0) - 3e-4).abs() < 1e-15);
+        // the linearisation about the standoff stretches a ±1.2e-4 m stroke
+        let slope = (c.volts(1e-6) - c.volts(-1e-6)) / 2e-6;
+        let lin = |x: f64| (c.volts(x) - c.volts(0.0)) / slope;
+        let stretch = (lin(1.2e-4) - lin(-1.2e-4)) / 2.4e-4;
+        assert!(stretch > 1.02, "{stretch}");
     }
 
     #[test]

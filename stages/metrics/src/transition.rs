@@ -173,6 +173,19 @@ impl TransitionSummary {
     }
 }
 
+/// The stiffness (per unit gain F_a/T, N m/rad) that the asynchronous term
+/// of the combined forcing adds at angular frequency `omega` (rad/s), from
+/// its linearisation: F_async = −(F_a/T)(g ∗ φ̇) (Eq D.7) with the unit-area
+/// kernel g(t) ∝ e^(−r4 t) − e^(−r3 t), H(s) = r3 r4 / ((s + r3)(s + r4)),
+/// so I φ̈ + k φ = −(F_a/T) s H(s) φ and the real part of s H(s) at s = iω,
+/// −ω Im H(iω) = r3 r4 (r3 + r4) ω² / ((r3 r4 − ω²)² + (r3 + r4)² ω²), adds
+/// to k. It is positive for every ω, r3, r4 > 0: at K_r = 0 the emergent
+/// frequency lies above the natural frequency √(k/I) at any gain.
+pub fn dsa_added_stiffness(r3: f64, r4: f64, omega: f64) -> f64 {
+    let w2 = omega * omega;
+    r3 * r4 * (r3 + r4) * w2 / ((r3 * r4 - w2).powi(2) + (r3 + r4).powi(2) * w2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -217,6 +230,21 @@ mod tests {
         )
         .unwrap();
         summarise(&c, &ph, 0.05).unwrap()
+    }
+
+    #[test]
+    fn dsa_term_stiffens_at_every_frequency() {
+        let (r3, r4) = (225.0, 135.0);
+        for f in [1.0, 20.0, 67.0, 90.1, 300.0, 5000.0] {
+            let w = TAU * f;
+            // Re[iω H(iω)] by complex arithmetic
+            let (dr, di) = (r3 * r4 - w * w, w * (r3 + r4));
+            let (hr, hi) = (r3 * r4 * dr / (dr * dr + di * di), -r3 * r4 * di / (dr * dr + di * di));
+            let re = -w * hi;
+            let _ = hr;
+            let k = dsa_added_stiffness(r3, r4, w);
+            assert!(k > 0.0 && (k - re).abs() <= 1e-12 * re.abs(), "{f}: {k} vs {re}");
+        }
     }
 
     #[test]

@@ -264,15 +264,18 @@ pub struct BeeTransDesign {
     /// r3 (s^-1) and r4/r3 of the dSA kernel.
     pub r3: f64,
     pub r4_ratio: f64,
-    /// N per (rad/s) of wing velocity.
-    pub async_gain: f64,
-    /// N.
-    pub sync_force: f64,
     pub f_s_hz: Vec<f64>,
     pub sync_s: f64,
     pub ramp_s: f64,
     pub async_s: f64,
     pub theta0_deg: f64,
+}
+
+impl BeeTransDesign {
+    /// Time to peak of the dSA kernel (s), Eq D.5.
+    pub fn t0(&self) -> f64 {
+        (1.0 / self.r4_ratio).ln() / ((1.0 - self.r4_ratio) * self.r3)
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -326,7 +329,10 @@ pub(crate) fn validate(p: &Protocol) -> Result<(), ProtocolError> {
         "ch1_sweep" | "ch2_step" | "ch2_crossflow" => p.expect_params(series::PARAMS)?,
         "spring_tester" => p.expect_params(spring_tester::PARAMS)?,
         "ergometer" => p.expect_params(ergometer::PARAMS)?,
-        "robobee_dsa" | "robobee_transitions" => p.expect_params(robobee::PARAMS)?,
+        "robobee_dsa" => p.expect_params(robobee::PARAMS)?,
+        "robobee_transitions" => {
+            p.expect_params(&[robobee::PARAMS, robobee::TRANSITION_SETTINGS].concat())?
+        }
         "ch3_async" => p.expect_params(torque::PARAMS)?,
         "ch4_grid" => p.expect_params(&[torque::PARAMS, torque::CH4_GRID_SETTINGS].concat())?,
         "ch4_transitions" | "ch4_entrainment" => {
@@ -615,7 +621,8 @@ pub(crate) fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
         }
         "robobee_transitions" => {
             let d: BeeTransDesign = p.design()?;
-            let t0 = (1.0 / d.r4_ratio).ln() / ((1.0 - d.r4_ratio) * d.r3);
+            let t0 = d.t0();
+            let (async_gain, sync_force) = (p.param("async_gain")?, p.param("sync_force")?);
             let kr = vec![(0.0, 1.0), (d.sync_s, 1.0), (d.sync_s + d.ramp_s, 0.0)];
             let dur = d.sync_s + d.ramp_s + d.async_s;
             for f in &d.f_s_hz {
@@ -626,8 +633,8 @@ pub(crate) fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
                         ("r3", fmt_f(d.r3)),
                         ("r4_ratio", fmt_f(d.r4_ratio)),
                         ("t0_s", fmt_f(t0)),
-                        ("async_gain", fmt_f(d.async_gain)),
-                        ("sync_force", fmt_f(d.sync_force)),
+                        ("async_gain", fmt_f(async_gain)),
+                        ("sync_force", fmt_f(sync_force)),
                         ("v_max", fmt_f(d.v_max)),
                         (
                             "kr_schedule",
@@ -644,8 +651,8 @@ pub(crate) fn plan(p: &Protocol) -> Result<Vec<TrialPlan>, ProtocolError> {
                         law: robobee::Law::Combined {
                             t0,
                             r4_ratio: d.r4_ratio,
-                            async_gain: d.async_gain,
-                            sync_force: d.sync_force,
+                            async_gain,
+                            sync_force,
                             f_s: *f,
                             kr: kr.clone(),
                         },
@@ -1236,6 +1243,16 @@ pub fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
         "ch4_entrainment" => {
             let d: Ch4EntrainDesign = p.design()?;
             torque::observe_ch4(p, &d.rig, &d.rig.gains(p)?, d.f_a_hz, quantity)
+        }
+        "robobee_transitions" => {
+            let d: BeeTransDesign = p.design()?;
+            robobee::observe_transitions(
+                p,
+                (d.t0(), d.r4_ratio),
+                d.v_max,
+                d.theta0_deg.to_radians(),
+                quantity,
+            )
         }
         "ergometer" => ergometer::observe(p, quantity)?.ok_or_else(|| {
             err(

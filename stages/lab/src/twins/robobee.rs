@@ -43,6 +43,11 @@ pub const PARAMS: &[&str] = &[
     "trial_stiffness_cv",
 ];
 
+/// The experimenter's control settings of the transitions (E4.5), kept with
+/// the twin's values so that the protocol's `[calibration]` can fit them
+/// (App D.1.6 does not state them).
+pub const TRANSITION_SETTINGS: &[&str] = &["async_gain", "sync_force"];
+
 /// A vortex ring passing the wing: air velocity (as wing-rate equivalent,
 /// rad/s) with a Gaussian time course.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -269,9 +274,8 @@ pub fn true_cycles(t: &[f64], angle: &[f64]) -> Vec<(f64, f64, f64)> {
     };
     up.windows(2)
         .map(|w| {
-            let seg = &angle[w[0]..w[1]];
-            let hi = seg.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let lo = seg.iter().copied().fold(f64::INFINITY, f64::min);
+            // the extremes between the samples (the sampled ones fall short)
+            let (hi, lo) = super::torque::extremes_between(angle, w[0], w[1]);
             let (t0, t1) = (at(w[0]), at(w[1]));
             (t0, hi - lo, 1.0 / (t1 - t0))
         })
@@ -333,4 +337,84 @@ pub fn steady_window(run: &BeeRun) -> (f64, f64) {
             (0.5 * (t_async + run.duration), run.duration)
         }
     }
+}
+
+/// Length of a calibration observation run (s); measured over its second half.
+pub const OBSERVE_RUN_S: f64 = 1.0;
+
+/// The protocol as a nominal rig: no run-to-run variation, no sensor noise,
+/// no DAQ jitter (the twin's noise-free view of itself).
+fn nominal(p: &Protocol) -> Protocol {
+    let mut q = p.clone();
+    for k in ["trial_stiffness_cv", "sensor_noise", "daq_jitter"] {
+        if let Some(v) = q.twin.get_mut(k) {
+            v.value = 0.0;
+        }
+    }
+    q
+}
+
+/// Mean peak-to-peak (deg) and frequency (Hz) of the true wing angle over
+/// the second half of a noise-free [`OBSERVE_RUN_S`] run at constant K_r
+/// (`None` when it does not oscillate there).
+fn observe_run(
+    p: &Protocol,
+    kernel: (f64, f64),
+    v_max: f64,
+    theta0: f64,
+    kr: f64,
+    f_s: f64,
+) -> Result<Option<(f64, f64)>, ProtocolError> {
+    let q = nominal(p);
+    let run = BeeRun {
+        duration: OBSERVE_RUN_S,
+        v_max,
+        law: Law::Combined {
+            t0: kernel.0,
+            r4_ratio: kernel.1,
+            async_gain: q.param("async_gain")?,
+            sync_force: q.param("sync_force")?,
+            f_s,
+            kr: vec![(0.0, kr)],
+        },
+        vortices: vec![],
+        theta0,
+    };
+    let out = simulate(&q, &run, &mut Rng::from_seed(0))?;
+    let v = truths("observe", &out, 0.5 * OBSERVE_RUN_S, OBSERVE_RUN_S);
+    let get = |k: &str| v.iter().find(|t| t.quantity == k).map(|t| t.value);
+    Ok(get("pp_deg").zip(get("frequency_hz")))
+}
+
+/// The transitions' calibration observables (App D.1.6, D.1.4's iterative
+/// force tuning): `free_pp_deg` and `free_f_hz` of the K_r = 0 run, and
+/// `sync_over_free_pp`, the K_r = 1 amplitude at f_s = f_a over the free
+/// one. No oscillation reads as 0° (ratio 0) and a NaN frequency.
+/// `kernel` = (t0 s, r4/r3).
+pub fn observe_transitions(
+    p: &Protocol,
+    kernel: (f64, f64),
+    v_max: f64,
+    theta0: f64,
+    quantity: &str,
+) -> Result<f64, ProtocolError> {
+    if !["free_pp_deg", "free_f_hz", "sync_over_free_pp"].contains(&quantity) {
+        return Err(ProtocolError {
+            file: p.file.clone(),
+            key: "calibration.targets".into(),
+            detail: format!(
+                "twin kind `{}` has no calibration observable `{quantity}` (free_pp_deg, free_f_hz, sync_over_free_pp)",
+                p.experiment.kind
+            ),
+        });
+    }
+    let free = observe_run(p, kernel, v_max, theta0, 0.0, 100.0)?;
+    Ok(match (quantity, free) {
+        ("free_pp_deg", f) => f.map_or(0.0, |f| f.0),
+        ("free_f_hz", f) => f.map_or(f64::NAN, |f| f.1),
+        (_, None) => 0.0,
+        (_, Some((pp, f_a))) => {
+            observe_run(p, kernel, v_max, theta0, 1.0, f_a)?.map_or(0.0, |s| s.0 / pp)
+        }
+    })
 }

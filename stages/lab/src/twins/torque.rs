@@ -497,10 +497,7 @@ pub fn motion_of(t: &[f64], x: &[f64], from: f64, to: f64) -> Option<Motion> {
     let pp: Vec<f64> = ups
         .windows(2)
         .map(|w| {
-            let s = &x[w[0].0..w[1].0];
-            let (lo, hi) = s.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
-                (a.0.min(v), a.1.max(v))
-            });
+            let (hi, lo) = extremes_between(x, w[0].0, w[1].0);
             (hi - lo).to_degrees()
         })
         .collect();
@@ -518,6 +515,30 @@ pub fn motion_of(t: &[f64], x: &[f64], from: f64, to: f64) -> Option<Motion> {
         pp_sd_deg,
         period_cv: p_sd / p_mean,
     })
+}
+
+/// Highest and lowest value of a sampled smooth signal over `x[a..b]`, each
+/// refined by the parabola through its sample and the two neighbours: the
+/// true motion's extremes fall between samples, and the sampled ones fall
+/// short of them by up to (π f/f_s)²/2 of the amplitude at each end (0.16 %
+/// at 180 Hz sampled at 10 kHz), alike in every cycle.
+pub fn extremes_between(x: &[f64], a: usize, b: usize) -> (f64, f64) {
+    let arg = |better: fn(f64, f64) -> bool| {
+        (a..b).fold(a, |i, j| if better(x[j], x[i]) { j } else { i })
+    };
+    let refine = |i: usize| {
+        if i == 0 || i + 1 >= x.len() {
+            return x[i];
+        }
+        let (y0, y1, y2) = (x[i - 1], x[i], x[i + 1]);
+        let c = y0 - 2.0 * y1 + y2;
+        if c == 0.0 {
+            y1
+        } else {
+            y1 - (y2 - y0).powi(2) / (8.0 * c)
+        }
+    };
+    (refine(arg(|u, v| u > v)), refine(arg(|u, v| u < v)))
 }
 
 fn mean_sd(v: &[f64]) -> (f64, f64) {

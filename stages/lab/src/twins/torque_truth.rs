@@ -343,6 +343,30 @@ mod tests {
         assert_eq!(get("band_lo_hz", "level0.3"), None);
     }
 
+    /// The true motion's extremes fall between samples: at 180 Hz sampled
+    /// at 10 kHz the sampled peak-to-peak falls short by up to 0.16 % (the
+    /// robobee's ~27° stroke by up to 0.04°, typically 0.01°), more than the
+    /// analysis's error; the refined extremes are those of the continuous
+    /// motion.
+    #[test]
+    fn true_extremes_lie_between_the_samples() {
+        let (f, fs) = (180.0, 1e4);
+        let mut worst_sampled: f64 = 0.0;
+        let mut worst_refined: f64 = 0.0;
+        for k in 0..20 {
+            let ph = 0.3 * k as f64;
+            let x: Vec<f64> = (0..200)
+                .map(|i| (TAU * f * i as f64 / fs + ph).sin())
+                .collect();
+            let (hi, lo) = super::super::torque::extremes_between(&x, 1, 120);
+            let (shi, slo) = x[1..120].iter().fold((f64::MIN, f64::MAX), |a, &v| (a.0.max(v), a.1.min(v)));
+            worst_sampled = worst_sampled.max((2.0 - (shi - slo)).abs());
+            worst_refined = worst_refined.max((2.0 - (hi - lo)).abs());
+        }
+        assert!(worst_sampled > 2e-4, "{worst_sampled}");
+        assert!(worst_refined < 1e-5, "{worst_refined}");
+    }
+
     #[test]
     fn stop_time_is_when_the_wing_stays_still() {
         let t: Vec<f64> = (0..4000).map(|i| i as f64 * 1e-3).collect();

@@ -43,6 +43,9 @@ pub struct Record<'a> {
     pub cycles: Vec<Cycle>,
     /// Mean sample rate (Hz).
     pub fs: f64,
+    /// Quantisation step of the record (units of the angle; 0 when it has
+    /// none that matters, e.g. below its noise).
+    pub resolution: f64,
 }
 
 impl<'a> Record<'a> {
@@ -54,7 +57,13 @@ impl<'a> Record<'a> {
             angle,
             cycles,
             fs,
+            resolution: 0.0,
         })
+    }
+    /// The record of an encoder (or ADC) with quantisation step `q`.
+    pub fn with_resolution(mut self, q: f64) -> Self {
+        self.resolution = q;
+        self
     }
     /// Time of the last sample.
     pub fn end(&self) -> f64 {
@@ -73,11 +82,15 @@ pub struct Mean {
 }
 
 impl Mean {
-    /// Mean ± t(0.975, n − 1)·sd/√n; NaN interval for fewer than two values.
-    fn of(mean: f64, sd: f64, n: usize) -> Self {
+    /// Mean ± √((t(0.975, n − 1)·sd/√n)² + (1.96·u_sys)²); NaN interval for
+    /// fewer than two values. `u_sys` is a standard uncertainty shared by
+    /// every cycle (an error that repeats from cycle to cycle does not
+    /// shrink with their number; GUM type B, combined in quadrature).
+    fn of(mean: f64, sd: f64, n: usize, u_sys: f64) -> Self {
         let half = if n >= 2 {
-            springwing_signal::fits::t_quantile(0.95, n - 1).unwrap_or(f64::NAN) * sd
-                / (n as f64).sqrt()
+            let stat = springwing_signal::fits::t_quantile(0.95, n - 1).unwrap_or(f64::NAN) * sd
+                / (n as f64).sqrt();
+            stat.hypot(1.96 * u_sys)
         } else {
             f64::NAN
         };
@@ -100,15 +113,37 @@ pub struct SteadyMotion {
     pub f: Mean,
 }
 
-/// [`SteadyMotion`] of the cycles of at least `min_pp` starting in `[from, to)`.
-pub fn steady_motion(cycles: &[Cycle], from: f64, to: f64, min_pp: f64) -> SteadyMotion {
+/// Standard uncertainty of a peak-to-peak amplitude read from a record
+/// quantised in steps of `q`: each extreme is placed within ±q/2 (uniform),
+/// so their difference is within a triangular ±q, sd q/√6. In a periodic
+/// motion the same rounding recurs every cycle, so this part of the error
+/// is common to all cycles (it is the whole error when every cycle reads
+/// the same number of counts).
+pub fn pp_resolution_uncertainty(q: f64) -> f64 {
+    q / 6f64.sqrt()
+}
+
+/// [`SteadyMotion`] of the cycles of at least `min_pp` starting in `[from, to)`
+/// of a record quantised in steps of `resolution`.
+pub fn steady_motion(
+    cycles: &[Cycle],
+    from: f64,
+    to: f64,
+    min_pp: f64,
+    resolution: f64,
+) -> SteadyMotion {
     let s = steady(cycles, from, to, min_pp);
     SteadyMotion {
         from,
         to,
         summary: s,
-        pp: Mean::of(s.pp_mean, s.pp_sd, s.cycles),
-        f: Mean::of(s.f_mean, s.f_sd, s.cycles),
+        pp: Mean::of(
+            s.pp_mean,
+            s.pp_sd,
+            s.cycles,
+            pp_resolution_uncertainty(resolution),
+        ),
+        f: Mean::of(s.f_mean, s.f_sd, s.cycles, 0.0),
     }
 }
 
@@ -127,7 +162,7 @@ pub struct FreeRun {
 pub fn free_run(r: &Record, t_start: f64, o: &RobotOptions) -> Result<FreeRun, MetricError> {
     let end = r.end();
     let t_tail = end - o.regime.tail_fraction * (end - t_start);
-    let tail = steady_motion(&r.cycles, t_tail, end + 1.0, o.cycles.min_pp);
+    let tail = steady_motion(&r.cycles, t_tail, end + 1.0, o.cycles.min_pp, r.resolution);
     let f_fft = if tail.summary.cycles >= 2 {
         fft_peak_frequency(
             &r.angle[r.index_at(t_tail)..],
@@ -159,12 +194,13 @@ fn before_after(r: &Record, t_event: f64, t_restart: f64, min_pp: f64) -> [Stead
         .filter(|c| c.t + c.period <= t_event)
         .collect();
     [
-        steady_motion(&whole, 0.5 * t_event, t_event, min_pp),
+        steady_motion(&whole, 0.5 * t_event, t_event, min_pp, r.resolution),
         steady_motion(
             &r.cycles,
             t_restart + 0.5 * (end - t_restart),
             end + 1.0,
             min_pp,
+            r.resolution,
         ),
     ]
 }
@@ -209,6 +245,15 @@ pub struct Collision {
     /// `stop_s` in periods of the motion before the block; ∞ if it does not
     /// stop, NaN if there was no steady motion before it.
     pub stop_periods: f64,
+    /// Bounds of `stop_periods` from the record's resolution q: a range read
+    /// from quantised samples is the true range within ±q (each extreme
+    /// within ±q/2), so the true range is below the tolerance when the read
+    /// one is below tol − q (surely) and only if it is below tol + q; the
+    /// stop times at those two tolerances bracket the true one. The bracket
+    /// is wide when the wing, pressed against the block, still moves by a
+    /// good part of the tolerance (a synchronous drive keeps pushing it). NaN
+    /// bounds when either stop does not occur or the record has no resolution.
+    pub stop_periods_bounds: (f64, f64),
 }
 
 /// The instant the post meets the block: the first crossing of the block's
@@ -261,6 +306,19 @@ pub fn collision(
     } else {
         stop_s.map_or(f64::INFINITY, |s| s / period)
     };
+    let stop_at = |tol: f64| -> Result<f64, MetricError> {
+        Ok(match contact_s {
+            Some(tc) if period.is_finite() && tol > 0.0 && r.resolution > 0.0 => {
+                time_to_stop(r.t, r.angle, tc, block.remove_s, 0.5 * period, tol)?
+                    .map_or(f64::NAN, |s| s / period)
+            }
+            _ => f64::NAN,
+        })
+    };
+    let stop_periods_bounds = (
+        stop_at(o.stop_tol + r.resolution)?,
+        stop_at(o.stop_tol - r.resolution)?,
+    );
     Ok(Collision {
         regime: classify(&r.cycles, t_start, r.end(), &o.regime),
         before,
@@ -268,7 +326,43 @@ pub fn collision(
         contact_s,
         stop_s,
         stop_periods,
+        stop_periods_bounds,
     })
+}
+
+impl Collision {
+    /// When the wing is held still (s): the contact plus the time it took to
+    /// stop (`stop_s` is a duration from the contact, not an instant).
+    pub fn held_from(&self) -> Option<f64> {
+        Some(self.contact_s? + self.stop_s?)
+    }
+}
+
+/// Range (max − min) of a logged signal over `[a, b)`; NaN without samples.
+pub fn range_over(t: &[f64], v: &[f64], a: f64, b: f64) -> f64 {
+    let (lo, hi) = t
+        .iter()
+        .zip(v)
+        .filter(|(t, _)| **t >= a && **t < b)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |r, (_, &v)| {
+            (r.0.min(v), r.1.max(v))
+        });
+    if hi >= lo { hi - lo } else { f64::NAN }
+}
+
+/// Fig 3.11: the range of the actuator command `(t, cmd)` over the motion
+/// before the block (`[insert/2, insert)`, the window of the motion before)
+/// and while the block holds the wing: from a tenth of the held time after
+/// the wing stopped (the dSA filter rings down for tens of ms after the
+/// velocity reaches zero) to the block's removal. A wing that never stops is
+/// "held" from its contact on. `None` without a contact.
+pub fn command_ranges(t: &[f64], cmd: &[f64], block: &Block, c: &Collision) -> Option<(f64, f64)> {
+    let held = c.held_from().or(c.contact_s)?;
+    let from = held + 0.1 * (block.remove_s - held);
+    Some((
+        range_over(t, cmd, 0.5 * block.insert_s, block.insert_s),
+        range_over(t, cmd, from, block.remove_s),
+    ))
 }
 
 /// The final window of a forced run.
@@ -298,7 +392,7 @@ pub fn steady_window(
     } else {
         0.5 * end
     };
-    let motion = steady_motion(&r.cycles, end - w, end + 1.0, o.cycles.min_pp);
+    let motion = steady_motion(&r.cycles, end - w, end + 1.0, o.cycles.min_pp, r.resolution);
     let oscillating = motion.summary.cycles >= o.regime.min_cycles;
     if !oscillating {
         return Ok(Window {
@@ -369,8 +463,9 @@ pub fn transition(
 ) -> Transition {
     let end = r.end();
     let min_pp = o.cycles.min_pp;
-    let motion = steady_motion(&r.cycles, t_start, end + 1.0, min_pp);
-    let half = |h: (f64, f64)| steady_motion(&r.cycles, 0.5 * (h.0 + h.1), h.1, min_pp);
+    let q = r.resolution;
+    let motion = steady_motion(&r.cycles, t_start, end + 1.0, min_pp, q);
+    let half = |h: (f64, f64)| steady_motion(&r.cycles, 0.5 * (h.0 + h.1), h.1, min_pp, q);
     let asyn = holds(schedule, 0.0, end);
     Transition {
         oscillating: motion.summary.cycles >= o.regime.min_cycles,
@@ -407,6 +502,114 @@ mod tests {
     fn encoder(x: f64) -> f64 {
         let q = 2.0 * PI / 4096.0;
         (x / q).round() * q
+    }
+
+    /// splitmix64 uniform in [0, 1) and a Box–Muller normal.
+    struct Rand(u64);
+    impl Rand {
+        fn u(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn n(&mut self) -> f64 {
+            (-2.0 * (1.0 - self.u()).ln()).sqrt() * (TAU * self.u()).cos()
+        }
+    }
+    use std::f64::consts::TAU;
+
+    /// Monte Carlo coverage of the steady amplitude's 95 % interval with a
+    /// known truth: limit cycles (a sine with a 10 % third harmonic, so the
+    /// peaks are not those of a sine) at random amplitude, frequency and
+    /// phase, recorded (a) by a 4096-count encoder with 0.15 count of read
+    /// noise at 1 kHz, as the roboflapper, and (b) with white noise of
+    /// 0.15° at 10 kHz, as the robobee's sensor. The truth is the waveform's
+    /// exact peak-to-peak. With the raw highest and lowest samples (the
+    /// former estimator) (a) read the same counts every cycle, a zero-width
+    /// interval that missed the truth in most runs, and (b) overshot by the
+    /// noise at both ends (+1.5 % at 8°) in every cycle alike.
+    #[test]
+    fn amplitude_intervals_cover_the_truth_at_their_level() {
+        let mut rng = Rand(20230601);
+        for (case, fs, noise_deg, counts) in [("encoder", 1000.0, 0.0f64, Some(4096u32)), ("sensor", 1e4, 0.15, None)] {
+            let (runs, mut covered, mut rel) = (300, 0, Vec::new());
+            for _ in 0..runs {
+                let pp_deg = if counts.is_some() {
+                    3.0 + 100.0 * rng.u()
+                } else {
+                    5.0 + 40.0 * rng.u()
+                };
+                let f = if counts.is_some() {
+                    2.0 + 4.0 * rng.u()
+                } else {
+                    60.0 + 40.0 * rng.u()
+                };
+                let ph = TAU * rng.u();
+                let dur = 40.0 / f;
+                let t = grid(fs, dur);
+                let wave = |s: f64| {
+                    let w = TAU * f * s + ph;
+                    w.sin() + 0.1 * (3.0 * w).sin()
+                };
+                // exact peak-to-peak of sin w + 0.1 sin 3w: its extrema are where cos w + 0.3 cos 3w = 0
+                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for i in 0..200_000 {
+                    let w = TAU * i as f64 / 200_000.0;
+                    let v = w.sin() + 0.1 * (3.0 * w).sin();
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+                let scale = pp_deg.to_radians() / (hi - lo);
+                let truth = pp_deg.to_radians();
+                let q = counts.map_or(0.0, |c| TAU / c as f64);
+                let x: Vec<f64> = t
+                    .iter()
+                    .map(|&s| {
+                        let v = scale * wave(s);
+                        match counts {
+                            Some(_) => (v / q + 0.15 * rng.n()).round() * q,
+                            None => v + noise_deg.to_radians() * rng.n(),
+                        }
+                    })
+                    .collect();
+                let mut o = opts();
+                o.cycles.f_max = 2.0 * f;
+                let r = Record::new(&t, &x, &o.cycles).unwrap().with_resolution(q);
+                let m = steady_motion(&r.cycles, 0.25 * dur, dur + 1.0, o.cycles.min_pp, q);
+                if m.pp.ci.0 <= truth && truth <= m.pp.ci.1 {
+                    covered += 1;
+                }
+                rel.push((m.pp.value / truth - 1.0).abs());
+            }
+            rel.sort_by(f64::total_cmp);
+            let share = covered as f64 / runs as f64;
+            let median = rel[rel.len() / 2];
+            println!("{case}: coverage {share:.3}, median |relative error| {median:.2e}");
+            assert!(share >= 0.9, "{case}: 95 % intervals cover the truth in {share:.3} of runs");
+            assert!(median < 2e-3, "{case}: median relative error {median:.2e}");
+        }
+    }
+
+    #[test]
+    fn fitted_extremum_of_a_harmonic_wave_is_its_peak() {
+        // a peak between samples (phase offset), with a third harmonic
+        let w = |j: f64| {
+            let p = TAU * (j - 50.3) / 101.0;
+            2.0 * (p.cos() + 0.1 * (3.0 * p).cos())
+        };
+        let x: Vec<f64> = (0..300).map(|j| w(j as f64)).collect();
+        let v = crate::oscillation::extremum(&x, 50, 101.0, true).unwrap();
+        assert!((v - 2.2).abs() < 1e-6, "{v}");
+        let lo = crate::oscillation::extremum(&x, 101, 101.0, false).unwrap();
+        let exact = (0..100_000)
+            .map(|j| w(50.3 + 101.0 * j as f64 / 100_000.0))
+            .fold(f64::INFINITY, f64::min);
+        assert!((lo - exact).abs() < 1e-6, "{lo} vs {exact}");
+        // the period leaves the record, or is too short to fit
+        assert_eq!(crate::oscillation::extremum(&x, 20, 101.0, true), None);
+        assert_eq!(crate::oscillation::extremum(&x, 20, 11.0, true), None);
     }
 
     #[test]
@@ -507,8 +710,57 @@ mod tests {
         let stop = col.stop_s.unwrap();
         assert!((stop - 0.065).abs() < 0.01, "{col:?}");
         assert!((col.stop_periods - 0.325).abs() < 0.05, "{col:?}");
+        // without a resolution no bounds; with one they bracket the estimate
+        assert!(col.stop_periods_bounds.0.is_nan());
+        let q = 2.0 * PI / 4096.0;
+        let rq = Record::new(&t, &x, &opts().cycles).unwrap().with_resolution(q);
+        let cq = collision(&rq, 0.6, &b, 12.0, &opts()).unwrap();
+        let (lo, hi) = cq.stop_periods_bounds;
+        assert!(lo <= cq.stop_periods && cq.stop_periods <= hi, "{cq:?}");
         assert!((col.before.f.value - 5.0).abs() < 0.01);
         assert!((col.after.f.value - 5.0).abs() < 0.01);
+    }
+
+    /// The held window starts when the wing has stopped: at the contact plus
+    /// the stop time. (It was taken from the stop *duration* as if it were an
+    /// instant, so the "held" window began near t = 1 s and contained all the
+    /// flapping before the block: identical command ranges before and while
+    /// held, whatever the controller did.)
+    #[test]
+    fn command_range_while_held_is_measured_after_the_stop() {
+        let t_c = 10.0 + (0.5 - (0.5f64).asin() / PI) / 5.0;
+        let (t, x) = collided(t_c);
+        let b = Block {
+            insert_s: 10.0,
+            remove_s: 12.0,
+            angle: 20f64.to_radians(),
+        };
+        let r = Record::new(&t, &x, &opts().cycles).unwrap();
+        let col = collision(&r, 0.6, &b, 12.0, &opts()).unwrap();
+        let held = col.held_from().unwrap();
+        assert!((held - (t_c + 0.065)).abs() < 0.01, "{held}");
+        // a dSA-like command: ±1 N m while flapping, ringing down after the
+        // contact with a 20 ms time constant, zero while held, back after 12 s
+        let cmd: Vec<f64> = t
+            .iter()
+            .map(|&s| {
+                if s < t_c {
+                    (2.0 * PI * 5.0 * s).cos()
+                } else if s < 12.0 {
+                    (-(s - t_c) / 0.02).exp()
+                } else {
+                    (2.0 * PI * 5.0 * s).cos()
+                }
+            })
+            .collect();
+        let (before, while_held) = command_ranges(&t, &cmd, &b, &col).unwrap();
+        assert!((before - 2.0).abs() < 1e-3, "{before}");
+        assert!(while_held < 1e-3 * before, "{while_held}");
+        // a command that keeps going keeps its range
+        let sync: Vec<f64> = t.iter().map(|&s| 0.1 * (2.0 * PI * 2.3 * s).sin()).collect();
+        let (b0, h0) = command_ranges(&t, &sync, &b, &col).unwrap();
+        assert!((h0 / b0 - 1.0).abs() < 1e-3, "{b0} {h0}");
+        assert!(range_over(&t, &cmd, 20.0, 21.0).is_nan());
     }
 
     #[test]
