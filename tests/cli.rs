@@ -836,3 +836,47 @@ fn a_parameter_outside_its_range_is_refused_naming_stage_key_and_value() {
         assert!(err.contains(expected), "{err}");
     }
 }
+
+#[test]
+fn notices_reach_a_log_and_an_output_directory_that_is_a_file_is_named() {
+    // stdout and stderr are pipes here, as in CI: the notices must still show
+    let dir = project();
+    ok(&springwing(dir.path(), &["run", "fig1_9b"], &[]));
+    let paths = ok(&springwing(
+        dir.path(),
+        &["status", "--paths", "efficiency_theory"],
+        &[],
+    ));
+    let outputs = paths
+        .split_whitespace()
+        .find(|w| w.ends_with("/outputs"))
+        .unwrap_or_else(|| panic!("no entry path in {paths}"));
+    let mut bytes = fs::read(Path::new(outputs).join("curves.parquet")).unwrap();
+    bytes.push(0);
+    fs::write(Path::new(outputs).join("curves.parquet"), bytes).unwrap();
+    let out = springwing(dir.path(), &["run", "fig1_9b"], &[]);
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("corrupt efficiency_theory: curves.parquet")
+            && err.contains("recomputing")
+            && err.contains("ran     efficiency_theory")
+            && err.contains("(cached entry is corrupt"),
+        "{err}"
+    );
+
+    fs::write(dir.path().join("blocked"), "a file").unwrap();
+    let cfg = dir.path().join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap();
+    fs::write(&cfg, format!("out_dir = \"blocked\"\n{text}")).unwrap();
+    let out = springwing(dir.path(), &["run", "fig1_9b"], &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains(&format!(
+            "creating directory {}",
+            dir.path().join("blocked").display()
+        )),
+        "{err}"
+    );
+}

@@ -330,6 +330,7 @@ impl Project {
         let parts = self.parts(stage, upstream)?;
         let key = parts.key();
         let forced = opts.force.iter().any(|f| f == name);
+        let mut corrupt = None;
         if !forced {
             // exported outputs are re-hashed whatever their size and mtime:
             // damaged bytes must never reach the output directory
@@ -355,12 +356,15 @@ impl Project {
                     say(multi, format!("  corrupt {name}: {why}; recomputing"));
                     log.event(&serde_json::json!({"event": "corrupt", "stage": name, "key": key, "why": why}));
                     self.store.evict(&key)?;
+                    corrupt = Some(Dirty::Corrupt { why });
                 }
                 Check::Missing => {}
             }
         }
         let reasons: Vec<String> = if forced {
             vec![Dirty::Forced]
+        } else if let Some(c) = corrupt {
+            vec![c]
         } else {
             self.last_parts(name)
                 .map_or(vec![Dirty::NeverRun], |old| parts.reasons(&old))

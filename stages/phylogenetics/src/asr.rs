@@ -220,12 +220,13 @@ pub struct NodeMarginal {
 
 /// Marginals of internal nodes as [`NodeMarginal`] rows, in ape order.
 pub fn internal_marginals(tree: &crate::Tree, m: &Marginals) -> Vec<NodeMarginal> {
+    let mut clades = tree.clades();
     tree.internal_nodes()
         .into_iter()
         .map(|v: NodeId| NodeMarginal {
             node: v + 1,
             label: tree.nodes[v].label.clone(),
-            tips: tree.tips_below(v),
+            tips: std::mem::take(&mut clades[v]),
             probs: m.probs[v].clone(),
         })
         .collect()

@@ -197,6 +197,7 @@ pub fn analyse(inp: &Inputs) -> Result<Analysis> {
     let joint: JointReconstruction = problem.joint(&q, &prior);
     let depths = tree.depths();
     let height = tree.height();
+    let mut clades = tree.clades();
     let nodes = tree
         .preorder()
         .into_iter()
@@ -205,7 +206,7 @@ pub fn analyse(inp: &Inputs) -> Result<Analysis> {
             parent: tree.nodes[v].parent.map(|p| p + 1),
             is_tip: tree.is_tip(v),
             label: tree.nodes[v].label.clone(),
-            tips: tree.tips_below(v),
+            tips: std::mem::take(&mut clades[v]),
             branch_length: tree.nodes[v].length.unwrap_or(0.0),
             depth: depths[v],
             age: height - depths[v],

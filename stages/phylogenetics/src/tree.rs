@@ -514,6 +514,28 @@ impl Tree {
         out
     }
 
+    /// [`Tree::tips_below`] of every node, indexed by node id, in one
+    /// postorder pass: each node merges its children's sorted lists, so the
+    /// work is the size of the answer (linear for a deep chain of
+    /// single-child nodes, where one walk per node would be quadratic).
+    pub fn clades(&self) -> Vec<Vec<String>> {
+        let mut clades: Vec<Vec<String>> = vec![Vec::new(); self.nodes.len()];
+        for v in self.postorder() {
+            let children = &self.nodes[v].children;
+            clades[v] = if children.is_empty() {
+                vec![self.nodes[v].label.clone().unwrap_or_default()]
+            } else {
+                let mut tips: Vec<String> = children
+                    .iter()
+                    .flat_map(|c| clades[*c].iter().cloned())
+                    .collect();
+                tips.sort();
+                tips
+            };
+        }
+        clades
+    }
+
     /// Path from a node up to the root, both included.
     pub fn path_to_root(&self, id: NodeId) -> Vec<NodeId> {
         let mut out = vec![id];

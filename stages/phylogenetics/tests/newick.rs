@@ -157,3 +157,29 @@ proptest! {
         prop_assert_eq!(back, t);
     }
 }
+
+proptest! {
+    // every node's clade from the one-pass `clades` is its own `tips_below`
+    #[test]
+    fn clades_are_the_tips_below_every_node(n in 2usize..60, seed in 0u64..1000) {
+        let t = random_tree(n, seed);
+        let clades = t.clades();
+        for v in 0..t.n_nodes() {
+            prop_assert_eq!(&clades[v], &t.tips_below(v));
+        }
+    }
+}
+
+#[test]
+fn a_chain_of_single_child_nodes_has_the_same_clade_all_the_way_up() {
+    let depth = 1000;
+    let t = parse_newick(&format!(
+        "{}(B:1,A:1):1{};",
+        "(".repeat(depth),
+        "):1".repeat(depth)
+    ))
+    .expect("chain");
+    let clades = t.clades();
+    assert_eq!(clades.len(), depth + 3);
+    assert!(t.internal_nodes().iter().all(|&v| clades[v] == ["A", "B"]));
+}
