@@ -522,6 +522,18 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
     fs::copy(&logs[1], sweep.join("zz_copy.mcap")).unwrap();
     std::os::unix::fs::symlink(root.join("nowhere.mcap"), sweep.join("dangling.mcap")).unwrap();
     std::os::unix::fs::symlink(&sweep, sweep.join("loop")).unwrap();
+    // a log without the total inertia its analysis needs, and one whose
+    // spring stiffness is a word: excluded, naming the key
+    for (name, key, value) in [("no_i_t", "i_t", None), ("bad_k_s", "k_s", Some("stiff"))] {
+        let mut raw = springwing_ingest::read_raw(&logs[2]).unwrap();
+        match value {
+            None => raw.metadata.remove(key),
+            Some(v) => raw.metadata.insert(key.into(), v.into()),
+        };
+        raw.metadata.insert("trial_id".into(), name.into());
+        let path = sweep.join(format!("{name}.mcap"));
+        springwing_ingest::write_log(&path, &raw, &Default::default()).unwrap();
+    }
 
     ok(&springwing(root, &["run", "ingest_ch1_sweep"], &[]));
     let status = ok(&springwing(
@@ -555,6 +567,8 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
         ("ch1_sweep/dangling.mcap", "io"),
         ("ch1_sweep/notes.mcap", "corrupt"),
         ("ch1_sweep/zz_copy.mcap", "duplicate"),
+        ("ch1_sweep/no_i_t.mcap", "missing_metadata"),
+        ("ch1_sweep/bad_k_s.mcap", "invalid_metadata"),
     ];
     expected.sort();
     assert_eq!(found, expected, "{excl}");
@@ -566,13 +580,18 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
         messages.iter().any(|m| m.contains(&cut_name)),
         "{messages:?}"
     );
+    let fields = springwing::table::strs(&excl, "field", &excl_path).unwrap();
+    assert!(
+        fields.iter().any(|f| f == "i_t") && fields.iter().any(|f| f == "k_s"),
+        "{fields:?}"
+    );
 
     // every other log is a table, and a table holds exactly what its log holds
     let index_path = out.join("trials.parquet");
     let index = springwing::table::read(&index_path).unwrap();
     let tables = springwing::table::strs(&index, "file", &index_path).unwrap();
     let all_logs = springwing_ingest::list_logs(&sweep).unwrap();
-    assert_eq!(tables.len(), all_logs.len() - 4);
+    assert_eq!(tables.len(), all_logs.len() - 6);
     let good = &logs[1];
     let rel = good.strip_prefix(root.join("raw")).unwrap();
     let table = out.join("samples").join(rel.with_extension("parquet"));

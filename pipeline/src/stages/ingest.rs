@@ -116,6 +116,9 @@ fn run_ingest(ctx: &Ctx, _: &NoParams) -> Result<()> {
                         ),
                     }));
                 }
+                if let Err(e) = springwing_ingest::schema::check_metadata(&trial) {
+                    return Ok(Err(Exclusion::from(&e)));
+                }
                 let rel = file.strip_prefix(&dir).unwrap_or(file);
                 write_table(&out.join(table_path(rel)), &trial)?;
                 Ok(Ok(trial))

@@ -25,6 +25,7 @@ pub mod proto {
 mod error;
 mod import;
 mod read;
+pub mod schema;
 mod table;
 mod wire;
 mod write;

@@ -301,7 +301,10 @@ fn run_all_quick_then_list_and_read_everything() {
     for (f, r) in files.iter().zip(springwing_ingest::read_logs(&files)) {
         let t = r.unwrap();
         assert_eq!(f.file_stem().unwrap().to_str().unwrap(), t.trial_id);
+        // every trial carries what its experiment's analysis reads
+        springwing_ingest::schema::check_metadata(&t).unwrap();
     }
+
     for p in load_all(&protocols(), Profile::Quick).unwrap() {
         for f in planned_paths(&p, dir.path()).unwrap() {
             assert!(f.exists(), "{}", f.display());
@@ -311,10 +314,13 @@ fn run_all_quick_then_list_and_read_everything() {
     let probe = std::process::Command::new("python3")
         .args(["-c", "import mcap, mcap_protobuf.decoder"])
         .output();
-    if !probe.is_ok_and(|o| o.status.success()) {
-        println!("NOTE: skipped the Python reader check (pip install mcap mcap-protobuf-support)");
-        return;
-    }
+    // a prerequisite of `make test` (tools/prerequisites.sh installs it):
+    // missing, the check fails rather than passing as skipped
+    assert!(
+        probe.is_ok_and(|o| o.status.success()),
+        "the official Python MCAP reader is missing: run tools/prerequisites.sh \
+         (pip install mcap mcap-protobuf-support)"
+    );
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ingest/tests/python_reader.py");
     let out = std::process::Command::new("python3")
         .arg(script)
