@@ -288,6 +288,34 @@ fn require_positive(model: &str, params: &Value, keys: &[&str]) -> Result<(), Si
     Ok(())
 }
 
+/// Refuse a count below `min` (a fit needs samples to fit).
+fn require_at_least(model: &str, params: &Value, key: &str, min: f64) -> Result<(), SimulateError> {
+    match params.get(key).and_then(Value::as_f64) {
+        Some(v) if !(v >= min) => Err(invalid(model, key, v, &format!("must be at least {min}"))),
+        _ => Ok(()),
+    }
+}
+
+/// Refuse a part longer than its whole (an analysed window beyond the run),
+/// rather than clamping it silently.
+fn require_within(
+    model: &str,
+    params: &Value,
+    part: &str,
+    whole: &str,
+) -> Result<(), SimulateError> {
+    let get = |k: &str| params.get(k).and_then(Value::as_f64);
+    match (get(part), get(whole)) {
+        (Some(p), Some(w)) if !(p > 0.0 && p <= w) => Err(invalid(
+            model,
+            part,
+            p,
+            &format!("must be positive and at most {whole} = {w}"),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The most drive cycles (or natural periods) one `simulate` may run, and the
 /// most fixed steps of a hybrid model: a request beyond them is refused with
 /// the number it would need, instead of running for hours.
@@ -849,6 +877,8 @@ pub fn simulate(
         SERIES => {
             let (w, r, p) = configure(name, &SeriesWing::default(), &DimRun::default(), sets)?;
             require_positive(name, &p, &["inertia", "stiffness", "frequency", "duration"])?;
+            require_at_least(name, &p, "samples_per_cycle", 4.0)?;
+            require_within(name, &p, "window", "duration")?;
             require_budget(name, &p)?;
             let (s, t) = run_dimensional(name, &w, &r, true, want_trajectory)?;
             (p, s, t)
@@ -856,6 +886,8 @@ pub fn simulate(
         PARALLEL => {
             let (w, r, p) = configure(name, &ParallelWing::default(), &DimRun::default(), sets)?;
             require_positive(name, &p, &["inertia", "stiffness", "frequency", "duration"])?;
+            require_at_least(name, &p, "samples_per_cycle", 4.0)?;
+            require_within(name, &p, "window", "duration")?;
             require_budget(name, &p)?;
             let (s, t) = run_dimensional(name, &w, &r, false, want_trajectory)?;
             (p, s, t)
@@ -898,6 +930,7 @@ pub fn simulate(
                     "window",
                 ],
             )?;
+            require_at_least(name, &p, "samples_per_period", 4.0)?;
             require_budget(name, &p)?;
             let (s, t) = run_async(name, &a.0, &r, want_trajectory)?;
             (p, s, t)

@@ -48,6 +48,26 @@ fn a_run_beyond_the_budget_is_refused_with_what_it_would_need() {
     }
 }
 
+#[test]
+fn a_window_beyond_the_run_or_too_few_samples_is_refused_not_clamped() {
+    for (model, key, value, reason) in [
+        ("series-wing", "window", "100", "at most duration = 30"),
+        ("parallel-wing", "window", "0", "must be positive"),
+        ("series-wing", "samples_per_cycle", "0", "at least 4"),
+        ("async-wing", "samples_per_period", "1", "at least 4"),
+    ] {
+        let set = vec![(key.to_string(), value.to_string())];
+        let e = simulate(model, &set, false).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            matches!(e, SimulateError::BadValue { .. })
+                && text.contains(key)
+                && text.contains(reason),
+            "{model} {key}={value}: {text}"
+        );
+    }
+}
+
 /// Inputs the property test found panicking (window outside the run, a
 /// clamp with its bounds crossed, a sample count below the window).
 #[test]
