@@ -11,22 +11,64 @@ const EDGES: &[&str] = &[
     "0", "-1", "1e-300", "1e300", "nan", "inf", "-inf", "0.5", "3", "abc", "",
 ];
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(
-        std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(64)
-    ))]
-    #[test]
-    fn any_single_value_gives_a_result_or_a_named_error(
-        m in 0usize..64, k in 0usize..64, v in 0usize..EDGES.len()
-    ) {
-        let all = models();
-        let model = &all[m % all.len()];
-        let key = &model.parameters[k % model.parameters.len()].name;
-        let set = vec![(key.clone(), EDGES[v].to_string())];
-        match simulate(model.name, &set, false) {
-            Ok(_) => {}
-            Err(e) => prop_assert!(!e.to_string().is_empty()),
+/// The answer to one `key=value`: a result, or an error that says something.
+fn answers(model: &str, key: &str, value: &str) -> Result<(), String> {
+    let set = vec![(key.to_string(), value.to_string())];
+    match simulate(model, &set, false) {
+        Err(e) if e.to_string().is_empty() => Err(format!("{model} {key}={value}: empty error")),
+        _ => Ok(()),
+    }
+}
+
+#[test]
+fn every_edge_value_of_every_parameter_gives_a_result_or_a_named_error() {
+    for model in models() {
+        for p in &model.parameters {
+            for v in EDGES {
+                answers(model.name, &p.name, v).unwrap();
+            }
         }
+    }
+}
+
+/// Any value a user may type: an edge, any float, a float of everyday size,
+/// any integer.
+fn any_value() -> impl Strategy<Value = String> {
+    prop_oneof![
+        prop::sample::select(EDGES).prop_map(str::to_string),
+        any::<f64>().prop_map(|x| x.to_string()),
+        (-1e3..1e3f64).prop_map(|x| x.to_string()),
+        any::<i64>().prop_map(|x| x.to_string()),
+    ]
+}
+
+/// `PROPTEST_CASES` random values per model (e.g. 10000 for a long search).
+#[test]
+fn any_value_of_any_parameter_gives_a_result_or_a_named_error() {
+    use proptest::test_runner::{Config, TestRunner};
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(16);
+    for model in models() {
+        let started = std::time::Instant::now();
+        let mut runner = TestRunner::new(Config {
+            cases,
+            failure_persistence: None,
+            ..Config::default()
+        });
+        let keys: Vec<String> = model.parameters.iter().map(|p| p.name.clone()).collect();
+        runner
+            .run(
+                &(prop::sample::select(keys), any_value()),
+                |(key, value)| answers(model.name, &key, &value).map_err(TestCaseError::fail),
+            )
+            .unwrap();
+        println!(
+            "{}: {cases} cases in {:.1} s",
+            model.name,
+            started.elapsed().as_secs_f64()
+        );
     }
 }
 
