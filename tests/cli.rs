@@ -803,6 +803,22 @@ fn status_gates_ci_and_dry_run_says_what_would_run_without_running_it() {
         help.contains("ER") && help.contains("ARD") && help.contains("fitzjohn"),
         "{help}"
     );
+    let tree = root.join("data/phylogeny/misof_2014_fig1_insecta_orders_dated.nwk");
+    let states = root.join("data/phylogeny/tip_states.csv");
+    let nexus = ok(&springwing(
+        root,
+        &[
+            "asr",
+            tree.to_str().unwrap(),
+            states.to_str().unwrap(),
+            "--nexus",
+        ],
+        &[],
+    ));
+    assert!(
+        nexus.starts_with("#NEXUS") && nexus.contains("TREE reconstruction = [&R] ("),
+        "{nexus}"
+    );
 }
 
 #[test]

@@ -26,3 +26,7 @@ if ! python3 -c "import mcap, mcap_protobuf.decoder" 2>/dev/null; then
   echo "prerequisites: installing the Python MCAP reader (mcap, mcap-protobuf-support)"
   python3 -m pip install --quiet --disable-pip-version-check mcap mcap-protobuf-support
 fi
+if ! python3 -c "import Bio.Phylo" 2>/dev/null; then
+  echo "prerequisites: installing Biopython (reads the annotated NEXUS tree back)"
+  python3 -m pip install --quiet --disable-pip-version-check biopython
+fi

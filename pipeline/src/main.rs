@@ -150,6 +150,10 @@ enum Command {
         root_prior: AsrRootPrior,
         #[arg(long)]
         json: bool,
+        /// Print the tree with each node's posterior as annotated NEXUS
+        /// (for FigTree, treeio/ggtree or ape's read.nexus).
+        #[arg(long, conflicts_with = "json")]
+        nexus: bool,
     },
 }
 
@@ -228,7 +232,8 @@ fn real_main() -> Result<ExitCode> {
             fix,
             root_prior,
             json,
-        } => return asr(tree, states, *model, fix, *root_prior, *json),
+            nexus,
+        } => return asr(tree, states, *model, fix, *root_prior, *json, *nexus),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             clap_complete::generate(
@@ -528,6 +533,7 @@ fn asr(
     fix: &[String],
     root_prior: AsrRootPrior,
     json: bool,
+    nexus: bool,
 ) -> Result<ExitCode> {
     use anyhow::Context;
     use springwing_phylogenetics::mk::{ModelKind, RootPrior};
@@ -552,6 +558,12 @@ fn asr(
         .with_context(|| format!("{} with {}", tree.display(), states.display()))?;
     if json {
         println!("{}", serde_json::to_string_pretty(&result)?);
+    } else if nexus {
+        use springwing_phylogenetics::states::{code_tips, read_tip_states};
+        let tree = springwing_phylogenetics::tree::parse_newick(&tree_text)?;
+        let data = code_tips(&tree, &read_tip_states(&states_text)?, None)?;
+        let text = springwing_phylogenetics::nexus::annotated_nexus(&tree, &result, &data);
+        print!("{text}");
     } else {
         print!("{}", format_asr(&result));
     }

@@ -12,6 +12,7 @@ use springwing_phylogenetics::claims::{node_in_state, secondarily_in_state, sing
 use springwing_phylogenetics::compare::{ModelSpec, compare_models};
 use springwing_phylogenetics::constraints::{LineageOptions, lineage_constraint_product};
 use springwing_phylogenetics::mk::{ModelKind, Problem, RateModel, RootPrior};
+use springwing_phylogenetics::nexus::annotated_nexus;
 use springwing_phylogenetics::run::{AsrOptions, run_asr};
 use springwing_phylogenetics::simmap::{SimmapOptions, stochastic_map};
 use springwing_phylogenetics::states::{CharacterData, code_tips, read_tip_states};
@@ -155,7 +156,10 @@ fn phylo_stage(name: &str, run: fn(&Ctx, &Reconstruction) -> Result<()>) -> Stag
 // The main reconstruction and its tree figures.
 
 pub fn asr() -> Stage {
-    phylo_stage("asr", run_asr_stage).outputs(&["asr.json"])
+    phylo_stage("asr", run_asr_stage)
+        .outputs(&["asr.json", "asr.nex"])
+        // for FigTree, treeio/ggtree and ape's read.nexus
+        .export("asr.nex", "asr.nex")
 }
 
 fn run_asr_stage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
@@ -179,6 +183,10 @@ fn run_asr_stage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
     std::fs::write(
         ctx.output("asr.json")?,
         serde_json::to_string_pretty(&result)?,
+    )?;
+    std::fs::write(
+        ctx.output("asr.nex")?,
+        annotated_nexus(&inp.tree, &result, &inp.data),
     )?;
     Ok(())
 }

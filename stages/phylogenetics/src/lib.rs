@@ -31,6 +31,7 @@ pub mod constraints;
 pub mod dissertation;
 pub mod hidden;
 pub mod mk;
+pub mod nexus;
 pub mod run;
 pub mod simmap;
 pub mod states;

@@ -622,6 +622,12 @@ impl Tree {
     /// Write the tree as Newick (labels quoted with single quotes when needed,
     /// branch lengths in shortest round-trip form).
     pub fn to_newick(&self) -> String {
+        self.to_newick_with(&|_| None)
+    }
+
+    /// [`Tree::to_newick`] with a comment after each node's label, e.g. the
+    /// `[&p_async=0.38]` annotations FigTree and treeio read.
+    pub fn to_newick_with(&self, note: &dyn Fn(NodeId) -> Option<String>) -> String {
         let mut s = String::new();
         if let Some(n) = &self.name {
             // names that could not be read back unambiguously are not written
@@ -646,7 +652,7 @@ impl Tree {
                 Step::Enter(v) => {
                     let ch = &self.nodes[v].children;
                     if ch.is_empty() {
-                        self.write_label_len(v, &mut s);
+                        self.write_label_len(v, note(v), &mut s);
                     } else {
                         s.push('(');
                         st.push(Step::Close(v));
@@ -661,7 +667,7 @@ impl Tree {
                 Step::Sep => s.push(','),
                 Step::Close(v) => {
                     s.push(')');
-                    self.write_label_len(v, &mut s);
+                    self.write_label_len(v, note(v), &mut s);
                 }
             }
         }
@@ -669,9 +675,14 @@ impl Tree {
         s
     }
 
-    fn write_label_len(&self, v: NodeId, s: &mut String) {
+    fn write_label_len(&self, v: NodeId, note: Option<String>, s: &mut String) {
         if let Some(l) = &self.nodes[v].label {
             s.push_str(&quote_label(l));
+        }
+        if let Some(n) = note {
+            s.push('[');
+            s.push_str(&n);
+            s.push(']');
         }
         let len = if self.nodes[v].parent.is_none() {
             self.root_edge
