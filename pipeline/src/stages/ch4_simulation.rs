@@ -9,6 +9,7 @@ use std::sync::Mutex;
 
 use anyhow::{Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
+use springwing_figures::caption::printed;
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
 use springwing_simulation::dsa::DsaParams;
 use springwing_simulation::ode::FixedMethod;
@@ -1536,74 +1537,79 @@ fn table_d1_rows(m: &Mechanics, h: &HawkmothMorphology) -> Vec<MechRow> {
     let more: Vec<MechRow> = vec![
         row(
             "$R_2(m)$",
-            format!("{}", h.r2_m),
+            format!("{}", printed(h.r2_m)),
             "radius of 2nd moment of wing mass",
             h.r2_m,
         ),
         row(
             "$R_2(v)$",
-            format!("{}", h.r2_v),
+            format!("{}", printed(h.r2_v)),
             "radius of 2nd moment of added mass",
             h.r2_v,
         ),
         row(
             "$R_2(s)$",
-            format!("{}", h.r2_s),
+            format!("{}", printed(h.r2_s)),
             "radius of 2nd moment of wing shape",
             h.r2_s,
         ),
         row(
             "m#sub[w]",
-            format!("{} g", h.m_w * 1e3),
+            format!("{} g", printed(h.m_w * 1e3)),
             "wing mass (both wings)",
             h.m_w,
         ),
         row(
             "v̂",
-            format!("{}", h.v_hat),
+            format!("{}", printed(h.v_hat)),
             "non-dimensional added mass",
             h.v_hat,
         ),
         row(
             "ρ",
-            format!("{} kg m#super[−3]", h.rho),
+            format!("{} kg m#super[−3]", printed(h.rho)),
             "air density",
             h.rho,
         ),
         row(
             "A#sub[w]",
-            format!("{} mm#super[2]", h.a_w * 1e6),
+            format!("{} mm#super[2]", printed(h.a_w * 1e6)),
             "wing area (both)",
             h.a_w,
         ),
         row(
             "AR",
-            format!("{}", h.aspect_ratio),
+            format!("{}", printed(h.aspect_ratio)),
             "aspect ratio (both wings)",
             h.aspect_ratio,
         ),
         row(
             "L#sub[w]",
-            format!("{} mm", h.l_w * 1e3),
+            format!("{} mm", printed(h.l_w * 1e3)),
             "wing length",
             h.l_w,
         ),
-        row("C̃#sub[D]", format!("{}", h.c_d), "drag coefficient", h.c_d),
+        row(
+            "C̃#sub[D]",
+            format!("{}", printed(h.c_d)),
+            "drag coefficient",
+            h.c_d,
+        ),
         row(
             "l#sub[cp]",
-            format!("{} mm", h.l_cp * 1e3),
+            format!("{} mm", printed(h.l_cp * 1e3)),
             "aerodynamic centre of pressure",
             h.l_cp,
         ),
         row(
             "φ#sub[0]",
-            format!("{}°", h.phi0_deg),
+            format!("{}°", printed(h.phi0_deg)),
             "peak-to-peak stroke amplitude",
             h.phi0_deg,
         ),
         row(
             "X#sub[0]",
-            format!("{} mm", h.x0 * 1e3),
+            format!("{} mm", printed(h.x0 * 1e3)),
             "peak-to-peak muscle displacement",
             h.x0,
         ),

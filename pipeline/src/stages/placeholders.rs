@@ -223,7 +223,7 @@ fn dsa_kernel(kappa: f64) -> Result<Drawn> {
         y_label: "delayed force / F_a".into(),
         series: vec![
             Series {
-                label: format!("e^(−r4 t) − e^(−r3 t), κ = r4/r3 = {kappa}"),
+                label: format!("exp(−r₄t) − exp(−r₃t), κ = r₄/r₃ = {kappa}"),
                 x: ts.clone(),
                 y: gs.clone(),
                 style: SeriesStyle::Line,

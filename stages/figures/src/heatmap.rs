@@ -138,6 +138,8 @@ impl Heatmap {
             .y_desc(self.y_label.as_str())
             .axis_desc_style((style::FONT, style::LABEL_SIZE - 2))
             .label_style((style::FONT, style::TICK_SIZE - 1))
+            .x_label_formatter(&style::tick)
+            .y_label_formatter(&style::tick)
             .x_labels(5)
             .y_labels(5)
             .draw()
@@ -219,6 +221,7 @@ fn colour_bar<DB: DrawingBackend>(
         .y_desc(label)
         .axis_desc_style((style::FONT, style::TICK_SIZE))
         .label_style((style::FONT, style::TICK_SIZE - 1))
+        .y_label_formatter(&style::tick)
         .draw()
         .map_err(|e| e.to_string())?;
     let steps = 64;

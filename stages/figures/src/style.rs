@@ -70,11 +70,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_tick_at_zero_never_reads_negative() {
+        assert_eq!(tick(&-1e-17), "0.0");
+        assert_eq!(tick(&-0.0), "0.0");
+        assert_eq!(tick(&-0.25), "-0.25");
+        assert_eq!(tick(&2.0), "2.0");
+    }
+
+    #[test]
     fn sequential_hits_its_ends_and_clamps() {
         assert_eq!(sequential(0.0), RGBColor(68, 1, 84));
         assert_eq!(sequential(1.0), RGBColor(253, 231, 37));
         assert_eq!(sequential(7.0), sequential(1.0));
         assert_eq!(sequential(f64::NAN), sequential(0.0));
+    }
+}
+
+/// A tick label as plotters prints it, except that a tick within rounding of
+/// zero reads `0.0`, never `-0.0`.
+pub fn tick(v: &f64) -> String {
+    use plotters::coord::ranged1d::ValueFormatter;
+    let s = <plotters::coord::types::RangedCoordf64 as ValueFormatter<f64>>::format(v);
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
     }
 }
 
@@ -110,6 +129,8 @@ pub fn xy_axes<'a, DB: plotters::prelude::DrawingBackend>(
         .y_desc(y_label)
         .axis_desc_style((FONT, LABEL_SIZE))
         .label_style((FONT, TICK_SIZE))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(|e| e.to_string())?;
     Ok(chart)

@@ -5,6 +5,8 @@
 //! network nor the file system, and the fonts are the ones bundled with
 //! `typst-assets`: the same inputs give the same PDF bytes on any machine.
 
+pub mod lint;
+
 use std::collections::{BTreeMap, HashMap};
 use std::sync::OnceLock;
 
