@@ -1,13 +1,15 @@
 # springwing: `make report` regenerates everything; `make test` checks it.
 CARGO ?= cargo
-SPRINGWING = $(CARGO) run --quiet --bin springwing --
+# cargo's own progress shows while the first build runs
+SPRINGWING = $(CARGO) run --bin springwing --
 PROFILE ?= full
 
 .PHONY: report test bench data clean status prerequisites
 
 report:
-	$(SPRINGWING) run --profile $(PROFILE)
-	@echo "report: reports/out/springwing.pdf"
+	@echo "report: the first build compiles typst and polars (about 20 min on 2 cores); later ones take seconds"
+	$(SPRINGWING) bundle --profile $(PROFILE)
+	@echo "report: reports/out/springwing.pdf, its web twin reports/out/html/index.html and the supplement reports/out/supplement/"
 
 data:
 	$(SPRINGWING) lab --profile $(PROFILE)

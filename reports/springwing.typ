@@ -168,3 +168,10 @@ Logs that could not be read are left out of every analysis and listed here with 
     ..data.exclusions.map(e => ([#e.file], [#e.trial], [#e.kind], [#e.field], [#e.message])).flatten()
   )
 ]
+
+// The web page: one style sheet, and a click on a column header of the
+// scorecard (or any table) sorts by that column.
+#context if target() == "html" {
+  html.elem("style", read("lib/web.css"))
+  html.elem("script", read("lib/sortable.js"))
+}

@@ -113,6 +113,7 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
     assert!(bytes.starts_with(b"%PDF-") && bytes.trim_ascii_end().ends_with(b"%%EOF"));
     let text = pdf_text(&pdf(dir.path()));
     assert!(text.contains("Figure 1.9b"), "{text}");
+
     assert!(
         text.contains("Theoretical dynamic efficiency of a parallel spring-wing at resonance"),
         "{text}"
@@ -184,6 +185,45 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
             ends_in_page(lines[at]) || lines.get(at + 1).is_some_and(|l| ends_in_page(l)),
             "{number}: no page number in {:?}",
             &lines[at..(at + 2).min(lines.len())]
+        );
+    }
+
+    // the HTML twin, in a real browser: every figure's image has rendered
+    // and the page logs nothing to the console (no error, no warning)
+    let html = dir.path().join("reports/out/html/index.html");
+    let profile = tempfile::tempdir().unwrap();
+    let browser = Command::new("chromium")
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--enable-logging=stderr",
+            "--v=0",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .args(["--virtual-time-budget=10000", "--dump-dom"])
+        .arg(format!("file://{}", html.display()))
+        .output()
+        .expect("chromium renders the HTML report; tools/prerequisites.sh installs it");
+    let dom = String::from_utf8_lossy(&browser.stdout);
+    let images = figures.iter().filter(|f| f["kind"] != "table").count();
+    assert!(
+        dom.contains(&format!(
+            "data-images=\"{images}\" data-broken-images=\"0\""
+        )),
+        "{}",
+        dom.lines()
+            .find(|l| l.contains("<body"))
+            .unwrap_or("no <body>")
+    );
+    let log = String::from_utf8_lossy(&browser.stderr);
+    let console: Vec<&str> = log.lines().filter(|l| l.contains(":CONSOLE")).collect();
+    assert!(console.is_empty(), "{console:?}");
+    for f in figures {
+        assert!(
+            dom.contains(f["number"].as_str().unwrap()),
+            "{} missing from the HTML",
+            f["number"]
         );
     }
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # What `make test` needs beyond cargo, installed when missing: pdftotext
-# (poppler-utils) reads the report's text, and the official Python MCAP
-# reader checks that our logs decode. A prerequisite that cannot be
+# (poppler-utils) reads the report's text, chromium renders its HTML twin,
+# the official Python MCAP reader checks that our logs decode, and
+# Biopython reads the annotated tree back. A prerequisite that cannot be
 # installed fails here, loudly, rather than skipping a test later.
 set -euo pipefail
 
@@ -16,6 +17,12 @@ if ! command -v pdftotext >/dev/null; then
   echo "prerequisites: installing poppler-utils (pdftotext)"
   need_root apt-get update -qq
   need_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq poppler-utils >/dev/null
+fi
+
+if ! command -v chromium >/dev/null; then
+  echo "prerequisites: installing chromium (the HTML report is tested in a headless browser)"
+  need_root apt-get update -qq
+  need_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
 fi
 
 if ! command -v python3 >/dev/null; then

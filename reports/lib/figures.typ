@@ -12,8 +12,8 @@
   ("D", [Appendix D — Supplementary to Chapter 4]),
 )
 
-#let badge(source, seed) = {
-  let (label, colour) = if source.kind == "virtual_lab" {
+#let badge-label(source) = {
+  if source.kind == "virtual_lab" {
     ([virtual lab · seed #source.seed], rgb("#D55E00"))
   } else if source.kind == "mixed" {
     ([virtual lab · seed #source.seed and recorded · #source.description], rgb("#CC79A7"))
@@ -32,6 +32,10 @@
   } else {
     ([analytic · #source.equations], rgb("#555555"))
   }
+}
+
+#let badge(source, seed) = {
+  let (label, colour) = badge-label(source)
   box(fill: colour.lighten(85%), stroke: 0.5pt + colour, inset: (x: 4pt, y: 2pt), radius: 2pt, text(8pt, fill: colour.darken(30%), label))
 }
 
@@ -62,8 +66,30 @@
 #let in-outline = state("in-outline", false)
 #let flex-caption(long, short) = context if in-outline.get() { short } else { long }
 
-// A figure, its caption, badge and provenance never split across pages.
-#let thesis-figure(f, seed) = block(breakable: false, width: 100%)[
+// The web page's figure: the image (or table), its caption, badge,
+// provenance and links to the plotted data in the supplement.
+#let html-figure(f) = {
+  let stage = f.provenance.stage
+  let (label, colour) = badge-label(f.source)
+  html.elem("section", attrs: (class: "figure", id: stage), {
+    if f.kind == "table" { body(f) } else {
+      // embedded: the page is one self-contained file
+      image(f.file, alt: f.number + " " + f.title)
+    }
+    html.elem("p", attrs: (class: "caption"))[*#f.number.* #f.title. #eval(f.caption, mode: "markup")]
+    html.elem("p", attrs: (class: "meta"), {
+      html.elem("span", attrs: (class: "badge", style: "border-color: " + colour.to-hex() + "; color: " + colour.darken(30%).to-hex()), label)
+      [ ]
+      provenance(f.provenance)
+      [ · data: ]
+      html.elem("a", attrs: (href: "../supplement/figures/" + stage + "/data.csv"))[CSV]
+      [, ]
+      html.elem("a", attrs: (href: "../supplement/figures/" + stage + "/data.parquet"))[Parquet]
+    })
+  })
+}
+
+#let paged-figure(f, seed) = block(breakable: false, width: 100%)[
   #figure(
     body(f),
     kind: if f.kind == "table" { table } else { image },
@@ -74,3 +100,7 @@
   #align(center)[#badge(f.source, seed) #h(0.5em) #provenance(f.provenance)]
   #v(0.8em)
 ]
+
+// A figure, its caption, badge and provenance never split across pages
+// (on paper); on the web, one section per figure.
+#let thesis-figure(f, seed) = context if target() == "html" { html-figure(f) } else { paged-figure(f, seed) }

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use anyhow::{Context, Result};
 use serde::Serialize;
-use springwing_report::{Document, check_markup, compile_pdf, escape_markup};
+use springwing_report::{Document, check_markup, compile_html, compile_pdf, escape_markup};
 
 use super::figure::FigureMeta;
 use crate::stage::{Ctx, NoParams, Stage};
@@ -30,9 +30,10 @@ pub struct RunFacts {
 /// The report stage reads the outputs of every figure stage in `stages`.
 pub fn report(stages: &[Stage], facts: &RunFacts) -> Stage {
     let mut stage = Stage::new("report", file!(), run_report)
-        .path(TEMPLATES, &[".typ"])
-        .outputs(&["springwing.pdf", "report.json"])
+        .path(TEMPLATES, &[".typ", ".css", ".js"])
+        .outputs(&["springwing.pdf", "report.json", "index.html"])
         .export("springwing.pdf", "springwing.pdf")
+        .export("index.html", "html/index.html")
         .seeded()
         .context("revision", facts.revision.clone())
         .context("date", facts.date.clone())
@@ -95,7 +96,8 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
     let templates = ctx.path(TEMPLATES)?;
     for rel in walk(templates)? {
-        if rel.ends_with(".typ") && !rel.starts_with("out/") {
+        let source = [".typ", ".css", ".js"].iter().any(|e| rel.ends_with(e));
+        if source && !rel.starts_with("out/") {
             files.insert(rel.clone(), std::fs::read(templates.join(&rel))?);
         }
     }
@@ -175,19 +177,20 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
         exclusions: read_exclusions(ctx)?,
     };
     let mut data = data;
-    let compile =
-        |data: &ReportData, files: &mut BTreeMap<String, Vec<u8>>| -> Result<(String, Vec<u8>)> {
-            let json = serde_json::to_string_pretty(data)?;
-            files.insert("data/report.json".into(), json.clone().into_bytes());
-            let doc = Document {
-                main: MAIN.into(),
-                files: files.clone(),
-                date: (y, m, d),
-                ident: "springwing-report".into(),
-            };
-            Ok((json, compile_pdf(&doc)?))
+    let compile = |data: &ReportData,
+                   files: &mut BTreeMap<String, Vec<u8>>|
+     -> Result<(String, Vec<u8>, String)> {
+        let json = serde_json::to_string_pretty(data)?;
+        files.insert("data/report.json".into(), json.clone().into_bytes());
+        let doc = Document {
+            main: MAIN.into(),
+            files: files.clone(),
+            date: (y, m, d),
+            ident: "springwing-report".into(),
         };
-    let (json, pdf) = match compile(&data, &mut files) {
+        Ok((json, compile_pdf(&doc)?, compile_html(&doc)?))
+    };
+    let (json, pdf, html) = match compile(&data, &mut files) {
         Ok(done) => done,
         Err(first) => {
             // Find captions that fail when evaluated alone, show them as plain text, and retry.
@@ -210,6 +213,7 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
         }
     };
     std::fs::write(ctx.output("springwing.pdf")?, pdf)?;
+    std::fs::write(ctx.output("index.html")?, html)?;
     std::fs::write(ctx.output("report.json")?, json)?;
     Ok(())
 }

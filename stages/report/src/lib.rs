@@ -41,7 +41,7 @@ pub struct Document {
 
 /// Compiles the document and exports it to PDF bytes.
 pub fn compile_pdf(doc: &Document) -> Result<Vec<u8>, ReportError> {
-    let world = MemoryWorld::new(doc)?;
+    let world = MemoryWorld::new(doc, library())?;
     let warned = typst::compile::<PagedDocument>(&world);
     let paged = warned
         .output
@@ -53,6 +53,18 @@ pub fn compile_pdf(doc: &Document) -> Result<Vec<u8>, ReportError> {
         ..Default::default()
     };
     typst_pdf::pdf(&paged, &options).map_err(|errs| ReportError::Export(world.describe(&errs)))
+}
+
+/// Compiles the same document for the web: one HTML page (Typst's HTML
+/// export, math as MathML, images embedded), for `target() == "html"`.
+pub fn compile_html(doc: &Document) -> Result<String, ReportError> {
+    let world = MemoryWorld::new(doc, library())?;
+    let warned = typst::compile::<typst_html::HtmlDocument>(&world);
+    let html = warned
+        .output
+        .map_err(|errs| ReportError::Compile(world.describe(&errs)))?;
+    typst_html::html(&html, &typst_html::HtmlOptions { pretty: true })
+        .map_err(|errs| ReportError::Export(world.describe(&errs)))
 }
 
 /// Checks that `text` parses as Typst markup; the error says where it does not.
@@ -81,12 +93,18 @@ fn fonts() -> &'static (LazyHash<FontBook>, Vec<Font>) {
     })
 }
 
+/// The standard library with Typst's (experimental) HTML export enabled, so
+/// one set of templates serves both targets (`target()` tells them apart).
 fn library() -> &'static LazyHash<Library> {
     static LIBRARY: OnceLock<LazyHash<Library>> = OnceLock::new();
-    LIBRARY.get_or_init(|| LazyHash::new(Library::default()))
+    LIBRARY.get_or_init(|| {
+        let features = [typst::Feature::Html].into_iter().collect();
+        LazyHash::new(Library::builder().with_features(features).build())
+    })
 }
 
 struct MemoryWorld {
+    library: &'static LazyHash<Library>,
     main: FileId,
     files: HashMap<FileId, Bytes>,
     date: (i32, u8, u8),
@@ -98,7 +116,7 @@ fn file_id(path: &str) -> Result<FileId, ReportError> {
 }
 
 impl MemoryWorld {
-    fn new(doc: &Document) -> Result<Self, ReportError> {
+    fn new(doc: &Document, library: &'static LazyHash<Library>) -> Result<Self, ReportError> {
         let mut files = HashMap::new();
         for (path, bytes) in &doc.files {
             files.insert(file_id(path)?, Bytes::new(bytes.clone()));
@@ -108,6 +126,7 @@ impl MemoryWorld {
             return Err(ReportError::Path(doc.main.clone()));
         }
         Ok(Self {
+            library,
             main,
             files,
             date: doc.date,
@@ -150,7 +169,7 @@ impl MemoryWorld {
 
 impl World for MemoryWorld {
     fn library(&self) -> &LazyHash<Library> {
-        library()
+        self.library
     }
     fn book(&self) -> &LazyHash<FontBook> {
         &fonts().0
