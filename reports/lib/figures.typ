@@ -81,10 +81,13 @@
       html.elem("span", attrs: (class: "badge", style: "border-color: " + colour.to-hex() + "; color: " + colour.darken(30%).to-hex()), label)
       [ ]
       provenance(f.provenance)
-      [ · data: ]
-      html.elem("a", attrs: (href: "../supplement/figures/" + stage + "/data.csv"))[CSV]
-      [, ]
-      html.elem("a", attrs: (href: "../supplement/figures/" + stage + "/data.parquet"))[Parquet]
+      // the supplement (`springwing bundle`, run by `make report`) holds each plot's data
+      if f.kind != "table" {
+        [ · data: ]
+        html.elem("a", attrs: (href: "../supplement/figures/" + stage + "/data.csv"))[CSV]
+        [, ]
+        html.elem("a", attrs: (href: "../supplement/figures/" + stage + "/data.parquet"))[Parquet]
+      }
     })
   })
 }
