@@ -57,8 +57,40 @@ pub fn parse_state_cell(cell: &str) -> StateCell {
     }
 }
 
+/// Where a quoted field opens that never closes (1-based line and column):
+/// the CSV reader would otherwise take the rest of the file as its value.
+fn unterminated_quote(text: &str) -> Option<(usize, usize)> {
+    let (mut line, mut col) = (1, 0);
+    let mut field_start = true;
+    let mut open: Option<(usize, usize)> = None;
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        col += 1;
+        match (open.is_some(), c) {
+            (false, '"') if field_start => open = Some((line, col)),
+            (true, '"') if chars.peek() == Some(&'"') => {
+                chars.next();
+                col += 1;
+            }
+            (true, '"') => open = None,
+            _ => {}
+        }
+        if c == '\n' {
+            line += 1;
+            col = 0;
+        }
+        field_start = open.is_none() && (c == ',' || c == '\n');
+    }
+    open
+}
+
 /// Read a tip-state CSV table (see module docs).
 pub fn read_tip_states(csv_text: &str) -> Result<TipStateTable> {
+    if let Some((line, column)) = unterminated_quote(csv_text) {
+        return Err(PhyloError::States(format!(
+            "line {line}, column {column}: a quoted field opens here and is never closed"
+        )));
+    }
     let mut rdr = csv::ReaderBuilder::new()
         .flexible(false)
         .trim(csv::Trim::Headers)

@@ -176,6 +176,15 @@ fn bad_input_is_a_clear_error() {
     let ok = "tip,state,source,note\nA,x,,\nB,y,,\n";
     let opts = AsrOptions::new(ModelKind::ER);
     assert!(run_asr(tree, ok, &opts).is_ok());
+    // an unterminated quote is named where it opens (it used to swallow the
+    // rest of the file and be reported as "need at least two states")
+    let e = run_asr(tree, "tip,state\nA,\"x\nB,y\n", &opts).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("line 2, column 3: a quoted field opens here and is never closed"),
+        "{e}"
+    );
+    assert!(run_asr(tree, "tip,state\n\"A\",\"x\"\"\"\nB,y\n", &opts).is_ok());
     let e = run_asr(tree, "tip,state\nA,x\nZ,y\n", &opts).unwrap_err();
     assert!(
         e.to_string()
