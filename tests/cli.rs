@@ -955,3 +955,54 @@ fn notices_reach_a_log_and_an_output_directory_that_is_a_file_is_named() {
         "{err}"
     );
 }
+
+#[test]
+fn an_ensemble_member_is_the_plain_run_of_its_seed_and_a_rerun_recomputes_nothing() {
+    let dir = project();
+    let root = dir.path();
+    let out = ok(&springwing(
+        root,
+        &["ensemble", "--seeds", "2", "--first-seed", "41", "fig1_3"],
+        &[],
+    ));
+    let csv = fs::read_to_string(root.join("reports/out/ensemble/ensemble.csv")).unwrap();
+    assert!(out.contains("ensemble of 2 seeds"), "{out}");
+    let rows: Vec<Vec<String>> = csv::Reader::from_reader(csv.as_bytes())
+        .records()
+        .map(|r| r.unwrap().iter().map(str::to_string).collect())
+        .collect();
+    // the spring's stiffness is measured through each seed's noise: it spreads
+    let k = rows
+        .iter()
+        .find(|r| r[1] == "spring_tests" && r[2] == "k_static_K2")
+        .unwrap_or_else(|| panic!("{csv}"));
+    assert_eq!(k[3], "2");
+    assert!(k[5].parse::<f64>().unwrap() > 0.0, "{k:?}");
+    // a finding holds in a share of the seeds
+    let finding = rows.iter().find(|r| r[0] == "finding").unwrap();
+    assert!(
+        ["0.0", "0.5", "1.0"].contains(&finding[8].as_str()),
+        "{finding:?}"
+    );
+
+    // the plain run with the second seed finds every stage computed
+    let cfg = root.join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap();
+    let seeded = text.replacen("seed = 20230601", "seed = 42", 1);
+    assert_ne!(seeded, text);
+    fs::write(&cfg, seeded).unwrap();
+    let plain = ok(&springwing(root, &["run", "fig1_3"], &[]));
+    assert!(plain.contains(" 0 ran,"), "{plain}");
+    // and so does the same ensemble again (an interrupted one resumes)
+    fs::write(&cfg, text).unwrap();
+    let again = ok(&springwing(
+        root,
+        &["ensemble", "--seeds", "2", "--first-seed", "41", "fig1_3"],
+        &[],
+    ));
+    assert_eq!(again.matches(" 0 ran,").count(), 2, "{again}");
+    assert_eq!(
+        fs::read_to_string(root.join("reports/out/ensemble/ensemble.csv")).unwrap(),
+        csv
+    );
+}

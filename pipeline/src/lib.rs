@@ -8,6 +8,7 @@ pub mod code_digest;
 pub mod code_version;
 pub mod config;
 pub mod engine;
+pub mod ensemble;
 pub mod project;
 pub mod registry;
 pub mod review;

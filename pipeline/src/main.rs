@@ -55,6 +55,23 @@ enum Command {
         #[arg(long)]
         dry_run: bool,
     },
+    /// Run the pipeline for several seeds and summarise every seeded metric
+    /// and finding over them (reports/out/ensemble/ensemble.csv).
+    #[command(
+        after_help = "Examples:\n  springwing ensemble --seeds 20 --profile quick\n  springwing ensemble --seeds 5 --first-seed 100 fig1_3"
+    )]
+    Ensemble {
+        /// Stages to run per seed (default: everything).
+        targets: Vec<String>,
+        /// How many seeds: the first, then the next ones in order.
+        #[arg(long)]
+        seeds: usize,
+        /// The first seed (default: the seed of pipeline.toml).
+        #[arg(long)]
+        first_seed: Option<u64>,
+        #[arg(long, short)]
+        jobs: Option<usize>,
+    },
     /// Run everything, then write the supplementary material (folder and zip).
     Bundle {
         #[arg(long, short)]
@@ -257,6 +274,33 @@ fn real_main() -> Result<ExitCode> {
         Some(r) => r.clone(),
         None => project::find_root(&std::env::current_dir()?)?,
     };
+    if let Command::Ensemble {
+        targets,
+        seeds,
+        first_seed,
+        jobs,
+    } = &cli.command
+    {
+        let config = project::load_config(&root, cli.config.as_deref())?;
+        let first = first_seed.unwrap_or(config.seed);
+        let seeds: Vec<u64> = (0..*seeds as u64).map(|i| first + i).collect();
+        let opts = RunOptions {
+            jobs: default_jobs(*jobs),
+            force: vec![],
+            verify: false,
+            quiet: cli.quiet,
+        };
+        let path = springwing::ensemble::run(
+            &root,
+            cli.config.as_deref(),
+            cli.profile.as_deref(),
+            &seeds,
+            targets,
+            &opts,
+        )?;
+        println!("ensemble of {} seeds: {}", seeds.len(), path.display());
+        return Ok(ExitCode::SUCCESS);
+    }
     let project = project::open(&root, cli.config.as_deref(), cli.profile.as_deref())?;
     let everything = project.all_names();
     let pick = |t: &Vec<String>| {
@@ -505,7 +549,10 @@ fn real_main() -> Result<ExitCode> {
                 out
             );
         }
-        Command::Asr { .. } | Command::Simulate { .. } | Command::Completions { .. } => {
+        Command::Asr { .. }
+        | Command::Simulate { .. }
+        | Command::Completions { .. }
+        | Command::Ensemble { .. } => {
             unreachable!("handled before the project is opened")
         }
         Command::Clean => {

@@ -30,8 +30,17 @@ pub fn find_root(start: &Path) -> Result<PathBuf> {
 }
 
 pub fn open(root: &Path, config_path: Option<&Path>, profile: Option<&str>) -> Result<Project> {
-    let config =
-        Config::load(&config_path.map_or_else(|| root.join(CONFIG_FILE), Path::to_path_buf))?;
+    open_with(root, load_config(root, config_path)?, profile)
+}
+
+/// `pipeline.toml` (or the file given) of the project at `root`.
+pub fn load_config(root: &Path, config_path: Option<&Path>) -> Result<Config> {
+    Config::load(&config_path.map_or_else(|| root.join(CONFIG_FILE), Path::to_path_buf))
+}
+
+/// The project at `root` with a configuration already read (and perhaps
+/// changed, e.g. another seed for one member of an ensemble).
+pub fn open_with(root: &Path, config: Config, profile: Option<&str>) -> Result<Project> {
     let chosen = profile.map_or(config.default_profile.clone(), str::to_string);
     let mut facts = run_facts(root, &chosen);
     facts.raw_data = config.raw_data.clone();
