@@ -1006,3 +1006,44 @@ fn an_ensemble_member_is_the_plain_run_of_its_seed_and_a_rerun_recomputes_nothin
         csv
     );
 }
+
+#[test]
+fn an_ensemble_through_slurm_equals_the_local_one_and_resubmits_only_what_is_missing() {
+    // a real single-node SLURM (tools/slurm-up.sh; .ci/run starts it and
+    // sets SPRINGWING_REQUIRE_SLURM, so there it cannot be skipped)
+    let up = Command::new("sinfo").arg("-h").output();
+    if !up.as_ref().is_ok_and(|o| o.status.success()) {
+        assert!(
+            std::env::var_os("SPRINGWING_REQUIRE_SLURM").is_none(),
+            "SLURM is required here but `sinfo` fails: start it with tools/slurm-up.sh and export SLURM_CONF"
+        );
+        println!("SKIPPED: no SLURM cluster answers (tools/slurm-up.sh starts one)");
+        return;
+    }
+    println!("running against SLURM");
+    let args = ["ensemble", "--seeds", "3", "--first-seed", "900", "fig1_3"];
+    let local = project();
+    ok(&springwing(local.path(), &args, &[]));
+    let cluster = project();
+    let mut slurm_args = args.to_vec();
+    slurm_args.extend(["--executor", "slurm"]);
+    let out = ok(&springwing(cluster.path(), &slurm_args, &[]));
+    assert!(out.contains("submitting 3 of 3 members to SLURM"), "{out}");
+    let table = |dir: &tempfile::TempDir| {
+        fs::read_to_string(dir.path().join("reports/out/ensemble/ensemble.csv")).unwrap()
+    };
+    assert_eq!(table(&cluster), table(&local));
+    for i in 0..3 {
+        let log = cluster
+            .path()
+            .join(format!("reports/out/ensemble/slurm/task-{i}.log"));
+        assert!(
+            fs::read_to_string(&log).unwrap().contains(" ran,"),
+            "{}",
+            log.display()
+        );
+    }
+    // run again: every member is computed, nothing is submitted
+    let again = ok(&springwing(cluster.path(), &slurm_args, &[]));
+    assert!(again.contains("nothing to submit"), "{again}");
+}

@@ -89,6 +89,7 @@ fn run(p: &Project) -> Vec<Outcome> {
         &all,
         &RunOptions {
             jobs: 2,
+            shared: false,
             force: vec![],
             verify: false,
             quiet: true,
@@ -242,6 +243,7 @@ fn a_failing_stage_skips_its_dependents_and_keeps_the_rest() {
             &all,
             &RunOptions {
                 jobs: 2,
+                shared: false,
                 force: vec![],
                 verify: false,
                 quiet: true,
@@ -276,6 +278,7 @@ fn forcing_a_stage_reruns_it_even_when_cached() {
             &all,
             &RunOptions {
                 jobs: 1,
+                shared: false,
                 force: vec!["right".into()],
                 verify: false,
                 quiet: true,
@@ -311,6 +314,7 @@ fn a_panicking_stage_fails_cleanly_and_releases_the_store() {
                 &names,
                 &RunOptions {
                     jobs,
+                    shared: false,
                     force: vec![],
                     verify: false,
                     quiet: true,
@@ -400,6 +404,7 @@ fn one_worker_starts_the_longest_chain_first() {
         &p.all_names(),
         &RunOptions {
             jobs: 1,
+            shared: false,
             force: vec![],
             verify: false,
             quiet: true,
@@ -410,4 +415,43 @@ fn one_worker_starts_the_longest_chain_first() {
         *STARTED.lock().unwrap(),
         ["source", "left", "right", "lone", "join"]
     );
+}
+
+#[test]
+fn runs_sharing_the_store_compute_each_entry_once_and_agree() {
+    // four runs at once on one store, as the members of an ensemble on a
+    // shared file system: each entry is computed by exactly one of them
+    let dir = setup();
+    let root = dir.path().to_path_buf();
+    let barrier = std::sync::Arc::new(std::sync::Barrier::new(4));
+    let handles: Vec<_> = (0..4)
+        .map(|_| {
+            let (root, barrier) = (root.clone(), barrier.clone());
+            std::thread::spawn(move || {
+                let p = project(&root, "").unwrap();
+                barrier.wait();
+                let outcomes = p
+                    .run(
+                        &p.all_names(),
+                        &RunOptions {
+                            jobs: 2,
+                            shared: true,
+                            force: vec![],
+                            verify: false,
+                            quiet: true,
+                        },
+                    )
+                    .unwrap();
+                (ran(&outcomes), join_value(&p, &outcomes))
+            })
+        })
+        .collect();
+    let results: Vec<(Vec<String>, i64)> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+    let mut computed: Vec<String> = results.iter().flat_map(|(r, _)| r.clone()).collect();
+    computed.sort();
+    assert_eq!(computed, ["join", "left", "lone", "right", "source"]);
+    assert!(results.iter().all(|(_, v)| *v == 16), "{results:?}");
+    // a plain run afterwards takes the store alone and finds everything
+    let p = project(&root, "").unwrap();
+    assert!(ran(&run(&p)).is_empty());
 }

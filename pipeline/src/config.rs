@@ -40,6 +40,9 @@ pub struct Config {
     pub stages: BTreeMap<String, toml::Table>,
     #[serde(default)]
     pub profile: BTreeMap<String, Profile>,
+    /// How `springwing ensemble --executor slurm` asks for its array tasks.
+    #[serde(default)]
+    pub executor: Executors,
     /// The file's name and text, to say on which line a key is written.
     #[serde(skip)]
     pub source: Option<(PathBuf, String)>,
@@ -52,6 +55,27 @@ pub struct Profile {
     pub description: String,
     #[serde(default)]
     pub stages: BTreeMap<String, toml::Table>,
+}
+
+/// `[executor.*]` sections.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Executors {
+    #[serde(default)]
+    pub slurm: Slurm,
+}
+
+/// `[executor.slurm]`: what each array task asks for (`sbatch` options);
+/// unset ones are left to the cluster's defaults.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Slurm {
+    pub partition: Option<String>,
+    /// Wall-clock limit, as sbatch reads it (e.g. `1:00:00`).
+    pub time: Option<String>,
+    /// Memory per task, as sbatch reads it (e.g. `4G`).
+    pub mem: Option<String>,
+    pub cpus_per_task: Option<u32>,
 }
 
 fn default_seed() -> u64 {

@@ -71,6 +71,14 @@ enum Command {
         first_seed: Option<u64>,
         #[arg(long, short)]
         jobs: Option<usize>,
+        /// Where the members run: here, one after the other, or as one SLURM
+        /// array job over the shared project and cache ([executor.slurm] in
+        /// pipeline.toml sets partition, time, mem and cpus_per_task).
+        #[arg(long, value_enum, default_value_t = ExecutorChoice::Local)]
+        executor: ExecutorChoice,
+        /// Run only the member(s), no summary (what each SLURM task does).
+        #[arg(long, hide = true)]
+        member: bool,
     },
     /// Run everything, then write the supplementary material (folder and zip).
     Bundle {
@@ -196,6 +204,15 @@ enum AsrModel {
     ARD,
 }
 
+/// The executors of `ensemble`.
+#[derive(Clone, Copy, ValueEnum)]
+enum ExecutorChoice {
+    /// The members one after the other, in this process.
+    Local,
+    /// One SLURM array task per member (`sbatch --array --wait`).
+    Slurm,
+}
+
 /// The root priors of `asr`.
 #[derive(Clone, Copy, ValueEnum)]
 enum AsrRootPrior {
@@ -279,26 +296,43 @@ fn real_main() -> Result<ExitCode> {
         seeds,
         first_seed,
         jobs,
+        executor,
+        member,
     } = &cli.command
     {
         let config = project::load_config(&root, cli.config.as_deref())?;
         let first = first_seed.unwrap_or(config.seed);
-        let seeds: Vec<u64> = (0..*seeds as u64).map(|i| first + i).collect();
+        let ensemble = springwing::ensemble::Ensemble {
+            root: &root,
+            config_path: cli.config.as_deref(),
+            profile: cli.profile.as_deref(),
+            seeds: (0..*seeds as u64).map(|i| first + i).collect(),
+            targets: targets.clone(),
+        };
         let opts = RunOptions {
             jobs: default_jobs(*jobs),
+            // members may run side by side (SLURM tasks on a shared cache)
+            shared: true,
             force: vec![],
             verify: false,
             quiet: cli.quiet,
         };
-        let path = springwing::ensemble::run(
-            &root,
-            cli.config.as_deref(),
-            cli.profile.as_deref(),
-            &seeds,
-            targets,
-            &opts,
-        )?;
-        println!("ensemble of {} seeds: {}", seeds.len(), path.display());
+        if *member {
+            for &seed in &ensemble.seeds {
+                ensemble.run_member(seed, &opts)?;
+            }
+            return Ok(ExitCode::SUCCESS);
+        }
+        let executor = match executor {
+            ExecutorChoice::Local => springwing::ensemble::Executor::Local,
+            ExecutorChoice::Slurm => springwing::ensemble::Executor::Slurm,
+        };
+        let path = ensemble.run(executor, &opts)?;
+        println!(
+            "ensemble of {} seeds: {}",
+            ensemble.seeds.len(),
+            path.display()
+        );
         return Ok(ExitCode::SUCCESS);
     }
     let project = project::open(&root, cli.config.as_deref(), cli.profile.as_deref())?;
@@ -348,6 +382,7 @@ fn real_main() -> Result<ExitCode> {
                 &pick(targets),
                 &RunOptions {
                     jobs: default_jobs(*jobs),
+                    shared: false,
                     force: force.clone(),
                     verify: *verify,
                     quiet: cli.quiet,
@@ -359,6 +394,7 @@ fn real_main() -> Result<ExitCode> {
                 &everything,
                 &RunOptions {
                     jobs: default_jobs(*jobs),
+                    shared: false,
                     force: vec![],
                     verify: false,
                     quiet: cli.quiet,
@@ -519,6 +555,7 @@ fn real_main() -> Result<ExitCode> {
                 &labs,
                 &RunOptions {
                     jobs: default_jobs(None),
+                    shared: false,
                     force: vec![],
                     verify: false,
                     quiet: false,

@@ -6,6 +6,8 @@
 //! <cache>/tmp/<key>.<pid>/            a stage's work in progress
 //! <cache>/state/<stage>.json          the key components of the stage's last run
 //! <cache>/lock                        held by the run that owns the store
+//!                                     (shared by the members of an ensemble)
+//! <cache>/locks/<key>                 held while one run computes that entry
 //! ```
 //! A stage writes into `tmp/`; only a complete entry is renamed into
 //! `entries/`, so an interrupted run leaves nothing half-written behind.
@@ -106,6 +108,35 @@ impl Store {
                 fs::remove_file(&p)
             };
         }
+        Ok(file)
+    }
+
+    /// Takes the store's lock shared with other ensemble members (on this
+    /// machine or, on a shared file system, on others): they run side by
+    /// side, an [`Store::entry_lock`] keeps two from computing one entry, and
+    /// a run that needs the store to itself (a plain `run`, `clean`) waits.
+    pub fn lock_shared(&self) -> Result<File> {
+        let file = File::options()
+            .create(true)
+            .truncate(false)
+            .read(true)
+            .write(true)
+            .open(self.root.join("lock"))?;
+        file.lock_shared()?;
+        Ok(file)
+    }
+
+    /// Held while a stage computes and publishes the entry `key`: a second
+    /// run that wants the same entry waits, then finds it published.
+    pub fn entry_lock(&self, key: &str) -> Result<File> {
+        let dir = self.root.join("locks");
+        fs::create_dir_all(&dir)?;
+        let file = File::options()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(dir.join(key))?;
+        file.lock()?;
         Ok(file)
     }
 

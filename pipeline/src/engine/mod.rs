@@ -67,6 +67,9 @@ pub struct Outcome {
 
 pub struct RunOptions {
     pub jobs: usize,
+    /// Share the store with other runs (the members of an ensemble, each
+    /// with its own output directory) instead of taking it alone.
+    pub shared: bool,
     pub force: Vec<String>,
     /// Re-hash every cached file rather than trusting unchanged size and mtime.
     pub verify: bool,
@@ -330,6 +333,8 @@ impl Project {
         let parts = self.parts(stage, upstream)?;
         let key = parts.key();
         let forced = opts.force.iter().any(|f| f == name);
+        // one run at a time computes an entry; another waits, then finds it
+        let _computing = self.store.entry_lock(&key)?;
         let mut corrupt = None;
         if !forced {
             // exported outputs are re-hashed whatever their size and mtime:

@@ -18,7 +18,11 @@ impl Project {
         }
         let order = self.topo_order(targets)?;
         let prio = self.priorities(&order);
-        let _lock = self.store.lock(true)?;
+        let _lock = if opts.shared {
+            self.store.lock_shared()?
+        } else {
+            self.store.lock(true)?
+        };
         let log = RunLog::open(&self.store.root().join("../runs"))?;
         let multi = indicatif::MultiProgress::new();
         if opts.quiet {
