@@ -1047,3 +1047,51 @@ fn an_ensemble_through_slurm_equals_the_local_one_and_resubmits_only_what_is_mis
     let again = ok(&springwing(cluster.path(), &slurm_args, &[]));
     assert!(again.contains("nothing to submit"), "{again}");
 }
+
+#[test]
+fn a_study_lists_the_metrics_its_values_move_and_refuses_a_bad_value() {
+    let dir = project();
+    let root = dir.path();
+    let out = ok(&springwing(
+        root,
+        &["study", "--set", "dsa.kappa=0.1,0.2", "fig3_3"],
+        &[],
+    ));
+    assert!(out.contains("study of 2 points"), "{out}");
+    let csv = fs::read_to_string(root.join("reports/out/study/study.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("stage,metric,dsa.kappa=0.1,dsa.kappa=0.2")
+    );
+    // the peak of the stretch-activation response moves with κ = r4/r3
+    let peak = csv
+        .lines()
+        .find(|l| l.starts_with("fig3_3,t_peak_without_phase2_ms,"))
+        .unwrap_or_else(|| panic!("{csv}"));
+    let v: Vec<f64> = peak
+        .split(',')
+        .skip(2)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(v[1] < v[0], "{peak}");
+    // each point is the plain run with that value: the second point, set in
+    // the file, recomputes nothing
+    let cfg = root.join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap();
+    fs::write(
+        &cfg,
+        format!("{text}\n[profile.quick.stages.dsa]\nkappa = 0.2\n"),
+    )
+    .unwrap();
+    let plain = ok(&springwing(root, &["run", "fig3_3"], &[]));
+    assert!(plain.contains(" 0 ran,"), "{plain}");
+    fs::write(&cfg, text).unwrap();
+    let bad = springwing(root, &["study", "--set", "dsa.kappa=-1", "fig3_3"], &[]);
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("`kappa` = -1: must be a positive finite number"),
+        "{err}"
+    );
+}

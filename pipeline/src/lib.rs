@@ -18,4 +18,5 @@ pub mod stage;
 pub mod stage_versions;
 pub mod stages;
 pub mod store;
+pub mod study;
 pub mod table;

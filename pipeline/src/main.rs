@@ -80,6 +80,20 @@ enum Command {
         #[arg(long, hide = true)]
         member: bool,
     },
+    /// A parameter study: run at every combination of the values given and
+    /// list the metrics that change (reports/out/study/study.csv).
+    #[command(
+        after_help = "Examples:\n  springwing study --set fig3_6.frequencies=60,120 fig3_6\n  springwing study --set ch2_analysis.crossflow_fit_periods=5,10 --set ch2_analysis.cutoff_hz=5,10"
+    )]
+    Study {
+        /// Stages to run at each point (default: everything).
+        targets: Vec<String>,
+        /// `SECTION.KEY=v1,v2,…` (a section of pipeline.toml); repeat for a grid.
+        #[arg(long = "set", required = true)]
+        sets: Vec<String>,
+        #[arg(long, short)]
+        jobs: Option<usize>,
+    },
     /// Run everything, then write the supplementary material (folder and zip).
     Bundle {
         #[arg(long, short)]
@@ -291,6 +305,38 @@ fn real_main() -> Result<ExitCode> {
         Some(r) => r.clone(),
         None => project::find_root(&std::env::current_dir()?)?,
     };
+    if let Command::Study {
+        targets,
+        sets,
+        jobs,
+    } = &cli.command
+    {
+        let axes = sets
+            .iter()
+            .map(|s| springwing::study::parse_axis(s))
+            .collect::<Result<Vec<_>>>()?;
+        let opts = RunOptions {
+            jobs: default_jobs(*jobs),
+            shared: false,
+            force: vec![],
+            verify: false,
+            quiet: cli.quiet,
+        };
+        let path = springwing::study::run(
+            &root,
+            cli.config.as_deref(),
+            cli.profile.as_deref(),
+            &axes,
+            targets,
+            &opts,
+        )?;
+        println!(
+            "study of {} points: {}",
+            springwing::study::grid(&axes).len(),
+            path.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     if let Command::Ensemble {
         targets,
         seeds,
@@ -589,7 +635,8 @@ fn real_main() -> Result<ExitCode> {
         Command::Asr { .. }
         | Command::Simulate { .. }
         | Command::Completions { .. }
-        | Command::Ensemble { .. } => {
+        | Command::Ensemble { .. }
+        | Command::Study { .. } => {
             unreachable!("handled before the project is opened")
         }
         Command::Clean => {
