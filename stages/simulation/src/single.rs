@@ -322,9 +322,27 @@ fn require_within(
 pub const MAX_CYCLES: f64 = 100_000.0;
 pub const MAX_STEPS: f64 = 20_000_000.0;
 
-/// Refuses a run whose length (in cycles, or fixed steps) exceeds the budget.
+/// Refuses a run whose length (in cycles, or fixed steps) exceeds the budget,
+/// and an analysis window sampled more finely than the budget allows.
 fn require_budget(model: &str, params: &Value) -> Result<(), SimulateError> {
     let get = |k: &str| params.get(k).and_then(Value::as_f64);
+    if let Some(spc) = get("samples_per_cycle") {
+        // the analysed cycles, each sampled `samples_per_cycle` times
+        let cycles = match (get("window"), get("frequency"), get("measure_cycles")) {
+            (Some(w), Some(f), _) => w * f,
+            (_, _, Some(m)) => m,
+            _ => get("cycles").unwrap_or(1.0),
+        };
+        let need = cycles.max(1.0) * spc;
+        if need > MAX_STEPS {
+            return Err(invalid(
+                model,
+                "samples_per_cycle",
+                spc,
+                &format!("would need {need:.3e} samples; the limit is {MAX_STEPS:.0e}"),
+            ));
+        }
+    }
     let (key, need, limit, unit) = match model {
         SERIES | PARALLEL => match (get("duration"), get("frequency")) {
             (Some(d), Some(f)) => ("duration", d * f, MAX_CYCLES, "drive cycles"),

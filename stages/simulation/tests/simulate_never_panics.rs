@@ -78,6 +78,9 @@ fn a_run_beyond_the_budget_is_refused_with_what_it_would_need() {
         ("series-wing", "duration", "1e9"),
         ("linear-oscillator", "cycles", "100000000"),
         ("hybrid-hawkmoth", "dt", "1e-12"),
+        // found by the random search: an allocation of 1.4e18 bytes (abort)
+        ("series-wing", "samples_per_cycle", "100000000000"),
+        ("parallel-wing", "samples_per_cycle", "8568522763968448520"),
     ] {
         let set = vec![(key.to_string(), value.to_string())];
         let e = simulate(model, &set, false).unwrap_err();
