@@ -4,7 +4,7 @@ CARGO ?= cargo
 SPRINGWING = $(CARGO) run --bin springwing --
 PROFILE ?= full
 
-.PHONY: report test bench data clean status prerequisites
+.PHONY: report test bench bench-ensemble data clean status prerequisites
 
 report:
 	@echo "report: the first build compiles typst and polars (about 20 min on 2 cores); later ones take seconds"
@@ -26,6 +26,11 @@ test: prerequisites
 BENCH_CRATES = signal metrics simulation ingest lab phylogenetics
 bench:
 	$(CARGO) bench $(foreach c,$(BENCH_CRATES),-p springwing-$(c)) --benches
+
+# seeds per minute of `springwing ensemble`, local and through SLURM with 1
+# and 2 tasks at a time (tools/slurm-up.sh starts a single-node cluster)
+bench-ensemble:
+	tools/bench-ensemble.sh
 
 status:
 	$(SPRINGWING) status --profile $(PROFILE)

@@ -76,6 +76,8 @@ pub struct Slurm {
     /// Memory per task, as sbatch reads it (e.g. `4G`).
     pub mem: Option<String>,
     pub cpus_per_task: Option<u32>,
+    /// At most this many tasks of the array at once (`--array=…%K`).
+    pub max_tasks: Option<u32>,
 }
 
 fn default_seed() -> u64 {

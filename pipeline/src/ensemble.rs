@@ -52,6 +52,8 @@ pub struct Ensemble<'a> {
     pub seeds: Vec<u64>,
     /// Stages to run per seed (all when empty).
     pub targets: Vec<String>,
+    /// SLURM tasks at once (else `[executor.slurm] max_tasks`, else no limit).
+    pub max_tasks: Option<u32>,
 }
 
 impl Ensemble<'_> {
@@ -132,7 +134,14 @@ impl Ensemble<'_> {
         let config = project::load_config(self.root, self.config_path)?;
         let text = self.batch_script(&config.executor.slurm, &dir, opts)?;
         write_atomic(&script, text.as_bytes())?;
-        let array: Vec<String> = missing.iter().map(usize::to_string).collect();
+        let mut array = missing
+            .iter()
+            .map(usize::to_string)
+            .collect::<Vec<_>>()
+            .join(",");
+        if let Some(k) = self.max_tasks.or(config.executor.slurm.max_tasks) {
+            array.push_str(&format!("%{k}"));
+        }
         eprintln!(
             "ensemble: submitting {} of {} members to SLURM ({})",
             missing.len(),
@@ -141,7 +150,7 @@ impl Ensemble<'_> {
         );
         let status = std::process::Command::new("sbatch")
             .arg("--wait")
-            .arg(format!("--array={}", array.join(",")))
+            .arg(format!("--array={array}"))
             .arg(&script)
             .status()
             .context("running sbatch (is SLURM installed, and SLURM_CONF set?)")?;

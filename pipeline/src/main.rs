@@ -76,6 +76,9 @@ enum Command {
         /// pipeline.toml sets partition, time, mem and cpus_per_task).
         #[arg(long, value_enum, default_value_t = ExecutorChoice::Local)]
         executor: ExecutorChoice,
+        /// SLURM tasks at once (default: `[executor.slurm] max_tasks`, else no limit).
+        #[arg(long)]
+        max_tasks: Option<u32>,
         /// Run only the member(s), no summary (what each SLURM task does).
         #[arg(long, hide = true)]
         member: bool,
@@ -343,6 +346,7 @@ fn real_main() -> Result<ExitCode> {
         first_seed,
         jobs,
         executor,
+        max_tasks,
         member,
     } = &cli.command
     {
@@ -354,6 +358,7 @@ fn real_main() -> Result<ExitCode> {
             profile: cli.profile.as_deref(),
             seeds: (0..*seeds as u64).map(|i| first + i).collect(),
             targets: targets.clone(),
+            max_tasks: *max_tasks,
         };
         let opts = RunOptions {
             jobs: default_jobs(*jobs),
