@@ -94,6 +94,20 @@ pub fn below(lo: (&str, f64), hi: (&str, f64)) -> Rule {
     })
 }
 
+/// A fixed-step run: a positive duration and step, and no more steps than
+/// `max` (the budget that keeps a mistyped step from running for hours).
+pub fn step_budget(duration: (&str, f64), step: (&str, f64), max: f64) -> Rule {
+    positive(duration.0, duration.1)?;
+    positive(step.0, step.1)?;
+    let steps = duration.1 / step.1;
+    rule(steps <= max, step.0, || {
+        format!(
+            "= {}: gives {steps:.3e} steps over `{}` = {}; the limit is {max:.0e}",
+            step.1, duration.0, duration.1
+        )
+    })
+}
+
 /// A range `(lo, hi)` of finite numbers with lo < hi.
 pub fn increasing(key: &str, (lo, hi): (f64, f64)) -> Rule {
     rule(lo < hi && lo.is_finite() && hi.is_finite(), key, || {
@@ -157,6 +171,8 @@ mod tests {
             one_of("x", "rk5", &["rk4"]),
             grid("x", [0.0, 1.0, 0.0]),
             grid("x", [2.0, 1.0, 0.5]),
+            step_budget(("y", 10.0), ("x", 1e-9), 1e6),
+            step_budget(("y", 10.0), ("x", 0.0), 1e6),
         ];
         for r in refused {
             let e = r.unwrap_err();
@@ -176,6 +192,7 @@ mod tests {
             all_positive("x", &[1.0]),
             one_of("x", "rk4", &["rk4"]),
             grid("x", [1.0, 1.0, 0.5]),
+            step_budget(("y", 10.0), ("x", 1e-5), 1e6),
         ];
         for r in accepted {
             r.unwrap();

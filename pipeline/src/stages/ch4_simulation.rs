@@ -39,7 +39,7 @@ use super::evidence;
 use super::figure::{self, Source, TableBody};
 use crate::rules::{
     MAX_POINTS, Rule, all_positive, at_least, at_most, between, non_negative, one_of, positive,
-    positive_range,
+    positive_range, step_budget,
 };
 use crate::stage::{Ctx, NoParams, Params, Stage};
 use crate::table::{self, Col};
@@ -114,14 +114,8 @@ impl Default for Ch4Sim {
 
 impl Params for Ch4Sim {
     fn check(&self) -> Rule {
-        positive("dt", self.dt)?;
-        positive("duration", self.duration)?;
         // the same budget as `simulate`: a run longer than this is refused
-        at_most(
-            "duration / dt",
-            (self.duration / self.dt) as usize,
-            MAX_STEPS as usize,
-        )?;
+        step_budget(("duration", self.duration), ("dt", self.dt), MAX_STEPS)?;
         between("window", self.window, f64::MIN_POSITIVE, 1.0)?;
         at_least("power_cycles", self.power_cycles, 1)?;
         one_of("method", &self.method, &["euler", "ode3", "rk4"])?;
@@ -668,13 +662,7 @@ impl Params for Fig44a {
     fn check(&self) -> Rule {
         positive("r3", self.r3)?;
         positive("kappa", self.kappa)?;
-        positive("dt", self.dt)?;
-        positive("duration", self.duration)?;
-        at_most(
-            "duration / dt",
-            (self.duration / self.dt) as usize,
-            MAX_STEPS as usize,
-        )
+        step_budget(("duration", self.duration), ("dt", self.dt), MAX_STEPS)
     }
 }
 
