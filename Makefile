@@ -1,13 +1,15 @@
 # springwing: `make report` regenerates everything; `make test` checks it.
 CARGO ?= cargo
-SPRINGWING = $(CARGO) run --quiet --bin springwing --
+# cargo's own progress shows while the first build runs
+SPRINGWING = $(CARGO) run --bin springwing --
 PROFILE ?= full
 
-.PHONY: report test bench data clean status prerequisites
+.PHONY: report test bench bench-ensemble data clean status prerequisites
 
 report:
-	$(SPRINGWING) run --profile $(PROFILE)
-	@echo "report: reports/out/springwing.pdf"
+	@echo "report: the first build compiles typst and polars (about 20 min on 2 cores); later ones take seconds"
+	$(SPRINGWING) bundle --profile $(PROFILE)
+	@echo "report: reports/out/springwing.pdf, its web twin reports/out/html/index.html and the supplement reports/out/supplement/"
 
 data:
 	$(SPRINGWING) lab --profile $(PROFILE)
@@ -24,6 +26,11 @@ test: prerequisites
 BENCH_CRATES = signal metrics simulation ingest lab phylogenetics
 bench:
 	$(CARGO) bench $(foreach c,$(BENCH_CRATES),-p springwing-$(c)) --benches
+
+# seeds per minute of `springwing ensemble`, local and through SLURM with 1
+# and 2 tasks at a time (tools/slurm-up.sh starts a single-node cluster)
+bench-ensemble:
+	tools/bench-ensemble.sh
 
 status:
 	$(SPRINGWING) status --profile $(PROFILE)

@@ -9,6 +9,7 @@ use std::sync::Mutex;
 
 use anyhow::{Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
+use springwing_figures::caption::printed;
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
 use springwing_simulation::dsa::DsaParams;
 use springwing_simulation::ode::FixedMethod;
@@ -38,7 +39,7 @@ use super::evidence;
 use super::figure::{self, Source, TableBody};
 use crate::rules::{
     MAX_POINTS, Rule, all_positive, at_least, at_most, between, non_negative, one_of, positive,
-    positive_range,
+    positive_range, step_budget,
 };
 use crate::stage::{Ctx, NoParams, Params, Stage};
 use crate::table::{self, Col};
@@ -113,14 +114,8 @@ impl Default for Ch4Sim {
 
 impl Params for Ch4Sim {
     fn check(&self) -> Rule {
-        positive("dt", self.dt)?;
-        positive("duration", self.duration)?;
         // the same budget as `simulate`: a run longer than this is refused
-        at_most(
-            "duration / dt",
-            (self.duration / self.dt) as usize,
-            MAX_STEPS as usize,
-        )?;
+        step_budget(("duration", self.duration), ("dt", self.dt), MAX_STEPS)?;
         between("window", self.window, f64::MIN_POSITIVE, 1.0)?;
         at_least("power_cycles", self.power_cycles, 1)?;
         one_of("method", &self.method, &["euler", "ode3", "rk4"])?;
@@ -667,13 +662,7 @@ impl Params for Fig44a {
     fn check(&self) -> Rule {
         positive("r3", self.r3)?;
         positive("kappa", self.kappa)?;
-        positive("dt", self.dt)?;
-        positive("duration", self.duration)?;
-        at_most(
-            "duration / dt",
-            (self.duration / self.dt) as usize,
-            MAX_STEPS as usize,
-        )
+        step_budget(("duration", self.duration), ("dt", self.dt), MAX_STEPS)
     }
 }
 
@@ -1536,74 +1525,79 @@ fn table_d1_rows(m: &Mechanics, h: &HawkmothMorphology) -> Vec<MechRow> {
     let more: Vec<MechRow> = vec![
         row(
             "$R_2(m)$",
-            format!("{}", h.r2_m),
+            format!("{}", printed(h.r2_m)),
             "radius of 2nd moment of wing mass",
             h.r2_m,
         ),
         row(
             "$R_2(v)$",
-            format!("{}", h.r2_v),
+            format!("{}", printed(h.r2_v)),
             "radius of 2nd moment of added mass",
             h.r2_v,
         ),
         row(
             "$R_2(s)$",
-            format!("{}", h.r2_s),
+            format!("{}", printed(h.r2_s)),
             "radius of 2nd moment of wing shape",
             h.r2_s,
         ),
         row(
             "m#sub[w]",
-            format!("{} g", h.m_w * 1e3),
+            format!("{} g", printed(h.m_w * 1e3)),
             "wing mass (both wings)",
             h.m_w,
         ),
         row(
             "v̂",
-            format!("{}", h.v_hat),
+            format!("{}", printed(h.v_hat)),
             "non-dimensional added mass",
             h.v_hat,
         ),
         row(
             "ρ",
-            format!("{} kg m#super[−3]", h.rho),
+            format!("{} kg m#super[−3]", printed(h.rho)),
             "air density",
             h.rho,
         ),
         row(
             "A#sub[w]",
-            format!("{} mm#super[2]", h.a_w * 1e6),
+            format!("{} mm#super[2]", printed(h.a_w * 1e6)),
             "wing area (both)",
             h.a_w,
         ),
         row(
             "AR",
-            format!("{}", h.aspect_ratio),
+            format!("{}", printed(h.aspect_ratio)),
             "aspect ratio (both wings)",
             h.aspect_ratio,
         ),
         row(
             "L#sub[w]",
-            format!("{} mm", h.l_w * 1e3),
+            format!("{} mm", printed(h.l_w * 1e3)),
             "wing length",
             h.l_w,
         ),
-        row("C̃#sub[D]", format!("{}", h.c_d), "drag coefficient", h.c_d),
+        row(
+            "C̃#sub[D]",
+            format!("{}", printed(h.c_d)),
+            "drag coefficient",
+            h.c_d,
+        ),
         row(
             "l#sub[cp]",
-            format!("{} mm", h.l_cp * 1e3),
+            format!("{} mm", printed(h.l_cp * 1e3)),
             "aerodynamic centre of pressure",
             h.l_cp,
         ),
         row(
             "φ#sub[0]",
-            format!("{}°", h.phi0_deg),
+            format!("{}°", printed(h.phi0_deg)),
             "peak-to-peak stroke amplitude",
             h.phi0_deg,
         ),
         row(
             "X#sub[0]",
-            format!("{} mm", h.x0 * 1e3),
+            format!("{} mm", printed(h.x0 * 1e3)),
             "peak-to-peak muscle displacement",
             h.x0,
         ),

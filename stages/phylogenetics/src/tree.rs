@@ -514,6 +514,28 @@ impl Tree {
         out
     }
 
+    /// [`Tree::tips_below`] of every node, indexed by node id, in one
+    /// postorder pass: each node merges its children's sorted lists, so the
+    /// work is the size of the answer (linear for a deep chain of
+    /// single-child nodes, where one walk per node would be quadratic).
+    pub fn clades(&self) -> Vec<Vec<String>> {
+        let mut clades: Vec<Vec<String>> = vec![Vec::new(); self.nodes.len()];
+        for v in self.postorder() {
+            let children = &self.nodes[v].children;
+            clades[v] = if children.is_empty() {
+                vec![self.nodes[v].label.clone().unwrap_or_default()]
+            } else {
+                let mut tips: Vec<String> = children
+                    .iter()
+                    .flat_map(|c| clades[*c].iter().cloned())
+                    .collect();
+                tips.sort();
+                tips
+            };
+        }
+        clades
+    }
+
     /// Path from a node up to the root, both included.
     pub fn path_to_root(&self, id: NodeId) -> Vec<NodeId> {
         let mut out = vec![id];
@@ -600,6 +622,12 @@ impl Tree {
     /// Write the tree as Newick (labels quoted with single quotes when needed,
     /// branch lengths in shortest round-trip form).
     pub fn to_newick(&self) -> String {
+        self.to_newick_with(&|_| None)
+    }
+
+    /// [`Tree::to_newick`] with a comment after each node's label, e.g. the
+    /// `[&p_async=0.38]` annotations FigTree and treeio read.
+    pub fn to_newick_with(&self, note: &dyn Fn(NodeId) -> Option<String>) -> String {
         let mut s = String::new();
         if let Some(n) = &self.name {
             // names that could not be read back unambiguously are not written
@@ -624,7 +652,7 @@ impl Tree {
                 Step::Enter(v) => {
                     let ch = &self.nodes[v].children;
                     if ch.is_empty() {
-                        self.write_label_len(v, &mut s);
+                        self.write_label_len(v, note(v), &mut s);
                     } else {
                         s.push('(');
                         st.push(Step::Close(v));
@@ -639,7 +667,7 @@ impl Tree {
                 Step::Sep => s.push(','),
                 Step::Close(v) => {
                     s.push(')');
-                    self.write_label_len(v, &mut s);
+                    self.write_label_len(v, note(v), &mut s);
                 }
             }
         }
@@ -647,9 +675,14 @@ impl Tree {
         s
     }
 
-    fn write_label_len(&self, v: NodeId, s: &mut String) {
+    fn write_label_len(&self, v: NodeId, note: Option<String>, s: &mut String) {
         if let Some(l) = &self.nodes[v].label {
             s.push_str(&quote_label(l));
+        }
+        if let Some(n) = note {
+            s.push('[');
+            s.push_str(&n);
+            s.push(']');
         }
         let len = if self.nodes[v].parent.is_none() {
             self.root_edge
