@@ -94,15 +94,26 @@ pub fn cycles(t: &[f64], x: &[f64], opts: &CycleOptions) -> Result<Vec<Cycle>, M
             .min_by(|&i, &j| x[i].total_cmp(&x[j]))
             .unwrap_or(a);
         // the fit's period: the mean spacing of the maxima over the nine
-        // cycles around this one (a single spacing of noisy maxima is off
-        // by a few samples, and a fit at the wrong period misplaces the
-        // extremes; the sum of spacings telescopes, so the error shrinks
-        // with the span)
+        // cycles around this one (a single spacing of noisy maxima is off by
+        // a few samples, and a fit at the wrong period misplaces the
+        // extremes), without spacings more than ODD_SPACING off their median
+        // (the odd cycles at a collision or an inertia change next to it)
         let (l, h) = (
-            (j + 1).saturating_sub(PERIOD_SPAN / 2),
+            j.saturating_sub(PERIOD_SPAN / 2),
             (j + 1 + PERIOD_SPAN / 2).min(idx.len() - 1),
         );
-        let period = (idx[h] - idx[l]) as f64 / (h - l) as f64;
+        let mut spacings: Vec<f64> = idx[l..=h].windows(2).map(|w| (w[1] - w[0]) as f64).collect();
+        spacings.sort_by(f64::total_cmp);
+        let median = spacings[spacings.len() / 2];
+        let odd = |v: f64| (v / median - 1.0).abs() > ODD_SPACING;
+        let period = if spacings.iter().any(|&v| odd(v)) {
+            let kept: Vec<f64> = spacings.into_iter().filter(|&v| !odd(v)).collect();
+            kept.iter().sum::<f64>() / kept.len() as f64
+        } else {
+            // the sum of the spacings telescopes: the error of the mean is
+            // that of the two outer maxima over the whole span
+            (idx[h] - idx[l]) as f64 / (h - l) as f64
+        };
         let hi = extremum(x, a, period, true).unwrap_or(x[a]);
         let lo = extremum(x, i_lo, period, false).unwrap_or(x[i_lo]);
         out.push(Cycle {
@@ -121,6 +132,9 @@ pub const EXTREMUM_HARMONICS: usize = 3;
 
 /// Cycles over which the period of the extremum fits is averaged.
 const PERIOD_SPAN: usize = 9;
+/// A spacing of maxima this far (relative) from the median of its
+/// neighbours belongs to another motion (noise moves them by a few %).
+const ODD_SPACING: f64 = 0.2;
 
 /// The highest (`peak`) or lowest value of the least-squares Fourier series
 /// (mean and [`EXTREMUM_HARMONICS`] harmonics of the period 2·`half` + 1
