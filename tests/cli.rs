@@ -1095,3 +1095,42 @@ fn a_study_lists_the_metrics_its_values_move_and_refuses_a_bad_value() {
         "{err}"
     );
 }
+
+#[test]
+fn muscle_times_a_real_recording_and_names_a_malformed_one() {
+    let dir = project();
+    let root = dir.path();
+    let twitch = root.join("data/recordings/aurora/twitch.ddf");
+    let table = ok(&springwing(
+        root,
+        &["muscle", twitch.to_str().unwrap()],
+        &[],
+    ));
+    // workloopR's published timing of the same file
+    assert!(
+        table.contains("peak                  0.1141     412.4495"),
+        "{table}"
+    );
+    let json = ok(&springwing(
+        root,
+        &[
+            "muscle",
+            twitch.to_str().unwrap(),
+            "--rising",
+            "50",
+            "--json",
+        ],
+        &[],
+    ));
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["experiment"], "twitch");
+    assert_eq!(v["timing"]["rising"][0]["time_s"], 0.107);
+    let bad = root.join("data/recordings/aurora/bad/non-numeric.ddf");
+    let out = springwing(root, &["muscle", bad.to_str().unwrap()], &[]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("non-numeric.ddf: line") && err.contains("is not a number"),
+        "{err}"
+    );
+}

@@ -9,6 +9,7 @@ pub mod code_version;
 pub mod config;
 pub mod engine;
 pub mod ensemble;
+pub mod muscle;
 pub mod project;
 pub mod registry;
 pub mod review;

@@ -179,6 +179,22 @@ enum Command {
         #[arg(long)]
         list: bool,
     },
+    /// Time one muscle-lever recording (an Aurora DMC .ddf twitch or tetanus)
+    /// as workloopR's isometric_timing does.
+    #[command(
+        after_help = "Examples:\n  springwing muscle data/recordings/aurora/twitch.ddf\n  springwing muscle tetanus.ddf --rising 25,50,75 --json"
+    )]
+    Muscle {
+        file: PathBuf,
+        /// Rising set points, percent of the rise from stimulus to peak.
+        #[arg(long, value_delimiter = ',', default_values_t = [10.0, 90.0])]
+        rising: Vec<f64>,
+        /// Relaxing set points (a tetanus takes none).
+        #[arg(long, value_delimiter = ',', default_values_t = [90.0, 50.0])]
+        relaxing: Vec<f64>,
+        #[arg(long)]
+        json: bool,
+    },
     /// Ancestral-state reconstruction on any Newick tree and tip-state table.
     Asr {
         tree: PathBuf,
@@ -285,6 +301,20 @@ fn real_main() -> Result<ExitCode> {
             json,
             nexus,
         } => return asr(tree, states, *model, fix, *root_prior, *json, *nexus),
+        Command::Muscle {
+            file,
+            rising,
+            relaxing,
+            json,
+        } => {
+            let report = springwing::muscle::analyse(file, rising, relaxing)?;
+            if *json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", springwing::muscle::format(&report));
+            }
+            return Ok(ExitCode::SUCCESS);
+        }
         Command::Completions { shell } => {
             use clap::CommandFactory;
             clap_complete::generate(
@@ -641,7 +671,8 @@ fn real_main() -> Result<ExitCode> {
         | Command::Simulate { .. }
         | Command::Completions { .. }
         | Command::Ensemble { .. }
-        | Command::Study { .. } => {
+        | Command::Study { .. }
+        | Command::Muscle { .. } => {
             unreachable!("handled before the project is opened")
         }
         Command::Clean => {

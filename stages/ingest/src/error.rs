@@ -98,6 +98,14 @@ pub enum IngestError {
         column: String,
         detail: String,
     },
+    /// An Aurora DMC `.ddf` recording that cannot be read as what it says.
+    #[error("{}: line {line}: {field}: {detail}", file.display())]
+    Ddf {
+        file: PathBuf,
+        line: usize,
+        field: String,
+        detail: String,
+    },
 }
 
 impl IngestError {
@@ -115,7 +123,8 @@ impl IngestError {
             | IngestError::Decode { file, .. }
             | IngestError::Write { file, .. }
             | IngestError::Mapping { file, .. }
-            | IngestError::Csv { file, .. } => file,
+            | IngestError::Csv { file, .. }
+            | IngestError::Ddf { file, .. } => file,
         }
     }
 
@@ -132,7 +141,7 @@ impl IngestError {
             | IngestError::UnknownSchema { trial, .. }
             | IngestError::Decode { trial, .. }
             | IngestError::Write { trial, .. } => trial.0.as_deref(),
-            IngestError::Mapping { .. } | IngestError::Csv { .. } => None,
+            IngestError::Mapping { .. } | IngestError::Csv { .. } | IngestError::Ddf { .. } => None,
         }
     }
 
@@ -151,6 +160,7 @@ impl IngestError {
             IngestError::Write { .. } => "write",
             IngestError::Mapping { .. } => "mapping",
             IngestError::Csv { .. } => "csv",
+            IngestError::Ddf { .. } => "ddf",
         }
     }
 
@@ -164,6 +174,7 @@ impl IngestError {
             | IngestError::InvalidMetadata { key, .. }
             | IngestError::Mapping { key, .. } => Some(key),
             IngestError::Csv { column, .. } => Some(column),
+            IngestError::Ddf { field, .. } => Some(field),
             _ => None,
         }
     }

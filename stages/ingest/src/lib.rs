@@ -22,6 +22,7 @@ pub mod proto {
     include!(concat!(env!("OUT_DIR"), "/springwing.raw.v1.rs"));
 }
 
+pub mod ddf;
 mod error;
 mod import;
 mod read;

@@ -27,6 +27,7 @@ use springwing_signal::fits::Estimate;
 
 use crate::MetricError;
 
+pub mod isometric;
 pub mod trial;
 
 /// Sample indices of the phases of a stretch-hold-release-hold trial.
