@@ -53,20 +53,14 @@ pub struct Spread {
     pub n: usize,
 }
 
-/// Sample statistics (SD with n − 1).
+/// Sample statistics (SD with n − 1) of the finite values.
 pub fn spread(v: &[f64]) -> Spread {
-    let n = v.len();
-    let mean = v.iter().sum::<f64>() / n as f64;
-    let sd = if n > 1 {
-        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-    } else {
-        f64::NAN
-    };
+    let s = crate::spread::spread(v);
     Spread {
-        mean,
-        sd,
-        cv_percent: 100.0 * sd / mean.abs(),
-        n,
+        mean: s.mean,
+        sd: s.sd,
+        cv_percent: 100.0 * s.sd / s.mean.abs(),
+        n: s.n,
     }
 }
 
