@@ -5,7 +5,7 @@ use crate::stages::report::RunFacts;
 use crate::stages::{app_c, ch3_4_experiment};
 use crate::stages::{ch1, ch1_experiment, ch2, ch3, ch4_phylogeny, lab, report, scorecard};
 use crate::stages::{ch1_simulation, ch2_experiment};
-use crate::stages::{ch1_springs, ingest, placeholders, recovery};
+use crate::stages::{ch1_springs, ingest, placeholders, recordings, recovery};
 use crate::stages::{ch3_simulation, ch4_muscle, ch4_robobee, ch4_simulation};
 
 pub fn stages(facts: &RunFacts) -> Vec<Stage> {
@@ -131,6 +131,8 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         placeholders::figure("fig_a1"),
         placeholders::figure("fig_c4"),
         placeholders::figure("fig_d4"),
+        // Real recordings in the ergometer's own format (not thesis figures)
+        recordings::real_recordings(),
     ];
     // Every rendered figure is also written to <out>/figures/, so a run's
     // output directory is enough for `springwing diff` to compare pixels.

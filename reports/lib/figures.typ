@@ -10,6 +10,7 @@
   ("B", [Appendix B — Supplementary to Chapter 2]),
   ("C", [Appendix C — Supplementary to Chapter 3]),
   ("D", [Appendix D — Supplementary to Chapter 4]),
+  ("R", [Real recordings — data in the rigs' own formats, not figures of the thesis]),
 )
 
 #let badge-label(source) = {

@@ -20,6 +20,7 @@ pub mod figure;
 pub mod ingest;
 pub mod lab;
 pub mod placeholders;
+pub mod recordings;
 pub mod recovery;
 pub mod report;
 pub mod scorecard;

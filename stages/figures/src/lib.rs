@@ -10,6 +10,7 @@ pub mod errorbar;
 pub mod heatmap;
 pub mod line;
 pub mod panels;
+pub mod recordings;
 pub mod schematic;
 pub mod style;
 pub mod tree;
