@@ -98,8 +98,12 @@ pub(crate) fn spring_curves(ctx: &Ctx, p: &Ch1Analysis) -> Result<BTreeMap<Strin
         table::f64s(&df, "k_slope_per_ln_hz", path)?,
         table::f64s(&df, "curve_loss_factor", path)?,
     );
+    let (l0, l1) = (
+        table::f64s(&df, "loss_modulus_0", path)?,
+        table::f64s(&df, "loss_modulus_per_hz", path)?,
+    );
     for (i, n) in names.iter().enumerate() {
-        if k1[i].is_finite() && b[i].is_finite() && g[i].is_finite() {
+        if [k1[i], b[i], g[i], l0[i], l1[i]].iter().all(|v| v.is_finite()) {
             out.insert(
                 n.clone(),
                 SpringCurve {
@@ -107,6 +111,8 @@ pub(crate) fn spring_curves(ctx: &Ctx, p: &Ch1Analysis) -> Result<BTreeMap<Strin
                     k_1hz_ci95: [f64::NAN; 2],
                     slope_per_ln_hz: b[i],
                     loss_factor: g[i],
+                    loss_modulus_0: l0[i],
+                    loss_modulus_per_hz: l1[i],
                 },
             );
         }
@@ -124,7 +130,7 @@ fn spring_at(
     p: &Ch1Analysis,
 ) -> (f64, f64) {
     match curves.get(spring) {
-        Some(c) => (c.at(f_hz), c.loss_factor),
+        Some(c) => (c.at(f_hz), c.loss_factor_at(f_hz)),
         None => (k_s, p.loss_factor),
     }
 }
@@ -424,24 +430,15 @@ fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
                 },
                 &k_at,
             ));
-            // Q (half-power width) is an estimate of the linearised Q of the
-            // motion at resonance: filed under the test nearest f_r.
-            let (f_r, q) = (
-                out["f_r_hz"].last().copied(),
-                out["Q_half_power"].last().copied(),
-            );
-            if let (Some(f_r), Some(q)) = (f_r, q)
+            // Q = f_r/Δf at half power estimates the same width on the rig's
+            // own gain curve: filed under the curve (a trial id less its
+            // frequency).
+            let q = out["Q_half_power"].last().copied();
+            if let (Some(q), Some(&first)) = (q, curve.first())
                 && q.is_finite()
-                && let Some(&on) = curve
-                    .iter()
-                    .min_by(|&&a, &&b| (t.f[a] - f_r).abs().total_cmp(&(t.f[b] - f_r).abs()))
+                && let Some((id, _)) = t.trial[first].rsplit_once("_f")
             {
-                estimates.push(Estimate::new(
-                    EXPERIMENT,
-                    "linearised_q",
-                    t.trial[on].clone(),
-                    q,
-                ));
+                estimates.push(Estimate::new(EXPERIMENT, "half_power_q", id.to_string(), q));
             }
         }
     }
@@ -553,8 +550,15 @@ struct Resonances {
 
 impl Resonances {
     fn read(ctx: &Ctx) -> Result<Self> {
-        let path = ctx.input("ch1_resonance", "resonances.parquet")?;
+        Self::read_from(ctx, "ch1_resonance")
+    }
+    /// The resonance table of `stage` (the measured or the simulated sweep).
+    fn read_from(ctx: &Ctx, stage: &str) -> Result<Self> {
+        let path = ctx.input(stage, "resonances.parquet")?;
         let df = table::read(path)?;
+        let strs_or = |c: &str, n: usize| {
+            table::strs(&df, c, path).unwrap_or_else(|_| vec![String::new(); n])
+        };
         let mut cols = BTreeMap::new();
         for c in [
             "phi0_deg",
@@ -568,14 +572,13 @@ impl Resonances {
         ] {
             cols.insert(c.to_string(), table::f64s(&df, c, path)?);
         }
+        let status = table::strs(&df, "status", path)?;
+        let n = status.len();
         Ok(Resonances {
-            source: data_source(
-                &table::strs(&df, "source", path)?,
-                &table::strs(&df, "twin_seed", path)?,
-            ),
-            spring: table::strs(&df, "spring", path)?,
-            inertia: table::strs(&df, "inertia", path)?,
-            status: table::strs(&df, "status", path)?,
+            source: data_source(&strs_or("source", n), &strs_or("twin_seed", n)),
+            spring: strs_or("spring", n),
+            inertia: strs_or("inertia", n),
+            status,
             cols,
         })
     }
@@ -779,6 +782,7 @@ pub fn fig1_7() -> Stage {
         .input("ch1_trials", "trials.parquet")
         .input("ch1_resonance", "resonances.parquet")
         .input("ch1_sim_resonance", "resonances.parquet")
+        .input("ch1_sim_sweep", "sweep.parquet")
         .outputs(&figure::OUTPUTS)
         .outputs(&[evidence::FINDINGS])
 }
@@ -824,6 +828,44 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
             }
         }
     }
+    // The same count on the thesis's own model (Eq 1.2 simulated on the
+    // grid, its gain-peak resonances found by the same code).
+    let model = {
+        let path = ctx.input("ch1_sim_sweep", "sweep.parquet")?;
+        let df = table::read(path)?;
+        let f = |c| table::f64s(&df, c, path);
+        let (k, i_t, phi0, fs, eta) = (f("k_s")?, f("i_t")?, f("phi0_deg")?, f("f_hz")?, f("eta")?);
+        let ok: Vec<bool> = table::strs(&df, "status", path)?
+            .iter()
+            .map(|s| s == "ok")
+            .collect();
+        let path = ctx.input("ch1_sim_resonance", "resonances.parquet")?;
+        let df = table::read(path)?;
+        let g = |c| table::f64s(&df, c, path);
+        let (rk, ri, rphi, rf) = (g("k_s")?, g("i_t")?, g("phi0_deg")?, g("f_r_hz")?);
+        let rok = table::strs(&df, "status", path)?;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+        let (mut n, mut near) = (0usize, 0usize);
+        for j in (0..rf.len()).filter(|&j| rok[j] == "ok" && rf[j].is_finite()) {
+            let rows: Vec<usize> = (0..fs.len())
+                .filter(|&i| ok[i] && close(k[i], rk[j]) && close(i_t[i], ri[j]) && close(phi0[i], rphi[j]))
+                .collect();
+            let ff: Vec<f64> = rows.iter().map(|&i| fs[i]).collect();
+            let e: Vec<f64> = rows.iter().map(|&i| eta[i]).collect();
+            if let Some(d) = efficiency_peak_offset(&ff, &e, rf[j]) {
+                n += 1;
+                if d <= step + 1e-9 {
+                    near += 1;
+                }
+            }
+        }
+        if n > 0 {
+            ctx.metric("eta_peak_near_resonance_simulated", near as f64 / n as f64)?;
+            format!("; the thesis's own model (Eq 1.2 simulated on the same grid and analysed identically) has {near} of {n}")
+        } else {
+            String::new()
+        }
+    };
     let findings = [
         Finding::new(
             "Figure 1.7",
@@ -841,7 +883,7 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
             "§1.4.3",
             n_curves > 0 && near * 10 >= n_curves * 9,
             format!(
-                "{near} of {n_curves} bracketed curves have their largest η within one frequency step ({step} Hz) of their resonance (holds for ≥ 90 %)"
+                "{near} of {n_curves} bracketed curves have their largest η within one frequency step ({step} Hz) of their resonance (holds for ≥ 90 %){model}"
             ),
         ),
     ];
@@ -1008,6 +1050,7 @@ pub fn fig1_8b() -> Stage {
     Stage::new("fig1_8b", file!(), run_fig1_8b)
         .section("ch1_analysis")
         .input("ch1_resonance", "resonances.parquet")
+        .input("ch1_sim_resonance", "resonances.parquet")
         .outputs(&figure::OUTPUTS)
         .outputs(&[evidence::FINDINGS])
 }
@@ -1041,6 +1084,30 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         },
     );
     let below_one = k.iter().filter(|v| **v < 1.0).count();
+    // The thesis's own model (Eq 1.2 simulated on the same grid, analysed
+    // by the same code): where its gain peaks lie against Eq 1.25.
+    let sim = Resonances::read_from(ctx, "ch1_sim_resonance")?;
+    let sim_use = sim.usable(&["N", "khat"]);
+    let (sn, sk): (Vec<f64>, Vec<f64>) = sim_use
+        .iter()
+        .map(|&i| (sim.col("N")[i], sim.col("khat")[i]))
+        .unzip();
+    let model = if sn.len() >= 2 {
+        let g = eq125_goodness(&sn, &sk)?;
+        ctx.metric("eq1_25_r_squared_simulated", g.r_squared)?;
+        format!(
+            "; the thesis's own model (Eq 1.2 simulated and analysed identically) gives R² = {:.3} over {} curves{}",
+            g.r_squared,
+            sn.len(),
+            if g.r_squared < 0.8 {
+                ": its gain peaks do not follow Eq 1.25 either (Eq A.15 is the frequency at which the actuator power never turns negative, App A.5, not the peak of G_K)"
+            } else {
+                ""
+            }
+        )
+    } else {
+        String::new()
+    };
     let finding = Finding::new(
         "Figure 1.8b",
         "the experimental resonances follow the optimal stiffness–damping relationship K̂ = √(1 + 4/N²) (Eq 1.25)",
@@ -1048,7 +1115,7 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         gof.as_ref().is_some_and(|g| g.r_squared >= 0.8),
         match &gof {
             Some(g) => format!(
-                "R² = {:.3}, RMSE = {:.3} over {} curves; {below_one} with K̂ < 1 (Eq 1.25 gives K̂ > 1); holds if R² ≥ 0.8 (thesis 0.868)",
+                "R² = {:.3}, RMSE = {:.3} over {} curves; {below_one} with K̂ < 1 (Eq 1.25 gives K̂ > 1); holds if R² ≥ 0.8 (thesis 0.868){model}",
                 g.r_squared,
                 g.rmse,
                 n.len()

@@ -16,7 +16,7 @@ use springwing_metrics::damping::{LoopFit, compare_models};
 use springwing_metrics::resonance::PeakFitOptions;
 use springwing_metrics::spring_tests::{
     CyclicOptions, Plateau, PlateauOptions, SpringCurve, cyclic_loop, r4_coefficient,
-    static_plateaus, static_stiffness,
+    small_twist_stiffness, static_plateaus, static_stiffness,
 };
 use springwing_metrics::torques::SeriesParams;
 use springwing_signal::pipeline::kinematics;
@@ -271,22 +271,20 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
         let (k_nom, pl) = plateaus.get(s).cloned().unwrap_or((f64::NAN, Vec::new()));
         push("k_nominal", k_nom);
         push("radius_mm", p.radii_mm.get(s).copied().unwrap_or(f64::NAN));
-        match static_stiffness(&pl) {
-            Ok(fit) => {
-                push("k_static", fit.slope.value);
-                push("k_static_ci_lo", fit.slope.ci95[0]);
-                push("k_static_ci_hi", fit.slope.ci95[1]);
+        // the straight line's R² tests linearity; the stiffness is the
+        // small-twist slope, less large-twist stiffening and the holds'
+        // unfinished relaxation
+        match static_stiffness(&pl).and_then(|fit| Ok((fit, small_twist_stiffness(&pl)?))) {
+            Ok((fit, k)) => {
+                push("k_static", k.value);
+                push("k_static_ci_lo", k.ci95[0]);
+                push("k_static_ci_hi", k.ci95[1]);
                 push("static_r_squared", fit.gof.r_squared);
                 checks.push((s.clone(), fit.gof.r_squared, f64::NAN, f64::NAN));
-                ctx.metric(&format!("k_static_{s}"), fit.slope.value)?;
+                ctx.metric(&format!("k_static_{s}"), k.value)?;
                 estimates.push(
-                    Estimate::new(
-                        EXPERIMENT,
-                        "static_stiffness_n_m_per_rad",
-                        s.clone(),
-                        fit.slope.value,
-                    )
-                    .interval(fit.slope.ci95[0], fit.slope.ci95[1]),
+                    Estimate::new(EXPERIMENT, "static_stiffness_n_m_per_rad", s.clone(), k.value)
+                        .interval(k.ci95[0], k.ci95[1]),
                 );
             }
             Err(_) => {
@@ -314,10 +312,18 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
                 push("k_1hz", c.k_1hz);
                 push("k_slope_per_ln_hz", c.slope_per_ln_hz);
                 push("curve_loss_factor", c.loss_factor);
+                push("loss_modulus_0", c.loss_modulus_0);
+                push("loss_modulus_per_hz", c.loss_modulus_per_hz);
                 ctx.metric(&format!("k_1hz_{s}"), c.k_1hz)?;
             }
             Err(_) => {
-                for k in ["k_1hz", "k_slope_per_ln_hz", "curve_loss_factor"] {
+                for k in [
+                    "k_1hz",
+                    "k_slope_per_ln_hz",
+                    "curve_loss_factor",
+                    "loss_modulus_0",
+                    "loss_modulus_per_hz",
+                ] {
                     push(k, f64::NAN);
                 }
             }

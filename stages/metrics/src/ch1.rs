@@ -15,8 +15,11 @@ use crate::resonance::{
     resonance_peak,
 };
 use crate::torques::{
-    Efficiency, EfficiencyOptions, SeriesParams, dynamic_efficiency, torques, whole_cycles,
+    Efficiency, EfficiencyOptions, SeriesParams, dynamic_efficiency_with_basis, friction_basis,
+    torques, whole_cycles,
 };
+use springwing_signal::butterworth::{FilterKind, butter};
+use springwing_signal::filtfilt::filtfilt;
 
 /// Options of [`analyze_trial`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -125,12 +128,22 @@ pub fn analyze_trial(
         omega,
         params,
     )?;
-    let efficiency = dynamic_efficiency(
+    // the dry-friction fit's columns through the kinematics' own filter
+    let (q, c) = friction_basis(&kw.velocity);
+    let tf = butter(
+        opts.kinematics.order,
+        opts.kinematics.cutoff_hz,
+        kw.fs,
+        FilterKind::LowPass,
+    )?;
+    let (q, c) = (filtfilt(&tf, &q, None)?, filtfilt(&tf, &c, None)?);
+    let efficiency = dynamic_efficiency_with_basis(
         &tq,
         &kw.velocity[s..e],
         &km.velocity[s..e],
         kw.fs,
         &opts.efficiency,
+        (&q[s..e], &c[s..e]),
     )?;
     Ok(TrialMetrics {
         gain: kinematic_gain(wing.amplitude, motor.amplitude),

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use springwing_signal::SignalError;
 use springwing_signal::butterworth::{FilterKind, butter_sos};
 use springwing_signal::filtfilt::sosfiltfilt;
-use springwing_signal::fits::{LinearFit, linear_fit};
+use springwing_signal::fits::{Estimate, LinearFit, linear_fit, regress};
 use springwing_signal::gradient::{EdgeOrder, gradient};
 use springwing_signal::resample::resample_uniform;
 
@@ -109,6 +109,37 @@ pub fn static_stiffness(plateaus: &[Plateau]) -> Result<LinearFit, MetricError> 
     let x: Vec<f64> = plateaus.iter().map(|p| p.angle).collect();
     let y: Vec<f64> = plateaus.iter().map(|p| p.torque).collect();
     Ok(linear_fit(&x, &y)?)
+}
+
+/// Small-twist static stiffness from the holds, in their order: the least
+/// squares `τ = k θ + k₃ θ³ + h s + τ0`, with `s = ±1` the direction from
+/// which each hold was approached (from the previous hold, the first from
+/// 0). A straight line through the holds reads two things as stiffness: a
+/// cast silicone cylinder stiffens at large twist (`k₃`, +1.3 % on the slope
+/// over ±60°), and a few seconds' hold leaves the slowest relaxation
+/// unfinished, so each hold's torque still leans towards the side it came
+/// from (`h`: hysteresis, which a staircase up on the positive side and
+/// down on the negative side turns into slope). Returns `k` with its 95 %
+/// interval; with fewer than 6 holds, the straight line's slope.
+pub fn small_twist_stiffness(plateaus: &[Plateau]) -> Result<Estimate, MetricError> {
+    if plateaus.len() < 6 {
+        return Ok(static_stiffness(plateaus)?.slope);
+    }
+    let x: Vec<f64> = plateaus.iter().map(|p| p.angle).collect();
+    let y: Vec<f64> = plateaus.iter().map(|p| p.torque).collect();
+    let cube: Vec<f64> = x.iter().map(|v| v * v * v).collect();
+    let mut prev = 0.0;
+    let side: Vec<f64> = x
+        .iter()
+        .map(|&a| {
+            let s = if a >= prev { 1.0 } else { -1.0 };
+            prev = a;
+            s
+        })
+        .collect();
+    let ones = vec![1.0; x.len()];
+    let (est, _) = regress(&[&x, &cube, &side, &ones], &y)?;
+    Ok(est[0])
 }
 
 /// Filtering of a cyclic test.
@@ -274,6 +305,48 @@ mod tests {
         assert!(fit.slope.ci95[0] <= 0.416 && 0.416 <= fit.slope.ci95[1]);
     }
 
+    /// Issue 13: the static stiffness of Fig 1.3 covered the spring's
+    /// small-twist stiffness in 0 of 3 springs. Holds of a spring with
+    /// cubic stiffening (k₃ = 0.05 k/3, the lab's) and a relaxation residue
+    /// towards the side each hold came from (0.3 % of k per radian of the
+    /// largest hold): the straight line's slope is 1.3 % high and its
+    /// interval misses k; the small-twist fit recovers k inside its interval.
+    #[test]
+    fn small_twist_stiffness_separates_stiffening_and_relaxation() {
+        let k = 0.416;
+        let k3 = 0.05 * k / 3.0;
+        let h = 0.003 * k;
+        let degs = [10, 20, 30, 40, 50, 60, 0, -10, -20, -30, -40, -50, -60];
+        let mut prev = 0.0;
+        let p: Vec<Plateau> = degs
+            .iter()
+            .enumerate()
+            .map(|(i, &d)| {
+                let a = (d as f64).to_radians();
+                let s = if a >= prev { 1.0 } else { -1.0 };
+                prev = a;
+                // a little noise so the fit has residuals
+                let noise = 2e-5 * ((i * 7919 % 13) as f64 - 6.0) / 6.0;
+                Plateau {
+                    angle: a,
+                    torque: k * a + k3 * a.powi(3) + h * s + 1e-3 + noise,
+                    start_s: i as f64,
+                    end_s: i as f64 + 1.0,
+                    samples: 100,
+                }
+            })
+            .collect();
+        let line = static_stiffness(&p).unwrap();
+        assert!(line.slope.value / k - 1.0 > 0.01, "{:?}", line.slope);
+        assert!(line.slope.ci95[0] > k, "{:?}", line.slope);
+        let e = small_twist_stiffness(&p).unwrap();
+        assert!((e.value / k - 1.0).abs() < 1e-3, "{e:?}");
+        assert!(e.ci95[0] <= k && k <= e.ci95[1], "{e:?}");
+        // too few holds for four coefficients: the straight line
+        let few = small_twist_stiffness(&p[..3]).unwrap();
+        assert_eq!(few.value, static_stiffness(&p[..3]).unwrap().slope.value);
+    }
+
     #[test]
     fn short_holds_are_not_plateaus() {
         let levels: Vec<f64> = [10.0, 20.0].iter().map(|d: &f64| d.to_radians()).collect();
@@ -363,6 +436,13 @@ pub struct SpringCurve {
     pub slope_per_ln_hz: f64,
     /// Mean structural loss factor γ of the tests.
     pub loss_factor: f64,
+    /// Loss stiffness `k''(f) = γ(f) k(f) = k''_0 + b'' f` (N m/rad): a
+    /// structural part that does not depend on frequency and a viscous part
+    /// `c ω` (`b'' = 2π c`). Silicone has both (Fig 1.3 fits), so its loss
+    /// factor rises with frequency; the mean γ of tests at 1–10 Hz
+    /// overstates the loss at a 2 Hz resonance.
+    pub loss_modulus_0: f64,
+    pub loss_modulus_per_hz: f64,
 }
 
 impl SpringCurve {
@@ -378,17 +458,27 @@ impl SpringCurve {
         let x: Vec<f64> = ok.iter().map(|l| l.frequency_hz.ln()).collect();
         let y: Vec<f64> = ok.iter().map(|l| l.stiffness).collect();
         let lf = linear_fit(&x, &y)?;
+        let f: Vec<f64> = ok.iter().map(|l| l.frequency_hz).collect();
+        let kl: Vec<f64> = ok.iter().map(|l| l.loss_factor * l.stiffness).collect();
+        let loss = linear_fit(&f, &kl)?;
         Ok(SpringCurve {
             k_1hz: lf.intercept.value,
             k_1hz_ci95: lf.intercept.ci95,
             slope_per_ln_hz: lf.slope.value,
             loss_factor: ok.iter().map(|l| l.loss_factor).sum::<f64>() / ok.len() as f64,
+            loss_modulus_0: loss.intercept.value,
+            loss_modulus_per_hz: loss.slope.value,
         })
     }
 
     /// Storage stiffness at `f_hz`.
     pub fn at(&self, f_hz: f64) -> f64 {
         self.k_1hz + self.slope_per_ln_hz * f_hz.ln()
+    }
+
+    /// Loss factor at `f_hz`: the loss stiffness over the storage stiffness.
+    pub fn loss_factor_at(&self, f_hz: f64) -> f64 {
+        (self.loss_modulus_0 + self.loss_modulus_per_hz * f_hz) / self.at(f_hz)
     }
 
     /// Natural frequency (Hz) with inertia `inertia`: the root of
@@ -439,6 +529,23 @@ mod curve_tests {
         let w = std::f64::consts::TAU * f;
         assert!((i * w * w / c.at(f) - 1.0).abs() < 1e-10);
         assert!(f > (a / i).sqrt() / std::f64::consts::TAU);
+        // a structural part and a viscous part (k'' = 0.04 + 2π·0.002 f):
+        // the loss factor at 2 Hz is recovered, where the mean over 1–8 Hz
+        // is 26 % too high
+        let c_v = 0.002;
+        let lossy: Vec<LoopFit> = [1.0, 2.0, 4.0, 8.0]
+            .iter()
+            .map(|&f: &f64| {
+                let k = a + b * f.ln();
+                fit_at(f, k, (0.04 + std::f64::consts::TAU * c_v * f) / k)
+            })
+            .collect();
+        let c = SpringCurve::fit(&lossy).unwrap();
+        let k2 = a + b * 2f64.ln();
+        let g2 = (0.04 + std::f64::consts::TAU * c_v * 2.0) / k2;
+        assert!((c.loss_factor_at(2.0) / g2 - 1.0).abs() < 1e-9, "{c:?}");
+        assert!((c.loss_modulus_per_hz / (std::f64::consts::TAU * c_v) - 1.0).abs() < 1e-9);
+        assert!(c.loss_factor / g2 > 1.2, "{} vs {g2}", c.loss_factor);
         let flat: Vec<LoopFit> = [1.0, 3.0, 9.0]
             .iter()
             .map(|&f| fit_at(f, 0.416, 0.1))

@@ -113,8 +113,17 @@ pub enum AeroWork {
     /// the motor's net work less the spring's own loss; it needs no drag
     /// model and cannot exceed the rectified motor work, so η ≤ 1. (Bearing
     /// friction is counted with the water.)
-    #[default]
     InverseDynamics,
+    /// Inverse dynamics less the bearings' dry friction (default). The
+    /// dissipative torque on the wing, `T_d = T_motor − I θ̈`, is the
+    /// water's and the bearings'. Dry (Coulomb) friction does not depend on
+    /// speed, the water's drag grows with its square, so the least-squares
+    /// fit `T_d ≈ a |θ̇|θ̇ + b sgn θ̇` over the window tells them apart;
+    /// `W_aero = ∫ T_d θ̇ dt − b ∫ |θ̇| dt` (b ≥ 0). At low frequency and
+    /// amplitude the bearings take as much as the water and counting them
+    /// with it nearly doubles η.
+    #[default]
+    InverseDynamicsLessFriction,
 }
 
 /// Options of [`dynamic_efficiency`].
@@ -133,7 +142,7 @@ impl Default for EfficiencyOptions {
         Self {
             work_variable: WorkVariable::Motor,
             include_damping: true,
-            aero: AeroWork::InverseDynamics,
+            aero: AeroWork::InverseDynamicsLessFriction,
         }
     }
 }
@@ -151,6 +160,9 @@ pub struct Efficiency {
     pub w_inertial: f64,
     /// `η = W_aero/W_tot` (Eq 1.21).
     pub eta: f64,
+    /// Dry-friction torque of the bearings separated from the water's
+    /// (N m; 0 unless [`AeroWork::InverseDynamicsLessFriction`]).
+    pub coulomb_torque: f64,
 }
 
 fn trapz(y: &[f64], dt: f64) -> f64 {
@@ -158,6 +170,44 @@ fn trapz(y: &[f64], dt: f64) -> f64 {
         return 0.0;
     }
     dt * (y.iter().sum::<f64>() - 0.5 * (y[0] + y[y.len() - 1]))
+}
+
+/// The two columns of the dry-friction fit for velocity `v`: `|v|v` and
+/// `sgn v`.
+pub fn friction_basis(v: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let sgn = |x: f64| {
+        if x > 0.0 {
+            1.0
+        } else if x < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
+    };
+    (
+        v.iter().map(|x| x.abs() * x).collect(),
+        v.iter().map(|&x| sgn(x)).collect(),
+    )
+}
+
+/// Least-squares `T ≈ a q + b c` over the columns `q` (the water's `|v|v`)
+/// and `c` (`sgn v`): returns `b`, the speed-independent (dry-friction)
+/// part, clamped at 0 (friction only dissipates); 0 when the two columns
+/// cannot be told apart.
+pub fn coulomb_part(torque: &[f64], q: &[f64], c: &[f64]) -> f64 {
+    let (mut s11, mut s12, mut s22, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for ((&t, &q), &c) in torque.iter().zip(q).zip(c) {
+        s11 += q * q;
+        s12 += q * c;
+        s22 += c * c;
+        y1 += q * t;
+        y2 += c * t;
+    }
+    let det = s11 * s22 - s12 * s12;
+    if !(det > 1e-9 * s11 * s22) {
+        return 0.0;
+    }
+    ((s11 * y2 - s12 * y1) / det).max(0.0)
 }
 
 /// Dynamic efficiency over uniformly sampled data (rate `fs`); pass a window
@@ -169,7 +219,26 @@ pub fn dynamic_efficiency(
     fs: f64,
     opts: &EfficiencyOptions,
 ) -> Result<Efficiency, MetricError> {
+    let (q, c) = friction_basis(theta_dot);
+    dynamic_efficiency_with_basis(t, theta_dot, phi_dot, fs, opts, (&q, &c))
+}
+
+/// [`dynamic_efficiency`] with the dry-friction fit's columns given
+/// (`|θ̇|θ̇` and `sgn θ̇`, see [`friction_basis`]). The torques come from
+/// low-passed kinematics, which also low-passes the torque's harmonics;
+/// the columns must pass through the same filter, or the filter's cut of
+/// the drag's third harmonic reads as dry friction.
+pub fn dynamic_efficiency_with_basis(
+    t: &Torques,
+    theta_dot: &[f64],
+    phi_dot: &[f64],
+    fs: f64,
+    opts: &EfficiencyOptions,
+    basis: (&[f64], &[f64]),
+) -> Result<Efficiency, MetricError> {
     let n = theta_dot.len();
+    check_len(n, basis.0.len())?;
+    check_len(n, basis.1.len())?;
     for l in [
         phi_dot.len(),
         t.aero.len(),
@@ -197,10 +266,15 @@ pub fn dynamic_efficiency(
                 }
         })
         .collect();
+    let dissipative: Vec<f64> = (0..n).map(|i| motor[i] - t.inertial[i]).collect();
+    let coulomb = match opts.aero {
+        AeroWork::InverseDynamicsLessFriction => coulomb_part(&dissipative, basis.0, basis.1),
+        _ => 0.0,
+    };
     let p_aero: Vec<f64> = match opts.aero {
         AeroWork::QuasiSteady => (0..n).map(|i| t.aero[i] * theta_dot[i]).collect(),
-        AeroWork::InverseDynamics => (0..n)
-            .map(|i| (motor[i] - t.inertial[i]) * theta_dot[i])
+        AeroWork::InverseDynamics | AeroWork::InverseDynamicsLessFriction => (0..n)
+            .map(|i| dissipative[i] * theta_dot[i] - coulomb * theta_dot[i].abs())
             .collect(),
     };
     let p_motor: Vec<f64> = (0..n).map(|i| motor[i] * v[i]).collect();
@@ -214,6 +288,7 @@ pub fn dynamic_efficiency(
         w_motor_net: trapz(&p_motor, dt),
         w_inertial: trapz(&p_inert, dt),
         eta: w_aero / w_total,
+        coulomb_torque: coulomb,
     })
 }
 

@@ -17,7 +17,7 @@ use springwing_metrics::resonance::{
     quality_factor, resonance_peak,
 };
 use springwing_metrics::torques::{
-    AeroWork, EfficiencyOptions, SeriesParams, WorkVariable, dynamic_efficiency, torques,
+    AeroWork, EfficiencyOptions, SeriesParams, WorkVariable, coulomb_part, dynamic_efficiency, torques,
     whole_cycles,
 };
 use springwing_signal::peaks::{PeakOptions, abs_peaks, exp_rise_fit};
@@ -598,4 +598,62 @@ fn efficiency_by_inverse_dynamics_needs_no_drag_model() {
             e.eta
         );
     }
+}
+
+/// Issue 13, Fig 1.7: bearing friction was counted with the water. A wing
+/// moving as θ0 sin ωt against quadratic drag Γ|θ̇|θ̇ and dry friction T_c
+/// (smoothed over 1e-3 rad/s) does (8/3) Γ θ0³ ω² on the water and 4 T_c θ0
+/// on the bearings per cycle (closed forms). The inverse-dynamics work
+/// counts both; separating the speed-independent part recovers the water's
+/// alone, and T_c itself.
+#[test]
+fn efficiency_separates_dry_friction_from_the_water() {
+    let p = SeriesParams {
+        inertia: 1.05e-3,
+        drag_coefficient: 1.07e-3,
+        stiffness: 0.163,
+        loss_factor: 0.0,
+    };
+    let (theta0, omega, fs, cycles, t_c) = (0.2, 2.0 * PI * 0.7, 20_000.0, 4usize, 4e-4);
+    let n = (cycles as f64 * 2.0 * PI / omega * fs).round() as usize + 1;
+    let (mut th, mut thd, mut thdd, mut phi) = (vec![], vec![], vec![], vec![]);
+    for i in 0..n {
+        let t = i as f64 / fs;
+        let (x, v, a) = (
+            theta0 * (omega * t).sin(),
+            theta0 * omega * (omega * t).cos(),
+            -omega * omega * theta0 * (omega * t).sin(),
+        );
+        let torque = p.inertia * a + p.drag_coefficient * v.abs() * v + t_c * (v / 1e-3).tanh();
+        th.push(x);
+        thd.push(v);
+        thdd.push(a);
+        phi.push(x + torque / p.stiffness);
+    }
+    let phid: Vec<f64> = (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+            (phi[b] - phi[a]) * fs / (b - a) as f64
+        })
+        .collect();
+    let t = torques(&th, &thd, &thdd, &phi, &phid, omega, &p).unwrap();
+    let fluid = cycles as f64 * 8.0 / 3.0 * p.drag_coefficient * theta0.powi(3) * omega * omega;
+    let bearings = cycles as f64 * 4.0 * t_c * theta0;
+    let all = EfficiencyOptions {
+        aero: AeroWork::InverseDynamics,
+        ..Default::default()
+    };
+    let e_all = dynamic_efficiency(&t, &thd, &phid, fs, &all).unwrap();
+    assert!(
+        (e_all.w_aero / (fluid + bearings) - 1.0).abs() < 2e-3,
+        "{} vs {}",
+        e_all.w_aero,
+        fluid + bearings
+    );
+    let e = dynamic_efficiency(&t, &thd, &phid, fs, &EfficiencyOptions::default()).unwrap();
+    assert!((e.w_aero / fluid - 1.0).abs() < 5e-3, "{} vs {fluid}", e.w_aero);
+    assert!((e.coulomb_torque / t_c - 1.0).abs() < 0.02, "{}", e.coulomb_torque);
+    assert!(e_all.eta / e.eta > 1.1, "{} vs {}", e_all.eta, e.eta);
+    // speed-squared and sign columns that cannot be told apart give no friction
+    assert_eq!(coulomb_part(&[1.0, -1.0], &[1.0, -1.0], &[1.0, -1.0]), 0.0);
 }

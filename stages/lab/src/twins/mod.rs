@@ -1,6 +1,7 @@
 //! Twin kinds: their typed designs, trial plans and runs.
 use std::collections::BTreeMap;
 
+use rayon::prelude::*;
 use serde::Deserialize;
 use springwing_ingest::{RawChannel, RawData, RawTrial};
 
@@ -1173,6 +1174,7 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
             // inertia, added mass included; nominal rig, small twists.
             let d: Ch1Design = p.design()?;
             let mut out = Vec::new();
+            let mut curves = Vec::new();
             for s in &d.springs {
                 for i in &d.inertias {
                     let rig = series::Rig::new(p, s.value, i.value, None)?;
@@ -1181,8 +1183,28 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
                         format!("{}_{}", s.name, i.name),
                         rig.spring.natural_frequency_hz(rig.inertia_total),
                     ));
+                    for a in d.amplitudes_deg.values() {
+                        curves.push((format!("{}_{}_a{:02}", s.name, i.name, a), rig.clone(), a));
+                    }
                 }
             }
+            // Each resonance curve's Q as §1.3.3 defines it (f_r/Δf at half
+            // power), on the noise-free rig's own gain curve: the analysis
+            // estimates this width from 0.2 Hz steps. (2π × kinetic energy
+            // over the energy lost per cycle is not what a width measures
+            // when the damping grows with amplitude: under quadratic drag the
+            // half-power width is √(3/2) times the linear one.)
+            let mut scan = d.frequencies_hz.values();
+            scan.sort_by(f64::total_cmp);
+            let qs: Vec<Option<Truth>> = curves
+                .par_iter()
+                .map(|(id, rig, a)| {
+                    let phi0 = a.to_radians();
+                    series::half_power_q(&|f| series::steady_gain(rig, phi0, f), &scan)
+                        .map(|(_, q)| Truth::new("half_power_q", id.clone(), q))
+                })
+                .collect();
+            out.extend(qs.into_iter().flatten());
             Ok(out)
         }
         _ => Ok(Vec::new()),
@@ -1192,9 +1214,7 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
 /// A Ch1 sweep trial's truth from the rig's own account of its steady
 /// state: the fundamental amplitudes of the true wing and motor angles,
 /// N of Eq 1.6 with the true wing amplitude (and the rig's Γ), the
-/// dynamic efficiency from the rig's own fluid and motor work, and the
-/// linearised Q of the motion (2π × peak kinetic energy / energy lost per
-/// cycle, which is the Q of the equivalent linear oscillator at resonance).
+/// dynamic efficiency from the rig's own fluid and motor work.
 fn series_truth(trial: &str, r: &series::Rig, a: &series::Account) -> Vec<Truth> {
     let theta0 = a.wing_amplitude();
     vec![
@@ -1206,7 +1226,6 @@ fn series_truth(trial: &str, r: &series::Rig, a: &series::Account) -> Vec<Truth>
             r.inertia_total / (r.gamma * theta0),
         ),
         Truth::new("dynamic_efficiency", trial, a.dynamic_efficiency()),
-        Truth::new("linearised_q", trial, a.linearised_q(r.inertia_total)),
     ]
 }
 

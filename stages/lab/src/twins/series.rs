@@ -378,16 +378,6 @@ impl Account {
     pub fn motor_amplitude(&self) -> f64 {
         self.amp(self.motor_sc)
     }
-    /// Q of the equivalent linear oscillator: 2π × the peak kinetic energy
-    /// `½ I_t (ω θ0)²` over the energy the rig loses per cycle (the motor's
-    /// net work: water, bearings and spring). For a linear oscillator driven
-    /// at resonance this is its Q exactly.
-    pub fn linearised_q(&self, inertia_total: f64) -> f64 {
-        let periods = ((self.to_s - self.from_s) * self.f_hz).round();
-        let w = std::f64::consts::TAU * self.f_hz;
-        let e = 0.5 * inertia_total * (w * self.wing_amplitude()).powi(2);
-        std::f64::consts::TAU * e / (self.w_motor_net / periods)
-    }
     /// Dynamic efficiency W_aero / W_tot (Eq 1.21) of the rig itself.
     pub fn dynamic_efficiency(&self) -> f64 {
         self.w_fluid / self.w_motor_rectified
@@ -589,4 +579,117 @@ pub fn calibrate(
         it += 1;
     }
     (x1, y1 + target, it)
+}
+
+/// Length of a noise-free run that measures the rig's steady gain at one
+/// frequency (s), and the start of its window: transients of Q ≲ 5 at
+/// ≥ 0.5 Hz and the spring's slowest branch (1 s) have decayed by then.
+pub const GAIN_RUN_S: f64 = 12.0;
+pub const GAIN_FROM_S: f64 = 6.0;
+
+/// Kinematic gain θ0/φ0 (fundamentals of the true wing and motor angles) of
+/// the noise-free rig driven at `phi0` (rad) and `f_hz`.
+pub fn steady_gain(rig: &Rig, phi0: f64, f_hz: f64) -> f64 {
+    let d = Drive {
+        phi0,
+        f_hz,
+        step: None,
+        jet: false,
+    };
+    let (_, acc) = simulate_accounted(
+        rig,
+        &d,
+        GAIN_RUN_S,
+        1000.0,
+        None,
+        Some((GAIN_FROM_S, GAIN_RUN_S)),
+    );
+    acc.map_or(f64::NAN, |a| a.wing_amplitude() / a.motor_amplitude())
+}
+
+/// The resonance of a gain curve as §1.3.3 defines it, on the curve itself
+/// rather than on tested points: the peak frequency f_r (golden-section
+/// search around the largest of `scan`), and `Q = f_r / Δf` with Δf the
+/// width where the gain is 1/√2 of its peak (half power), each crossing
+/// bisected between two scanned frequencies. `None` when the peak or a
+/// crossing is not bracketed by `scan` (sorted frequencies, Hz).
+pub fn half_power_q(gain: &dyn Fn(f64) -> f64, scan: &[f64]) -> Option<(f64, f64)> {
+    if scan.len() < 3 {
+        return None;
+    }
+    let g: Vec<f64> = scan.iter().map(|&f| gain(f)).collect();
+    let i = (0..g.len()).max_by(|&a, &b| g[a].total_cmp(&g[b]))?;
+    if i == 0 || i == g.len() - 1 {
+        return None;
+    }
+    // golden section on [f_{i-1}, f_{i+1}]
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (scan[i - 1], scan[i + 1]);
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut gc, mut gd) = (gain(c), gain(d));
+    for _ in 0..14 {
+        if gc > gd {
+            b = d;
+            d = c;
+            gd = gc;
+            c = b - r * (b - a);
+            gc = gain(c);
+        } else {
+            a = c;
+            c = d;
+            gc = gd;
+            d = a + r * (b - a);
+            gd = gain(d);
+        }
+    }
+    let (f_r, g_pk) = if gc > gd { (c, gc) } else { (d, gd) };
+    let g_pk = g_pk.max(g[i]);
+    let level = g_pk * std::f64::consts::FRAC_1_SQRT_2;
+    let cross = |mut lo: f64, mut hi: f64, rising: bool| {
+        // invariant: below the level at `lo` if rising, else at `hi`
+        for _ in 0..12 {
+            let m = 0.5 * (lo + hi);
+            if (gain(m) < level) == rising {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let lo = (0..i).rev().find(|&j| g[j] < level)?;
+    let hi = (i + 1..g.len()).find(|&j| g[j] < level)?;
+    let f_lo = cross(scan[lo], scan[lo + 1], true);
+    let f_hi = cross(scan[hi - 1], scan[hi], false);
+    Some((f_r, f_r / (f_hi - f_lo)))
+}
+
+#[cfg(test)]
+mod resonance_tests {
+    use super::half_power_q;
+
+    /// A linear oscillator's gain 1/√((1 − r²)² + (r/Q)²): its half-power
+    /// width is found where |G|² halves, closed form
+    /// r² = s* ± √(s*² − 1 + 2(1/Q² − 1/(4Q⁴))), s* = 1 − 1/(2Q²).
+    #[test]
+    fn half_power_q_of_a_linear_oscillator() {
+        for q in [1.5, 3.0, 10.0] {
+            let f_n = 2.0;
+            let gain = move |f: f64| {
+                let r: f64 = f / f_n;
+                1.0 / ((1.0 - r * r).powi(2) + (r / q).powi(2)).sqrt()
+            };
+            let scan: Vec<f64> = (0..19).map(|i| 0.5 + 0.2 * i as f64).collect();
+            let (f_r, got) = half_power_q(&gain, &scan).unwrap();
+            let s = 1.0 - 1.0 / (2.0 * q * q);
+            let m: f64 = 1.0 / (q * q) - 1.0 / (4.0 * q.powi(4));
+            let disc = (s * s - 1.0 + 2.0 * m).sqrt();
+            let want = s.sqrt() / ((s + disc).sqrt() - (s - disc).sqrt());
+            assert!((f_r / (f_n * s.sqrt()) - 1.0).abs() < 1e-4, "Q {q}: f_r {f_r}");
+            assert!((got / want - 1.0).abs() < 1e-3, "Q {q}: {got} vs {want}");
+        }
+        // a peak at the edge of the scan is not bracketed
+        let rising = |f: f64| f;
+        assert!(half_power_q(&rising, &[1.0, 2.0, 3.0]).is_none());
+    }
 }
