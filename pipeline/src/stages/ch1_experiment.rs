@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
 use springwing_ingest::read_table_expect;
 use springwing_metrics::ch1::{
-    CurvePoint, TrialOptions, analyze_trial, efficiency_peak_offset, eq125_goodness,
+    CurvePoint, TrialOptions, analyze_trial, efficiency_peak_offset, efficiency_peak_shift,
+    eq125_goodness,
     peak_gain_at_lowest_amplitude, resonance_summary, ridge_bends_to_lower_frequency,
 };
 use springwing_metrics::dimensionless::optimal_reduced_stiffness;
@@ -42,8 +43,8 @@ pub struct Ch1Analysis {
     /// Structural loss factor γ of the springs (Fig 1.3e prints no value),
     /// used only for a spring the bench tests did not measure.
     pub loss_factor: f64,
-    /// Take each spring's stiffness at the driving frequency, and its loss
-    /// factor, from its bench tests (`spring_tests`), as the thesis takes
+    /// Take each spring's storage stiffness and loss factor at the driving
+    /// frequency from its bench tests (`spring_tests`), as the thesis takes
     /// k_s from Fig 1.3; else the nominal k_s of the trial's metadata.
     pub springs_from_bench_tests: bool,
 }
@@ -433,12 +434,17 @@ fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
             // Q = f_r/Δf at half power estimates the same width on the rig's
             // own gain curve: filed under the curve (a trial id less its
             // frequency).
-            let q = out["Q_half_power"].last().copied();
-            if let (Some(q), Some(&first)) = (q, curve.first())
-                && q.is_finite()
+            if let Some(&first) = curve.first()
                 && let Some((id, _)) = t.trial[first].rsplit_once("_f")
             {
-                estimates.push(Estimate::new(EXPERIMENT, "half_power_q", id.to_string(), q));
+                for (col, quantity) in [
+                    ("Q_half_power", "half_power_q"),
+                    ("f_r_hz", "resonant_frequency_hz"),
+                ] {
+                    if let Some(v) = out[col].last().copied().filter(|v| v.is_finite()) {
+                        estimates.push(Estimate::new(EXPERIMENT, quantity, id.to_string(), v));
+                    }
+                }
             }
         }
     }
@@ -810,6 +816,7 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
     let eta_max = ok_eta.iter().copied().fold(f64::NAN, f64::max);
     let step = 0.2; // Hz: the sweep's frequency step
     let (mut n_curves, mut near) = (0usize, 0usize);
+    let mut shifts = Vec::new();
     for j in r.usable(&["f_r_hz"]) {
         let rows: Vec<usize> = (0..t.f.len())
             .filter(|&i| {
@@ -821,13 +828,26 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
             .collect();
         let f: Vec<f64> = rows.iter().map(|&i| t.f[i]).collect();
         let e: Vec<f64> = rows.iter().map(|&i| t.eta[i]).collect();
-        if let Some(d) = efficiency_peak_offset(&f, &e, r.col("f_r_hz")[j]) {
+        if let Some(d) = efficiency_peak_shift(&f, &e, r.col("f_r_hz")[j]) {
             n_curves += 1;
-            if d <= step + 1e-9 {
+            shifts.push(d);
+            if d.abs() <= step + 1e-9 {
                 near += 1;
             }
         }
     }
+    shifts.sort_by(f64::total_cmp);
+    let shift = if shifts.is_empty() {
+        String::new()
+    } else {
+        let m = shifts[shifts.len() / 2];
+        ctx.metric("eta_peak_shift_median_hz", m)?;
+        format!(
+            "; median η-peak frequency minus resonance {m:+.2} Hz ({} of {} below)",
+            shifts.iter().filter(|d| **d < -1e-9).count(),
+            shifts.len()
+        )
+    };
     // The same count on the thesis's own model (Eq 1.2 simulated on the
     // grid, its gain-peak resonances found by the same code).
     let model = {
@@ -883,7 +903,7 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
             "§1.4.3",
             n_curves > 0 && near * 10 >= n_curves * 9,
             format!(
-                "{near} of {n_curves} bracketed curves have their largest η within one frequency step ({step} Hz) of their resonance (holds for ≥ 90 %){model}"
+                "{near} of {n_curves} bracketed curves have their largest η within one frequency step ({step} Hz) of their resonance (holds for ≥ 90 %){shift}{model}"
             ),
         ),
     ];
@@ -894,7 +914,7 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         "Figure 1.7",
         "Dynamic efficiency of the experimental system",
         &format!(
-            "Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20) with each spring's stiffness at the driving frequency and loss factor from its bench tests (Fig. 1.3). The aerodynamic work is the work the spring delivers to the wing less the inertial work (inverse dynamics, T#sub[aero] = T#sub[motor] − I#sub[t] θ̈), not Γ|θ̇|θ̇ with the model's Γ: where the water takes less than the quasi-steady model, the model's aerodynamic work exceeds the motor's and η comes out above 1. The rectified actuator work is taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance; solid black: the simulated resonance (same model and analysis as Figure 1.5). Tested on these data: η ≤ 1 {} ({}); η maximal along the resonance curves {} ({}).",
+            "Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20) with each spring's stiffness at the driving frequency and loss factor from its bench tests (Fig. 1.3). The aerodynamic work is the work the spring delivers to the wing less the inertial work (inverse dynamics, T#sub[aero] = T#sub[motor] − I#sub[t] θ̈), not Γ|θ̇|θ̇ with the model's Γ: where the water takes less than the quasi-steady model, the model's aerodynamic work exceeds the motor's and η comes out above 1. The bearings' friction is counted with the water (a fit separating dry friction from quadratic drag read part of the rig's drag as friction), so η is overstated where the wing moves slowly. The rectified actuator work is taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance; solid black: the simulated resonance (same model and analysis as Figure 1.5). Tested on these data: η ≤ 1 {} ({}); η maximal along the resonance curves {} ({}).",
             verdict(&findings[0]),
             findings[0].detail,
             verdict(&findings[1]),
@@ -1031,7 +1051,7 @@ fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         "Figure 1.8a",
         "Quality factor against Weis-Fogh number",
         &format!(
-            "Q = ω#sub[r]/Δω (Eq. 1.16) with Δω the full width at half maximum of the resonance's power, i.e. where G#sub[K] falls to 1/√2 of its peak, against N of the test nearest resonance (Eq. 1.6), for the {} resonance curves whose peak lies inside the tested range and whose half-power crossings exist. (The width at half the peak gain, an amplitude, is √3 times wider for a linear oscillator and gives Q/√3; it is kept in the resonance table as Q_half_maximum.) {fit_text}; the thesis reports c#sub[1] = 0.18 ± 0.01, c#sub[2] = 1.11 ± 0.03. Tested on these data: Q growing linearly with N {} ({}).",
+            "Q = ω#sub[r]/Δω (Eq. 1.16) with Δω the full width at half maximum of the resonance's power, i.e. where G#sub[K] falls to 1/√2 of its peak (the peak gain from a local linear-oscillator fit, 1/G#sub[K]² quadratic in f², of the tests within 10 % of the largest gain; the crossings interpolated between tests), against N of the test nearest resonance (Eq. 1.6), for the {} resonance curves whose peak lies inside the tested range and whose half-power crossings exist. (The width at half the peak gain, an amplitude, is √3 times wider for a linear oscillator and gives Q/√3; it is kept in the resonance table as Q_half_maximum.) {fit_text}; the thesis reports c#sub[1] = 0.18 ± 0.01, c#sub[2] = 1.11 ± 0.03. Tested on these data: Q growing linearly with N {} ({}).",
             n.len(),
             if finding.holds {
                 "holds"

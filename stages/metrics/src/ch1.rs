@@ -12,7 +12,7 @@ use crate::MetricError;
 use crate::dimensionless::{optimal_reduced_stiffness, reduced_stiffness, weis_fogh_number};
 use crate::resonance::{
     PeakFitOptions, QualityFactor, ResonancePeak, WidthLevel, kinematic_gain, quality_factor,
-    resonance_peak,
+    quality_factor_half_power_local, resonance_peak,
 };
 use crate::torques::{
     Efficiency, EfficiencyOptions, SeriesParams, dynamic_efficiency_with_basis, friction_basis,
@@ -166,7 +166,8 @@ pub struct ResonanceSummary {
     /// Q from the width at half the peak gain (as §1.3.3 writes); `Err` holds
     /// the reason it could not be taken.
     pub q_half_maximum: Result<QualityFactor, MetricError>,
-    /// Q from the half-power width (textbook definition), for comparison.
+    /// Q from the half-power width (textbook definition), from the local
+    /// resonance model [`quality_factor_half_power_local`].
     pub q_half_power: Result<QualityFactor, MetricError>,
     /// N of the test nearest resonance.
     pub weis_fogh: f64,
@@ -194,7 +195,7 @@ pub fn resonance_summary(
     );
     Ok(ResonanceSummary {
         q_half_maximum: quality_factor(freqs_hz, gains, &peak, WidthLevel::HalfMaximum),
-        q_half_power: quality_factor(freqs_hz, gains, &peak, WidthLevel::HalfPower),
+        q_half_power: quality_factor_half_power_local(freqs_hz, gains, &peak),
         weis_fogh: n,
         reduced_stiffness: reduced_stiffness(params.stiffness, params.inertia, peak.omega_r),
         reduced_stiffness_eq125: optimal_reduced_stiffness(n),
@@ -277,10 +278,16 @@ fn slope(x: &[f64], y: &[f64]) -> f64 {
 /// Fig 1.7: distance (Hz) from a curve's resonance to the tested frequency
 /// of its largest dynamic efficiency (`f`, `eta` of one curve's tests).
 pub fn efficiency_peak_offset(f: &[f64], eta: &[f64], f_r_hz: f64) -> Option<f64> {
+    efficiency_peak_shift(f, eta, f_r_hz).map(f64::abs)
+}
+
+/// Fig 1.7: the tested frequency of a curve's largest η minus its resonance
+/// (Hz; negative when η peaks below resonance).
+pub fn efficiency_peak_shift(f: &[f64], eta: &[f64], f_r_hz: f64) -> Option<f64> {
     (0..f.len())
         .filter(|&i| eta[i].is_finite())
         .max_by(|&a, &b| eta[a].total_cmp(&eta[b]))
-        .map(|i| (f[i] - f_r_hz).abs())
+        .map(|i| f[i] - f_r_hz)
 }
 
 #[cfg(test)]
@@ -313,5 +320,6 @@ mod finding_tests {
             Some(0.10000000000000009)
         );
         assert_eq!(efficiency_peak_offset(&[1.0], &[f64::NAN], 2.1), None);
+        assert!((efficiency_peak_shift(&[1.0, 2.0, 3.0], &[0.9, 0.2, 0.1], 2.1).unwrap() + 1.1).abs() < 1e-12);
     }
 }

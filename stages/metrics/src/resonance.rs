@@ -1,7 +1,7 @@
 //! Kinematic gain, resonance peak and quality factor (§1.3.3).
 
 use serde::{Deserialize, Serialize};
-use springwing_signal::fits::{Polynomial, polyfit};
+use springwing_signal::fits::{Polynomial, polyfit, regress};
 
 use crate::{MetricError, check_len};
 
@@ -262,4 +262,104 @@ pub fn linear_oscillator_width_q(q: f64, fraction: f64) -> Option<f64> {
         return None;
     }
     Some(s_star.sqrt() / (s2.sqrt() - s1.sqrt()))
+}
+
+/// Peak of a gain curve from a local resonance model: a linear oscillator's
+/// `1/|G|²` is exactly quadratic in `s = f²`, so a least-squares quadratic in
+/// `f²` through the tests whose gain is within 10 % of the largest measured
+/// one (contiguous around it, at least 3) gives the peak `(f, G)` in closed
+/// form. The thesis's 5th-order polynomial on 12 tests spanning 2.2 Hz
+/// flattens a narrow peak (Q ≈ 2.6 at 1.3 Hz: its half-power level came out
+/// low and Q 20 % low); near its top even the rig's nonlinear curve is a
+/// linear oscillator's. `None` when the quadratic has no minimum.
+pub fn local_peak(freqs_hz: &[f64], gains: &[f64], measured_peak_index: usize) -> Option<(f64, f64)> {
+    let mut order: Vec<usize> = (0..freqs_hz.len()).collect();
+    order.sort_by(|&a, &b| freqs_hz[a].total_cmp(&freqs_hz[b]));
+    let f: Vec<f64> = order.iter().map(|&i| freqs_hz[i]).collect();
+    let g: Vec<f64> = order.iter().map(|&i| gains[i]).collect();
+    let ipk = order.iter().position(|&i| i == measured_peak_index)?;
+    if ipk == 0 || ipk + 1 == g.len() {
+        return None;
+    }
+    let floor = 0.9 * g[ipk];
+    let (mut a, mut b) = (ipk - 1, ipk + 1);
+    while a > 0 && g[a - 1] >= floor {
+        a -= 1;
+    }
+    while b + 1 < g.len() && g[b + 1] >= floor {
+        b += 1;
+    }
+    let s: Vec<f64> = f[a..=b].iter().map(|x| x * x).collect();
+    let y: Vec<f64> = g[a..=b].iter().map(|x| 1.0 / (x * x)).collect();
+    let (c0, c1, c2) = if s.len() == 3 {
+        // exact interpolation (no residual degree of freedom for `regress`)
+        let (x0, x1, x2) = (s[0], s[1], s[2]);
+        let d01 = (y[1] - y[0]) / (x1 - x0);
+        let d12 = (y[2] - y[1]) / (x2 - x1);
+        let c2 = (d12 - d01) / (x2 - x0);
+        let c1 = d01 - c2 * (x0 + x1);
+        (y[0] - c1 * x0 - c2 * x0 * x0, c1, c2)
+    } else {
+        let s2: Vec<f64> = s.iter().map(|x| x * x).collect();
+        let ones = vec![1.0; s.len()];
+        let (est, _) = regress(&[&ones, &s, &s2], &y).ok()?;
+        (est[0].value, est[1].value, est[2].value)
+    };
+    let s_min = -c1 / (2.0 * c2);
+    let y_min = c0 - c1 * c1 / (4.0 * c2);
+    (c2 > 0.0 && y_min > 0.0 && s_min > 0.0).then(|| (s_min.sqrt(), 1.0 / y_min.sqrt()))
+}
+
+/// Half-power Q (`f_r/Δf`, `peak.f_r_hz`) with the level set by the
+/// [`local_peak`] gain (the polynomial's where the local model has no
+/// peak), its crossings interpolated between tests as [`quality_factor`].
+pub fn quality_factor_half_power_local(
+    freqs_hz: &[f64],
+    gains: &[f64],
+    peak: &ResonancePeak,
+) -> Result<QualityFactor, MetricError> {
+    let mut at = peak.clone();
+    if let Some((_, g)) = local_peak(freqs_hz, gains, peak.measured_peak_index) {
+        at.peak_gain = g;
+    }
+    quality_factor(freqs_hz, gains, &at, WidthLevel::HalfPower)
+}
+
+#[cfg(test)]
+mod local_q_tests {
+    use super::*;
+
+    /// Issue 13: a linear oscillator sampled every 0.2 Hz (the sweep's
+    /// grid), |G| = 1/√((1 − r²)² + (r/Q)²), peak 1/√(1/Q² − 1/(4Q⁴)):
+    /// the local model recovers the peak exactly; the 5th-order polynomial
+    /// on 12 tests falls short of a narrow one, and its half-power Q is
+    /// further from the closed form than the local level's.
+    #[test]
+    fn local_peak_recovers_a_coarsely_sampled_linear_oscillator() {
+        for (q, f_n) in [(2.6, 1.3), (4.0, 2.0)] {
+            let f: Vec<f64> = (0..19).map(|i| 0.5 + 0.2 * i as f64).collect();
+            let g: Vec<f64> = f
+                .iter()
+                .map(|&x| {
+                    let r: f64 = x / f_n;
+                    1.0 / ((1.0 - r * r).powi(2) + (r / q).powi(2)).sqrt()
+                })
+                .collect();
+            let pk = resonance_peak(&f, &g, &PeakFitOptions::default()).unwrap();
+            let g_true = 1.0 / (1.0 / (q * q) - 1.0 / (4.0 * q.powi(4))).sqrt();
+            let f_true = f_n * (1.0 - 1.0 / (2.0 * q * q)).sqrt();
+            let (f_l, g_l) = local_peak(&f, &g, pk.measured_peak_index).unwrap();
+            assert!((g_l / g_true - 1.0).abs() < 1e-9, "Q {q}: {g_l} vs {g_true}");
+            assert!((f_l / f_true - 1.0).abs() < 1e-9, "Q {q}: {f_l} vs {f_true}");
+            assert!(pk.peak_gain < 0.99 * g_true, "Q {q}: polynomial {}", pk.peak_gain);
+            let want = linear_oscillator_width_q(q, std::f64::consts::FRAC_1_SQRT_2).unwrap();
+            let new = quality_factor_half_power_local(&f, &g, &pk).unwrap().q * f_true / pk.f_r_hz;
+            let old = quality_factor(&f, &g, &pk, WidthLevel::HalfPower).unwrap().q * f_true
+                / pk.f_r_hz;
+            assert!(
+                (new / want - 1.0).abs() < (old / want - 1.0).abs(),
+                "Q {q}: local {new}, polynomial level {old}, closed form {want}"
+            );
+        }
+    }
 }

@@ -113,6 +113,7 @@ pub enum AeroWork {
     /// the motor's net work less the spring's own loss; it needs no drag
     /// model and cannot exceed the rectified motor work, so η ≤ 1. (Bearing
     /// friction is counted with the water.)
+    #[default]
     InverseDynamics,
     /// Inverse dynamics less the bearings' dry friction (default). The
     /// dissipative torque on the wing, `T_d = T_motor − I θ̈`, is the
@@ -121,8 +122,13 @@ pub enum AeroWork {
     /// fit `T_d ≈ a |θ̇|θ̇ + b sgn θ̇` over the window tells them apart;
     /// `W_aero = ∫ T_d θ̇ dt − b ∫ |θ̇| dt` (b ≥ 0). At low frequency and
     /// amplitude the bearings take as much as the water and counting them
-    /// with it nearly doubles η.
-    #[default]
+    /// with it nearly doubles η. Not the default: it holds only if the
+    /// water's torque is exactly quadratic in the speed. On the virtual
+    /// rig, whose drag coefficient varies with Reynolds number and stroke
+    /// amplitude and lags with the wake, the fit read part of the drag as
+    /// dry friction (η 7 % low in the median, 25 % at 4 Hz, where the
+    /// drag's third harmonic is above the 10 Hz filter and the two columns
+    /// become nearly collinear).
     InverseDynamicsLessFriction,
 }
 
@@ -142,7 +148,7 @@ impl Default for EfficiencyOptions {
         Self {
             work_variable: WorkVariable::Motor,
             include_damping: true,
-            aero: AeroWork::InverseDynamicsLessFriction,
+            aero: AeroWork::InverseDynamics,
         }
     }
 }

@@ -600,7 +600,7 @@ fn efficiency_by_inverse_dynamics_needs_no_drag_model() {
     }
 }
 
-/// Issue 13, Fig 1.7: bearing friction was counted with the water. A wing
+/// Issue 13, Fig 1.7: bearing friction is counted with the water. A wing
 /// moving as θ0 sin ωt against quadratic drag Γ|θ̇|θ̇ and dry friction T_c
 /// (smoothed over 1e-3 rad/s) does (8/3) Γ θ0³ ω² on the water and 4 T_c θ0
 /// on the bearings per cycle (closed forms). The inverse-dynamics work
@@ -650,7 +650,11 @@ fn efficiency_separates_dry_friction_from_the_water() {
         e_all.w_aero,
         fluid + bearings
     );
-    let e = dynamic_efficiency(&t, &thd, &phid, fs, &EfficiencyOptions::default()).unwrap();
+    let less = EfficiencyOptions {
+        aero: AeroWork::InverseDynamicsLessFriction,
+        ..Default::default()
+    };
+    let e = dynamic_efficiency(&t, &thd, &phid, fs, &less).unwrap();
     assert!((e.w_aero / fluid - 1.0).abs() < 5e-3, "{} vs {fluid}", e.w_aero);
     assert!((e.coulomb_torque / t_c - 1.0).abs() < 0.02, "{}", e.coulomb_torque);
     assert!(e_all.eta / e.eta > 1.1, "{} vs {}", e_all.eta, e.eta);

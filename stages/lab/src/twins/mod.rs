@@ -1188,20 +1188,26 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
                     }
                 }
             }
-            // Each resonance curve's Q as §1.3.3 defines it (f_r/Δf at half
-            // power), on the noise-free rig's own gain curve: the analysis
+            // Each resonance curve's peak frequency f_r and Q as §1.3.3
+            // defines it (f_r/Δf at half power), on the noise-free rig's own
+            // gain curve: the analysis
             // estimates this width from 0.2 Hz steps. (2π × kinetic energy
             // over the energy lost per cycle is not what a width measures
             // when the damping grows with amplitude: under quadratic drag the
             // half-power width is √(3/2) times the linear one.)
             let mut scan = d.frequencies_hz.values();
             scan.sort_by(f64::total_cmp);
-            let qs: Vec<Option<Truth>> = curves
+            let qs: Vec<Vec<Truth>> = curves
                 .par_iter()
                 .map(|(id, rig, a)| {
                     let phi0 = a.to_radians();
                     series::half_power_q(&|f| series::steady_gain(rig, phi0, f), &scan)
-                        .map(|(_, q)| Truth::new("half_power_q", id.clone(), q))
+                        .map_or_else(Vec::new, |(f_r, q)| {
+                            vec![
+                                Truth::new("resonant_frequency_hz", id.clone(), f_r),
+                                Truth::new("half_power_q", id.clone(), q),
+                            ]
+                        })
                 })
                 .collect();
             out.extend(qs.into_iter().flatten());
