@@ -113,6 +113,7 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
     assert!(bytes.starts_with(b"%PDF-") && bytes.trim_ascii_end().ends_with(b"%%EOF"));
     let text = pdf_text(&pdf(dir.path()));
     assert!(text.contains("Figure 1.9b"), "{text}");
+
     assert!(
         text.contains("Theoretical dynamic efficiency of a parallel spring-wing at resonance"),
         "{text}"
@@ -184,6 +185,45 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
             ends_in_page(lines[at]) || lines.get(at + 1).is_some_and(|l| ends_in_page(l)),
             "{number}: no page number in {:?}",
             &lines[at..(at + 2).min(lines.len())]
+        );
+    }
+
+    // the HTML twin, in a real browser: every figure's image has rendered
+    // and the page logs nothing to the console (no error, no warning)
+    let html = dir.path().join("reports/out/html/index.html");
+    let profile = tempfile::tempdir().unwrap();
+    let browser = Command::new("chromium")
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--enable-logging=stderr",
+            "--v=0",
+        ])
+        .arg(format!("--user-data-dir={}", profile.path().display()))
+        .args(["--virtual-time-budget=10000", "--dump-dom"])
+        .arg(format!("file://{}", html.display()))
+        .output()
+        .expect("chromium renders the HTML report; tools/prerequisites.sh installs it");
+    let dom = String::from_utf8_lossy(&browser.stdout);
+    let images = figures.iter().filter(|f| f["kind"] != "table").count();
+    assert!(
+        dom.contains(&format!(
+            "data-images=\"{images}\" data-broken-images=\"0\""
+        )),
+        "{}",
+        dom.lines()
+            .find(|l| l.contains("<body"))
+            .unwrap_or("no <body>")
+    );
+    let log = String::from_utf8_lossy(&browser.stderr);
+    let console: Vec<&str> = log.lines().filter(|l| l.contains(":CONSOLE")).collect();
+    assert!(console.is_empty(), "{console:?}");
+    for f in figures {
+        assert!(
+            dom.contains(f["number"].as_str().unwrap()),
+            "{} missing from the HTML",
+            f["number"]
         );
     }
 
@@ -522,6 +562,18 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
     fs::copy(&logs[1], sweep.join("zz_copy.mcap")).unwrap();
     std::os::unix::fs::symlink(root.join("nowhere.mcap"), sweep.join("dangling.mcap")).unwrap();
     std::os::unix::fs::symlink(&sweep, sweep.join("loop")).unwrap();
+    // a log without the total inertia its analysis needs, and one whose
+    // spring stiffness is a word: excluded, naming the key
+    for (name, key, value) in [("no_i_t", "i_t", None), ("bad_k_s", "k_s", Some("stiff"))] {
+        let mut raw = springwing_ingest::read_raw(&logs[2]).unwrap();
+        match value {
+            None => raw.metadata.remove(key),
+            Some(v) => raw.metadata.insert(key.into(), v.into()),
+        };
+        raw.metadata.insert("trial_id".into(), name.into());
+        let path = sweep.join(format!("{name}.mcap"));
+        springwing_ingest::write_log(&path, &raw, &Default::default()).unwrap();
+    }
 
     ok(&springwing(root, &["run", "ingest_ch1_sweep"], &[]));
     let status = ok(&springwing(
@@ -555,6 +607,8 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
         ("ch1_sweep/dangling.mcap", "io"),
         ("ch1_sweep/notes.mcap", "corrupt"),
         ("ch1_sweep/zz_copy.mcap", "duplicate"),
+        ("ch1_sweep/no_i_t.mcap", "missing_metadata"),
+        ("ch1_sweep/bad_k_s.mcap", "invalid_metadata"),
     ];
     expected.sort();
     assert_eq!(found, expected, "{excl}");
@@ -566,13 +620,18 @@ fn ingest_turns_a_labs_own_logs_into_tables_and_lists_the_bad_ones() {
         messages.iter().any(|m| m.contains(&cut_name)),
         "{messages:?}"
     );
+    let fields = springwing::table::strs(&excl, "field", &excl_path).unwrap();
+    assert!(
+        fields.iter().any(|f| f == "i_t") && fields.iter().any(|f| f == "k_s"),
+        "{fields:?}"
+    );
 
     // every other log is a table, and a table holds exactly what its log holds
     let index_path = out.join("trials.parquet");
     let index = springwing::table::read(&index_path).unwrap();
     let tables = springwing::table::strs(&index, "file", &index_path).unwrap();
     let all_logs = springwing_ingest::list_logs(&sweep).unwrap();
-    assert_eq!(tables.len(), all_logs.len() - 4);
+    assert_eq!(tables.len(), all_logs.len() - 6);
     let good = &logs[1];
     let rel = good.strip_prefix(root.join("raw")).unwrap();
     let table = out.join("samples").join(rel.with_extension("parquet"));
@@ -784,6 +843,22 @@ fn status_gates_ci_and_dry_run_says_what_would_run_without_running_it() {
         help.contains("ER") && help.contains("ARD") && help.contains("fitzjohn"),
         "{help}"
     );
+    let tree = root.join("data/phylogeny/misof_2014_fig1_insecta_orders_dated.nwk");
+    let states = root.join("data/phylogeny/tip_states.csv");
+    let nexus = ok(&springwing(
+        root,
+        &[
+            "asr",
+            tree.to_str().unwrap(),
+            states.to_str().unwrap(),
+            "--nexus",
+        ],
+        &[],
+    ));
+    assert!(
+        nexus.starts_with("#NEXUS") && nexus.contains("TREE reconstruction = [&R] ("),
+        "{nexus}"
+    );
 }
 
 #[test]
@@ -835,4 +910,188 @@ fn a_parameter_outside_its_range_is_refused_naming_stage_key_and_value() {
         assert!(!out.status.success(), "{to} accepted");
         assert!(err.contains(expected), "{err}");
     }
+}
+
+#[test]
+fn notices_reach_a_log_and_an_output_directory_that_is_a_file_is_named() {
+    // stdout and stderr are pipes here, as in CI: the notices must still show
+    let dir = project();
+    ok(&springwing(dir.path(), &["run", "fig1_9b"], &[]));
+    let paths = ok(&springwing(
+        dir.path(),
+        &["status", "--paths", "efficiency_theory"],
+        &[],
+    ));
+    let outputs = paths
+        .split_whitespace()
+        .find(|w| w.ends_with("/outputs"))
+        .unwrap_or_else(|| panic!("no entry path in {paths}"));
+    let mut bytes = fs::read(Path::new(outputs).join("curves.parquet")).unwrap();
+    bytes.push(0);
+    fs::write(Path::new(outputs).join("curves.parquet"), bytes).unwrap();
+    let out = springwing(dir.path(), &["run", "fig1_9b"], &[]);
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("corrupt efficiency_theory: curves.parquet")
+            && err.contains("recomputing")
+            && err.contains("ran     efficiency_theory")
+            && err.contains("(cached entry is corrupt"),
+        "{err}"
+    );
+
+    fs::write(dir.path().join("blocked"), "a file").unwrap();
+    let cfg = dir.path().join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap();
+    fs::write(&cfg, format!("out_dir = \"blocked\"\n{text}")).unwrap();
+    let out = springwing(dir.path(), &["run", "fig1_9b"], &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains(&format!(
+            "creating directory {}",
+            dir.path().join("blocked").display()
+        )),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_ensemble_member_is_the_plain_run_of_its_seed_and_a_rerun_recomputes_nothing() {
+    let dir = project();
+    let root = dir.path();
+    let out = ok(&springwing(
+        root,
+        &["ensemble", "--seeds", "2", "--first-seed", "41", "fig1_3"],
+        &[],
+    ));
+    let csv = fs::read_to_string(root.join("reports/out/ensemble/ensemble.csv")).unwrap();
+    assert!(out.contains("ensemble of 2 seeds"), "{out}");
+    let rows: Vec<Vec<String>> = csv::Reader::from_reader(csv.as_bytes())
+        .records()
+        .map(|r| r.unwrap().iter().map(str::to_string).collect())
+        .collect();
+    // the spring's stiffness is measured through each seed's noise: it spreads
+    let k = rows
+        .iter()
+        .find(|r| r[1] == "spring_tests" && r[2] == "k_static_K2")
+        .unwrap_or_else(|| panic!("{csv}"));
+    assert_eq!(k[3], "2");
+    assert!(k[5].parse::<f64>().unwrap() > 0.0, "{k:?}");
+    // a finding holds in a share of the seeds
+    let finding = rows.iter().find(|r| r[0] == "finding").unwrap();
+    assert!(
+        ["0.0", "0.5", "1.0"].contains(&finding[8].as_str()),
+        "{finding:?}"
+    );
+
+    // the plain run with the second seed finds every stage computed
+    let cfg = root.join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap();
+    let seeded = text.replacen("seed = 20230601", "seed = 42", 1);
+    assert_ne!(seeded, text);
+    fs::write(&cfg, seeded).unwrap();
+    let plain = ok(&springwing(root, &["run", "fig1_3"], &[]));
+    assert!(plain.contains(" 0 ran,"), "{plain}");
+    // and so does the same ensemble again (an interrupted one resumes)
+    fs::write(&cfg, text).unwrap();
+    let again = ok(&springwing(
+        root,
+        &["ensemble", "--seeds", "2", "--first-seed", "41", "fig1_3"],
+        &[],
+    ));
+    assert_eq!(again.matches(" 0 ran,").count(), 2, "{again}");
+    assert_eq!(
+        fs::read_to_string(root.join("reports/out/ensemble/ensemble.csv")).unwrap(),
+        csv
+    );
+}
+
+#[test]
+fn an_ensemble_through_slurm_equals_the_local_one_and_resubmits_only_what_is_missing() {
+    // a real single-node SLURM (tools/slurm-up.sh; .ci/run starts it and
+    // sets SPRINGWING_REQUIRE_SLURM, so there it cannot be skipped)
+    let up = Command::new("sinfo").arg("-h").output();
+    if !up.as_ref().is_ok_and(|o| o.status.success()) {
+        assert!(
+            std::env::var_os("SPRINGWING_REQUIRE_SLURM").is_none(),
+            "SLURM is required here but `sinfo` fails: start it with tools/slurm-up.sh and export SLURM_CONF"
+        );
+        println!("SKIPPED: no SLURM cluster answers (tools/slurm-up.sh starts one)");
+        return;
+    }
+    println!("running against SLURM");
+    let args = ["ensemble", "--seeds", "3", "--first-seed", "900", "fig1_3"];
+    let local = project();
+    ok(&springwing(local.path(), &args, &[]));
+    let cluster = project();
+    let mut slurm_args = args.to_vec();
+    slurm_args.extend(["--executor", "slurm"]);
+    let out = ok(&springwing(cluster.path(), &slurm_args, &[]));
+    assert!(out.contains("submitting 3 of 3 members to SLURM"), "{out}");
+    let table = |dir: &tempfile::TempDir| {
+        fs::read_to_string(dir.path().join("reports/out/ensemble/ensemble.csv")).unwrap()
+    };
+    assert_eq!(table(&cluster), table(&local));
+    for i in 0..3 {
+        let log = cluster
+            .path()
+            .join(format!("reports/out/ensemble/slurm/task-{i}.log"));
+        assert!(
+            fs::read_to_string(&log).unwrap().contains(" ran,"),
+            "{}",
+            log.display()
+        );
+    }
+    // run again: every member is computed, nothing is submitted
+    let again = ok(&springwing(cluster.path(), &slurm_args, &[]));
+    assert!(again.contains("nothing to submit"), "{again}");
+}
+
+#[test]
+fn a_study_lists_the_metrics_its_values_move_and_refuses_a_bad_value() {
+    let dir = project();
+    let root = dir.path();
+    let out = ok(&springwing(
+        root,
+        &["study", "--set", "dsa.kappa=0.1,0.2", "fig3_3"],
+        &[],
+    ));
+    assert!(out.contains("study of 2 points"), "{out}");
+    let csv = fs::read_to_string(root.join("reports/out/study/study.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("stage,metric,dsa.kappa=0.1,dsa.kappa=0.2")
+    );
+    // the peak of the stretch-activation response moves with κ = r4/r3
+    let peak = csv
+        .lines()
+        .find(|l| l.starts_with("fig3_3,t_peak_without_phase2_ms,"))
+        .unwrap_or_else(|| panic!("{csv}"));
+    let v: Vec<f64> = peak
+        .split(',')
+        .skip(2)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(v[1] < v[0], "{peak}");
+    // each point is the plain run with that value: the second point, set in
+    // the file, recomputes nothing
+    let cfg = root.join("pipeline.toml");
+    let text = fs::read_to_string(&cfg).unwrap();
+    fs::write(
+        &cfg,
+        format!("{text}\n[profile.quick.stages.dsa]\nkappa = 0.2\n"),
+    )
+    .unwrap();
+    let plain = ok(&springwing(root, &["run", "fig3_3"], &[]));
+    assert!(plain.contains(" 0 ran,"), "{plain}");
+    fs::write(&cfg, text).unwrap();
+    let bad = springwing(root, &["study", "--set", "dsa.kappa=-1", "fig3_3"], &[]);
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("`kappa` = -1: must be a positive finite number"),
+        "{err}"
+    );
 }

@@ -67,6 +67,9 @@ pub struct Outcome {
 
 pub struct RunOptions {
     pub jobs: usize,
+    /// Share the store with other runs (the members of an ensemble, each
+    /// with its own output directory) instead of taking it alone.
+    pub shared: bool,
     pub force: Vec<String>,
     /// Re-hash every cached file rather than trusting unchanged size and mtime.
     pub verify: bool,
@@ -330,6 +333,9 @@ impl Project {
         let parts = self.parts(stage, upstream)?;
         let key = parts.key();
         let forced = opts.force.iter().any(|f| f == name);
+        // one run at a time computes an entry; another waits, then finds it
+        let _computing = self.store.entry_lock(&key)?;
+        let mut corrupt = None;
         if !forced {
             // exported outputs are re-hashed whatever their size and mtime:
             // damaged bytes must never reach the output directory
@@ -355,12 +361,15 @@ impl Project {
                     say(multi, format!("  corrupt {name}: {why}; recomputing"));
                     log.event(&serde_json::json!({"event": "corrupt", "stage": name, "key": key, "why": why}));
                     self.store.evict(&key)?;
+                    corrupt = Some(Dirty::Corrupt { why });
                 }
                 Check::Missing => {}
             }
         }
         let reasons: Vec<String> = if forced {
             vec![Dirty::Forced]
+        } else if let Some(c) = corrupt {
+            vec![c]
         } else {
             self.last_parts(name)
                 .map_or(vec![Dirty::NeverRun], |old| parts.reasons(&old))
