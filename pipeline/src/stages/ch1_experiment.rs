@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
 use springwing_ingest::read_table_expect;
 use springwing_metrics::ch1::{
-    CurvePoint, TrialOptions, analyze_trial, efficiency_peak_offset, eq125_goodness,
+    CurvePoint, TrialOptions, analyze_trial, efficiency_peak_offset, efficiency_peak_shift,
+    eq125_goodness,
     peak_gain_at_lowest_amplitude, resonance_summary, ridge_bends_to_lower_frequency,
 };
 use springwing_metrics::dimensionless::optimal_reduced_stiffness;
@@ -42,8 +43,8 @@ pub struct Ch1Analysis {
     /// Structural loss factor γ of the springs (Fig 1.3e prints no value),
     /// used only for a spring the bench tests did not measure.
     pub loss_factor: f64,
-    /// Take each spring's stiffness at the driving frequency, and its loss
-    /// factor, from its bench tests (`spring_tests`), as the thesis takes
+    /// Take each spring's storage stiffness and loss factor at the driving
+    /// frequency from its bench tests (`spring_tests`), as the thesis takes
     /// k_s from Fig 1.3; else the nominal k_s of the trial's metadata.
     pub springs_from_bench_tests: bool,
 }
@@ -98,8 +99,12 @@ pub(crate) fn spring_curves(ctx: &Ctx, p: &Ch1Analysis) -> Result<BTreeMap<Strin
         table::f64s(&df, "k_slope_per_ln_hz", path)?,
         table::f64s(&df, "curve_loss_factor", path)?,
     );
+    let (l0, l1) = (
+        table::f64s(&df, "loss_modulus_0", path)?,
+        table::f64s(&df, "loss_modulus_per_hz", path)?,
+    );
     for (i, n) in names.iter().enumerate() {
-        if k1[i].is_finite() && b[i].is_finite() && g[i].is_finite() {
+        if [k1[i], b[i], g[i], l0[i], l1[i]].iter().all(|v| v.is_finite()) {
             out.insert(
                 n.clone(),
                 SpringCurve {
@@ -107,6 +112,8 @@ pub(crate) fn spring_curves(ctx: &Ctx, p: &Ch1Analysis) -> Result<BTreeMap<Strin
                     k_1hz_ci95: [f64::NAN; 2],
                     slope_per_ln_hz: b[i],
                     loss_factor: g[i],
+                    loss_modulus_0: l0[i],
+                    loss_modulus_per_hz: l1[i],
                 },
             );
         }
@@ -124,7 +131,7 @@ fn spring_at(
     p: &Ch1Analysis,
 ) -> (f64, f64) {
     match curves.get(spring) {
-        Some(c) => (c.at(f_hz), c.loss_factor),
+        Some(c) => (c.at(f_hz), c.loss_factor_at(f_hz)),
         None => (k_s, p.loss_factor),
     }
 }
@@ -424,24 +431,20 @@ fn run_resonance(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
                 },
                 &k_at,
             ));
-            // Q (half-power width) is an estimate of the linearised Q of the
-            // motion at resonance: filed under the test nearest f_r.
-            let (f_r, q) = (
-                out["f_r_hz"].last().copied(),
-                out["Q_half_power"].last().copied(),
-            );
-            if let (Some(f_r), Some(q)) = (f_r, q)
-                && q.is_finite()
-                && let Some(&on) = curve
-                    .iter()
-                    .min_by(|&&a, &&b| (t.f[a] - f_r).abs().total_cmp(&(t.f[b] - f_r).abs()))
+            // Q = f_r/Δf at half power estimates the same width on the rig's
+            // own gain curve: filed under the curve (a trial id less its
+            // frequency).
+            if let Some(&first) = curve.first()
+                && let Some((id, _)) = t.trial[first].rsplit_once("_f")
             {
-                estimates.push(Estimate::new(
-                    EXPERIMENT,
-                    "linearised_q",
-                    t.trial[on].clone(),
-                    q,
-                ));
+                for (col, quantity) in [
+                    ("Q_half_power", "half_power_q"),
+                    ("f_r_hz", "resonant_frequency_hz"),
+                ] {
+                    if let Some(v) = out[col].last().copied().filter(|v| v.is_finite()) {
+                        estimates.push(Estimate::new(EXPERIMENT, quantity, id.to_string(), v));
+                    }
+                }
             }
         }
     }
@@ -553,8 +556,15 @@ struct Resonances {
 
 impl Resonances {
     fn read(ctx: &Ctx) -> Result<Self> {
-        let path = ctx.input("ch1_resonance", "resonances.parquet")?;
+        Self::read_from(ctx, "ch1_resonance")
+    }
+    /// The resonance table of `stage` (the measured or the simulated sweep).
+    fn read_from(ctx: &Ctx, stage: &str) -> Result<Self> {
+        let path = ctx.input(stage, "resonances.parquet")?;
         let df = table::read(path)?;
+        let strs_or = |c: &str, n: usize| {
+            table::strs(&df, c, path).unwrap_or_else(|_| vec![String::new(); n])
+        };
         let mut cols = BTreeMap::new();
         for c in [
             "phi0_deg",
@@ -568,14 +578,13 @@ impl Resonances {
         ] {
             cols.insert(c.to_string(), table::f64s(&df, c, path)?);
         }
+        let status = table::strs(&df, "status", path)?;
+        let n = status.len();
         Ok(Resonances {
-            source: data_source(
-                &table::strs(&df, "source", path)?,
-                &table::strs(&df, "twin_seed", path)?,
-            ),
-            spring: table::strs(&df, "spring", path)?,
-            inertia: table::strs(&df, "inertia", path)?,
-            status: table::strs(&df, "status", path)?,
+            source: data_source(&strs_or("source", n), &strs_or("twin_seed", n)),
+            spring: strs_or("spring", n),
+            inertia: strs_or("inertia", n),
+            status,
             cols,
         })
     }
@@ -779,6 +788,7 @@ pub fn fig1_7() -> Stage {
         .input("ch1_trials", "trials.parquet")
         .input("ch1_resonance", "resonances.parquet")
         .input("ch1_sim_resonance", "resonances.parquet")
+        .input("ch1_sim_sweep", "sweep.parquet")
         .outputs(&figure::OUTPUTS)
         .outputs(&[evidence::FINDINGS])
 }
@@ -806,6 +816,7 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
     let eta_max = ok_eta.iter().copied().fold(f64::NAN, f64::max);
     let step = 0.2; // Hz: the sweep's frequency step
     let (mut n_curves, mut near) = (0usize, 0usize);
+    let mut shifts = Vec::new();
     for j in r.usable(&["f_r_hz"]) {
         let rows: Vec<usize> = (0..t.f.len())
             .filter(|&i| {
@@ -817,13 +828,64 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
             .collect();
         let f: Vec<f64> = rows.iter().map(|&i| t.f[i]).collect();
         let e: Vec<f64> = rows.iter().map(|&i| t.eta[i]).collect();
-        if let Some(d) = efficiency_peak_offset(&f, &e, r.col("f_r_hz")[j]) {
+        if let Some(d) = efficiency_peak_shift(&f, &e, r.col("f_r_hz")[j]) {
             n_curves += 1;
-            if d <= step + 1e-9 {
+            shifts.push(d);
+            if d.abs() <= step + 1e-9 {
                 near += 1;
             }
         }
     }
+    shifts.sort_by(f64::total_cmp);
+    let shift = if shifts.is_empty() {
+        String::new()
+    } else {
+        let m = shifts[shifts.len() / 2];
+        ctx.metric("eta_peak_shift_median_hz", m)?;
+        format!(
+            "; median η-peak frequency minus resonance {m:+.2} Hz ({} of {} below)",
+            shifts.iter().filter(|d| **d < -1e-9).count(),
+            shifts.len()
+        )
+    };
+    // The same count on the thesis's own model (Eq 1.2 simulated on the
+    // grid, its gain-peak resonances found by the same code).
+    let model = {
+        let path = ctx.input("ch1_sim_sweep", "sweep.parquet")?;
+        let df = table::read(path)?;
+        let f = |c| table::f64s(&df, c, path);
+        let (k, i_t, phi0, fs, eta) = (f("k_s")?, f("i_t")?, f("phi0_deg")?, f("f_hz")?, f("eta")?);
+        let ok: Vec<bool> = table::strs(&df, "status", path)?
+            .iter()
+            .map(|s| s == "ok")
+            .collect();
+        let path = ctx.input("ch1_sim_resonance", "resonances.parquet")?;
+        let df = table::read(path)?;
+        let g = |c| table::f64s(&df, c, path);
+        let (rk, ri, rphi, rf) = (g("k_s")?, g("i_t")?, g("phi0_deg")?, g("f_r_hz")?);
+        let rok = table::strs(&df, "status", path)?;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+        let (mut n, mut near) = (0usize, 0usize);
+        for j in (0..rf.len()).filter(|&j| rok[j] == "ok" && rf[j].is_finite()) {
+            let rows: Vec<usize> = (0..fs.len())
+                .filter(|&i| ok[i] && close(k[i], rk[j]) && close(i_t[i], ri[j]) && close(phi0[i], rphi[j]))
+                .collect();
+            let ff: Vec<f64> = rows.iter().map(|&i| fs[i]).collect();
+            let e: Vec<f64> = rows.iter().map(|&i| eta[i]).collect();
+            if let Some(d) = efficiency_peak_offset(&ff, &e, rf[j]) {
+                n += 1;
+                if d <= step + 1e-9 {
+                    near += 1;
+                }
+            }
+        }
+        if n > 0 {
+            ctx.metric("eta_peak_near_resonance_simulated", near as f64 / n as f64)?;
+            format!("; the thesis's own model (Eq 1.2 simulated on the same grid and analysed identically) has {near} of {n}")
+        } else {
+            String::new()
+        }
+    };
     let findings = [
         Finding::new(
             "Figure 1.7",
@@ -841,7 +903,7 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
             "§1.4.3",
             n_curves > 0 && near * 10 >= n_curves * 9,
             format!(
-                "{near} of {n_curves} bracketed curves have their largest η within one frequency step ({step} Hz) of their resonance (holds for ≥ 90 %)"
+                "{near} of {n_curves} bracketed curves have their largest η within one frequency step ({step} Hz) of their resonance (holds for ≥ 90 %){shift}{model}"
             ),
         ),
     ];
@@ -852,7 +914,7 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         "Figure 1.7",
         "Dynamic efficiency of the experimental system",
         &format!(
-            "Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20) with each spring's stiffness at the driving frequency and loss factor from its bench tests (Fig. 1.3). The aerodynamic work is the work the spring delivers to the wing less the inertial work (inverse dynamics, T#sub[aero] = T#sub[motor] − I#sub[t] θ̈), not Γ|θ̇|θ̇ with the model's Γ: where the water takes less than the quasi-steady model, the model's aerodynamic work exceeds the motor's and η comes out above 1. The rectified actuator work is taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance; solid black: the simulated resonance (same model and analysis as Figure 1.5). Tested on these data: η ≤ 1 {} ({}); η maximal along the resonance curves {} ({}).",
+            "Dynamic efficiency η = W#sub[aero]/W#sub[tot] (Eq. 1.21–1.23) of every trial, from torques computed from the measured kinematics (Eq. 1.17–1.20) with each spring's stiffness at the driving frequency and loss factor from its bench tests (Fig. 1.3). The aerodynamic work is the work the spring delivers to the wing less the inertial work (inverse dynamics, T#sub[aero] = T#sub[motor] − I#sub[t] θ̈), not Γ|θ̇|θ̇ with the model's Γ: where the water takes less than the quasi-steady model, the model's aerodynamic work exceeds the motor's and η comes out above 1. The bearings' friction is counted with the water (a fit separating dry friction from quadratic drag read part of the rig's drag as friction), so η is overstated where the wing moves slowly. The rectified actuator work is taken over the motor displacement (integrating over the wing angle, as Eq. 1.23 is printed, gives η < 1 even for a lossless system at resonance). Dashed: the experimental resonance; solid black: the simulated resonance (same model and analysis as Figure 1.5). Tested on these data: η ≤ 1 {} ({}); η maximal along the resonance curves {} ({}).",
             verdict(&findings[0]),
             findings[0].detail,
             verdict(&findings[1]),
@@ -989,7 +1051,7 @@ fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         "Figure 1.8a",
         "Quality factor against Weis-Fogh number",
         &format!(
-            "Q = ω#sub[r]/Δω (Eq. 1.16) with Δω the full width at half maximum of the resonance's power, i.e. where G#sub[K] falls to 1/√2 of its peak, against N of the test nearest resonance (Eq. 1.6), for the {} resonance curves whose peak lies inside the tested range and whose half-power crossings exist. (The width at half the peak gain, an amplitude, is √3 times wider for a linear oscillator and gives Q/√3; it is kept in the resonance table as Q_half_maximum.) {fit_text}; the thesis reports c#sub[1] = 0.18 ± 0.01, c#sub[2] = 1.11 ± 0.03. Tested on these data: Q growing linearly with N {} ({}).",
+            "Q = ω#sub[r]/Δω (Eq. 1.16) with Δω the full width at half maximum of the resonance's power, i.e. where G#sub[K] falls to 1/√2 of its peak (the peak gain from a local linear-oscillator fit, 1/G#sub[K]² quadratic in f², of the tests within 10 % of the largest gain; the crossings interpolated between tests), against N of the test nearest resonance (Eq. 1.6), for the {} resonance curves whose peak lies inside the tested range and whose half-power crossings exist. (The width at half the peak gain, an amplitude, is √3 times wider for a linear oscillator and gives Q/√3; it is kept in the resonance table as Q_half_maximum.) {fit_text}; the thesis reports c#sub[1] = 0.18 ± 0.01, c#sub[2] = 1.11 ± 0.03. Tested on these data: Q growing linearly with N {} ({}).",
             n.len(),
             if finding.holds {
                 "holds"
@@ -1008,6 +1070,7 @@ pub fn fig1_8b() -> Stage {
     Stage::new("fig1_8b", file!(), run_fig1_8b)
         .section("ch1_analysis")
         .input("ch1_resonance", "resonances.parquet")
+        .input("ch1_sim_resonance", "resonances.parquet")
         .outputs(&figure::OUTPUTS)
         .outputs(&[evidence::FINDINGS])
 }
@@ -1041,6 +1104,30 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         },
     );
     let below_one = k.iter().filter(|v| **v < 1.0).count();
+    // The thesis's own model (Eq 1.2 simulated on the same grid, analysed
+    // by the same code): where its gain peaks lie against Eq 1.25.
+    let sim = Resonances::read_from(ctx, "ch1_sim_resonance")?;
+    let sim_use = sim.usable(&["N", "khat"]);
+    let (sn, sk): (Vec<f64>, Vec<f64>) = sim_use
+        .iter()
+        .map(|&i| (sim.col("N")[i], sim.col("khat")[i]))
+        .unzip();
+    let model = if sn.len() >= 2 {
+        let g = eq125_goodness(&sn, &sk)?;
+        ctx.metric("eq1_25_r_squared_simulated", g.r_squared)?;
+        format!(
+            "; the thesis's own model (Eq 1.2 simulated and analysed identically) gives R² = {:.3} over {} curves{}",
+            g.r_squared,
+            sn.len(),
+            if g.r_squared < 0.8 {
+                ": its gain peaks do not follow Eq 1.25 either (Eq A.15 is the frequency at which the actuator power never turns negative, App A.5, not the peak of G_K)"
+            } else {
+                ""
+            }
+        )
+    } else {
+        String::new()
+    };
     let finding = Finding::new(
         "Figure 1.8b",
         "the experimental resonances follow the optimal stiffness–damping relationship K̂ = √(1 + 4/N²) (Eq 1.25)",
@@ -1048,7 +1135,7 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         gof.as_ref().is_some_and(|g| g.r_squared >= 0.8),
         match &gof {
             Some(g) => format!(
-                "R² = {:.3}, RMSE = {:.3} over {} curves; {below_one} with K̂ < 1 (Eq 1.25 gives K̂ > 1); holds if R² ≥ 0.8 (thesis 0.868)",
+                "R² = {:.3}, RMSE = {:.3} over {} curves; {below_one} with K̂ < 1 (Eq 1.25 gives K̂ > 1); holds if R² ≥ 0.8 (thesis 0.868){model}",
                 g.r_squared,
                 g.rmse,
                 n.len()
