@@ -15,7 +15,7 @@ use springwing_ingest::read_table_expect;
 use springwing_metrics::ch2::findings::{self as claims, Tested};
 use springwing_metrics::ch2::{
     Exclusion, SelectionConstraints, SelectionPolicy, TipSpeed, TransientOptions, TransientResult,
-    actual_n, analyze_transient, check_table_2_2, crossflow, select_configurations, t95_strokes,
+    actual_n, analyze_transient, check_table_2_2, crossflow, select_configurations,
     table_2_1_inertias, table_2_1_springs, table_2_2,
 };
 use springwing_metrics::comparison::group_spread;
@@ -651,22 +651,22 @@ fn run_transients(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
     cols.push(Col::f64("step_t95", get(&|r| r.step.t95_strokes)));
     cols.push(Col::f64("step_N", get(&|r| r.step.weis_fogh)));
     table::write(&ctx.output("trials.parquet")?, cols)?;
-    // Estimates of what the twin knows, named as its truth: t̂95 with the
-    // interval of λ carried through t̂95 ∝ 1/λ, and N of each portion.
+    // Estimates of what the twin knows, named as its truth: t̂95 with its
+    // interval (correlated envelope residuals and the measured θ0, see
+    // `t95_uncertainty`), and N of each portion.
     let mut est = Vec::new();
     for (m, r) in &rows {
         let Ok(r) = r else { continue };
         for (phase, portion) in [("start", &r.start), ("step", &r.step)] {
-            let l = &portion.envelope.lambda;
-            let t95 = |lambda: f64| t95_strokes(lambda, m.f_hz);
+            let [lo, hi] = portion.t95.ci95;
             let mut e = Estimate::new(
                 "ch2_step",
                 &format!("t95_{phase}_strokes"),
                 &m.trial,
                 portion.t95_strokes,
             );
-            if l.ci95[0] > 0.0 {
-                e = e.interval(t95(l.ci95[1]), t95(l.ci95[0]));
+            if lo.is_finite() && hi.is_finite() {
+                e = e.interval(lo, hi);
             }
             est.push(e);
             est.push(Estimate::new(

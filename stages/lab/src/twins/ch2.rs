@@ -8,10 +8,20 @@
 //! * amplitude θ0: the fundamental at the drive frequency over whole drive
 //!   periods (what a sine fit converges to on a periodic record);
 //! * N = I_t/(Γ θ0), Γ the thesis's drag coefficient (Eq 2.1);
-//! * t̂95: the time, in drive periods, at which the half-stroke amplitude
-//!   envelope first gets 95 % of the way from its value at the start of the
-//!   portion to its final value (the mean half-stroke peak of the portion's
-//!   last 5 periods); between half strokes the envelope is linear in time;
+//! * t̂95 (the thesis's estimand, §2.3.3): the half-stroke peaks of |θ| of
+//!   the portion fitted by least squares with θ0(1 − e^(−λt)), θ0 the
+//!   fundamental amplitude of the portion's last 5 periods (for the step
+//!   portion, the rise above the start-up amplitude), and t̂95 = −ln(0.05) f/λ
+//!   in drive periods. This is what the analysis estimates, so it is the
+//!   truth; it is evaluated on the true trajectory (no encoder, no DAQ, no
+//!   filter), so whatever the exponential does not capture of the twin's
+//!   envelope is part of the estimand, not an error of the estimate;
+//! * the true 95 % crossing (`t95_crossing_*`): the time at which the
+//!   half-stroke envelope (linear between half strokes) first gets 95 % of
+//!   the way from its value at the start of the portion to its final value
+//!   (the mean half-stroke peak of the last 5 periods). It is what t̂95 means
+//!   physically, kept beside it to show how far the exponential model is
+//!   from the twin's envelope (no analysis estimates it);
 //! * normalised sine-fit error: RMS of the trajectory about its fundamental,
 //!   over the fundamental's amplitude, with the mean counted as error (a sine
 //!   without offset, MATLAB's `sin1`) or removed (`_free_offset`).
@@ -118,6 +128,41 @@ pub fn rise_time(peaks: &[(f64, f64)], t0: f64, base: f64, fin: f64, p: f64) -> 
     None
 }
 
+/// Least-squares rate λ (1/s) of `y = θ0 (1 − e^(−λt))` through the points
+/// `(t, y)` with θ0 held: a scan over log λ, then golden-section refinement
+/// (S(λ) is smooth and, for a rising envelope, has one minimum in the
+/// bracket). Independent of the analysis's Gauss-Newton fit on purpose.
+/// `None` without a point at t > 0 or if θ0 is not positive.
+pub fn exp_rise_rate(points: &[(f64, f64)], theta0: f64) -> Option<f64> {
+    if !(theta0 > 0.0) || !points.iter().any(|p| p.0 > 0.0) {
+        return None;
+    }
+    let cost = |ln_l: f64| {
+        let l = ln_l.exp();
+        points
+            .iter()
+            .map(|&(t, y)| (y - theta0 * (1.0 - (-l * t).exp())).powi(2))
+            .sum::<f64>()
+    };
+    // λ from 1e-3 to 1e4 per second: t̂95 from ~3e-4 s to ~50 min
+    let (lo, hi, steps) = ((1e-3f64).ln(), (1e4f64).ln(), 400);
+    let at = |k: usize| lo + (hi - lo) * k as f64 / steps as f64;
+    let best = (0..=steps)
+        .min_by(|&a, &b| cost(at(a)).total_cmp(&cost(at(b))))
+        .unwrap_or(0);
+    let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(steps)));
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..100 {
+        let (c, d) = (b - g * (b - a), a + g * (b - a));
+        if cost(c) < cost(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    Some((0.5 * (a + b)).exp())
+}
+
 /// Mean half-stroke peak over `[from, to)` seconds.
 fn mean_peak(peaks: &[(f64, f64)], from: f64, to: f64) -> f64 {
     let v: Vec<f64> = peaks
@@ -135,8 +180,12 @@ pub struct Portion {
     pub amplitude: f64,
     /// Mean half-stroke peak of the same periods (rad).
     pub final_peak: f64,
-    /// t̂95 in drive periods (NaN if the envelope never gets there).
+    /// t̂95 of the thesis's exponential fit, in drive periods (NaN if the
+    /// fit has no rate).
     pub t95_strokes: f64,
+    /// The true 95 % crossing of the envelope, in drive periods (NaN if the
+    /// envelope never gets there).
+    pub crossing_strokes: f64,
 }
 
 /// The start-up portion (`[0, t_step)`) and the step portion (`[t_step,
@@ -145,22 +194,33 @@ pub fn step_portions(theta: &[f64], rate_hz: f64, f_hz: f64, t_step: f64) -> (Po
     let peaks = half_stroke_peaks(theta, rate_hz);
     let end = theta.len() as f64 / rate_hz;
     let tail = FINAL_PERIODS / f_hz;
-    let portion = |t0: f64, t1: f64, base: f64| {
+    let portion = |t0: f64, t1: f64, base: f64, base_amplitude: f64| {
         let (i0, i1) = (
             ((t1 - tail) * rate_hz).round() as usize,
             ((t1 * rate_hz).round() as usize).min(theta.len()),
         );
+        let amplitude = fundamental(&theta[i0..i1], rate_hz, f_hz).amplitude;
         let final_peak = mean_peak(&peaks, t1 - tail, t1);
-        let t95 = rise_time(&peaks, t0, base, final_peak, RISE_FRACTION)
+        let crossing = rise_time(&peaks, t0, base, final_peak, RISE_FRACTION)
             .map_or(f64::NAN, |t| (t - t0) * f_hz);
+        // §2.3.3: peaks of the portion, θ0 its final (sine) amplitude; after
+        // the step, the rise above the start-up amplitude
+        let rise: Vec<(f64, f64)> = peaks
+            .iter()
+            .filter(|(t, _)| *t > t0 && *t < t1)
+            .map(|&(t, v)| (t - t0, v - base_amplitude))
+            .collect();
+        let t95 = exp_rise_rate(&rise, amplitude - base_amplitude)
+            .map_or(f64::NAN, |l| -(1.0 - RISE_FRACTION).ln() / l * f_hz);
         Portion {
-            amplitude: fundamental(&theta[i0..i1], rate_hz, f_hz).amplitude,
+            amplitude,
             final_peak,
             t95_strokes: t95,
+            crossing_strokes: crossing,
         }
     };
-    let start = portion(0.0, t_step, 0.0);
-    let step = portion(t_step, end, start.final_peak);
+    let start = portion(0.0, t_step, 0.0, 0.0);
+    let step = portion(t_step, end, start.final_peak, start.amplitude);
     (start, step)
 }
 
@@ -180,16 +240,29 @@ pub fn step_truth(
     Ok(vec![
         Truth::new("t95_start_strokes", trial, start.t95_strokes),
         Truth::new("t95_step_strokes", trial, step.t95_strokes),
+        Truth::new("t95_crossing_start_strokes", trial, start.crossing_strokes),
+        Truth::new("t95_crossing_step_strokes", trial, step.crossing_strokes),
         Truth::new("weis_fogh_start", trial, n(start.amplitude)),
         Truth::new("weis_fogh_step", trial, n(step.amplitude)),
     ])
 }
 
-/// The steady state of a cross-flow trial: the fundamental of its last
-/// [`STEADY_PERIODS`].
+/// Periods at the very end of a cross-flow trial left out of its steady
+/// state. The analysis leaves out the last half period (the zero-phase
+/// filter's edge); the truth is taken over the same stretch of flapping, so
+/// that both speak of the same periods where the state is not exactly
+/// periodic yet.
+pub const STEADY_END_MARGIN_PERIODS: f64 = 0.5;
+
+/// The steady state of a cross-flow trial: the fundamental of the
+/// [`STEADY_PERIODS`] that end [`STEADY_END_MARGIN_PERIODS`] before its end.
 pub fn steady_state(theta: &[f64], rate_hz: f64, f_hz: f64) -> Fundamental {
-    let m = ((STEADY_PERIODS / f_hz) * rate_hz).round() as usize;
-    fundamental(&theta[theta.len().saturating_sub(m)..], rate_hz, f_hz)
+    let per = rate_hz / f_hz;
+    let end = theta
+        .len()
+        .saturating_sub((STEADY_END_MARGIN_PERIODS * per).round() as usize);
+    let m = (STEADY_PERIODS * per).round() as usize;
+    fundamental(&theta[end.saturating_sub(m)..end], rate_hz, f_hz)
 }
 
 /// The truth of one cross-flow trial from its true trajectory.
@@ -333,6 +406,47 @@ mod tests {
         // level 1 + 0.5 (0.2 − 1) = 0.6, halfway from (1, 0.8) to (2, 0.4)
         let t = rise_time(&fall, 0.0, 1.0, 0.2, 0.5).unwrap();
         assert!((t - 1.5).abs() < 1e-12, "{t}");
+    }
+
+    #[test]
+    fn exp_rise_rate_recovers_an_exact_exponential() {
+        let pts: Vec<(f64, f64)> = (1..30)
+            .map(|i| {
+                let t = 0.1 * i as f64;
+                (t, 0.6 * (1.0 - (-1.7 * t).exp()))
+            })
+            .collect();
+        let l = exp_rise_rate(&pts, 0.6).unwrap();
+        assert!((l - 1.7).abs() < 1e-7, "{l}");
+        assert!(exp_rise_rate(&pts, 0.0).is_none());
+        assert!(exp_rise_rate(&[(0.0, 0.1)], 0.6).is_none());
+    }
+
+    /// The truth of a trajectory whose envelope is exactly exponential in
+    /// both portions is the exponential's own t95, to within what half
+    /// strokes of a sine can resolve; the crossing agrees with it there.
+    #[test]
+    fn step_portions_of_exponential_envelopes() {
+        let (rate, f, t_step) = (2000.0, 1.5, 10.0);
+        let (a0, a1, l0, l1) = (0.5, 0.75, 1.2, 0.8);
+        let x: Vec<f64> = (0..(2.0 * t_step * rate) as usize)
+            .map(|i| {
+                let t = i as f64 / rate;
+                let env = if t < t_step {
+                    a0 * (1.0 - (-l0 * t).exp())
+                } else {
+                    let a = a0 * (1.0 - (-l0 * t_step).exp());
+                    a + (a1 - a) * (1.0 - (-l1 * (t - t_step)).exp())
+                };
+                env * (TAU * f * t).sin()
+            })
+            .collect();
+        let (start, step) = step_portions(&x, rate, f, t_step);
+        let want = |l: f64| -(0.05f64).ln() / l * f;
+        assert!((start.t95_strokes / want(l0) - 1.0).abs() < 0.02, "{start:?}");
+        assert!((step.t95_strokes / want(l1) - 1.0).abs() < 0.02, "{step:?}");
+        assert!((start.crossing_strokes - want(l0)).abs() < 0.5, "{start:?}");
+        assert!((step.crossing_strokes - want(l1)).abs() < 0.5, "{step:?}");
     }
 
     /// §2.3.2: "we require the forcing frequency be at the resonant

@@ -442,6 +442,116 @@ pub fn t95_from_fit(fit: &ExpRiseFit, f_r_hz: f64) -> f64 {
     t95_strokes(fit.lambda.value, f_r_hz)
 }
 
+/// How sure one t̂95 is ([`t95_uncertainty`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct T95Uncertainty {
+    /// Lag-1 autocorrelation of the envelope fit's residuals (small-sample
+    /// bias corrected, held in [0, 0.95]).
+    pub residual_lag1: f64,
+    /// Half strokes fitted, and as many independent ones as they are worth
+    /// for the rate (n (1 − ρρ_J)/(1 + ρρ_J)).
+    pub n: usize,
+    pub n_eff: f64,
+    /// Standard errors of the rate λ (1/s) and of ln t̂95.
+    pub lambda_se: f64,
+    pub log_t95_se: f64,
+    /// 95 % interval of t̂95 (wing strokes).
+    pub ci95: [f64; 2],
+}
+
+/// Standard error of the mean of a portion's final stroke amplitudes: the
+/// half-stroke peaks (times `t`, values `y`) from `from` on, averaged in
+/// consecutive pairs (one up and one down stroke: a centre offset of the
+/// stroke cancels), over the number of pairs. 0 with fewer than two pairs.
+pub fn final_amplitude_se(t: &[f64], y: &[f64], from: f64) -> f64 {
+    let tail: Vec<f64> = t
+        .iter()
+        .zip(y)
+        .filter(|(t, _)| **t >= from)
+        .map(|(_, y)| *y)
+        .collect();
+    let pairs: Vec<f64> = tail.chunks_exact(2).map(|c| 0.5 * (c[0] + c[1])).collect();
+    let n = pairs.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let m = pairs.iter().sum::<f64>() / n as f64;
+    let var = pairs.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64;
+    (var / n as f64).sqrt()
+}
+
+/// Uncertainty of t̂95 from the envelope fit `y = θ0(1 − e^(−λt))` (θ0
+/// held at the final amplitude) to the half-stroke peaks `(t, y)`.
+///
+/// Two things the fit's own covariance leaves out make t̂95 uncertain:
+/// * the peaks' deviations from the envelope are not independent: stroke
+///   amplitudes wander over several strokes, and after the zero-phase
+///   Butterworth filter neighbouring peaks share noise. With residuals of
+///   lag-1 autocorrelation ρ and a rate sensitivity J_i = ∂y_i/∂λ of lag-1
+///   autocorrelation ρ_J, the variance of a least-squares coefficient under
+///   AR(1) errors is σ²/ΣJ² · (1 + ρρ_J)/(1 − ρρ_J), and the half strokes
+///   are worth n (1 − ρρ_J)/(1 + ρρ_J) independent ones for the t quantile;
+/// * θ0 is itself measured (standard error `theta0_se`), and after the step
+///   so is the start-up amplitude the rise is counted from (`base_se`; the
+///   peaks and θ0 are both taken relative to it). Their errors move λ by
+///   the implicit derivative of the normal equation, dλ/dθ0 = −Σ g J / Σ J²
+///   with g = 1 − e^(−λt), and dλ/db = −Σ (1 − g) J / Σ J².
+///
+/// The interval is taken on ln t̂95 (t̂95 > 0, and 1/λ is skewed).
+pub fn t95_uncertainty(
+    t: &[f64],
+    y: &[f64],
+    theta0: f64,
+    lambda: f64,
+    f_hz: f64,
+    theta0_se: f64,
+    base_se: f64,
+) -> Result<T95Uncertainty, crate::MetricError> {
+    crate::check_len(t.len(), y.len())?;
+    let n = t.len();
+    if n < 3 {
+        return Err(springwing_signal::SignalError::TooShort { needed: 3, got: n }.into());
+    }
+    let g: Vec<f64> = t.iter().map(|&t| 1.0 - (-lambda * t).exp()).collect();
+    let j: Vec<f64> = t
+        .iter()
+        .map(|&t| theta0 * t * (-lambda * t).exp())
+        .collect();
+    let r: Vec<f64> = y.iter().zip(&g).map(|(y, g)| y - theta0 * g).collect();
+    let lag1 = |v: &[f64]| {
+        let ss: f64 = v.iter().map(|x| x * x).sum();
+        if ss > 0.0 {
+            v.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / ss
+        } else {
+            0.0
+        }
+    };
+    // E[ρ̂] ≈ ρ − (1 + 3ρ)/n for an AR(1) series of length n
+    let rho_hat = lag1(&r);
+    let rho = (rho_hat + (1.0 + 3.0 * rho_hat) / n as f64).clamp(0.0, 0.95);
+    let rho_j = lag1(&j).clamp(0.0, 1.0);
+    let c = (1.0 + rho * rho_j) / (1.0 - rho * rho_j);
+    let sjj: f64 = j.iter().map(|x| x * x).sum();
+    let s2 = r.iter().map(|x| x * x).sum::<f64>() / (n - 1) as f64;
+    let d_theta0 = -g.iter().zip(&j).map(|(g, j)| g * j).sum::<f64>() / sjj;
+    let d_base = -g.iter().zip(&j).map(|(g, j)| (1.0 - g) * j).sum::<f64>() / sjj;
+    let var = s2 / sjj * c + (d_theta0 * theta0_se).powi(2) + (d_base * base_se).powi(2);
+    let lambda_se = var.sqrt();
+    let log_t95_se = lambda_se / lambda;
+    let n_eff = n as f64 / c;
+    let dof = ((n_eff.floor() as usize).saturating_sub(1)).max(1);
+    let q = springwing_signal::fits::t_quantile(0.95, dof)?;
+    let t95 = t95_strokes(lambda, f_hz);
+    Ok(T95Uncertainty {
+        residual_lag1: rho,
+        n,
+        n_eff,
+        lambda_se,
+        log_t95_se,
+        ci95: [t95 * (-q * log_t95_se).exp(), t95 * (q * log_t95_se).exp()],
+    })
+}
+
 /// Linear-oscillator rise time to the fraction `1 − ε` in natural periods,
 /// `t̂_p = −ln(ε) Q/π` (Eq 2.18).
 pub fn linear_oscillator_rise_periods(q: f64, epsilon: f64) -> f64 {
@@ -530,6 +640,10 @@ pub struct PortionResult {
     pub peak_values: Vec<f64>,
     /// t̂95 in wing strokes, `−ln(0.05) λ⁻¹ f_r`.
     pub t95_strokes: f64,
+    /// Its uncertainty and 95 % interval ([`t95_uncertainty`]).
+    pub t95: T95Uncertainty,
+    /// Standard error of the final amplitude ([`final_amplitude_se`]).
+    pub amplitude_se: f64,
     /// N from the portion's final amplitude.
     pub weis_fogh: f64,
 }
@@ -564,7 +678,7 @@ pub fn analyze_transient(
         .into());
     }
     let tail = (opts.fit_last_periods * per).round() as usize;
-    let portion = |s: usize, base: f64| -> Result<PortionResult, crate::MetricError> {
+    let portion = |s: usize, base: f64, base_se: f64| -> Result<PortionResult, crate::MetricError> {
         let seg = &theta[s..s + len];
         let sine = sine_fit_uniform(&seg[len - tail..], fs, 0.0, &opts.sine)?;
         let t: Vec<f64> = (0..len).map(|i| i as f64 / fs).collect();
@@ -579,8 +693,23 @@ pub fn analyze_transient(
         let y: Vec<f64> = pv.iter().map(|v| v - base).collect();
         let target = sine.amplitude - base;
         let envelope = exp_rise_fit(&pt, &y, opts.fix_theta0.then_some(target))?;
+        let amplitude_se = final_amplitude_se(&pt, &pv, (len - tail) as f64 / fs);
+        // θ0 held: its error is the final amplitude's; fitted, the fit's
+        // residuals carry it
+        let theta0_se = if opts.fix_theta0 { amplitude_se } else { 0.0 };
+        let t95 = t95_uncertainty(
+            &pt,
+            &y,
+            envelope.theta0.value,
+            envelope.lambda.value,
+            f_hz,
+            theta0_se,
+            base_se,
+        )?;
         Ok(PortionResult {
             t95_strokes: t95_from_fit(&envelope, f_hz),
+            t95,
+            amplitude_se,
             weis_fogh: weis_fogh_number(inertia, drag_coefficient, sine.amplitude),
             sine,
             envelope,
@@ -588,7 +717,7 @@ pub fn analyze_transient(
             peak_values: pv,
         })
     };
-    let start = portion(0, 0.0)?;
-    let step = portion(len, start.sine.amplitude)?;
+    let start = portion(0, 0.0, 0.0)?;
+    let step = portion(len, start.sine.amplitude, start.amplitude_se)?;
     Ok(TransientResult { start, step })
 }
