@@ -533,6 +533,7 @@ fn transient_of(path: &std::path::Path, rel: &str, p: &Ch2Analysis) -> Result<An
             fit_last_periods: p.fit_last_periods,
             fix_theta0: p.fix_theta0,
             sine: p.sine(),
+            ..Default::default()
         };
         let r = analyze_transient(
             &kw.position,

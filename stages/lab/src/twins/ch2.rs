@@ -10,7 +10,8 @@
 //! * N = I_t/(Γ θ0), Γ the thesis's drag coefficient (Eq 2.1);
 //! * t̂95 (the thesis's estimand, §2.3.3): the half-stroke peaks of |θ| of
 //!   the portion fitted by least squares with θ0(1 − e^(−λt)), θ0 the
-//!   fundamental amplitude of the portion's last 5 periods (for the step
+//!   fundamental amplitude of the portion's last 5 periods but the last half
+//!   (the analysis's window, see [`FINAL_MARGIN_PERIODS`]; for the step
 //!   portion, the rise above the start-up amplitude), and t̂95 = −ln(0.05) f/λ
 //!   in drive periods. This is what the analysis estimates, so it is the
 //!   truth; it is evaluated on the true trajectory (no encoder, no DAQ, no
@@ -34,6 +35,10 @@ use crate::truth::Truth;
 /// Periods at the end of each Experiment 1 portion that give its final
 /// amplitude (§2.3.3: "the last 5 periods").
 pub const FINAL_PERIODS: f64 = 5.0;
+/// The final-amplitude periods end this far (periods) before the portion's
+/// end: the analysis keeps the zero-phase filter's edge at the end of the
+/// record out of them, and the truth is taken over the same periods.
+pub const FINAL_MARGIN_PERIODS: f64 = 0.5;
 /// Periods at the end of a cross-flow trial taken as its steady state.
 pub const STEADY_PERIODS: f64 = 10.0;
 /// Fraction of the final amplitude that defines t̂95.
@@ -194,13 +199,14 @@ pub fn step_portions(theta: &[f64], rate_hz: f64, f_hz: f64, t_step: f64) -> (Po
     let peaks = half_stroke_peaks(theta, rate_hz);
     let end = theta.len() as f64 / rate_hz;
     let tail = FINAL_PERIODS / f_hz;
+    let margin = FINAL_MARGIN_PERIODS / f_hz;
     let portion = |t0: f64, t1: f64, base: f64, base_amplitude: f64| {
         let (i0, i1) = (
-            ((t1 - tail) * rate_hz).round() as usize,
-            ((t1 * rate_hz).round() as usize).min(theta.len()),
+            ((t1 - margin - tail) * rate_hz).round() as usize,
+            (((t1 - margin) * rate_hz).round() as usize).min(theta.len()),
         );
         let amplitude = fundamental(&theta[i0..i1], rate_hz, f_hz).amplitude;
-        let final_peak = mean_peak(&peaks, t1 - tail, t1);
+        let final_peak = mean_peak(&peaks, t1 - margin - tail, t1 - margin);
         let crossing = rise_time(&peaks, t0, base, final_peak, RISE_FRACTION)
             .map_or(f64::NAN, |t| (t - t0) * f_hz);
         // §2.3.3: peaks of the portion, θ0 its final (sine) amplitude; after
@@ -254,25 +260,95 @@ pub fn step_truth(
 /// periodic yet.
 pub const STEADY_END_MARGIN_PERIODS: f64 = 0.5;
 
-/// The steady state of a cross-flow trial: the fundamental of the
-/// [`STEADY_PERIODS`] that end [`STEADY_END_MARGIN_PERIODS`] before its end.
-pub fn steady_state(theta: &[f64], rate_hz: f64, f_hz: f64) -> Fundamental {
+/// Noise-free start-up and step portions of one configuration of the
+/// Experiment 1 design on the nominal rig, its input amplitude found by the
+/// E2.0 program as in the experiment.
+pub fn step_pair(p: &Protocol, n: u32) -> Result<(Portion, Portion), ProtocolError> {
+    let d: super::Ch2StepDesign = p.design()?;
+    let c: &Ch2Config = d
+        .configs
+        .iter()
+        .find(|c| c.n == n)
+        .ok_or_else(|| err(p, "design.configs", format!("no config for N = {n}")))?;
+    let find = |list: &[Named], name: &str, key: &str| lookup(p, list, name, key);
+    let k_s = find(&d.springs, &c.spring, "design.configs.spring")?;
+    let i_t = find(&d.inertias, &c.inertia, "design.configs.inertia")?;
+    let rig = series::Rig::new(p, k_s, i_t, None)?;
+    let (phi0, _, _) = series::calibrate(
+        &rig,
+        c.frequency_hz,
+        c.amplitude_deg.to_radians(),
+        d.calibration.periods,
+        d.calibration.tolerance_deg.to_radians(),
+        d.calibration.max_iterations,
+    );
+    let rate = p.rate_hz(c.frequency_hz)?;
+    let t_step = d.periods_before / c.frequency_hz;
+    let drive = series::Drive {
+        phi0,
+        f_hz: c.frequency_hz,
+        step: Some((t_step, d.step_factor)),
+        jet: false,
+    };
+    let duration = (d.periods_before + d.periods_after) / c.frequency_hz;
+    let o = series::simulate(&rig, &drive, duration, rate, None);
+    Ok(step_portions(&o.wing_true, rate, c.frequency_hz, t_step))
+}
+
+/// The Experiment 1 observables a calibration may target:
+/// `t95_start_strokes_N<n>` and `t95_step_strokes_N<n>` (the thesis's t̂95,
+/// noise free) of configuration N = n.
+pub fn step_observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
+    let parse = |prefix: &str| {
+        quantity
+            .strip_prefix(prefix)
+            .and_then(|n| n.parse::<u32>().ok())
+    };
+    if let Some(n) = parse("t95_start_strokes_N") {
+        Ok(step_pair(p, n)?.0.t95_strokes)
+    } else if let Some(n) = parse("t95_step_strokes_N") {
+        Ok(step_pair(p, n)?.1.t95_strokes)
+    } else {
+        Err(err(
+            p,
+            "calibration.targets",
+            format!(
+                "twin kind `ch2_step` has no observable `{quantity}` (known: t95_start_strokes_N<n>, t95_step_strokes_N<n>)"
+            ),
+        ))
+    }
+}
+
+/// The steady state of a cross-flow trial: the fundamental of the `periods`
+/// that end [`STEADY_END_MARGIN_PERIODS`] before its end.
+pub fn steady_state(theta: &[f64], rate_hz: f64, f_hz: f64, periods: f64) -> Fundamental {
     let per = rate_hz / f_hz;
     let end = theta
         .len()
         .saturating_sub((STEADY_END_MARGIN_PERIODS * per).round() as usize);
-    let m = (STEADY_PERIODS * per).round() as usize;
+    let m = (periods * per).round() as usize;
     fundamental(&theta[end.saturating_sub(m)..end], rate_hz, f_hz)
 }
 
 /// The truth of one cross-flow trial from its true trajectory.
-pub fn flow_truth(trial: &str, theta: &[f64], rate_hz: f64, f_hz: f64) -> Vec<Truth> {
-    let s = steady_state(theta, rate_hz, f_hz);
-    vec![
+pub fn flow_truth(
+    p: &Protocol,
+    trial: &str,
+    theta: &[f64],
+    rate_hz: f64,
+    f_hz: f64,
+) -> Result<Vec<Truth>, ProtocolError> {
+    let d: Ch2FlowDesign = p.design()?;
+    let s = steady_state(theta, rate_hz, f_hz, steady_periods(&d));
+    Ok(vec![
         Truth::new("amplitude_rad", trial, s.amplitude),
         Truth::new("sine_fit_nrmse", trial, s.nrmse()),
         Truth::new("sine_fit_nrmse_free_offset", trial, s.nrmse_free_offset()),
-    ]
+    ])
+}
+
+fn steady_periods(d: &Ch2FlowDesign) -> f64 {
+    d.steady_periods.unwrap_or(STEADY_PERIODS)
 }
 
 /// Truths that need several trials: each cross-flow configuration's
@@ -330,7 +406,7 @@ pub fn flow_pair(p: &Protocol, n: u32) -> Result<(Fundamental, Fundamental), Pro
             jet,
         };
         let o = series::simulate(&rig, &drive, d.periods / c.frequency_hz, rate, None);
-        steady_state(&o.wing_true, rate, c.frequency_hz)
+        steady_state(&o.wing_true, rate, c.frequency_hz, steady_periods(&d))
     };
     Ok((run(false), run(true)))
 }
@@ -489,6 +565,22 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The Experiment 1 observables parse their configuration and refuse
+    /// what they do not know.
+    #[test]
+    fn step_observables() {
+        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../data/protocols/ch2_step.toml");
+        let p = crate::load_protocol(&f, crate::Profile::Full).unwrap();
+        let (start, step) = step_pair(&p, 2).unwrap();
+        assert_eq!(step_observe(&p, "t95_start_strokes_N2").unwrap(), start.t95_strokes);
+        assert_eq!(step_observe(&p, "t95_step_strokes_N2").unwrap(), step.t95_strokes);
+        // a low-N system is at full amplitude within a few strokes
+        assert!(start.t95_strokes > 0.0 && start.t95_strokes < 3.0, "{start:?}");
+        assert!(step_observe(&p, "t95_start_strokes_N11").is_err());
+        assert!(step_observe(&p, "rise").is_err());
     }
 
     #[test]

@@ -92,6 +92,11 @@ pub struct Ch2FlowDesign {
     pub pump: Vec<String>,
     pub repeats: u32,
     pub calibration: Calibration,
+    /// Periods of the steady state the truth is taken over (default
+    /// [`ch2::STEADY_PERIODS`]); the analysis fits the same number
+    /// (`ch2_analysis.crossflow_fit_periods`).
+    #[serde(default)]
+    pub steady_periods: Option<f64>,
 }
 
 /// `spring_tester` design (E1.1).
@@ -736,7 +741,7 @@ pub(crate) fn run(
                     ch2::step_truth(p, &t.id, *i_t, &o.wing_true, *rate, drive.f_hz, t_step)?
                 }
                 ("ch2_crossflow", _, None) => {
-                    ch2::flow_truth(&t.id, &o.wing_true, *rate, drive.f_hz)
+                    ch2::flow_truth(p, &t.id, &o.wing_true, *rate, drive.f_hz)?
                 }
                 _ => Vec::new(),
             };
@@ -1225,6 +1230,7 @@ pub(crate) fn derived(p: &Protocol, values: &[Truth]) -> Vec<Truth> {
 pub fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
     match p.experiment.kind.as_str() {
         "ch2_crossflow" => ch2::flow_observe(p, quantity),
+        "ch2_step" => ch2::step_observe(p, quantity),
         "ch4_grid" => {
             let d: Ch4GridDesign = p.design()?;
             torque::observe_grid(p, &d.rig, &d.rig.gains(p)?, d.duration_s, quantity)

@@ -460,14 +460,14 @@ pub struct T95Uncertainty {
 }
 
 /// Standard error of the mean of a portion's final stroke amplitudes: the
-/// half-stroke peaks (times `t`, values `y`) from `from` on, averaged in
+/// half-stroke peaks (times `t`, values `y`) in `[from, to)`, averaged in
 /// consecutive pairs (one up and one down stroke: a centre offset of the
 /// stroke cancels), over the number of pairs. 0 with fewer than two pairs.
-pub fn final_amplitude_se(t: &[f64], y: &[f64], from: f64) -> f64 {
+pub fn final_amplitude_se(t: &[f64], y: &[f64], from: f64, to: f64) -> f64 {
     let tail: Vec<f64> = t
         .iter()
         .zip(y)
-        .filter(|(t, _)| **t >= from)
+        .filter(|(t, _)| **t >= from && **t < to)
         .map(|(_, y)| *y)
         .collect();
     let pairs: Vec<f64> = tail.chunks_exact(2).map(|c| 0.5 * (c[0] + c[1])).collect();
@@ -606,6 +606,12 @@ pub struct TransientOptions {
     pub periods_per_portion: f64,
     /// Final amplitude θ0 of each portion: sine fit of its last periods (5).
     pub fit_last_periods: f64,
+    /// ... ending this many periods before the portion's end (0.5): the
+    /// step portion ends with the record, where the zero-phase filter's edge
+    /// bends the last fraction of a period (its amplitude came out 0.3 % off
+    /// the true one). Both portions use the same window.
+    #[serde(default = "default_final_margin")]
+    pub final_margin_periods: f64,
     /// Hold θ0 of the exponential at the sine-fit amplitude (the text fits the
     /// sine first, then "an exponential curve f(t) = θ0(1 − e^(−λt))");
     /// `false` fits θ0 too.
@@ -613,11 +619,16 @@ pub struct TransientOptions {
     pub sine: springwing_signal::sine_fit::SineFitOptions,
 }
 
+fn default_final_margin() -> f64 {
+    0.5
+}
+
 impl Default for TransientOptions {
     fn default() -> Self {
         Self {
             periods_per_portion: 15.0,
             fit_last_periods: 5.0,
+            final_margin_periods: default_final_margin(),
             fix_theta0: true,
             sine: Default::default(),
         }
@@ -678,9 +689,17 @@ pub fn analyze_transient(
         .into());
     }
     let tail = (opts.fit_last_periods * per).round() as usize;
+    let margin = (opts.final_margin_periods * per).round() as usize;
+    if tail + margin > len {
+        return Err(crate::MetricError::Invalid(format!(
+            "final amplitude over {} periods ending {} before the end of a {}-period portion",
+            opts.fit_last_periods, opts.final_margin_periods, opts.periods_per_portion
+        )));
+    }
     let portion = |s: usize, base: f64, base_se: f64| -> Result<PortionResult, crate::MetricError> {
         let seg = &theta[s..s + len];
-        let sine = sine_fit_uniform(&seg[len - tail..], fs, 0.0, &opts.sine)?;
+        let final_from = len - margin - tail;
+        let sine = sine_fit_uniform(&seg[final_from..len - margin], fs, 0.0, &opts.sine)?;
         let t: Vec<f64> = (0..len).map(|i| i as f64 / fs).collect();
         let (pt, pv) = abs_peaks(
             &t,
@@ -693,7 +712,12 @@ pub fn analyze_transient(
         let y: Vec<f64> = pv.iter().map(|v| v - base).collect();
         let target = sine.amplitude - base;
         let envelope = exp_rise_fit(&pt, &y, opts.fix_theta0.then_some(target))?;
-        let amplitude_se = final_amplitude_se(&pt, &pv, (len - tail) as f64 / fs);
+        let amplitude_se = final_amplitude_se(
+            &pt,
+            &pv,
+            final_from as f64 / fs,
+            (len - margin) as f64 / fs,
+        );
         // θ0 held: its error is the final amplitude's; fitted, the fit's
         // residuals carry it
         let theta0_se = if opts.fix_theta0 { amplitude_se } else { 0.0 };
