@@ -55,6 +55,48 @@ enum Command {
         #[arg(long)]
         dry_run: bool,
     },
+    /// Run the pipeline for several seeds and summarise every seeded metric
+    /// and finding over them (reports/out/ensemble/ensemble.csv).
+    #[command(
+        after_help = "Examples:\n  springwing ensemble --seeds 20 --profile quick\n  springwing ensemble --seeds 5 --first-seed 100 fig1_3"
+    )]
+    Ensemble {
+        /// Stages to run per seed (default: everything).
+        targets: Vec<String>,
+        /// How many seeds: the first, then the next ones in order.
+        #[arg(long)]
+        seeds: usize,
+        /// The first seed (default: the seed of pipeline.toml).
+        #[arg(long)]
+        first_seed: Option<u64>,
+        #[arg(long, short)]
+        jobs: Option<usize>,
+        /// Where the members run: here, one after the other, or as one SLURM
+        /// array job over the shared project and cache ([executor.slurm] in
+        /// pipeline.toml sets partition, time, mem and cpus_per_task).
+        #[arg(long, value_enum, default_value_t = ExecutorChoice::Local)]
+        executor: ExecutorChoice,
+        /// SLURM tasks at once (default: `[executor.slurm] max_tasks`, else no limit).
+        #[arg(long)]
+        max_tasks: Option<u32>,
+        /// Run only the member(s), no summary (what each SLURM task does).
+        #[arg(long, hide = true)]
+        member: bool,
+    },
+    /// A parameter study: run at every combination of the values given and
+    /// list the metrics that change (reports/out/study/study.csv).
+    #[command(
+        after_help = "Examples:\n  springwing study --set fig3_6.frequencies=60,120 fig3_6\n  springwing study --set ch2_analysis.crossflow_fit_periods=5,10 --set ch2_analysis.cutoff_hz=5,10"
+    )]
+    Study {
+        /// Stages to run at each point (default: everything).
+        targets: Vec<String>,
+        /// `SECTION.KEY=v1,v2,…` (a section of pipeline.toml); repeat for a grid.
+        #[arg(long = "set", required = true)]
+        sets: Vec<String>,
+        #[arg(long, short)]
+        jobs: Option<usize>,
+    },
     /// Run everything, then write the supplementary material (folder and zip).
     Bundle {
         #[arg(long, short)]
@@ -150,6 +192,10 @@ enum Command {
         root_prior: AsrRootPrior,
         #[arg(long)]
         json: bool,
+        /// Print the tree with each node's posterior as annotated NEXUS
+        /// (for FigTree, treeio/ggtree or ape's read.nexus).
+        #[arg(long, conflicts_with = "json")]
+        nexus: bool,
     },
 }
 
@@ -173,6 +219,15 @@ enum AsrModel {
     /// All rates different.
     #[value(name = "ARD")]
     ARD,
+}
+
+/// The executors of `ensemble`.
+#[derive(Clone, Copy, ValueEnum)]
+enum ExecutorChoice {
+    /// The members one after the other, in this process.
+    Local,
+    /// One SLURM array task per member (`sbatch --array --wait`).
+    Slurm,
 }
 
 /// The root priors of `asr`.
@@ -228,7 +283,8 @@ fn real_main() -> Result<ExitCode> {
             fix,
             root_prior,
             json,
-        } => return asr(tree, states, *model, fix, *root_prior, *json),
+            nexus,
+        } => return asr(tree, states, *model, fix, *root_prior, *json, *nexus),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             clap_complete::generate(
@@ -252,6 +308,84 @@ fn real_main() -> Result<ExitCode> {
         Some(r) => r.clone(),
         None => project::find_root(&std::env::current_dir()?)?,
     };
+    if let Command::Study {
+        targets,
+        sets,
+        jobs,
+    } = &cli.command
+    {
+        let axes = sets
+            .iter()
+            .map(|s| springwing::study::parse_axis(s))
+            .collect::<Result<Vec<_>>>()?;
+        let opts = RunOptions {
+            jobs: default_jobs(*jobs),
+            shared: false,
+            force: vec![],
+            verify: false,
+            quiet: cli.quiet,
+        };
+        let path = springwing::study::run(
+            &root,
+            cli.config.as_deref(),
+            cli.profile.as_deref(),
+            &axes,
+            targets,
+            &opts,
+        )?;
+        println!(
+            "study of {} points: {}",
+            springwing::study::grid(&axes).len(),
+            path.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    if let Command::Ensemble {
+        targets,
+        seeds,
+        first_seed,
+        jobs,
+        executor,
+        max_tasks,
+        member,
+    } = &cli.command
+    {
+        let config = project::load_config(&root, cli.config.as_deref())?;
+        let first = first_seed.unwrap_or(config.seed);
+        let ensemble = springwing::ensemble::Ensemble {
+            root: &root,
+            config_path: cli.config.as_deref(),
+            profile: cli.profile.as_deref(),
+            seeds: (0..*seeds as u64).map(|i| first + i).collect(),
+            targets: targets.clone(),
+            max_tasks: *max_tasks,
+        };
+        let opts = RunOptions {
+            jobs: default_jobs(*jobs),
+            // members may run side by side (SLURM tasks on a shared cache)
+            shared: true,
+            force: vec![],
+            verify: false,
+            quiet: cli.quiet,
+        };
+        if *member {
+            for &seed in &ensemble.seeds {
+                ensemble.run_member(seed, &opts)?;
+            }
+            return Ok(ExitCode::SUCCESS);
+        }
+        let executor = match executor {
+            ExecutorChoice::Local => springwing::ensemble::Executor::Local,
+            ExecutorChoice::Slurm => springwing::ensemble::Executor::Slurm,
+        };
+        let path = ensemble.run(executor, &opts)?;
+        println!(
+            "ensemble of {} seeds: {}",
+            ensemble.seeds.len(),
+            path.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     let project = project::open(&root, cli.config.as_deref(), cli.profile.as_deref())?;
     let everything = project.all_names();
     let pick = |t: &Vec<String>| {
@@ -299,6 +433,7 @@ fn real_main() -> Result<ExitCode> {
                 &pick(targets),
                 &RunOptions {
                     jobs: default_jobs(*jobs),
+                    shared: false,
                     force: force.clone(),
                     verify: *verify,
                     quiet: cli.quiet,
@@ -310,6 +445,7 @@ fn real_main() -> Result<ExitCode> {
                 &everything,
                 &RunOptions {
                     jobs: default_jobs(*jobs),
+                    shared: false,
                     force: vec![],
                     verify: false,
                     quiet: cli.quiet,
@@ -470,6 +606,7 @@ fn real_main() -> Result<ExitCode> {
                 &labs,
                 &RunOptions {
                     jobs: default_jobs(None),
+                    shared: false,
                     force: vec![],
                     verify: false,
                     quiet: false,
@@ -500,7 +637,11 @@ fn real_main() -> Result<ExitCode> {
                 out
             );
         }
-        Command::Asr { .. } | Command::Simulate { .. } | Command::Completions { .. } => {
+        Command::Asr { .. }
+        | Command::Simulate { .. }
+        | Command::Completions { .. }
+        | Command::Ensemble { .. }
+        | Command::Study { .. } => {
             unreachable!("handled before the project is opened")
         }
         Command::Clean => {
@@ -528,6 +669,7 @@ fn asr(
     fix: &[String],
     root_prior: AsrRootPrior,
     json: bool,
+    nexus: bool,
 ) -> Result<ExitCode> {
     use anyhow::Context;
     use springwing_phylogenetics::mk::{ModelKind, RootPrior};
@@ -552,6 +694,12 @@ fn asr(
         .with_context(|| format!("{} with {}", tree.display(), states.display()))?;
     if json {
         println!("{}", serde_json::to_string_pretty(&result)?);
+    } else if nexus {
+        use springwing_phylogenetics::states::{code_tips, read_tip_states};
+        let tree = springwing_phylogenetics::tree::parse_newick(&tree_text)?;
+        let data = code_tips(&tree, &read_tip_states(&states_text)?, None)?;
+        let text = springwing_phylogenetics::nexus::annotated_nexus(&tree, &result, &data);
+        print!("{text}");
     } else {
         print!("{}", format_asr(&result));
     }
