@@ -938,7 +938,7 @@ fn run_fig2_4a(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         "Figure 2.4a",
         "Responsiveness experiment: start-up and step response",
         &format!(
-            "Trial {} (goal N = {}, {} + {}, f = {} Hz): servo angle and wing angle (filtered, 5th-order Butterworth at {} Hz), the peaks of |θ| and the fits θ0(1 − e#super[−λt]) with θ0 {} the sine-fit amplitude of the last {} periods of each portion. After the step the exponential is fitted to the rise above the start-up amplitude (the text does not say how the non-zero initial amplitude is handled). Start-up: t̂#sub[95] = {:.2} strokes, N = {:.2}; step: t̂#sub[95] = {:.2} strokes, N = {:.2}.",
+            "Trial {} (goal N = {}, {} + {}, f = {} Hz): servo angle and wing angle (filtered, 5th-order Butterworth at {} Hz), the peaks of |θ| and the fits θ0(1 − e#super[−λt]) with θ0 {} the sine-fit amplitude of the last {} periods of each portion but its final half period (kept out for the zero-phase filter's edge at the end of the record). After the step the exponential is fitted to the rise above the start-up amplitude (the text does not say how the non-zero initial amplitude is handled). Start-up: t̂#sub[95] = {:.2} strokes, N = {:.2}; step: t̂#sub[95] = {:.2} strokes, N = {:.2}.",
             m.trial,
             m.n_target,
             m.spring,
