@@ -11,8 +11,8 @@ use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
 use springwing_ingest::read_table_expect;
 use springwing_metrics::ch1::{
     CurvePoint, TrialOptions, analyze_trial, efficiency_peak_offset, efficiency_peak_shift,
-    eq125_goodness,
-    peak_gain_at_lowest_amplitude, resonance_summary, ridge_bends_to_lower_frequency,
+    eq125_goodness, peak_gain_at_lowest_amplitude, resonance_summary,
+    ridge_bends_to_lower_frequency,
 };
 use springwing_metrics::dimensionless::optimal_reduced_stiffness;
 use springwing_metrics::resonance::PeakFitOptions;
@@ -104,7 +104,10 @@ pub(crate) fn spring_curves(ctx: &Ctx, p: &Ch1Analysis) -> Result<BTreeMap<Strin
         table::f64s(&df, "loss_modulus_per_hz", path)?,
     );
     for (i, n) in names.iter().enumerate() {
-        if [k1[i], b[i], g[i], l0[i], l1[i]].iter().all(|v| v.is_finite()) {
+        if [k1[i], b[i], g[i], l0[i], l1[i]]
+            .iter()
+            .all(|v| v.is_finite())
+        {
             out.insert(
                 n.clone(),
                 SpringCurve {
@@ -868,7 +871,9 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         let (mut n, mut near) = (0usize, 0usize);
         for j in (0..rf.len()).filter(|&j| rok[j] == "ok" && rf[j].is_finite()) {
             let rows: Vec<usize> = (0..fs.len())
-                .filter(|&i| ok[i] && close(k[i], rk[j]) && close(i_t[i], ri[j]) && close(phi0[i], rphi[j]))
+                .filter(|&i| {
+                    ok[i] && close(k[i], rk[j]) && close(i_t[i], ri[j]) && close(phi0[i], rphi[j])
+                })
                 .collect();
             let ff: Vec<f64> = rows.iter().map(|&i| fs[i]).collect();
             let e: Vec<f64> = rows.iter().map(|&i| eta[i]).collect();
@@ -881,7 +886,9 @@ fn run_fig1_7(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         }
         if n > 0 {
             ctx.metric("eta_peak_near_resonance_simulated", near as f64 / n as f64)?;
-            format!("; the thesis's own model (Eq 1.2 simulated on the same grid and analysed identically) has {near} of {n}")
+            format!(
+                "; the thesis's own model (Eq 1.2 simulated on the same grid and analysed identically) has {near} of {n}"
+            )
         } else {
             String::new()
         }

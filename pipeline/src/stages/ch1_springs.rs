@@ -283,8 +283,13 @@ fn run_spring_tests(ctx: &Ctx, p: &SpringTests) -> Result<()> {
                 checks.push((s.clone(), fit.gof.r_squared, f64::NAN, f64::NAN));
                 ctx.metric(&format!("k_static_{s}"), k.value)?;
                 estimates.push(
-                    Estimate::new(EXPERIMENT, "static_stiffness_n_m_per_rad", s.clone(), k.value)
-                        .interval(k.ci95[0], k.ci95[1]),
+                    Estimate::new(
+                        EXPERIMENT,
+                        "static_stiffness_n_m_per_rad",
+                        s.clone(),
+                        k.value,
+                    )
+                    .interval(k.ci95[0], k.ci95[1]),
                 );
             }
             Err(_) => {

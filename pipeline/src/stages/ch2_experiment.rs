@@ -1776,7 +1776,11 @@ fn run_fig2_5c(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
             ctx.metric("power_B", f.b.value)?;
             ctx.metric("power_r_squared", f.gof.r_squared)?;
             series.push(Series {
-                label: format!("{:.3} N^−{:.2} + C", f.a.value, f.b.value),
+                label: format!(
+                    "{:.3} N{} + C",
+                    f.a.value,
+                    springwing_figures::style::superscript(&format!("−{:.2}", f.b.value))
+                ),
                 x: xs.clone(),
                 y: xs.iter().map(|&x| f.eval(x)).collect(),
                 style: SeriesStyle::Line,
@@ -1790,7 +1794,10 @@ fn run_fig2_5c(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         Err(e) => notes.push(format!("no A N#super[−B] + C fit ({e})")),
     }
     series.push(Series {
-        label: "thesis: 0.073 N^−1.745 + 0.0076".into(),
+        label: format!(
+            "thesis: 0.073 N{} + 0.0076",
+            springwing_figures::style::superscript("−1.745")
+        ),
         x: xs.clone(),
         y: xs
             .iter()

@@ -70,6 +70,13 @@ mod tests {
     use super::*;
 
     #[test]
+    fn an_exponent_is_raised() {
+        assert_eq!(superscript("−1.745"), "⁻¹·⁷⁴⁵");
+        assert_eq!(superscript("-0.30"), "⁻⁰·³⁰");
+        assert_eq!(superscript("2"), "²");
+    }
+
+    #[test]
     fn a_tick_at_zero_never_reads_negative() {
         assert_eq!(tick(&-1e-17), "0.0");
         assert_eq!(tick(&-0.0), "0.0");
@@ -84,6 +91,23 @@ mod tests {
         assert_eq!(sequential(7.0), sequential(1.0));
         assert_eq!(sequential(f64::NAN), sequential(0.0));
     }
+}
+
+/// A number written as an exponent in a chart's text, where no markup
+/// raises it: `−1.745` becomes `⁻¹·⁷⁴⁵`.
+pub fn superscript(exponent: &str) -> String {
+    exponent
+        .chars()
+        .map(|c| match c {
+            '0'..='9' => {
+                ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'][c as usize - '0' as usize]
+            }
+            '-' | '−' => '⁻',
+            '+' => '⁺',
+            '.' => '·',
+            other => other,
+        })
+        .collect()
 }
 
 /// A tick label as plotters prints it, except that a tick within rounding of

@@ -320,6 +320,9 @@ mod finding_tests {
             Some(0.10000000000000009)
         );
         assert_eq!(efficiency_peak_offset(&[1.0], &[f64::NAN], 2.1), None);
-        assert!((efficiency_peak_shift(&[1.0, 2.0, 3.0], &[0.9, 0.2, 0.1], 2.1).unwrap() + 1.1).abs() < 1e-12);
+        assert!(
+            (efficiency_peak_shift(&[1.0, 2.0, 3.0], &[0.9, 0.2, 0.1], 2.1).unwrap() + 1.1).abs()
+                < 1e-12
+        );
     }
 }

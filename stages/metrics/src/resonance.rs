@@ -272,7 +272,11 @@ pub fn linear_oscillator_width_q(q: f64, fraction: f64) -> Option<f64> {
 /// flattens a narrow peak (Q ≈ 2.6 at 1.3 Hz: its half-power level came out
 /// low and Q 20 % low); near its top even the rig's nonlinear curve is a
 /// linear oscillator's. `None` when the quadratic has no minimum.
-pub fn local_peak(freqs_hz: &[f64], gains: &[f64], measured_peak_index: usize) -> Option<(f64, f64)> {
+pub fn local_peak(
+    freqs_hz: &[f64],
+    gains: &[f64],
+    measured_peak_index: usize,
+) -> Option<(f64, f64)> {
     let mut order: Vec<usize> = (0..freqs_hz.len()).collect();
     order.sort_by(|&a, &b| freqs_hz[a].total_cmp(&freqs_hz[b]));
     let f: Vec<f64> = order.iter().map(|&i| freqs_hz[i]).collect();
@@ -349,12 +353,25 @@ mod local_q_tests {
             let g_true = 1.0 / (1.0 / (q * q) - 1.0 / (4.0 * q.powi(4))).sqrt();
             let f_true = f_n * (1.0 - 1.0 / (2.0 * q * q)).sqrt();
             let (f_l, g_l) = local_peak(&f, &g, pk.measured_peak_index).unwrap();
-            assert!((g_l / g_true - 1.0).abs() < 1e-9, "Q {q}: {g_l} vs {g_true}");
-            assert!((f_l / f_true - 1.0).abs() < 1e-9, "Q {q}: {f_l} vs {f_true}");
-            assert!(pk.peak_gain < 0.99 * g_true, "Q {q}: polynomial {}", pk.peak_gain);
+            assert!(
+                (g_l / g_true - 1.0).abs() < 1e-9,
+                "Q {q}: {g_l} vs {g_true}"
+            );
+            assert!(
+                (f_l / f_true - 1.0).abs() < 1e-9,
+                "Q {q}: {f_l} vs {f_true}"
+            );
+            assert!(
+                pk.peak_gain < 0.99 * g_true,
+                "Q {q}: polynomial {}",
+                pk.peak_gain
+            );
             let want = linear_oscillator_width_q(q, std::f64::consts::FRAC_1_SQRT_2).unwrap();
             let new = quality_factor_half_power_local(&f, &g, &pk).unwrap().q * f_true / pk.f_r_hz;
-            let old = quality_factor(&f, &g, &pk, WidthLevel::HalfPower).unwrap().q * f_true
+            let old = quality_factor(&f, &g, &pk, WidthLevel::HalfPower)
+                .unwrap()
+                .q
+                * f_true
                 / pk.f_r_hz;
             assert!(
                 (new / want - 1.0).abs() < (old / want - 1.0).abs(),

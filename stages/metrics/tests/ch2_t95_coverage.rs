@@ -109,7 +109,10 @@ fn monte_carlo(e: Envelope, z: Noise, seed: u64) -> [(f64, f64, f64); 2] {
     let exact = |l: f64| -(0.05f64).ln() / l * F_HZ;
     // the noise-free estimand is the exponential's t95 up to what half
     // strokes of a sine resolve
-    for (got, l) in [(truth.start.t95_strokes, e.l0), (truth.step.t95_strokes, e.l1)] {
+    for (got, l) in [
+        (truth.start.t95_strokes, e.l0),
+        (truth.step.t95_strokes, e.l1),
+    ] {
         assert!((got / exact(l) - 1.0).abs() < 0.03, "{got} vs {}", exact(l));
     }
     let mut rng = Rng(seed);
@@ -158,7 +161,9 @@ const FAST: Envelope = Envelope {
 fn check(name: &str, e: Envelope, z: Noise, seed: u64) -> [(f64, f64, f64); 2] {
     let r = monte_carlo(e, z, seed);
     for (portion, (cover, old, bias)) in ["start-up", "step"].iter().zip(r) {
-        eprintln!("{name} {portion}: coverage {cover:.3} (fit's own interval {old:.3}), median relative error {bias:+.4}");
+        eprintln!(
+            "{name} {portion}: coverage {cover:.3} (fit's own interval {old:.3}), median relative error {bias:+.4}"
+        );
         assert!(
             (0.88..=0.995).contains(&cover),
             "{name} {portion}: 95 % interval covers the truth in {cover:.3} of {REALISATIONS}"
@@ -167,7 +172,10 @@ fn check(name: &str, e: Envelope, z: Noise, seed: u64) -> [(f64, f64, f64); 2] {
         // skewed, so its mean is not the measure). The largest, −1.6 %, is a
         // step rise complete within 1.5 strokes under amplitude wander: three
         // peaks on the rise, counted from a start-up amplitude that wanders
-        assert!(bias.abs() < 0.02, "{name} {portion}: median relative error {bias}");
+        assert!(
+            bias.abs() < 0.02,
+            "{name} {portion}: median relative error {bias}"
+        );
     }
     r
 }
@@ -202,5 +210,8 @@ fn t95_interval_covers_under_correlated_amplitude_wander() {
     let slow = check("wander, slow", SLOW, z, 3);
     let fast = check("wander, fast", FAST, z, 4);
     let old = slow.iter().chain(&fast).map(|r| r.1).fold(1.0, f64::min);
-    assert!(old < 0.8, "the fit's own interval covered in at least {old}");
+    assert!(
+        old < 0.8,
+        "the fit's own interval covered in at least {old}"
+    );
 }

@@ -17,8 +17,8 @@ use springwing_metrics::resonance::{
     quality_factor, resonance_peak,
 };
 use springwing_metrics::torques::{
-    AeroWork, EfficiencyOptions, SeriesParams, WorkVariable, coulomb_part, dynamic_efficiency, torques,
-    whole_cycles,
+    AeroWork, EfficiencyOptions, SeriesParams, WorkVariable, coulomb_part, dynamic_efficiency,
+    torques, whole_cycles,
 };
 use springwing_signal::peaks::{PeakOptions, abs_peaks, exp_rise_fit};
 
@@ -655,8 +655,16 @@ fn efficiency_separates_dry_friction_from_the_water() {
         ..Default::default()
     };
     let e = dynamic_efficiency(&t, &thd, &phid, fs, &less).unwrap();
-    assert!((e.w_aero / fluid - 1.0).abs() < 5e-3, "{} vs {fluid}", e.w_aero);
-    assert!((e.coulomb_torque / t_c - 1.0).abs() < 0.02, "{}", e.coulomb_torque);
+    assert!(
+        (e.w_aero / fluid - 1.0).abs() < 5e-3,
+        "{} vs {fluid}",
+        e.w_aero
+    );
+    assert!(
+        (e.coulomb_torque / t_c - 1.0).abs() < 0.02,
+        "{}",
+        e.coulomb_torque
+    );
     assert!(e_all.eta / e.eta > 1.1, "{} vs {}", e_all.eta, e.eta);
     // speed-squared and sign columns that cannot be told apart give no friction
     assert_eq!(coulomb_part(&[1.0, -1.0], &[1.0, -1.0], &[1.0, -1.0]), 0.0);

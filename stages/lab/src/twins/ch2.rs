@@ -519,7 +519,10 @@ mod tests {
             .collect();
         let (start, step) = step_portions(&x, rate, f, t_step);
         let want = |l: f64| -(0.05f64).ln() / l * f;
-        assert!((start.t95_strokes / want(l0) - 1.0).abs() < 0.02, "{start:?}");
+        assert!(
+            (start.t95_strokes / want(l0) - 1.0).abs() < 0.02,
+            "{start:?}"
+        );
         assert!((step.t95_strokes / want(l1) - 1.0).abs() < 0.02, "{step:?}");
         assert!((start.crossing_strokes - want(l0)).abs() < 0.5, "{start:?}");
         assert!((step.crossing_strokes - want(l1)).abs() < 0.5, "{step:?}");
@@ -575,10 +578,19 @@ mod tests {
             .join("../../data/protocols/ch2_step.toml");
         let p = crate::load_protocol(&f, crate::Profile::Full).unwrap();
         let (start, step) = step_pair(&p, 2).unwrap();
-        assert_eq!(step_observe(&p, "t95_start_strokes_N2").unwrap(), start.t95_strokes);
-        assert_eq!(step_observe(&p, "t95_step_strokes_N2").unwrap(), step.t95_strokes);
+        assert_eq!(
+            step_observe(&p, "t95_start_strokes_N2").unwrap(),
+            start.t95_strokes
+        );
+        assert_eq!(
+            step_observe(&p, "t95_step_strokes_N2").unwrap(),
+            step.t95_strokes
+        );
         // a low-N system is at full amplitude within a few strokes
-        assert!(start.t95_strokes > 0.0 && start.t95_strokes < 3.0, "{start:?}");
+        assert!(
+            start.t95_strokes > 0.0 && start.t95_strokes < 3.0,
+            "{start:?}"
+        );
         assert!(step_observe(&p, "t95_start_strokes_N11").is_err());
         assert!(step_observe(&p, "rise").is_err());
     }

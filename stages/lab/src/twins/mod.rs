@@ -1202,19 +1202,20 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
             // half-power width is √(3/2) times the linear one.)
             let mut scan = d.frequencies_hz.values();
             scan.sort_by(f64::total_cmp);
-            let qs: Vec<Vec<Truth>> = curves
-                .par_iter()
-                .map(|(id, rig, a)| {
-                    let phi0 = a.to_radians();
-                    series::half_power_q(&|f| series::steady_gain(rig, phi0, f), &scan)
-                        .map_or_else(Vec::new, |(f_r, q)| {
-                            vec![
-                                Truth::new("resonant_frequency_hz", id.clone(), f_r),
-                                Truth::new("half_power_q", id.clone(), q),
-                            ]
-                        })
-                })
-                .collect();
+            let qs: Vec<Vec<Truth>> =
+                curves
+                    .par_iter()
+                    .map(|(id, rig, a)| {
+                        let phi0 = a.to_radians();
+                        series::half_power_q(&|f| series::steady_gain(rig, phi0, f), &scan)
+                            .map_or_else(Vec::new, |(f_r, q)| {
+                                vec![
+                                    Truth::new("resonant_frequency_hz", id.clone(), f_r),
+                                    Truth::new("half_power_q", id.clone(), q),
+                                ]
+                            })
+                    })
+                    .collect();
             out.extend(qs.into_iter().flatten());
             Ok(out)
         }

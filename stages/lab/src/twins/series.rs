@@ -685,7 +685,10 @@ mod resonance_tests {
             let m: f64 = 1.0 / (q * q) - 1.0 / (4.0 * q.powi(4));
             let disc = (s * s - 1.0 + 2.0 * m).sqrt();
             let want = s.sqrt() / ((s + disc).sqrt() - (s - disc).sqrt());
-            assert!((f_r / (f_n * s.sqrt()) - 1.0).abs() < 1e-4, "Q {q}: f_r {f_r}");
+            assert!(
+                (f_r / (f_n * s.sqrt()) - 1.0).abs() < 1e-4,
+                "Q {q}: f_r {f_r}"
+            );
             assert!((got / want - 1.0).abs() < 1e-3, "Q {q}: {got} vs {want}");
         }
         // a peak at the edge of the scan is not bracketed

@@ -696,51 +696,48 @@ pub fn analyze_transient(
             opts.fit_last_periods, opts.final_margin_periods, opts.periods_per_portion
         )));
     }
-    let portion = |s: usize, base: f64, base_se: f64| -> Result<PortionResult, crate::MetricError> {
-        let seg = &theta[s..s + len];
-        let final_from = len - margin - tail;
-        let sine = sine_fit_uniform(&seg[final_from..len - margin], fs, 0.0, &opts.sine)?;
-        let t: Vec<f64> = (0..len).map(|i| i as f64 / fs).collect();
-        let (pt, pv) = abs_peaks(
-            &t,
-            seg,
-            &PeakOptions {
-                distance: Some((0.4 * per) as usize),
-                ..Default::default()
-            },
-        )?;
-        let y: Vec<f64> = pv.iter().map(|v| v - base).collect();
-        let target = sine.amplitude - base;
-        let envelope = exp_rise_fit(&pt, &y, opts.fix_theta0.then_some(target))?;
-        let amplitude_se = final_amplitude_se(
-            &pt,
-            &pv,
-            final_from as f64 / fs,
-            (len - margin) as f64 / fs,
-        );
-        // θ0 held: its error is the final amplitude's; fitted, the fit's
-        // residuals carry it
-        let theta0_se = if opts.fix_theta0 { amplitude_se } else { 0.0 };
-        let t95 = t95_uncertainty(
-            &pt,
-            &y,
-            envelope.theta0.value,
-            envelope.lambda.value,
-            f_hz,
-            theta0_se,
-            base_se,
-        )?;
-        Ok(PortionResult {
-            t95_strokes: t95_from_fit(&envelope, f_hz),
-            t95,
-            amplitude_se,
-            weis_fogh: weis_fogh_number(inertia, drag_coefficient, sine.amplitude),
-            sine,
-            envelope,
-            peak_times: pt,
-            peak_values: pv,
-        })
-    };
+    let portion =
+        |s: usize, base: f64, base_se: f64| -> Result<PortionResult, crate::MetricError> {
+            let seg = &theta[s..s + len];
+            let final_from = len - margin - tail;
+            let sine = sine_fit_uniform(&seg[final_from..len - margin], fs, 0.0, &opts.sine)?;
+            let t: Vec<f64> = (0..len).map(|i| i as f64 / fs).collect();
+            let (pt, pv) = abs_peaks(
+                &t,
+                seg,
+                &PeakOptions {
+                    distance: Some((0.4 * per) as usize),
+                    ..Default::default()
+                },
+            )?;
+            let y: Vec<f64> = pv.iter().map(|v| v - base).collect();
+            let target = sine.amplitude - base;
+            let envelope = exp_rise_fit(&pt, &y, opts.fix_theta0.then_some(target))?;
+            let amplitude_se =
+                final_amplitude_se(&pt, &pv, final_from as f64 / fs, (len - margin) as f64 / fs);
+            // θ0 held: its error is the final amplitude's; fitted, the fit's
+            // residuals carry it
+            let theta0_se = if opts.fix_theta0 { amplitude_se } else { 0.0 };
+            let t95 = t95_uncertainty(
+                &pt,
+                &y,
+                envelope.theta0.value,
+                envelope.lambda.value,
+                f_hz,
+                theta0_se,
+                base_se,
+            )?;
+            Ok(PortionResult {
+                t95_strokes: t95_from_fit(&envelope, f_hz),
+                t95,
+                amplitude_se,
+                weis_fogh: weis_fogh_number(inertia, drag_coefficient, sine.amplitude),
+                sine,
+                envelope,
+                peak_times: pt,
+                peak_values: pv,
+            })
+        };
     let start = portion(0, 0.0, 0.0)?;
     let step = portion(len, start.sine.amplitude, start.amplitude_se)?;
     Ok(TransientResult { start, step })
