@@ -15,7 +15,7 @@ use springwing_ingest::read_table_expect;
 use springwing_metrics::ch2::findings::{self as claims, Tested};
 use springwing_metrics::ch2::{
     Exclusion, SelectionConstraints, SelectionPolicy, TipSpeed, TransientOptions, TransientResult,
-    actual_n, analyze_transient, check_table_2_2, crossflow, select_configurations, t95_strokes,
+    actual_n, analyze_transient, check_table_2_2, crossflow, select_configurations,
     table_2_1_inertias, table_2_1_springs, table_2_2,
 };
 use springwing_metrics::comparison::group_spread;
@@ -533,6 +533,7 @@ fn transient_of(path: &std::path::Path, rel: &str, p: &Ch2Analysis) -> Result<An
             fit_last_periods: p.fit_last_periods,
             fix_theta0: p.fix_theta0,
             sine: p.sine(),
+            ..Default::default()
         };
         let r = analyze_transient(
             &kw.position,
@@ -651,22 +652,22 @@ fn run_transients(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
     cols.push(Col::f64("step_t95", get(&|r| r.step.t95_strokes)));
     cols.push(Col::f64("step_N", get(&|r| r.step.weis_fogh)));
     table::write(&ctx.output("trials.parquet")?, cols)?;
-    // Estimates of what the twin knows, named as its truth: t̂95 with the
-    // interval of λ carried through t̂95 ∝ 1/λ, and N of each portion.
+    // Estimates of what the twin knows, named as its truth: t̂95 with its
+    // interval (correlated envelope residuals and the measured θ0, see
+    // `t95_uncertainty`), and N of each portion.
     let mut est = Vec::new();
     for (m, r) in &rows {
         let Ok(r) = r else { continue };
         for (phase, portion) in [("start", &r.start), ("step", &r.step)] {
-            let l = &portion.envelope.lambda;
-            let t95 = |lambda: f64| t95_strokes(lambda, m.f_hz);
+            let [lo, hi] = portion.t95.ci95;
             let mut e = Estimate::new(
                 "ch2_step",
                 &format!("t95_{phase}_strokes"),
                 &m.trial,
                 portion.t95_strokes,
             );
-            if l.ci95[0] > 0.0 {
-                e = e.interval(t95(l.ci95[1]), t95(l.ci95[0]));
+            if lo.is_finite() && hi.is_finite() {
+                e = e.interval(lo, hi);
             }
             est.push(e);
             est.push(Estimate::new(
@@ -937,7 +938,7 @@ fn run_fig2_4a(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         "Figure 2.4a",
         "Responsiveness experiment: start-up and step response",
         &format!(
-            "Trial {} (goal N = {}, {} + {}, f = {} Hz): servo angle and wing angle (filtered, 5th-order Butterworth at {} Hz), the peaks of |θ| and the fits θ0(1 − e#super[−λt]) with θ0 {} the sine-fit amplitude of the last {} periods of each portion. After the step the exponential is fitted to the rise above the start-up amplitude (the text does not say how the non-zero initial amplitude is handled). Start-up: t̂#sub[95] = {:.2} strokes, N = {:.2}; step: t̂#sub[95] = {:.2} strokes, N = {:.2}.",
+            "Trial {} (goal N = {}, {} + {}, f = {} Hz): servo angle and wing angle (filtered, 5th-order Butterworth at {} Hz), the peaks of |θ| and the fits θ0(1 − e#super[−λt]) with θ0 {} the sine-fit amplitude of the last {} periods of each portion but its final half period (kept out for the zero-phase filter's edge at the end of the record). After the step the exponential is fitted to the rise above the start-up amplitude (the text does not say how the non-zero initial amplitude is handled). Start-up: t̂#sub[95] = {:.2} strokes, N = {:.2}; step: t̂#sub[95] = {:.2} strokes, N = {:.2}.",
             m.trial,
             m.n_target,
             m.spring,
@@ -1775,7 +1776,11 @@ fn run_fig2_5c(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
             ctx.metric("power_B", f.b.value)?;
             ctx.metric("power_r_squared", f.gof.r_squared)?;
             series.push(Series {
-                label: format!("{:.3} N^−{:.2} + C", f.a.value, f.b.value),
+                label: format!(
+                    "{:.3} N{} + C",
+                    f.a.value,
+                    springwing_figures::style::superscript(&format!("−{:.2}", f.b.value))
+                ),
                 x: xs.clone(),
                 y: xs.iter().map(|&x| f.eval(x)).collect(),
                 style: SeriesStyle::Line,
@@ -1789,7 +1794,10 @@ fn run_fig2_5c(ctx: &Ctx, p: &Ch2Analysis) -> Result<()> {
         Err(e) => notes.push(format!("no A N#super[−B] + C fit ({e})")),
     }
     series.push(Series {
-        label: "thesis: 0.073 N^−1.745 + 0.0076".into(),
+        label: format!(
+            "thesis: 0.073 N{} + 0.0076",
+            springwing_figures::style::superscript("−1.745")
+        ),
         x: xs.clone(),
         y: xs
             .iter()

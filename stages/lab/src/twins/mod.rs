@@ -1,6 +1,7 @@
 //! Twin kinds: their typed designs, trial plans and runs.
 use std::collections::BTreeMap;
 
+use rayon::prelude::*;
 use serde::Deserialize;
 use springwing_ingest::{RawChannel, RawData, RawTrial};
 
@@ -92,6 +93,11 @@ pub struct Ch2FlowDesign {
     pub pump: Vec<String>,
     pub repeats: u32,
     pub calibration: Calibration,
+    /// Periods of the steady state the truth is taken over (default
+    /// [`ch2::STEADY_PERIODS`]); the analysis fits the same number
+    /// (`ch2_analysis.crossflow_fit_periods`).
+    #[serde(default)]
+    pub steady_periods: Option<f64>,
 }
 
 /// `spring_tester` design (E1.1).
@@ -743,7 +749,7 @@ pub(crate) fn run(
                     ch2::step_truth(p, &t.id, *i_t, &o.wing_true, *rate, drive.f_hz, t_step)?
                 }
                 ("ch2_crossflow", _, None) => {
-                    ch2::flow_truth(&t.id, &o.wing_true, *rate, drive.f_hz)
+                    ch2::flow_truth(p, &t.id, &o.wing_true, *rate, drive.f_hz)?
                 }
                 _ => Vec::new(),
             };
@@ -1180,6 +1186,7 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
             // inertia, added mass included; nominal rig, small twists.
             let d: Ch1Design = p.design()?;
             let mut out = Vec::new();
+            let mut curves = Vec::new();
             for s in &d.springs {
                 for i in &d.inertias {
                     let rig = series::Rig::new(p, s.value, i.value, None)?;
@@ -1188,8 +1195,35 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
                         format!("{}_{}", s.name, i.name),
                         rig.spring.natural_frequency_hz(rig.inertia_total),
                     ));
+                    for a in d.amplitudes_deg.values() {
+                        curves.push((format!("{}_{}_a{:02}", s.name, i.name, a), rig.clone(), a));
+                    }
                 }
             }
+            // Each resonance curve's peak frequency f_r and Q as §1.3.3
+            // defines it (f_r/Δf at half power), on the noise-free rig's own
+            // gain curve: the analysis
+            // estimates this width from 0.2 Hz steps. (2π × kinetic energy
+            // over the energy lost per cycle is not what a width measures
+            // when the damping grows with amplitude: under quadratic drag the
+            // half-power width is √(3/2) times the linear one.)
+            let mut scan = d.frequencies_hz.values();
+            scan.sort_by(f64::total_cmp);
+            let qs: Vec<Vec<Truth>> =
+                curves
+                    .par_iter()
+                    .map(|(id, rig, a)| {
+                        let phi0 = a.to_radians();
+                        series::half_power_q(&|f| series::steady_gain(rig, phi0, f), &scan)
+                            .map_or_else(Vec::new, |(f_r, q)| {
+                                vec![
+                                    Truth::new("resonant_frequency_hz", id.clone(), f_r),
+                                    Truth::new("half_power_q", id.clone(), q),
+                                ]
+                            })
+                    })
+                    .collect();
+            out.extend(qs.into_iter().flatten());
             Ok(out)
         }
         _ => Ok(Vec::new()),
@@ -1199,9 +1233,7 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
 /// A Ch1 sweep trial's truth from the rig's own account of its steady
 /// state: the fundamental amplitudes of the true wing and motor angles,
 /// N of Eq 1.6 with the true wing amplitude (and the rig's Γ), the
-/// dynamic efficiency from the rig's own fluid and motor work, and the
-/// linearised Q of the motion (2π × peak kinetic energy / energy lost per
-/// cycle, which is the Q of the equivalent linear oscillator at resonance).
+/// dynamic efficiency from the rig's own fluid and motor work.
 fn series_truth(trial: &str, r: &series::Rig, a: &series::Account) -> Vec<Truth> {
     let theta0 = a.wing_amplitude();
     vec![
@@ -1213,7 +1245,6 @@ fn series_truth(trial: &str, r: &series::Rig, a: &series::Account) -> Vec<Truth>
             r.inertia_total / (r.gamma * theta0),
         ),
         Truth::new("dynamic_efficiency", trial, a.dynamic_efficiency()),
-        Truth::new("linearised_q", trial, a.linearised_q(r.inertia_total)),
     ]
 }
 
@@ -1232,6 +1263,7 @@ pub(crate) fn derived(p: &Protocol, values: &[Truth]) -> Vec<Truth> {
 pub fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
     match p.experiment.kind.as_str() {
         "ch2_crossflow" => ch2::flow_observe(p, quantity),
+        "ch2_step" => ch2::step_observe(p, quantity),
         "ch4_grid" => {
             let d: Ch4GridDesign = p.design()?;
             torque::observe_grid(p, &d.rig, &d.rig.gains(p)?, d.duration_s, quantity)
