@@ -227,6 +227,21 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
         );
     }
 
+    // what a reader sees at once: no NaN printed as a value, no raw markup,
+    // no float noise or negative zero, no provenance line without its figure
+    let pages: Vec<&str> = text.split('\u{c}').collect();
+    let defects = springwing_report::lint::lint_pages(&pages);
+    assert!(
+        defects.is_empty(),
+        "{} defects in the report:\n{}",
+        defects.len(),
+        defects
+            .iter()
+            .map(|d| format!("page {}: {}: {}", d.page, d.kind, d.line))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+
     let second = ok(&springwing(dir.path(), &["run"], &[]));
     assert!(second.contains(" 0 ran,"), "{second}");
     let status = ok(&springwing(dir.path(), &["status"], &[]));

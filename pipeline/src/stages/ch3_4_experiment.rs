@@ -267,7 +267,10 @@ fn wing_angle(trial: &Trial) -> Result<(Vec<f64>, Vec<f64>)> {
     let tr = g("transmission")?;
     Ok((
         ch.time_s(),
-        ch.values.iter().map(|&v| tr * curve.displacement(v)).collect(),
+        ch.values
+            .iter()
+            .map(|&v| tr * curve.displacement(v))
+            .collect(),
     ))
 }
 
@@ -499,7 +502,8 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
             }
             if c.stop_periods.is_finite() {
                 let (lo, hi) = c.stop_periods_bounds;
-                let mut e = Estimate::new(&row.experiment, "stop_periods", &row.trial, c.stop_periods);
+                let mut e =
+                    Estimate::new(&row.experiment, "stop_periods", &row.trial, c.stop_periods);
                 if lo.is_finite() && hi.is_finite() {
                     e = e.interval(lo.min(c.stop_periods), hi.max(c.stop_periods));
                 }
@@ -1084,7 +1088,11 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     if !prod.is_empty() {
         let (m, sd) = osc::mean_sd(&prod);
         ctx.metric("sweep_amp_freq_product_cv", sd / m)?;
-        text.push_str(&format!(" Across the {} inertias the product amplitude × frequency is {m:.1} ± {sd:.1} deg Hz (mean ± sd).", prod.len()));
+        text.push_str(&if prod.len() > 1 {
+            format!(" Across the {} inertias the product amplitude × frequency is {m:.1} ± {sd:.1} deg Hz (mean ± sd).", prod.len())
+        } else {
+            format!(" At the one inertia of the sweep the product amplitude × frequency is {m:.1} deg Hz (one value: no spread).")
+        });
     }
     panels_.push((
         "b".to_string(),
@@ -1527,12 +1535,16 @@ fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         "Figure 4.3e–f",
         "Synchronous–asynchronous parameter sweep on the roboflapper",
         &format!(
-            "Roboflapper (Table D.2) under the combined law K#sub[r] F#sub[s] sin(2π f#sub[s] t) − (1 − K#sub[r]) A·dSA(θ̇), one 30 s trial per cell of the {}×{} grid (K#sub[r] linear, t0/T#sub[n] log-spaced; spacing and gains are our choices, see the protocol). Per cell, from the last {} s: (e) cycle-averaged power ∮τ dθ over the whole cycles divided by their duration (τ = commanded torque), (f) FFT-peak frequency over f#sub[s]. Grey cells: no oscillation (fewer than 3 cycles of ≥ 2° peak-to-peak in the window: {} cells) or failed analysis ({failed} cells, reasons in the data table). At K#sub[r] = 0 the largest oscillating t0/T#sub[n] is {:.3} (thesis: oscillation fails above ≈ 0.3; the grid's asynchronous gain, which the thesis does not state, is calibrated on that observation, see the protocol). Tested findings: {verdicts}.",
+            "Roboflapper (Table D.2) under the combined law K#sub[r] F#sub[s] sin(2π f#sub[s] t) − (1 − K#sub[r]) A·dSA(θ̇), one 30 s trial per cell of the {}×{} grid (K#sub[r] linear, t0/T#sub[n] log-spaced; spacing and gains are our choices, see the protocol). Per cell, from the last {} s: (e) cycle-averaged power ∮τ dθ over the whole cycles divided by their duration (τ = commanded torque), (f) FFT-peak frequency over f#sub[s]. Grey cells: no oscillation (fewer than 3 cycles of ≥ 2° peak-to-peak in the window: {} cells) or failed analysis ({failed} cells, reasons in the data table). At K#sub[r] = 0 {} (thesis: oscillation fails above ≈ 0.3; the grid's asynchronous gain, which the thesis does not state, is calibrated on that observation, see the protocol). Tested findings: {verdicts}.",
             kr.len(),
             tt.len(),
             p.grid_window_s,
             no_osc.len(),
-            k0
+            if k0.is_finite() {
+                format!("the largest oscillating t0/T#sub[n] is {k0:.3}")
+            } else {
+                "no cell oscillates".to_string()
+            }
         ),
         t.source.clone(),
         &svg,

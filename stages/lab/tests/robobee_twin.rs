@@ -7,7 +7,8 @@ use springwing_lab::twins::observe;
 use springwing_lab::*;
 
 fn calibrated() -> (Protocol, Calibrated) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/protocols/robobee_transitions.toml");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/protocols/robobee_transitions.toml");
     let p = load_protocol(&path, Profile::Full).unwrap();
     let c = calibrate(&p).unwrap().expect("a [calibration] table");
     (apply_calibration(&p, &c).unwrap(), c)
@@ -31,7 +32,10 @@ fn robobee_calibration_meets_its_targets_and_the_trials_follow() {
     assert!(f_a > 90.1, "f_a = {f_a}");
     // a noisy trial's fully asynchronous phase flaps near the free amplitude
     let plans = plan(&p).unwrap();
-    let t = plans.iter().find(|t| t.id == "fs100").expect("the f_s = 100 Hz trial");
+    let t = plans
+        .iter()
+        .find(|t| t.id == "fs100")
+        .expect("the f_s = 100 Hz trial");
     let (_, truth) = run_trial_with_truth(&p, t, 20230601).unwrap();
     let pp = truth
         .iter()
@@ -44,7 +48,8 @@ fn robobee_calibration_meets_its_targets_and_the_trials_follow() {
 
 #[test]
 fn robobee_observables_are_named() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/protocols/robobee_transitions.toml");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/protocols/robobee_transitions.toml");
     let p = load_protocol(&path, Profile::Full).unwrap();
     let e = observe(&p, "sync_pp_deg").unwrap_err();
     assert!(e.to_string().contains("sync_over_free_pp"), "{e}");

@@ -90,9 +90,7 @@ pub fn cycles(t: &[f64], x: &[f64], opts: &CycleOptions) -> Result<Vec<Cycle>, M
     let idx: Vec<usize> = peaks.iter().map(|p| p.index).collect();
     for (j, w) in peaks.windows(2).enumerate() {
         let (a, b) = (w[0].index, w[1].index);
-        let i_lo = (a..b)
-            .min_by(|&i, &j| x[i].total_cmp(&x[j]))
-            .unwrap_or(a);
+        let i_lo = (a..b).min_by(|&i, &j| x[i].total_cmp(&x[j])).unwrap_or(a);
         // the fit's period: the mean spacing of the maxima over the nine
         // cycles around this one (a single spacing of noisy maxima is off by
         // a few samples, and a fit at the wrong period misplaces the
@@ -102,7 +100,10 @@ pub fn cycles(t: &[f64], x: &[f64], opts: &CycleOptions) -> Result<Vec<Cycle>, M
             j.saturating_sub(PERIOD_SPAN / 2),
             (j + 1 + PERIOD_SPAN / 2).min(idx.len() - 1),
         );
-        let mut spacings: Vec<f64> = idx[l..=h].windows(2).map(|w| (w[1] - w[0]) as f64).collect();
+        let mut spacings: Vec<f64> = idx[l..=h]
+            .windows(2)
+            .map(|w| (w[1] - w[0]) as f64)
+            .collect();
         spacings.sort_by(f64::total_cmp);
         let median = spacings[spacings.len() / 2];
         let odd = |v: f64| (v / median - 1.0).abs() > ODD_SPACING;

@@ -239,11 +239,17 @@ mod tests {
             let w = TAU * f;
             // Re[iω H(iω)] by complex arithmetic
             let (dr, di) = (r3 * r4 - w * w, w * (r3 + r4));
-            let (hr, hi) = (r3 * r4 * dr / (dr * dr + di * di), -r3 * r4 * di / (dr * dr + di * di));
+            let (hr, hi) = (
+                r3 * r4 * dr / (dr * dr + di * di),
+                -r3 * r4 * di / (dr * dr + di * di),
+            );
             let re = -w * hi;
             let _ = hr;
             let k = dsa_added_stiffness(r3, r4, w);
-            assert!(k > 0.0 && (k - re).abs() <= 1e-12 * re.abs(), "{f}: {k} vs {re}");
+            assert!(
+                k > 0.0 && (k - re).abs() <= 1e-12 * re.abs(),
+                "{f}: {k} vs {re}"
+            );
         }
     }
 

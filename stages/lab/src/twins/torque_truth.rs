@@ -359,7 +359,9 @@ mod tests {
                 .map(|i| (TAU * f * i as f64 / fs + ph).sin())
                 .collect();
             let (hi, lo) = super::super::torque::extremes_between(&x, 1, 120);
-            let (shi, slo) = x[1..120].iter().fold((f64::MIN, f64::MAX), |a, &v| (a.0.max(v), a.1.min(v)));
+            let (shi, slo) = x[1..120]
+                .iter()
+                .fold((f64::MIN, f64::MAX), |a, &v| (a.0.max(v), a.1.min(v)));
             worst_sampled = worst_sampled.max((2.0 - (shi - slo)).abs());
             worst_refined = worst_refined.max((2.0 - (hi - lo)).abs());
         }

@@ -242,13 +242,13 @@ pub fn resumes_same_motion(before: (f64, f64), after: (f64, f64), tol: f64) -> O
     Outcome::new(
         da.abs() <= tol && df.abs() <= tol,
         format!(
-            "before {:.1}° at {:.3} Hz, after {:.1}° at {:.3} Hz ({:+.1} %, {:+.1} %; same: within {:.0} %)",
+            "before {:.1}° at {:.3} Hz, after {:.1}° at {:.3} Hz ({} %, {} %; same: within {:.0} %)",
             before.0,
             before.1,
             after.0,
             after.1,
-            100.0 * da,
-            100.0 * df,
+            signed_percent(da),
+            signed_percent(df),
             100.0 * tol
         ),
     )
@@ -275,11 +275,36 @@ pub fn async_cutoff(t0_over_tn: &[f64], oscillating: &[bool], claimed: f64, slac
     Outcome::new(
         holds,
         format!(
-            "K_r = 0: largest oscillating t0/T_n = {largest:.3}; {} oscillating cells above {:.2}",
+            "K_r = 0: {}; {} oscillating cells above {:.2}",
+            if largest.is_finite() {
+                format!("largest oscillating t0/T_n = {largest:.3}")
+            } else {
+                "no cell oscillates".to_string()
+            },
             above.len(),
             claimed + slack
         ),
     )
+}
+
+/// A relative change in percent with its sign, one decimal; a change that
+/// rounds to nothing reads 0.0, never −0.0.
+fn signed_percent(x: f64) -> String {
+    let v = (1000.0 * x).round() / 10.0;
+    if v == 0.0 {
+        "0.0".into()
+    } else {
+        format!("{v:+.1}")
+    }
+}
+
+/// A power in mW, or what its absence means.
+fn milliwatts(watts: f64) -> String {
+    if watts.is_finite() {
+        format!("{:.0} mW", 1e3 * watts)
+    } else {
+        "none (no oscillation)".to_string()
+    }
 }
 
 /// One cell of the Fig 4.3e–f grid (power in W; NaN without oscillation).
@@ -323,10 +348,10 @@ pub fn regimes_and_bridge(cells: &[GridCell], share: f64, mid: (f64, f64), tol: 
     Outcome::new(
         ends && on_bridge,
         format!(
-            "highest power {:.0} mW; best at K_r = 0 {:.0} mW, at K_r = 1 {:.0} mW (high: ≥ {:.0} %); highest-power cell entrained (|f/f_s − 1| ≤ {tol}) in {} of {} columns with {} ≤ K_r ≤ {}",
-            1e3 * top,
-            1e3 * p0,
-            1e3 * p1,
+            "highest power {}; best at K_r = 0 {}, at K_r = 1 {} (high: ≥ {:.0} %); highest-power cell entrained (|f/f_s − 1| ≤ {tol}) in {} of {} columns with {} ≤ K_r ≤ {}",
+            milliwatts(top),
+            milliwatts(p0),
+            milliwatts(p1),
             100.0 * share,
             bridge.iter().filter(|b| b.1).count(),
             bridge.len(),

@@ -533,7 +533,10 @@ mod tests {
     #[test]
     fn amplitude_intervals_cover_the_truth_at_their_level() {
         let mut rng = Rand(20230601);
-        for (case, fs, noise_deg, counts) in [("encoder", 1000.0, 0.0f64, Some(4096u32)), ("sensor", 1e4, 0.15, None)] {
+        for (case, fs, noise_deg, counts) in [
+            ("encoder", 1000.0, 0.0f64, Some(4096u32)),
+            ("sensor", 1e4, 0.15, None),
+        ] {
             let (runs, mut covered, mut rel) = (300, 0, Vec::new());
             for _ in 0..runs {
                 let pp_deg = if counts.is_some() {
@@ -587,7 +590,10 @@ mod tests {
             let share = covered as f64 / runs as f64;
             let median = rel[rel.len() / 2];
             println!("{case}: coverage {share:.3}, median |relative error| {median:.2e}");
-            assert!(share >= 0.9, "{case}: 95 % intervals cover the truth in {share:.3} of runs");
+            assert!(
+                share >= 0.9,
+                "{case}: 95 % intervals cover the truth in {share:.3} of runs"
+            );
             assert!(median < 2e-3, "{case}: median relative error {median:.2e}");
         }
     }
@@ -713,7 +719,9 @@ mod tests {
         // without a resolution no bounds; with one they bracket the estimate
         assert!(col.stop_periods_bounds.0.is_nan());
         let q = 2.0 * PI / 4096.0;
-        let rq = Record::new(&t, &x, &opts().cycles).unwrap().with_resolution(q);
+        let rq = Record::new(&t, &x, &opts().cycles)
+            .unwrap()
+            .with_resolution(q);
         let cq = collision(&rq, 0.6, &b, 12.0, &opts()).unwrap();
         let (lo, hi) = cq.stop_periods_bounds;
         assert!(lo <= cq.stop_periods && cq.stop_periods <= hi, "{cq:?}");
@@ -757,7 +765,10 @@ mod tests {
         assert!((before - 2.0).abs() < 1e-3, "{before}");
         assert!(while_held < 1e-3 * before, "{while_held}");
         // a command that keeps going keeps its range
-        let sync: Vec<f64> = t.iter().map(|&s| 0.1 * (2.0 * PI * 2.3 * s).sin()).collect();
+        let sync: Vec<f64> = t
+            .iter()
+            .map(|&s| 0.1 * (2.0 * PI * 2.3 * s).sin())
+            .collect();
         let (b0, h0) = command_ranges(&t, &sync, &b, &col).unwrap();
         assert!((h0 / b0 - 1.0).abs() < 1e-3, "{b0} {h0}");
         assert!(range_over(&t, &cmd, 20.0, 21.0).is_nan());
