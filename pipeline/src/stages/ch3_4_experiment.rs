@@ -1366,13 +1366,18 @@ fn run_fig3_12c(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
                 vec![line(t.trial[i].clone(), x, y, 0)],
             ))?,
         ));
-        text.push(format!(
-            "{}: {}, {:.1}° peak-to-peak at {:.1} Hz",
-            t.trial[i],
-            t.regime[i],
-            t.n("pp_deg", i),
-            t.n("f_peaks_hz", i)
-        ));
+        let (pp, f) = (t.n("pp_deg", i), t.n("f_peaks_hz", i));
+        text.push(if pp.is_finite() && f.is_finite() {
+            format!(
+                "{}: {}, {pp:.1}° peak-to-peak at {f:.1} Hz",
+                t.trial[i], t.regime[i]
+            )
+        } else {
+            format!(
+                "{}: {}, no steady oscillation to measure",
+                t.trial[i], t.regime[i]
+            )
+        });
         if t.trial[i] == "mu_high" {
             ctx.metric("mu_high_pp_deg", t.n("pp_deg", i))?;
             ctx.metric("mu_high_f_hz", t.n("f_peaks_hz", i))?;

@@ -145,7 +145,13 @@ pub fn inertia_trend(inertia: &[f64], pp_deg: &[f64], f_hz: &[f64]) -> Outcome {
     let a_up = v.windows(2).all(|w| w[1].1 > w[0].1);
     let list: Vec<String> = v
         .iter()
-        .map(|(i, p, f)| format!("I = {:.2}e-3: {p:.1}° at {f:.3} Hz", i * 1e3))
+        .map(|(i, p, f)| match f.is_finite() {
+            true => format!("I = {:.2}e-3: {p:.1}° at {f:.3} Hz", i * 1e3),
+            false => format!(
+                "I = {:.2}e-3: {p:.1}°, no frequency (no steady oscillation)",
+                i * 1e3
+            ),
+        })
         .collect();
     Outcome::new(
         f_down && a_up,
