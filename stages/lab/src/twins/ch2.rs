@@ -260,28 +260,40 @@ pub fn step_truth(
 /// periodic yet.
 pub const STEADY_END_MARGIN_PERIODS: f64 = 0.5;
 
-/// Noise-free start-up and step portions of one configuration of the
-/// Experiment 1 design on the nominal rig, its input amplitude found by the
-/// E2.0 program as in the experiment.
-pub fn step_pair(p: &Protocol, n: u32) -> Result<(Portion, Portion), ProtocolError> {
-    let d: super::Ch2StepDesign = p.design()?;
-    let c: &Ch2Config = d
-        .configs
+/// Configuration `n` of a Chapter 2 design on the nominal rig, with the
+/// input amplitude the E2.0 program finds for it.
+fn nominal<'a>(
+    p: &Protocol,
+    configs: &'a [Ch2Config],
+    springs: &[Named],
+    inertias: &[Named],
+    calibration: &super::Calibration,
+    n: u32,
+) -> Result<(&'a Ch2Config, series::Rig, f64), ProtocolError> {
+    let c = configs
         .iter()
         .find(|c| c.n == n)
         .ok_or_else(|| err(p, "design.configs", format!("no config for N = {n}")))?;
-    let find = |list: &[Named], name: &str, key: &str| lookup(p, list, name, key);
-    let k_s = find(&d.springs, &c.spring, "design.configs.spring")?;
-    let i_t = find(&d.inertias, &c.inertia, "design.configs.inertia")?;
+    let k_s = lookup(p, springs, &c.spring, "design.configs.spring")?;
+    let i_t = lookup(p, inertias, &c.inertia, "design.configs.inertia")?;
     let rig = series::Rig::new(p, k_s, i_t, None)?;
     let (phi0, _, _) = series::calibrate(
         &rig,
         c.frequency_hz,
         c.amplitude_deg.to_radians(),
-        d.calibration.periods,
-        d.calibration.tolerance_deg.to_radians(),
-        d.calibration.max_iterations,
+        calibration.periods,
+        calibration.tolerance_deg.to_radians(),
+        calibration.max_iterations,
     );
+    Ok((c, rig, phi0))
+}
+
+/// Noise-free start-up and step portions of one configuration of the
+/// Experiment 1 design on the nominal rig, its input amplitude found by the
+/// E2.0 program as in the experiment.
+pub fn step_pair(p: &Protocol, n: u32) -> Result<(Portion, Portion), ProtocolError> {
+    let d: super::Ch2StepDesign = p.design()?;
+    let (c, rig, phi0) = nominal(p, &d.configs, &d.springs, &d.inertias, &d.calibration, n)?;
     let rate = p.rate_hz(c.frequency_hz)?;
     let t_step = d.periods_before / c.frequency_hz;
     let drive = series::Drive {
@@ -380,23 +392,7 @@ pub fn flow_ratios(values: &[Truth]) -> Vec<Truth> {
 /// E2.0 program as in the experiment.
 pub fn flow_pair(p: &Protocol, n: u32) -> Result<(Fundamental, Fundamental), ProtocolError> {
     let d: Ch2FlowDesign = p.design()?;
-    let c: &Ch2Config = d
-        .configs
-        .iter()
-        .find(|c| c.n == n)
-        .ok_or_else(|| err(p, "design.configs", format!("no config for N = {n}")))?;
-    let find = |list: &[Named], name: &str, key: &str| lookup(p, list, name, key);
-    let k_s = find(&d.springs, &c.spring, "design.configs.spring")?;
-    let i_t = find(&d.inertias, &c.inertia, "design.configs.inertia")?;
-    let rig = series::Rig::new(p, k_s, i_t, None)?;
-    let (phi0, _, _) = series::calibrate(
-        &rig,
-        c.frequency_hz,
-        c.amplitude_deg.to_radians(),
-        d.calibration.periods,
-        d.calibration.tolerance_deg.to_radians(),
-        d.calibration.max_iterations,
-    );
+    let (c, rig, phi0) = nominal(p, &d.configs, &d.springs, &d.inertias, &d.calibration, n)?;
     let rate = p.rate_hz(c.frequency_hz)?;
     let run = |jet: bool| {
         let drive = series::Drive {
