@@ -1174,7 +1174,10 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
             mu_c.join(", "),
             model
                 .iter()
-                .map(|m| format!("I = {:.2}e-3: {:.1}° at {:.2} Hz", m.0 * 1e3, m.1, m.2))
+                .map(|m| match m.2.is_finite() {
+                    true => format!("I = {:.2}e-3: {:.1}° at {:.2} Hz", m.0 * 1e3, m.1, m.2),
+                    false => format!("I = {:.2}e-3: {:.1}°, no oscillation", m.0 * 1e3, m.1),
+                })
                 .collect::<Vec<_>>()
                 .join(", ")
         )
