@@ -913,6 +913,7 @@ pub fn simulate(
         NONDIM => {
             let (w, r, p) = configure(name, &NondimWing::default(), &NondimRun::default(), sets)?;
             require_positive(name, &p, &["n", "cycles", "measure_cycles"])?;
+            require_within(name, &p, "measure_cycles", "cycles")?;
             require_budget(name, &p)?;
             let (s, t) = run_nondim(name, w, &r, want_trajectory)?;
             (p, s, t)
@@ -925,6 +926,7 @@ pub fn simulate(
                 &p,
                 &["omega_n", "q", "omega", "cycles", "measure_cycles"],
             )?;
+            require_within(name, &p, "measure_cycles", "cycles")?;
             require_budget(name, &p)?;
             let (s, t) = run_oscillator(name, &o, &r, want_trajectory)?;
             (p, s, t)

@@ -99,6 +99,19 @@ fn a_window_beyond_the_run_or_too_few_samples_is_refused_not_clamped() {
         ("series-wing", "window", "100", "at most duration = 30"),
         ("parallel-wing", "window", "0", "must be positive"),
         ("series-wing", "samples_per_cycle", "0", "at least 4"),
+        // found by the random search in CI: an allocation of 6e18 bytes
+        (
+            "nondim-wing",
+            "measure_cycles",
+            "6492793190250394632",
+            "at most cycles",
+        ),
+        (
+            "linear-oscillator",
+            "measure_cycles",
+            "1000000000",
+            "at most cycles",
+        ),
         ("async-wing", "samples_per_period", "1", "at least 4"),
     ] {
         let set = vec![(key.to_string(), value.to_string())];
