@@ -52,9 +52,16 @@ fn any_value_of_any_parameter_gives_a_result_or_a_named_error() {
         .unwrap_or(16);
     for model in models() {
         let started = std::time::Instant::now();
+        // make test draws the same cases every time (a run of the suite is
+        // reproducible); a longer search (PROPTEST_CASES set) draws new ones
+        let rng_seed = match std::env::var_os("PROPTEST_CASES") {
+            Some(_) => proptest::test_runner::RngSeed::Random,
+            None => proptest::test_runner::RngSeed::Fixed(20230601),
+        };
         let mut runner = TestRunner::new(Config {
             cases,
             failure_persistence: None,
+            rng_seed,
             ..Config::default()
         });
         let keys: Vec<String> = model.parameters.iter().map(|p| p.name.clone()).collect();
