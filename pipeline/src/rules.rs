@@ -108,6 +108,12 @@ pub fn step_budget(duration: (&str, f64), step: (&str, f64), max: f64) -> Rule {
     })
 }
 
+/// A Butterworth low-pass: an order from 1 to 10 and a positive cutoff.
+pub fn butterworth(order: (&str, usize), cutoff: (&str, f64)) -> Rule {
+    between(order.0, order.1 as f64, 1.0, 10.0)?;
+    positive(cutoff.0, cutoff.1)
+}
+
 /// A range `(lo, hi)` of finite numbers with lo < hi.
 pub fn increasing(key: &str, (lo, hi): (f64, f64)) -> Rule {
     rule(lo < hi && lo.is_finite() && hi.is_finite(), key, || {

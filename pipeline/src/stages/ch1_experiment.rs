@@ -22,7 +22,7 @@ use springwing_signal::fits::linear_fit;
 
 use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source, data_source};
-use crate::rules::{Rule, between, non_negative, positive};
+use crate::rules::{Rule, butterworth, non_negative, positive};
 use crate::stage::{Ctx, Params, Stage};
 use crate::table::{self, Col};
 
@@ -64,8 +64,10 @@ impl Default for Ch1Analysis {
 
 impl Params for Ch1Analysis {
     fn check(&self) -> Rule {
-        between("filter_order", self.filter_order as f64, 1.0, 10.0)?;
-        positive("cutoff_hz", self.cutoff_hz)?;
+        butterworth(
+            ("filter_order", self.filter_order),
+            ("cutoff_hz", self.cutoff_hz),
+        )?;
         non_negative("skip_s", self.skip_s)?;
         positive("drag_coefficient", self.drag_coefficient)?;
         non_negative("loss_factor", self.loss_factor)

@@ -25,7 +25,7 @@ use springwing_signal::sine_fit::{SineFit, SineFitOptions, sine_fit_uniform};
 
 use super::evidence::{self, Estimate, Finding};
 use super::figure::{self, Source, TableBody, data_source};
-use crate::rules::{Rule, all_positive, between, non_negative, positive};
+use crate::rules::{Rule, all_positive, butterworth, non_negative, positive};
 use crate::stage::{Ctx, NoParams, Params, Stage};
 use crate::table::{self, Col};
 
@@ -83,8 +83,10 @@ impl Default for Ch2Analysis {
 
 impl Params for Ch2Analysis {
     fn check(&self) -> Rule {
-        between("filter_order", self.filter_order as f64, 1.0, 10.0)?;
-        positive("cutoff_hz", self.cutoff_hz)?;
+        butterworth(
+            ("filter_order", self.filter_order),
+            ("cutoff_hz", self.cutoff_hz),
+        )?;
         positive("drag_coefficient", self.drag_coefficient)?;
         positive("fit_last_periods", self.fit_last_periods)?;
         positive("crossflow_fit_periods", self.crossflow_fit_periods)?;
