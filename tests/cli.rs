@@ -999,6 +999,16 @@ fn an_ensemble_member_is_the_plain_run_of_its_seed_and_a_rerun_recomputes_nothin
         ["0.0", "0.5", "1.0"].contains(&finding[8].as_str()),
         "{finding:?}"
     );
+    // the ensemble's report: its tables, the findings' shares, and no
+    // scorecard rows (the scorecard is not among the targets)
+    let pdf = pdf_text(&root.join("reports/out/ensemble/ensemble.pdf"));
+    assert!(pdf.contains("Seed ensemble: 2 seeds"), "{pdf}");
+    assert!(pdf.contains("Of 0 predicted rows"), "{pdf}");
+    let share = format!("{} % of 2", 100.0 * finding[8].parse::<f64>().unwrap());
+    assert!(
+        pdf.contains("Table E.2") && pdf.contains(&share),
+        "{share}: {pdf}"
+    );
 
     // the plain run with the second seed finds every stage computed
     let cfg = root.join("pipeline.toml");

@@ -77,6 +77,19 @@ pub struct Reconstruction {
     pub hidden_rates: bool,
 }
 
+impl Reconstruction {
+    /// Which tree a finding was tested on: the thesis's species-level tree
+    /// (Tong et al. 2015) is not available, and a finding on the order-level
+    /// stand-in must say so.
+    fn on_tree(&self) -> String {
+        if self.tree == Self::default().tree {
+            "order-level Misof et al. 2014 tree, not the thesis's species-level tree".into()
+        } else {
+            format!("tree {}", self.tree)
+        }
+    }
+}
+
 impl Default for Reconstruction {
     fn default() -> Self {
         Self {
@@ -341,7 +354,11 @@ fn run_fig4_1c(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
             "The ancestor of Thysanoptera, Hemiptera, Psocodea and the holometabolous insects (Node 200) had asynchronous flight muscle (86 % likelihood)",
             "§4.2.1",
             holds,
-            format!("{detail} (node {origin} of this tree, {} model)", p.model),
+            format!(
+                "{detail} (node {origin} of this tree, {} model; {})",
+                p.model,
+                p.on_tree()
+            ),
         )],
     )?;
     tree_figure(
@@ -578,7 +595,7 @@ fn run_simmap(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
             "Phylogenetic comparative analysis of insect wingbeat actuation reveals a likely single origin of asynchronous flight muscle",
             "§4.2.1, Fig 4.1",
             holds,
-            format!("{detail} ({} model)", p.model),
+            format!("{detail} ({} model; {})", p.model, p.on_tree()),
         )],
     )?;
     figure::publish(
@@ -653,8 +670,9 @@ fn run_lineage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
             "§4.2.1, Fig 4.1d",
             secondary,
             format!(
-                "{detail} ({} model; the thesis does not print its product)",
-                p.model
+                "{detail} ({} model; the thesis does not print its product; {})",
+                p.model,
+                p.on_tree()
             ),
         )],
     )?;

@@ -183,13 +183,17 @@ pub fn score(
                 evidence: provenance.class(h),
                 note: String::new(),
             };
-            if let Some(why) = &h.not_reproducible {
-                row.status = "not reproducible here".into();
-                row.note = why.clone();
-                return row;
-            }
             let computed = h.metric.as_ref().and_then(|m| metrics.get(m));
             let value = computed.and_then(|v| v.as_f64());
+            if let Some(why) = &h.not_reproducible {
+                // what this run computes on its substitute input is shown,
+                // never scored: the thesis's own input is missing
+                row.status = "not reproducible here".into();
+                row.note = why.clone();
+                row.ours = value;
+                row.difference = value.map(|v| v - h.thesis);
+                return row;
+            }
             match value {
                 None if computed.is_some() => {
                     row.status = "differs".into();
@@ -426,7 +430,7 @@ mod tests {
         let mut metrics = BTreeMap::new();
         metrics.insert("s:a".to_string(), serde_json::json!(1.05));
         metrics.insert("s:b".to_string(), serde_json::json!(1.05));
-        let mut d = h("d", 3.0, None);
+        let mut d = h("d", 3.0, Some("s:a"));
         d.not_reproducible = Some("needs the species-level tree".into());
         let rows = score(
             &[
@@ -452,5 +456,8 @@ mod tests {
         assert!((rows[0].difference.unwrap() - 0.05).abs() < 1e-12);
         assert_eq!(rows[1].tolerance, Some(0.001));
         assert_eq!(rows[3].note, "needs the species-level tree");
+        // a substitute input's value is shown, but the row is never a match
+        assert_eq!(rows[3].ours, Some(1.05));
+        assert!(!counts_as_match(&rows[3]));
     }
 }

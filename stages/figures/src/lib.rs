@@ -12,6 +12,7 @@ pub mod line;
 pub mod panels;
 pub mod recordings;
 pub mod schematic;
+pub mod spread;
 pub mod style;
 pub mod tree;
 
@@ -20,4 +21,5 @@ pub use errorbar::{Arrow, ErrorBarChart, ErrorSeries};
 pub use heatmap::Heatmap;
 pub use line::{LineChart, Series, SeriesStyle};
 pub use schematic::{Arrangement, BlockDiagram, Edge, Node, Shape};
+pub use spread::{RowSpread, spread_chart};
 pub use tree::{TreeChart, TreeNode};

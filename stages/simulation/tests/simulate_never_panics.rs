@@ -42,7 +42,9 @@ fn any_value() -> impl Strategy<Value = String> {
     ]
 }
 
-/// `PROPTEST_CASES` random values per model (e.g. 10000 for a long search).
+/// `PROPTEST_CASES` random values per model (e.g. 10000 for a long search);
+/// `SIMULATE_MODELS` (comma-separated names) searches only those, so a long
+/// search can run one process per model.
 #[test]
 fn any_value_of_any_parameter_gives_a_result_or_a_named_error() {
     use proptest::test_runner::{Config, TestRunner};
@@ -50,7 +52,12 @@ fn any_value_of_any_parameter_gives_a_result_or_a_named_error() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(16);
-    for model in models() {
+    let only = std::env::var("SIMULATE_MODELS").ok();
+    let chosen = |name: &str| {
+        only.as_ref()
+            .is_none_or(|o| o.split(',').any(|m| m.trim() == name))
+    };
+    for model in models().into_iter().filter(|m| chosen(m.name)) {
         let started = std::time::Instant::now();
         // make test draws the same cases every time (a run of the suite is
         // reproducible); a longer search (PROPTEST_CASES set) draws new ones

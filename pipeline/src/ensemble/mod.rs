@@ -21,10 +21,12 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use springwing_metrics::spread::spread;
 
+mod report;
+
 use crate::config::Slurm;
 use crate::engine::{Outcome, Project, RunOptions, Standing};
 use crate::project;
-use crate::stages::evidence;
+use crate::stages::{evidence, scorecard};
 use crate::store::write_atomic;
 
 /// One row of `ensemble.csv`.
@@ -111,8 +113,16 @@ impl Ensemble<'_> {
             members.push((seed, project, outcomes));
         }
         let rows = summarise(&members)?;
-        let path = self.dir()?.join("ensemble.csv");
+        let dir = self.dir()?;
+        let path = dir.join("ensemble.csv");
         write_atomic(&path, to_csv(&rows).as_bytes())?;
+        let scorecards = members
+            .iter()
+            .map(|(_, project, outcomes)| scorecard_of(project, outcomes))
+            .collect::<Result<Option<Vec<_>>>>()?
+            .unwrap_or_default();
+        let profile = members.first().map_or("", |(_, p, _)| p.profile.as_str());
+        report::write(self.root, &dir, &self.seeds, profile, &scorecards, &rows)?;
         Ok(path)
     }
 
@@ -291,6 +301,21 @@ fn seed_dependent(
     }
     memo.insert(name.to_string(), dependent);
     Ok(dependent)
+}
+
+/// A member's scorecard rows, when the scorecard is among its stages.
+fn scorecard_of(project: &Project, outcomes: &[Outcome]) -> Result<Option<Vec<scorecard::Row>>> {
+    let Some(o) = outcomes.iter().find(|o| o.stage == "scorecard") else {
+        return Ok(None);
+    };
+    let path = project.store.outputs_dir(&o.key).join("scorecard.csv");
+    let mut reader =
+        csv::Reader::from_path(&path).with_context(|| format!("reading {}", path.display()))?;
+    let rows = reader
+        .deserialize()
+        .collect::<std::result::Result<Vec<scorecard::Row>, _>>()
+        .with_context(|| format!("reading {}", path.display()))?;
+    Ok(Some(rows))
 }
 
 fn read_json(path: &Path) -> Result<serde_json::Value> {
