@@ -179,10 +179,11 @@ enum Command {
         #[arg(long)]
         list: bool,
     },
-    /// Time one muscle-lever recording (an Aurora DMC .ddf twitch or tetanus)
-    /// as workloopR's isometric_timing does.
+    /// Analyse one muscle-lever recording (an Aurora DMC .ddf): a twitch or
+    /// tetanus timed as workloopR's isometric_timing does, a work loop's
+    /// cycles with their work and power as its analyze_workloop does.
     #[command(
-        after_help = "Examples:\n  springwing muscle data/recordings/aurora/twitch.ddf\n  springwing muscle tetanus.ddf --rising 25,50,75 --json"
+        after_help = "Examples:\n  springwing muscle data/recordings/aurora/twitch.ddf\n  springwing muscle tetanus.ddf --rising 25,50,75 --json\n  springwing muscle data/recordings/aurora/workloop.ddf --gear-ratio 2"
     )]
     Muscle {
         file: PathBuf,
@@ -192,6 +193,12 @@ enum Command {
         /// Relaxing set points (a tetanus takes none).
         #[arg(long, value_delimiter = ',', default_values_t = [90.0, 50.0])]
         relaxing: Vec<f64>,
+        /// A work loop's lever gear ratio (length / GR, force × GR; workloopR's `fix_GR`).
+        #[arg(long, default_value_t = 1.0)]
+        gear_ratio: f64,
+        /// A work loop's cycles to analyse, numbered from 1 (L0 to L0).
+        #[arg(long, value_delimiter = ',', default_values_t = [4, 5, 6])]
+        cycles: Vec<usize>,
         #[arg(long)]
         json: bool,
     },
@@ -305,9 +312,20 @@ fn real_main() -> Result<ExitCode> {
             file,
             rising,
             relaxing,
+            gear_ratio,
+            cycles,
             json,
         } => {
-            let report = springwing::muscle::analyse(file, rising, relaxing)?;
+            let opts = springwing::muscle::MuscleOptions {
+                rising: rising.clone(),
+                relaxing: relaxing.clone(),
+                work_loop: springwing_metrics::muscle::work_loop::WorkLoopOptions {
+                    gear_ratio: *gear_ratio,
+                    keep_cycles: cycles.clone(),
+                    ..Default::default()
+                },
+            };
+            let report = springwing::muscle::analyse(file, &opts)?;
             if *json {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {

@@ -1,6 +1,7 @@
 //! `springwing muscle FILE`: the analyses of one muscle-lever recording
 //! outside the report, as `simulate` and `asr` run one model: read the
-//! Aurora `.ddf` file, tell a twitch or tetanus from its protocol, time it.
+//! Aurora `.ddf` file, tell a twitch, tetanus or work loop from its protocol,
+//! and time it (isometric) or give each cycle's work and power (work loop).
 
 use std::path::Path;
 
@@ -8,6 +9,7 @@ use anyhow::{Result, bail};
 use serde::Serialize;
 use springwing_ingest::ddf::{Experiment, read_ddf};
 use springwing_metrics::muscle::isometric::{IsometricTiming, isometric_timing};
+use springwing_metrics::muscle::work_loop::{WorkLoopCycle, WorkLoopOptions, work_loop};
 
 /// What `springwing muscle` reports of one recording.
 #[derive(Debug, Serialize)]
@@ -15,24 +17,74 @@ pub struct MuscleReport {
     pub file: String,
     pub experiment: &'static str,
     pub sample_hz: f64,
-    pub timing: IsometricTiming,
+    /// A twitch's or tetanus's timing.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<IsometricTiming>,
+    /// A work loop's cycle frequency (Hz, from its sine-wave command).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cycle_hz: Option<f64>,
+    /// A work loop's kept cycles.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cycles: Vec<WorkLoopCycle>,
 }
 
-/// Reads and times an isometric recording at the given set points (percent);
-/// a tetanus takes no relaxing points, as in workloopR.
-pub fn analyse(path: &Path, rising: &[f64], relaxing: &[f64]) -> Result<MuscleReport> {
-    let rec = read_ddf(path)?;
-    let (_, force, stim) = rec.length_force_stim()?;
-    let relaxing = match rec.experiment {
-        Experiment::Twitch => relaxing,
-        Experiment::Tetanus => &[],
-        Experiment::WorkLoop => bail!(
-            "{}: a work-loop recording; `springwing muscle` times twitches and tetani so far",
-            path.display()
+/// What to compute: the isometric set points (percent; a tetanus takes no
+/// relaxing points, as in workloopR) and the work-loop options.
+#[derive(Debug, Clone, Default)]
+pub struct MuscleOptions {
+    pub rising: Vec<f64>,
+    pub relaxing: Vec<f64>,
+    pub work_loop: WorkLoopOptions,
+}
+
+/// The cycle frequency of a work loop: the first field of its `Sine Wave`
+/// command (frequency, amplitude, cycles), as workloopR reads it.
+fn cycle_hz(rec: &springwing_ingest::ddf::Recording, path: &Path) -> Result<f64> {
+    let sine = rec
+        .protocol
+        .iter()
+        .find(|s| s.action.contains("Sine"))
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: a work loop without a Sine Wave command",
+                path.display()
+            )
+        })?;
+    let first = sine.parameters.split(',').next().unwrap_or("").trim();
+    match first.parse::<f64>() {
+        Ok(f) if f > 0.0 => Ok(f),
+        _ => bail!(
+            "{}: Sine Wave command {:?}: its first field (the cycle frequency) is not a positive number",
+            path.display(),
+            sine.parameters
         ),
-    };
-    let timing = isometric_timing(&rec.time_s(), &force, &stim, rising, relaxing)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    }
+}
+
+/// Reads a recording and analyses it as its protocol says it is.
+pub fn analyse(path: &Path, opts: &MuscleOptions) -> Result<MuscleReport> {
+    let rec = read_ddf(path)?;
+    let (length, force, stim) = rec.length_force_stim()?;
+    let named = |e: &dyn std::fmt::Display| anyhow::anyhow!("{}: {e}", path.display());
+    let (mut timing, mut cycles, mut hz) = (None, Vec::new(), None);
+    match rec.experiment {
+        Experiment::Twitch | Experiment::Tetanus => {
+            let relaxing: &[f64] = match rec.experiment {
+                Experiment::Twitch => &opts.relaxing,
+                _ => &[],
+            };
+            timing = Some(
+                isometric_timing(&rec.time_s(), &force, &stim, &opts.rising, relaxing)
+                    .map_err(|e| named(&e))?,
+            );
+        }
+        Experiment::WorkLoop => {
+            let f = cycle_hz(&rec, path)?;
+            cycles = work_loop(&length, &force, rec.sample_hz, f, &opts.work_loop)
+                .map_err(|e| named(&e))?;
+            hz = Some(f);
+        }
+    }
     Ok(MuscleReport {
         file: path
             .file_name()
@@ -42,16 +94,27 @@ pub fn analyse(path: &Path, rising: &[f64], relaxing: &[f64]) -> Result<MuscleRe
         experiment: rec.experiment.name(),
         sample_hz: rec.sample_hz,
         timing,
+        cycle_hz: hz,
+        cycles,
     })
 }
 
-/// The report as a table, one row per mark.
+/// The report as a table, one row per mark or per cycle.
 pub fn format(r: &MuscleReport) -> String {
-    let t = &r.timing;
-    let mut out = format!(
-        "{} ({}, {} Hz)\nmark                time (s)   force (mN)\n",
-        r.file, r.experiment, r.sample_hz
-    );
+    let mut out = format!("{} ({}, {} Hz)\n", r.file, r.experiment, r.sample_hz);
+    if !r.cycles.is_empty() {
+        out.push_str("cycle  number  samples          work (J)     net power (W)\n");
+        for c in &r.cycles {
+            out.push_str(&format!(
+                "{:<6} {:>6}  {:>6}–{:<6}  {:>12.9} {:>14.8}\n",
+                c.label, c.number, c.start, c.end, c.work_j, c.net_power_w
+            ));
+        }
+    }
+    let Some(t) = &r.timing else {
+        return out;
+    };
+    out.push_str("mark                time (s)   force (mN)\n");
     let mut row = |mark: String, time: f64, force: f64| {
         out.push_str(&format!("{mark:<18} {time:>9.4} {force:>12.4}\n"));
     };
@@ -80,17 +143,55 @@ mod tests {
     /// its vignette "Calculating twitch kinetics" (docs/articles/
     /// Calculating-twitch-kinetics.html, repository ropensci/workloopR,
     /// commit 2ed0f7f): rounded there to 4 decimals (times to the sample).
+    fn points(rising: &[f64], relaxing: &[f64]) -> MuscleOptions {
+        MuscleOptions {
+            rising: rising.to_vec(),
+            relaxing: relaxing.to_vec(),
+            ..Default::default()
+        }
+    }
+
+    /// workloopR's results for its shipped work loop, printed in its vignette
+    /// "Analyzing work loop experiments" (docs/articles/Analyzing-workloops.html,
+    /// ropensci/workloopR): `read_ddf() |> fix_GR(2) |> select_cycles("lo",
+    /// 4:6) |> analyze_workloop(GR = 1, simplify = TRUE)`, printed to 7
+    /// significant digits.
+    #[test]
+    fn work_loop_cycles_match_workloopr() {
+        let opts = MuscleOptions {
+            work_loop: WorkLoopOptions {
+                gear_ratio: 2.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let r = analyse(&recording("workloop.ddf"), &opts).unwrap();
+        assert_eq!((r.experiment, r.cycle_hz), ("workloop", Some(28.0)));
+        let published = [
+            ('a', 0.003007098, 0.09085517),
+            ('b', 0.003282334, 0.09870268),
+            ('c', 0.003601049, 0.09812219),
+        ];
+        assert_eq!(r.cycles.len(), 3);
+        for (c, (label, work, power)) in r.cycles.iter().zip(published) {
+            let close = |ours: f64, theirs: f64| (ours - theirs).abs() <= 5e-7 * theirs.abs();
+            assert!(
+                c.label == label && close(c.work_j, work) && close(c.net_power_w, power),
+                "{c:?} vs workloopR {label} {work} J {power} W"
+            );
+        }
+    }
+
     #[test]
     fn twitch_and_tetanus_match_workloopr() {
         let close = |ours: f64, theirs: f64| (ours - theirs).abs() <= 1e-4 * theirs.abs().max(1.0);
         let r = analyse(
             &recording("twitch.ddf"),
-            &[5.0, 10.0, 25.0, 50.0, 75.0, 90.0, 95.0],
-            &[90.0, 50.0],
+            &points(&[5.0, 10.0, 25.0, 50.0, 75.0, 90.0, 95.0], &[90.0, 50.0]),
         )
         .unwrap();
         assert_eq!(r.experiment, "twitch");
-        let t = &r.timing;
+        let t = r.timing.as_ref().unwrap();
         for (ours, theirs) in [
             (t.time_stim_s, 0.1002),
             (t.force_stim, 224.067),
@@ -123,9 +224,13 @@ mod tests {
             );
         }
 
-        let r = analyse(&recording("tetanus.ddf"), &[25.0, 50.0, 75.0], &[90.0]).unwrap();
+        let r = analyse(
+            &recording("tetanus.ddf"),
+            &points(&[25.0, 50.0, 75.0], &[90.0]),
+        )
+        .unwrap();
         assert_eq!(r.experiment, "tetanus");
-        let t = &r.timing;
+        let t = r.timing.as_ref().unwrap();
         assert!(t.relaxing.is_empty());
         for (ours, theirs) in [
             (t.time_stim_s, 0.1002),
@@ -156,7 +261,10 @@ mod tests {
             ),
             ("bad/non-numeric.ddf", "AI5: \"\\\"a\\\"\" is not a number"),
         ] {
-            let e = format!("{:#}", analyse(&recording(name), &[10.0], &[]).unwrap_err());
+            let e = format!(
+                "{:#}",
+                analyse(&recording(name), &points(&[10.0], &[])).unwrap_err()
+            );
             assert!(
                 e.contains(name.trim_start_matches("bad/")) && e.contains(expected),
                 "{name}: {e}"

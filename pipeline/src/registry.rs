@@ -133,6 +133,7 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         placeholders::figure("fig_d4"),
         // Real recordings in the ergometer's own format (not thesis figures)
         recordings::real_recordings(),
+        recordings::real_work_loop(),
     ];
     // Every rendered figure is also written to <out>/figures/, so a run's
     // output directory is enough for `springwing diff` to compare pixels.

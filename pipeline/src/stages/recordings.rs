@@ -1,13 +1,16 @@
 //! Real recordings: the Aurora DMC files of `data/recordings/aurora/` (not
-//! hawkmoth data: a twitch and a tetanus from workloopR's examples) read and
-//! timed as `springwing muscle` does, drawn with their timing marks.
+//! hawkmoth data: a twitch, a tetanus and a work loop from workloopR's
+//! examples) read and analysed as `springwing muscle` does: the isometric
+//! traces with their timing marks (Figure R.1), the work loop's cycles with
+//! their work and power (Figure R.2).
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use springwing_figures::panels;
-use springwing_figures::recordings::{Mark, isometric_trace};
+use springwing_figures::recordings::{LoopCycle, Mark, isometric_trace, work_loop_trace};
+use springwing_metrics::muscle::work_loop::WorkLoopOptions;
 
 use super::figure::{self, Source};
-use crate::muscle::analyse;
+use crate::muscle::{MuscleOptions, analyse};
 use crate::stage::{Ctx, NoParams, Stage};
 use crate::table::Col;
 
@@ -25,10 +28,18 @@ fn run(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let mut sentences = Vec::new();
     let (mut name, mut mark, mut time, mut force) = (vec![], vec![], vec![], vec![]);
     for (file, window) in [("twitch.ddf", (0.09, 0.2)), ("tetanus.ddf", (0.09, 0.45))] {
-        let report = analyse(&dir.join(file), &[10.0, 90.0], &[90.0, 50.0])?;
+        let points = MuscleOptions {
+            rising: vec![10.0, 90.0],
+            relaxing: vec![90.0, 50.0],
+            ..Default::default()
+        };
+        let report = analyse(&dir.join(file), &points)?;
         let rec = springwing_ingest::ddf::read_ddf(&dir.join(file))?;
         let (_, f, _) = rec.length_force_stim()?;
-        let t = &report.timing;
+        let t = report
+            .timing
+            .as_ref()
+            .with_context(|| format!("{file} is not an isometric recording"))?;
         let mut marks = vec![
             Mark {
                 label: "stimulus".into(),
@@ -94,6 +105,84 @@ fn run(ctx: &Ctx, _: &NoParams) -> Result<()> {
             Col::str("mark", mark),
             Col::f64("time_s", time),
             Col::f64("force_mN", force),
+        ],
+    )
+}
+
+/// The lever's gear ratio in `workloop.ddf`: "this experiment involved
+/// using a gear ratio of 2" (workloopR's vignette "Analyzing work loop
+/// experiments"); the file itself does not record it.
+const WORK_LOOP_GEAR_RATIO: f64 = 2.0;
+
+pub fn real_work_loop() -> Stage {
+    Stage::new("real_work_loop", file!(), run_work_loop)
+        .path(DIR, &[".ddf"])
+        .outputs(&figure::OUTPUTS)
+}
+
+fn run_work_loop(ctx: &Ctx, _: &NoParams) -> Result<()> {
+    let path = ctx.path(DIR)?.join("workloop.ddf");
+    let opts = MuscleOptions {
+        work_loop: WorkLoopOptions {
+            gear_ratio: WORK_LOOP_GEAR_RATIO,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let report = analyse(&path, &opts)?;
+    let rec = springwing_ingest::ddf::read_ddf(&path)?;
+    let (length, force, _) = rec.length_force_stim()?;
+    let gr = WORK_LOOP_GEAR_RATIO;
+    let cycles: Vec<LoopCycle> = report
+        .cycles
+        .iter()
+        .map(|c| LoopCycle {
+            label: format!("cycle {}", c.label),
+            length_mm: length[c.start..c.end].iter().map(|l| l / gr).collect(),
+            force: force[c.start..c.end].iter().map(|f| f * gr).collect(),
+        })
+        .collect();
+    let svg = work_loop_trace(&cycles).map_err(anyhow::Error::msg)?;
+    let each: Vec<String> = report
+        .cycles
+        .iter()
+        .map(|c| {
+            format!(
+                "cycle {} (the recording's {}th) {:.3} mJ and {:.1} mW",
+                c.label,
+                c.number,
+                c.work_j * 1e3,
+                c.net_power_w * 1e3
+            )
+        })
+        .collect();
+    let caption = format!(
+        "A real work loop from the same Aurora lever: the muscle lengthened and shortened sinusoidally at \
+         {} Hz and stimulated in each cycle, split into cycles from L0 to L0 and analysed as workloopR's \
+         `select_cycles` and `analyze_workloop` do (gear ratio {gr}; work is −∮F dL, net power the mean of \
+         force times filtered shortening velocity): {}. workloopR's example file (GPL ≥ 3), not hawkmoth data.",
+        report.cycle_hz.unwrap_or(f64::NAN),
+        each.join("; ")
+    );
+    figure::publish(
+        ctx,
+        "Figure R.2",
+        "A work loop recorded on an Aurora muscle lever",
+        &caption,
+        Source::Recorded {
+            description: "Aurora DMC file from workloopR, not hawkmoth data".into(),
+        },
+        &svg,
+        vec![
+            Col::str(
+                "cycle",
+                report.cycles.iter().map(|c| c.label.to_string()).collect(),
+            ),
+            Col::f64("work_J", report.cycles.iter().map(|c| c.work_j).collect()),
+            Col::f64(
+                "net_power_W",
+                report.cycles.iter().map(|c| c.net_power_w).collect(),
+            ),
         ],
     )
 }

@@ -12,7 +12,11 @@ use crate::stage::{Ctx, NoParams, Stage};
 use crate::store::walk;
 
 /// Where the Typst sources live, relative to the project root.
-pub const TEMPLATES: &str = "reports";
+/// The report's own Typst sources: its main file and its library (the
+/// other documents under `reports/`, the diff's and the ensemble's, are not
+/// the report's inputs, so editing them reruns nothing here).
+pub const MAIN_SOURCE: &str = "reports/springwing.typ";
+pub const LIBRARY: &str = "reports/lib";
 pub const MAIN: &str = "springwing.typ";
 
 /// Facts about the run printed on the title page; they are part of the key.
@@ -30,7 +34,8 @@ pub struct RunFacts {
 /// The report stage reads the outputs of every figure stage in `stages`.
 pub fn report(stages: &[Stage], facts: &RunFacts) -> Stage {
     let mut stage = Stage::new("report", file!(), run_report)
-        .path(TEMPLATES, &[".typ", ".css", ".js"])
+        .path(MAIN_SOURCE, &[])
+        .path(LIBRARY, &[".typ", ".css", ".js"])
         .outputs(&["springwing.pdf", "report.json", "index.html"])
         .export("springwing.pdf", "springwing.pdf")
         .export("index.html", "html/index.html")
@@ -94,11 +99,11 @@ struct FigureEntry {
 
 fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
-    let templates = ctx.path(TEMPLATES)?;
-    for rel in walk(templates)? {
-        let source = [".typ", ".css", ".js"].iter().any(|e| rel.ends_with(e));
-        if source && !rel.starts_with("out/") {
-            files.insert(rel.clone(), std::fs::read(templates.join(&rel))?);
+    files.insert(MAIN.into(), std::fs::read(ctx.path(MAIN_SOURCE)?)?);
+    let library = ctx.path(LIBRARY)?;
+    for rel in walk(library)? {
+        if [".typ", ".css", ".js"].iter().any(|e| rel.ends_with(e)) {
+            files.insert(format!("lib/{rel}"), std::fs::read(library.join(&rel))?);
         }
     }
     let mut figures = Vec::new();

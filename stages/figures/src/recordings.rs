@@ -46,3 +46,30 @@ pub fn isometric_trace(
     }
     .to_svg()
 }
+
+/// One cycle of a work loop: its label and its length (mm) and force (mN).
+pub struct LoopCycle {
+    pub label: String,
+    pub length_mm: Vec<f64>,
+    pub force: Vec<f64>,
+}
+
+/// Force against length, one closed loop per cycle (a loop traversed
+/// anticlockwise does net work on the lever).
+pub fn work_loop_trace(cycles: &[LoopCycle]) -> Result<String, String> {
+    LineChart {
+        x_label: "length (mm, after the gear ratio)".into(),
+        y_label: "force (mN)".into(),
+        series: cycles
+            .iter()
+            .enumerate()
+            .map(|(i, c)| Series {
+                colour: Some(i),
+                ..Series::line(c.label.clone(), c.length_mm.clone(), c.force.clone())
+            })
+            .collect(),
+        legend: true,
+        ..Default::default()
+    }
+    .to_svg()
+}

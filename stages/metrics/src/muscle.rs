@@ -29,6 +29,7 @@ use crate::MetricError;
 
 pub mod isometric;
 pub mod trial;
+pub mod work_loop;
 
 /// Sample indices of the phases of a stretch-hold-release-hold trial.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

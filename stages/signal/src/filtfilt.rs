@@ -197,3 +197,76 @@ pub fn sosfiltfilt(sos: &Sos, x: &[f64], padlen: Option<usize>) -> Result<Vec<f6
     y.reverse();
     Ok(y[padlen..y.len() - padlen].to_vec())
 }
+
+/// Zero-phase filtering as R's `signal::filtfilt` (0.7-x, after Octave's
+/// 1999 version) does it, which workloopR uses: zero initial state, the end
+/// padded with `2 max(len(a), len(b))` zeros, filtered forward, reversed,
+/// filtered again and cut back to `x`'s length. No padding at the start, so
+/// the first samples carry the filter's start-up transient; matching the
+/// reference package's cycle boundaries needs exactly this.
+pub fn filtfilt_zero_padded(tf: &TransferFunction, x: &[f64]) -> Result<Vec<f64>, SignalError> {
+    let pad = 2 * tf.a.len().max(tf.b.len());
+    let mut ext = x.to_vec();
+    ext.resize(x.len() + pad, 0.0);
+    let (mut y, _) = lfilter(&tf.b, &tf.a, &ext, None)?;
+    y.reverse();
+    let (mut y, _) = lfilter(&tf.b, &tf.a, &y, None)?;
+    y.reverse();
+    y.truncate(x.len());
+    Ok(y)
+}
+
+#[cfg(test)]
+mod zero_padded_tests {
+    use super::*;
+    use crate::butterworth::{FilterKind, butter};
+
+    /// Brute force: the same two passes written as explicit difference
+    /// equations, y[n] = Σ b x[n−k] − Σ a y[n−k] with zero history.
+    fn difference_equation(b: &[f64], a: &[f64], x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; x.len()];
+        for n in 0..x.len() {
+            let mut acc = 0.0;
+            for (k, bk) in b.iter().enumerate() {
+                if n >= k {
+                    acc += bk * x[n - k];
+                }
+            }
+            for (k, ak) in a.iter().enumerate().skip(1) {
+                if n >= k {
+                    acc -= ak * y[n - k];
+                }
+            }
+            y[n] = acc / a[0];
+        }
+        y
+    }
+
+    #[test]
+    fn equals_the_two_explicit_passes_with_zeros_appended() {
+        // R's butter(2, 0.05): the cutoff as a fraction of Nyquist (fs = 2)
+        let tf = butter(2, 0.05, 2.0, FilterKind::LowPass).unwrap();
+        let x: Vec<f64> = (0..300).map(|i| (i as f64 * 0.07).sin() + 0.3).collect();
+        let mut ext = x.clone();
+        ext.extend([0.0; 6]);
+        let mut y = difference_equation(&tf.b, &tf.a, &ext);
+        y.reverse();
+        let mut y = difference_equation(&tf.b, &tf.a, &y);
+        y.reverse();
+        let got = filtfilt_zero_padded(&tf, &x).unwrap();
+        assert_eq!(got.len(), x.len());
+        for (g, w) in got.iter().zip(&y) {
+            assert!((g - w).abs() < 1e-12, "{g} vs {w}");
+        }
+        // scipy's odd extension differs at the start (the zero history's
+        // transient) and agrees away from the edges
+        let scipy = filtfilt(&tf, &x, None).unwrap();
+        assert!((got[0] - scipy[0]).abs() > 1e-3, "{} {}", got[0], scipy[0]);
+        assert!(
+            (got[150] - scipy[150]).abs() < 1e-6,
+            "{} {}",
+            got[150],
+            scipy[150]
+        );
+    }
+}

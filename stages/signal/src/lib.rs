@@ -4,6 +4,7 @@
 //! - [`butterworth`]: Butterworth low/high-pass design (`scipy.signal.butter`).
 //! - [`filtfilt`]: `lfilter`, `lfilter_zi`, zero-phase `filtfilt` /
 //!   `sosfiltfilt` with scipy's edge handling.
+//! - [`findpeaks`]: peaks as runs of rises and falls (R's `pracma::findpeaks`).
 //! - [`moving_average`]: centred moving average (one-period ripple removal).
 //! - [`resample`]: linear interpolation onto a uniform grid.
 //! - [`gradient`]: `numpy.gradient`-compatible differentiation.
@@ -23,6 +24,7 @@
 pub mod butterworth;
 pub mod curve_fit;
 pub mod filtfilt;
+pub mod findpeaks;
 pub mod fits;
 pub mod gradient;
 pub mod moving_average;
