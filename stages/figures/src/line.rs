@@ -93,9 +93,15 @@ impl LineChart {
                 }
             }
             if self.legend {
+                let points: Vec<(f64, f64)> = self
+                    .series
+                    .iter()
+                    .flat_map(|s| s.x.iter().copied().zip(s.y.iter().copied()))
+                    .collect();
+                let labels: Vec<&str> = self.series.iter().map(|s| s.label.as_str()).collect();
                 chart
                     .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
+                    .position(style::legend_corner(&points, (x0, x1), (y0, y1), &labels))
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK.mix(0.3))
                     .label_font((style::FONT, style::TICK_SIZE))

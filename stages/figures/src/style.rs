@@ -159,3 +159,82 @@ pub fn xy_axes<'a, DB: plotters::prelude::DrawingBackend>(
         .map_err(|e| e.to_string())?;
     Ok(chart)
 }
+
+/// The plot corner whose legend box would cover the fewest data points, so
+/// a legend sits beside the data rather than over it. The box is estimated
+/// from the entries' count and longest label as fractions of the plot.
+pub fn legend_corner(
+    points: &[(f64, f64)],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    labels: &[&str],
+) -> plotters::prelude::SeriesLabelPosition {
+    use plotters::prelude::SeriesLabelPosition as P;
+    let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
+    // label text at TICK_SIZE is about 0.55 em per character, plus the
+    // swatch and margins; each entry about 1.6 em high
+    let em = TICK_SIZE as f64;
+    let w = ((longest * 0.55 * em + 40.0) / (WIDTH as f64 * 0.8)).min(1.0);
+    let h = ((labels.len() as f64 * 1.6 * em + 10.0) / (HEIGHT as f64 * 0.75)).min(1.0);
+    let (sx, sy) = (x1 - x0, y1 - y0);
+    let covered = |right: bool, upper: bool| {
+        points
+            .iter()
+            .filter(|(x, y)| {
+                let u = (x - x0) / sx;
+                let v = (y - y0) / sy;
+                let in_x = if right { u >= 1.0 - w } else { u <= w };
+                let in_y = if upper { v >= 1.0 - h } else { v <= h };
+                in_x && in_y
+            })
+            .count()
+    };
+    // in order of preference when several are free
+    [
+        (P::UpperRight, true, true),
+        (P::UpperLeft, false, true),
+        (P::LowerRight, true, false),
+        (P::LowerLeft, false, false),
+    ]
+    .into_iter()
+    .min_by_key(|&(_, right, upper)| covered(right, upper))
+    .map(|(p, _, _)| p)
+    .unwrap_or(P::UpperRight)
+}
+
+#[cfg(test)]
+mod legend_tests {
+    use super::*;
+    use plotters::prelude::SeriesLabelPosition as P;
+
+    fn corner(points: &[(f64, f64)]) -> &'static str {
+        match legend_corner(points, (0.0, 1.0), (0.0, 1.0), &["cycle a", "cycle b"]) {
+            P::UpperRight => "upper right",
+            P::UpperLeft => "upper left",
+            P::LowerRight => "lower right",
+            P::LowerLeft => "lower left",
+            _ => "other",
+        }
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_data_are_not() {
+        assert_eq!(corner(&[]), "upper right");
+        // a rising line fills the upper right and lower left
+        let rising: Vec<(f64, f64)> = (0..=100)
+            .map(|i| (i as f64 / 100.0, i as f64 / 100.0))
+            .collect();
+        assert_eq!(corner(&rising), "upper left");
+        // data everywhere but the lower right
+        let mut most: Vec<(f64, f64)> = Vec::new();
+        for i in 0..=20 {
+            for j in 0..=20 {
+                let (x, y) = (i as f64 / 20.0, j as f64 / 20.0);
+                if !(x > 0.5 && y < 0.5) {
+                    most.push((x, y));
+                }
+            }
+        }
+        assert_eq!(corner(&most), "lower right");
+    }
+}
