@@ -1033,6 +1033,27 @@ fn an_ensemble_member_is_the_plain_run_of_its_seed_and_a_rerun_recomputes_nothin
 }
 
 #[test]
+fn a_killed_ensemble_resumes_without_recomputing_its_finished_members() {
+    let dir = project();
+    let root = dir.path();
+    let args = ["ensemble", "--seeds", "3", "--first-seed", "70", "fig1_3"];
+    // killed as by `kill -9` after the second member
+    let killed = springwing(root, &args, &[("SPRINGWING_FAULT_ABORT", "@member-71")]);
+    assert!(!killed.status.success());
+    assert!(!root.join("reports/out/ensemble/ensemble.csv").exists());
+    let resumed = ok(&springwing(root, &args, &[]));
+    // members 70 and 71 come from the cache; only 72 computes
+    let members: Vec<&str> = resumed.lines().filter(|l| l.contains(" ran,")).collect();
+    assert_eq!(members.len(), 3, "{resumed}");
+    assert!(
+        members[0].contains(" 0 ran,") && members[1].contains(" 0 ran,"),
+        "{resumed}"
+    );
+    assert!(!members[2].contains(" 0 ran,"), "{resumed}");
+    assert!(root.join("reports/out/ensemble/ensemble.csv").is_file());
+}
+
+#[test]
 fn an_ensemble_through_slurm_equals_the_local_one_and_resubmits_only_what_is_missing() {
     // a real single-node SLURM (tools/slurm-up.sh; .ci/run starts it and
     // sets SPRINGWING_REQUIRE_SLURM, so there it cannot be skipped)

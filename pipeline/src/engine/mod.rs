@@ -466,7 +466,8 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// Fault injection for tests: `SPRINGWING_FAULT_ABORT=<point>` makes the
 /// process die as a `kill -9` would at that point: a stage's name (after it
 /// ran, before its entry is published), `@manifest` (manifest written, outputs
-/// not yet exported), `@export` (outputs exported, end not yet logged).
+/// not yet exported), `@export` (outputs exported, end not yet logged),
+/// `@member-<seed>` (an ensemble's member finished, the next not started).
 pub(crate) fn fault_point(point: &str) {
     if std::env::var("SPRINGWING_FAULT_ABORT").is_ok_and(|s| s == point) {
         std::process::abort();

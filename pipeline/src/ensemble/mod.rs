@@ -110,6 +110,8 @@ impl Ensemble<'_> {
         for (i, &seed) in self.seeds.iter().enumerate() {
             eprintln!("ensemble: seed {seed} ({} of {})", i + 1, self.seeds.len());
             let (project, outcomes) = self.run_member(seed, opts)?;
+            // an ensemble killed between two members
+            crate::engine::fault_point(&format!("@member-{seed}"));
             members.push((seed, project, outcomes));
         }
         let rows = summarise(&members)?;
