@@ -152,6 +152,34 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
     .unwrap();
     let figures = data["figures"].as_array().unwrap();
     assert!(figures.len() > 50, "only {} figures", figures.len());
+    // every figure and table of the thesis has an entry (data, schematic or
+    // a placeholder saying what is missing): 50 figures and 7 tables
+    let numbers: Vec<&str> = figures
+        .iter()
+        .map(|f| f["number"].as_str().unwrap())
+        .collect();
+    let covers = |thesis: &str| {
+        numbers.iter().any(|n| {
+            n.strip_prefix(thesis)
+                .is_some_and(|rest| !rest.starts_with(|c: char| c.is_ascii_digit()))
+        })
+    };
+    let mut thesis: Vec<String> = Vec::new();
+    for (chapter, count) in [
+        ("1", 11),
+        ("2", 7),
+        ("3", 12),
+        ("4", 6),
+        ("A", 1),
+        ("B", 1),
+        ("C", 4),
+        ("D", 8),
+    ] {
+        thesis.extend((1..=count).map(|i| format!("Figure {chapter}.{i}")));
+    }
+    thesis.extend(["2.1", "2.2", "2.3", "3.1", "D.1", "D.2", "D.3"].map(|t| format!("Table {t}")));
+    let missing: Vec<&String> = thesis.iter().filter(|t| !covers(t)).collect();
+    assert!(missing.is_empty(), "no entry for {missing:?}");
     // List entries read "Figure 1.9b Title . . . page"; captions read "Figure 1.9b. Title".
     let list = text.as_str();
     for f in figures {

@@ -41,7 +41,9 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch1_simulation::ch1_nondim_curves(),
         ch1_simulation::fig1_10b(),
         ch1_simulation::fig1_10c(),
+        placeholders::figure("fig1_11"),
         // Chapter 2 — energetic and control tradeoffs
+        placeholders::figure("fig2_1a"),
         placeholders::figure("fig2_1bc"),
         ch2::fig2_2ab(),
         ch2::fig2_2c(),
@@ -61,6 +63,7 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch2_experiment::fig2_5c(),
         ch2_experiment::fig2_5d(),
         ch2_experiment::fig2_6(),
+        placeholders::figure("fig2_7"),
         ch2_experiment::fig_b1(),
         // Chapter 3 — self-excited flapping: the dSA model
         placeholders::figure("fig3_1"),
@@ -125,6 +128,7 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch4_phylogeny::table_s2(),
         ch4_phylogeny::asr_models(),
         // Appendix C — Eq C.1 fits to Molloy et al.'s curves (when digitised curves are given)
+        placeholders::figure("fig_c1"),
         app_c::fig_c2(),
         app_c::fig_c3(),
         // Appendices — photo/diagram figures (Figs A.1, C.4, D.4)
