@@ -322,9 +322,26 @@ fn require_within(
 pub const MAX_CYCLES: f64 = 100_000.0;
 pub const MAX_STEPS: f64 = 20_000_000.0;
 
+/// What one run may cost: drive cycles (or natural periods) and samples
+/// (or fixed steps).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Budget {
+    pub cycles: f64,
+    pub steps: f64,
+}
+
+impl Budget {
+    /// The command line's budget: [`MAX_CYCLES`] and [`MAX_STEPS`].
+    pub const DEFAULT: Budget = Budget {
+        cycles: MAX_CYCLES,
+        steps: MAX_STEPS,
+    };
+}
+
 /// Refuses a run whose length (in cycles, or fixed steps) exceeds the budget,
 /// and an analysis window sampled more finely than the budget allows.
-fn require_budget(model: &str, params: &Value) -> Result<(), SimulateError> {
+fn require_budget(model: &str, params: &Value, budget: &Budget) -> Result<(), SimulateError> {
+    let (max_cycles, max_steps) = (budget.cycles, budget.steps);
     let get = |k: &str| params.get(k).and_then(Value::as_f64);
     if let Some(spc) = get("samples_per_cycle") {
         // the analysed cycles, each sampled `samples_per_cycle` times
@@ -334,24 +351,24 @@ fn require_budget(model: &str, params: &Value) -> Result<(), SimulateError> {
             _ => get("cycles").unwrap_or(1.0),
         };
         let need = cycles.max(1.0) * spc;
-        if need > MAX_STEPS {
+        if need > max_steps {
             return Err(invalid(
                 model,
                 "samples_per_cycle",
                 spc,
-                &format!("would need {need:.3e} samples; the limit is {MAX_STEPS:.0e}"),
+                &format!("would need {need:.3e} samples; the limit is {max_steps:.0e}"),
             ));
         }
     }
     let (key, need, limit, unit) = match model {
         SERIES | PARALLEL => match (get("duration"), get("frequency")) {
-            (Some(d), Some(f)) => ("duration", d * f, MAX_CYCLES, "drive cycles"),
+            (Some(d), Some(f)) => ("duration", d * f, max_cycles, "drive cycles"),
             _ => return Ok(()),
         },
         NONDIM | OSC => (
             "cycles",
             get("cycles").unwrap_or(0.0),
-            MAX_CYCLES,
+            max_cycles,
             "drive cycles",
         ),
         ASYNC => match get("samples_per_period") {
@@ -359,18 +376,18 @@ fn require_budget(model: &str, params: &Value) -> Result<(), SimulateError> {
             Some(spp) => (
                 "periods",
                 get("periods").unwrap_or(0.0) * spp,
-                MAX_STEPS,
+                max_steps,
                 "samples",
             ),
             None => (
                 "periods",
                 get("periods").unwrap_or(0.0),
-                MAX_CYCLES,
+                max_cycles,
                 "natural periods",
             ),
         },
         _ => match (get("duration"), get("dt")) {
-            (Some(d), Some(dt)) => ("duration", d / dt, MAX_STEPS, "steps of dt"),
+            (Some(d), Some(dt)) => ("duration", d / dt, max_steps, "steps of dt"),
             _ => return Ok(()),
         },
     };
@@ -414,6 +431,9 @@ struct DimRun {
     samples_per_cycle: usize,
     rtol: f64,
     atol: f64,
+    /// Most adaptive steps of the integrator (from the run's budget).
+    #[serde(skip, default = "adaptive_steps")]
+    max_steps: usize,
 }
 
 impl Default for DimRun {
@@ -426,6 +446,7 @@ impl Default for DimRun {
             samples_per_cycle: 128,
             rtol: Tolerances::THESIS.rel,
             atol: Tolerances::THESIS.abs,
+            max_steps: adaptive_steps(),
         }
     }
 }
@@ -435,7 +456,22 @@ impl DimRun {
         let mut o = SteadyOptions::for_duration(frequency, self.duration, self.window);
         o.samples_per_cycle = self.samples_per_cycle;
         o.ode = Dopri5Options::new(Tolerances::new(self.atol, self.rtol));
+        o.ode.max_steps = self.max_steps;
         o
+    }
+}
+
+/// The integrator's default limit on adaptive steps (a stiff request, e.g.
+/// a tiny inertia, stops there with a named error).
+fn adaptive_steps() -> usize {
+    Dopri5Options::new(Tolerances::THESIS).max_steps
+}
+
+impl Budget {
+    /// The adaptive steps a run may take: the budget's steps, at most the
+    /// integrator's own limit.
+    fn adaptive_steps(&self) -> usize {
+        (self.steps.min(adaptive_steps() as f64)) as usize
     }
 }
 
@@ -451,6 +487,9 @@ struct NondimRun {
     measure_cycles: usize,
     rtol: f64,
     atol: f64,
+    /// Most adaptive steps of the integrator (from the run's budget).
+    #[serde(skip, default = "adaptive_steps")]
+    max_steps: usize,
 }
 
 impl Default for NondimRun {
@@ -462,6 +501,7 @@ impl Default for NondimRun {
             measure_cycles: o.measure_cycles,
             rtol: o.ode.tol.rel,
             atol: o.ode.tol.abs,
+            max_steps: adaptive_steps(),
         }
     }
 }
@@ -472,6 +512,7 @@ impl NondimRun {
         o.total_cycles = self.cycles;
         o.measure_cycles = self.measure_cycles;
         o.ode = Dopri5Options::new(Tolerances::new(self.atol, self.rtol));
+        o.ode.max_steps = self.max_steps;
         o
     }
 }
@@ -486,6 +527,9 @@ struct OscRun {
     measure_cycles: usize,
     rtol: f64,
     atol: f64,
+    /// Most adaptive steps of the integrator (from the run's budget).
+    #[serde(skip, default = "adaptive_steps")]
+    max_steps: usize,
 }
 
 impl Default for OscRun {
@@ -495,6 +539,7 @@ impl Default for OscRun {
             measure_cycles: 4,
             rtol: 1e-10,
             atol: 1e-12,
+            max_steps: adaptive_steps(),
         }
     }
 }
@@ -884,6 +929,17 @@ pub fn simulate(
     sets: &[(String, String)],
     want_trajectory: bool,
 ) -> Result<SingleRun, SimulateError> {
+    simulate_within(model, sets, want_trajectory, &Budget::DEFAULT)
+}
+
+/// [`simulate`] within another budget (a random search of the parameters
+/// uses a small one, so it explores values rather than run time).
+pub fn simulate_within(
+    model: &str,
+    sets: &[(String, String)],
+    want_trajectory: bool,
+    budget: &Budget,
+) -> Result<SingleRun, SimulateError> {
     let name = model.trim().to_ascii_lowercase().replace('_', "-");
     let Some(&name) = NAMES.iter().find(|n| **n == name) else {
         return Err(SimulateError::UnknownModel {
@@ -893,41 +949,47 @@ pub fn simulate(
     };
     let (parameters, summary, trajectory) = match name {
         SERIES => {
-            let (w, r, p) = configure(name, &SeriesWing::default(), &DimRun::default(), sets)?;
+            let (w, mut r, p) = configure(name, &SeriesWing::default(), &DimRun::default(), sets)?;
+            r.max_steps = budget.adaptive_steps();
             require_positive(name, &p, &["inertia", "stiffness", "frequency", "duration"])?;
             require_at_least(name, &p, "samples_per_cycle", 4.0)?;
             require_within(name, &p, "window", "duration")?;
-            require_budget(name, &p)?;
+            require_budget(name, &p, budget)?;
             let (s, t) = run_dimensional(name, &w, &r, true, want_trajectory)?;
             (p, s, t)
         }
         PARALLEL => {
-            let (w, r, p) = configure(name, &ParallelWing::default(), &DimRun::default(), sets)?;
+            let (w, mut r, p) =
+                configure(name, &ParallelWing::default(), &DimRun::default(), sets)?;
+            r.max_steps = budget.adaptive_steps();
             require_positive(name, &p, &["inertia", "stiffness", "frequency", "duration"])?;
             require_at_least(name, &p, "samples_per_cycle", 4.0)?;
             require_within(name, &p, "window", "duration")?;
-            require_budget(name, &p)?;
+            require_budget(name, &p, budget)?;
             let (s, t) = run_dimensional(name, &w, &r, false, want_trajectory)?;
             (p, s, t)
         }
         NONDIM => {
-            let (w, r, p) = configure(name, &NondimWing::default(), &NondimRun::default(), sets)?;
+            let (w, mut r, p) =
+                configure(name, &NondimWing::default(), &NondimRun::default(), sets)?;
+            r.max_steps = budget.adaptive_steps();
             require_positive(name, &p, &["n", "cycles", "measure_cycles"])?;
             require_within(name, &p, "measure_cycles", "cycles")?;
-            require_budget(name, &p)?;
+            require_budget(name, &p, budget)?;
             let (s, t) = run_nondim(name, w, &r, want_trajectory)?;
             (p, s, t)
         }
         OSC => {
-            let (o, r, p) =
+            let (o, mut r, p) =
                 configure(name, &LinearOscillator::default(), &OscRun::default(), sets)?;
+            r.max_steps = budget.adaptive_steps();
             require_positive(
                 name,
                 &p,
                 &["omega_n", "q", "omega", "cycles", "measure_cycles"],
             )?;
             require_within(name, &p, "measure_cycles", "cycles")?;
-            require_budget(name, &p)?;
+            require_budget(name, &p, budget)?;
             let (s, t) = run_oscillator(name, &o, &r, want_trajectory)?;
             (p, s, t)
         }
@@ -951,7 +1013,7 @@ pub fn simulate(
                 ],
             )?;
             require_at_least(name, &p, "samples_per_period", 4.0)?;
-            require_budget(name, &p)?;
+            require_budget(name, &p, budget)?;
             let (s, t) = run_async(name, &a.0, &r, want_trajectory)?;
             (p, s, t)
         }
@@ -981,7 +1043,7 @@ pub fn simulate(
                     "duration",
                 ],
             )?;
-            require_budget(name, &p)?;
+            require_budget(name, &p, budget)?;
             if h.kappa.is_nan() || h.kappa >= 1.0 {
                 return Err(invalid(name, "kappa", h.kappa, "must be below 1"));
             }
@@ -1176,7 +1238,10 @@ fn run_oscillator(
         total_cycles: r.cycles,
         measure_cycles: r.measure_cycles,
         samples_per_cycle: 128,
-        ode: Dopri5Options::new(Tolerances::new(r.atol, r.rtol)),
+        ode: Dopri5Options {
+            max_steps: r.max_steps,
+            ..Dopri5Options::new(Tolerances::new(r.atol, r.rtol))
+        },
     };
     let y0 = [0.0, 0.0];
     let st = steady_state(&sys, &y0, &opts).map_err(|e| failed(name, e))?;

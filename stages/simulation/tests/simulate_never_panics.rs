@@ -4,19 +4,42 @@
 //! than run for hours.
 
 use proptest::prelude::*;
-use springwing_simulation::single::{SimulateError, models, simulate};
+use springwing_simulation::single::{Budget, SimulateError, models, simulate, simulate_within};
 
 /// Values at the edges: zero, negative, tiny, huge, not finite, not a number.
 const EDGES: &[&str] = &[
     "0", "-1", "1e-300", "1e300", "nan", "inf", "-inf", "0.5", "3", "abc", "",
 ];
 
+/// The random search's budget: every default run fits (the longest default,
+/// the Ch1 wings, is 87 drive cycles of 3,840 samples), while a value that
+/// asks for more is refused at once, so 10,000 cases explore values rather
+/// than run time. The full budget's boundary has its own tests below.
+const SEARCH: Budget = Budget {
+    cycles: 1_000.0,
+    steps: 1_000_000.0,
+};
+
 /// The answer to one `key=value`: a result, or an error that says something.
 fn answers(model: &str, key: &str, value: &str) -> Result<(), String> {
+    answers_within(model, key, value, &Budget::DEFAULT)
+}
+
+fn answers_within(model: &str, key: &str, value: &str, budget: &Budget) -> Result<(), String> {
     let set = vec![(key.to_string(), value.to_string())];
-    match simulate(model, &set, false) {
+    match simulate_within(model, &set, false, budget) {
         Err(e) if e.to_string().is_empty() => Err(format!("{model} {key}={value}: empty error")),
         _ => Ok(()),
+    }
+}
+
+/// Else the search would meet only refusals.
+#[test]
+fn every_default_run_fits_the_search_budget() {
+    for model in models() {
+        if let Err(e) = simulate_within(model.name, &[], false, &SEARCH) {
+            panic!("{}: {e}", model.name);
+        }
     }
 }
 
@@ -42,7 +65,8 @@ fn any_value() -> impl Strategy<Value = String> {
     ]
 }
 
-/// `PROPTEST_CASES` random values per model (e.g. 10000 for a long search);
+/// `PROPTEST_CASES` random values per model (e.g. 10000 for a long search),
+/// within the search budget;
 /// `SIMULATE_MODELS` (comma-separated names) searches only those, so a long
 /// search can run one process per model.
 #[test]
@@ -75,7 +99,9 @@ fn any_value_of_any_parameter_gives_a_result_or_a_named_error() {
         runner
             .run(
                 &(prop::sample::select(keys), any_value()),
-                |(key, value)| answers(model.name, &key, &value).map_err(TestCaseError::fail),
+                |(key, value)| {
+                    answers_within(model.name, &key, &value, &SEARCH).map_err(TestCaseError::fail)
+                },
             )
             .unwrap();
         println!(
