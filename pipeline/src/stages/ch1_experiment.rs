@@ -11,7 +11,7 @@ use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
 use springwing_ingest::read_table_expect;
 use springwing_metrics::ch1::{
     CurvePoint, TrialOptions, analyze_trial, efficiency_peak_offset, efficiency_peak_shift,
-    eq125_goodness, peak_gain_at_lowest_amplitude, resonance_summary,
+    eq125_goodness, gain_peak_locus_goodness, peak_gain_at_lowest_amplitude, resonance_summary,
     ridge_bends_to_lower_frequency,
 };
 use springwing_metrics::dimensionless::optimal_reduced_stiffness;
@@ -82,6 +82,15 @@ pub fn ch1_trials() -> Stage {
         .input("spring_tests", "springs.parquet")
         .outputs(&["trials.parquet", evidence::ESTIMATES])
 }
+
+/// The resonance-table column that Eq 1.24 (`Q = c1 N + c2`) is fitted to,
+/// for the experiment (Fig 1.8a) and the simulated sweep alike (§1.3.3:
+/// "identical analysis of both simulation and experimental data"). Δω of
+/// Eq 1.16 is taken as the full width at half maximum of the resonance's
+/// power (G_K at 1/√2 of its peak); the width at half the peak gain is kept
+/// as `Q_half_maximum` (it exists only where G_K falls below half its peak
+/// on both sides, i.e. peak gains above 2 for a series wing).
+pub const EQ1_24_Q: &str = "Q_half_power";
 
 /// The experiment whose truth the sweep's estimates recover.
 const EXPERIMENT: &str = "ch1_sweep";
@@ -953,9 +962,9 @@ fn run_fig1_8a(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
     // power (energy) peak, i.e. where the gain (an amplitude ratio) is
     // 1/√2 of its peak; the width at half the peak *gain* is √3 times wider
     // for a linear oscillator and gives Q/√3.
-    let use_ = r.usable(&["N", "Q_half_power"]);
+    let use_ = r.usable(&["N", EQ1_24_Q]);
     let n: Vec<f64> = use_.iter().map(|&i| r.col("N")[i]).collect();
-    let q: Vec<f64> = use_.iter().map(|&i| r.col("Q_half_power")[i]).collect();
+    let q: Vec<f64> = use_.iter().map(|&i| r.col(EQ1_24_Q)[i]).collect();
     // Too few usable curves (e.g. the quick profile) gives the points and says so, no fit.
     let fit = if n.len() >= 3 {
         Some(linear_fit(&n, &q).context("fitting Q = c1 N + c2 (Eq 1.24)")?)
@@ -1124,15 +1133,31 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
     let model = if sn.len() >= 2 {
         let g = eq125_goodness(&sn, &sk)?;
         ctx.metric("eq1_25_r_squared_simulated", g.r_squared)?;
+        // Where the model's gain peaks lie instead: harmonic balance of Eq 1.2.
+        let hb = gain_peak_locus_goodness(&sn, &sk)?;
+        ctx.metric("gain_peak_locus_r_squared_simulated", hb.r_squared)?;
         format!(
-            "; the thesis's own model (Eq 1.2 simulated and analysed identically) gives R² = {:.3} over {} curves{}",
+            "; the thesis's own model (Eq 1.2 simulated and analysed identically) gives R² = {:.3} over {} curves{}; its gain peaks follow K̂ = 1 + (8/(3πN))² (harmonic balance of Eq 1.2: R² = {:.3}, RMSE = {:.3}), which Eq 1.25 exceeds at every N",
             g.r_squared,
             sn.len(),
             if g.r_squared < 0.8 {
                 ": its gain peaks do not follow Eq 1.25 either (Eq A.15 is the frequency at which the actuator power never turns negative, App A.5, not the peak of G_K)"
             } else {
                 ""
-            }
+            },
+            hb.r_squared,
+            hb.rmse
+        )
+    } else {
+        String::new()
+    };
+    let measured_locus = if n.len() >= 2 {
+        let hb = gain_peak_locus_goodness(&n, &k)?;
+        ctx.metric("gain_peak_locus_r_squared", hb.r_squared)?;
+        ctx.metric("gain_peak_locus_rmse", hb.rmse)?;
+        format!(
+            "; against the model's gain-peak locus K̂ = 1 + (8/(3πN))² the experimental points give R² = {:.3}, RMSE = {:.3}",
+            hb.r_squared, hb.rmse
         )
     } else {
         String::new()
@@ -1144,7 +1169,7 @@ fn run_fig1_8b(ctx: &Ctx, _: &Ch1Analysis) -> Result<()> {
         gof.as_ref().is_some_and(|g| g.r_squared >= 0.8),
         match &gof {
             Some(g) => format!(
-                "R² = {:.3}, RMSE = {:.3} over {} curves; {below_one} with K̂ < 1 (Eq 1.25 gives K̂ > 1); holds if R² ≥ 0.8 (thesis 0.868){model}",
+                "R² = {:.3}, RMSE = {:.3} over {} curves; {below_one} with K̂ < 1 (Eq 1.25 gives K̂ > 1); holds if R² ≥ 0.8 (thesis 0.868){model}{measured_locus}",
                 g.r_squared,
                 g.rmse,
                 n.len()

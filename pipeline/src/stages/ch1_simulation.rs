@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use anyhow::{Result, ensure};
 use serde::{Deserialize, Serialize};
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
+use springwing_metrics::ch1::gain_peak_frequency_ratio;
 use springwing_metrics::comparison::paired;
 use springwing_metrics::dimensionless::{natural_frequency_hz, optimal_reduced_stiffness};
 use springwing_metrics::torques::SeriesParams;
@@ -19,7 +20,7 @@ use springwing_simulation::spring_wing::sweep::{
 };
 use springwing_simulation::spring_wing::{Arrangement, NondimOptions};
 
-use super::ch1_experiment::{Curve, resonance_row, sorted_unique, sweep_grid};
+use super::ch1_experiment::{Curve, EQ1_24_Q, resonance_row, sorted_unique, sweep_grid};
 use super::figure::{self, Source};
 use springwing_simulation::single::MAX_STEPS;
 
@@ -296,13 +297,13 @@ fn run_sim_resonance(ctx: &Ctx, p: &Ch1Simulation) -> Result<()> {
     // Eq 1.24 from simulation: "Simulations further reveal a linear relationship".
     let empty = Vec::new();
     let col = |k: &str| out.get(k).unwrap_or(&empty);
+    // §1.3.3: "identical analysis of both simulation and experimental
+    // data": Eq 1.24 is fitted to the same Q as Fig 1.8a's experiment.
     let use_: Vec<usize> = (0..status.len())
-        .filter(|&i| {
-            status[i] == "ok" && col("N")[i].is_finite() && col("Q_half_maximum")[i].is_finite()
-        })
+        .filter(|&i| status[i] == "ok" && col("N")[i].is_finite() && col(EQ1_24_Q)[i].is_finite())
         .collect();
     let n: Vec<f64> = use_.iter().map(|&i| col("N")[i]).collect();
-    let q: Vec<f64> = use_.iter().map(|&i| col("Q_half_maximum")[i]).collect();
+    let q: Vec<f64> = use_.iter().map(|&i| col(EQ1_24_Q)[i]).collect();
     if let Ok(fit) = linear_fit(&n, &q) {
         ctx.metric("c1", fit.slope.value)?;
         ctx.metric("c1_ci95", fit.slope.ci95)?;
@@ -319,10 +320,21 @@ fn run_sim_resonance(ctx: &Ctx, p: &Ch1Simulation) -> Result<()> {
             )?;
         }
     }
-    let qh: Vec<f64> = use_.iter().map(|&i| col("Q_half_power")[i]).collect();
-    if let Ok(fit) = linear_fit(&n, &qh) {
-        ctx.metric("c1_half_power", fit.slope.value)?;
-        ctx.metric("c2_half_power", fit.intercept.value)?;
+    // The width at half the peak gain, as Eq 1.16 is printed (defined only
+    // where the gain falls below half its peak on both sides).
+    let hm: Vec<usize> = (0..status.len())
+        .filter(|&i| {
+            status[i] == "ok" && col("N")[i].is_finite() && col("Q_half_maximum")[i].is_finite()
+        })
+        .collect();
+    let (nh, qh): (Vec<f64>, Vec<f64>) = hm
+        .iter()
+        .map(|&i| (col("N")[i], col("Q_half_maximum")[i]))
+        .unzip();
+    if let Ok(fit) = linear_fit(&nh, &qh) {
+        ctx.metric("c1_half_maximum", fit.slope.value)?;
+        ctx.metric("c2_half_maximum", fit.intercept.value)?;
+        ctx.metric("curves_used_half_maximum", nh.len())?;
     }
     let mut cols = vec![Col::str("status", status)];
     cols.extend(out.into_iter().map(|(k, v)| Col::f64(k, v)));
@@ -637,6 +649,28 @@ fn run_fig1_6a(ctx: &Ctx, _: &Ch1Simulation) -> Result<()> {
         Err(_) => "No configuration has a resonance at its lowest amplitude in this run.".into(),
     };
     let above = measured.iter().zip(&fn_).filter(|(r, n)| r > n).count();
+    // What the thesis's own model (Eq 1.2) expects at these curves' N: its
+    // gain peak lies at f_n/√(1 + (8/(3πN))²), below f_n.
+    let expected: Vec<f64> = idx
+        .iter()
+        .map(|&i| 1.0 / gain_peak_frequency_ratio(exp.c["N"][i]) - 1.0)
+        .filter(|v| v.is_finite())
+        .collect();
+    let model_offset = if expected.is_empty() {
+        String::new()
+    } else {
+        let (lo, hi) = expected
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
+                (a.0.min(v), a.1.max(v))
+            });
+        ctx.metric("model_expected_max_relative_difference", hi)?;
+        format!(
+            "; at these curves' N the thesis's own model (Eq 1.2, gain peak at f_n/√(1 + (8/(3πN))²)) expects f_n above f_r by {:+.1} % to {:+.1} %",
+            100.0 * lo,
+            100.0 * hi
+        )
+    };
     let finding = super::evidence::Finding::new(
         "Figure 1.6a",
         "the calculated natural frequency agrees extremely well with the measured low-amplitude resonant frequency",
@@ -644,7 +678,7 @@ fn run_fig1_6a(ctx: &Ctx, _: &Ch1Simulation) -> Result<()> {
         agree.is_some_and(|(lo, hi, _)| lo.abs().max(hi.abs()) <= 0.05),
         match agree {
             Some((lo, hi, n)) => format!(
-                "relative differences {:+.1} % to {:+.1} % over {n} configurations (holds within ±5 %); {above} measured resonances above f_n (Eq 1.25 puts f_r below f_n)",
+                "relative differences {:+.1} % to {:+.1} % over {n} configurations (holds within ±5 %); {above} measured resonances above f_n (Eq 1.25 puts f_r below f_n){model_offset}",
                 100.0 * lo,
                 100.0 * hi
             ),

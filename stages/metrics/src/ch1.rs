@@ -203,6 +203,34 @@ pub fn resonance_summary(
     })
 }
 
+/// Reduced stiffness at the kinematic-gain peak of the thesis's own series
+/// model (Eq 1.2, quadratic drag, no structural damping) driven at a fixed
+/// motor amplitude: `K̂ = 1 + (8/(3πN))²`, N from the wing amplitude at the
+/// peak (Eq 1.6). By harmonic balance the drag's fundamental is
+/// `(8/3π) Γ θ0² ω²`, a viscous term `d = 8/(3πN)` per `I_t θ0 ω²`, and
+/// `G_K = K̂/|K̂ − 1 + i d|` with `θ0 = G_K φ0`; `dθ0/dω = 0` gives
+/// `K̂ − 1 = d²`. Eq 1.25, `√(1 + 4/N²)`, is Bennett's condition that the
+/// actuator power never turns negative (App A.5), not this peak: it lies
+/// above it at every N (2.24 against 1.72 at N = 1).
+pub fn gain_peak_reduced_stiffness(n: f64) -> f64 {
+    let d = 8.0 / (3.0 * std::f64::consts::PI * n);
+    1.0 + d * d
+}
+
+/// Frequency ratio `f_r/f_n = 1/√K̂` of that gain peak (see
+/// [`gain_peak_reduced_stiffness`]): how far below the natural frequency
+/// the thesis's model puts a resonance of Weis-Fogh number `n`.
+pub fn gain_peak_frequency_ratio(n: f64) -> f64 {
+    1.0 / gain_peak_reduced_stiffness(n).sqrt()
+}
+
+/// Goodness of the gain-peak locus [`gain_peak_reduced_stiffness`] against
+/// measured `(N, K̂)` points (no fitted parameters).
+pub fn gain_peak_locus_goodness(n: &[f64], khat: &[f64]) -> Result<GoodnessOfFit, MetricError> {
+    let pred: Vec<f64> = n.iter().map(|&v| gain_peak_reduced_stiffness(v)).collect();
+    Ok(GoodnessOfFit::new(khat, &pred, 0)?)
+}
+
 /// Goodness of Eq 1.25 `K̂ = √(1 + 4/N²)` against measured `(N, K̂)` points
 /// (Fig 1.8b; the text reports R² = 0.868, RMSE = 0.22). No fitted
 /// parameters.
@@ -324,5 +352,100 @@ mod finding_tests {
             (efficiency_peak_shift(&[1.0, 2.0, 3.0], &[0.9, 0.2, 0.1], 2.1).unwrap() + 1.1).abs()
                 < 1e-12
         );
+    }
+}
+
+#[cfg(test)]
+mod gain_peak_tests {
+    use super::*;
+    use std::f64::consts::{PI, TAU};
+
+    /// Steady wing amplitude of Eq 1.2, `I θ̈ + Γ|θ̇|θ̇ = k(φ0 sin ωt − θ)`,
+    /// by RK4 from rest: the fundamental's amplitude over the last 10 cycles
+    /// of 60 (an independent integrator, not the pipeline's simulation).
+    fn wing_amplitude(k: f64, i: f64, gamma: f64, phi0: f64, f: f64) -> f64 {
+        let w = TAU * f;
+        let steps = 400;
+        let h = 1.0 / (f * steps as f64);
+        let acc = |t: f64, th: f64, om: f64| {
+            (k * (phi0 * (w * t).sin() - th) - gamma * om.abs() * om) / i
+        };
+        let (mut th, mut om, mut t) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut s, mut c) = (0.0, 0.0);
+        let (cycles, kept) = (60, 10);
+        for n in 0..cycles * steps {
+            let (k1, l1) = (om, acc(t, th, om));
+            let (k2, l2) = (
+                om + 0.5 * h * l1,
+                acc(t + 0.5 * h, th + 0.5 * h * k1, om + 0.5 * h * l1),
+            );
+            let (k3, l3) = (
+                om + 0.5 * h * l2,
+                acc(t + 0.5 * h, th + 0.5 * h * k2, om + 0.5 * h * l2),
+            );
+            let (k4, l4) = (om + h * l3, acc(t + h, th + h * k3, om + h * l3));
+            th += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            om += h / 6.0 * (l1 + 2.0 * l2 + 2.0 * l3 + l4);
+            t += h;
+            if n >= (cycles - kept) * steps {
+                s += th * (w * t).sin();
+                c += th * (w * t).cos();
+            }
+        }
+        2.0 * (s * s + c * c).sqrt() / (kept * steps) as f64
+    }
+
+    /// The peak of G_K over frequency (golden section) of Eq 1.2 for the
+    /// thesis's Γ and two rig configurations at a small and a large motor
+    /// amplitude: K̂ at the peak follows `1 + (8/(3πN))²` within 2 %, and
+    /// Eq 1.25 lies above it (by more than 10 % where N < 1.5), so the
+    /// model's own resonances cannot follow Eq 1.25 (Fig 1.8b).
+    #[test]
+    fn gain_peak_of_the_series_model_follows_harmonic_balance_not_eq_1_25() {
+        let gamma = 1.07e-3;
+        for (k, i, phi0_deg) in [
+            (0.416f64, 10.5e-4f64, 10.0f64),
+            (0.416, 10.5e-4, 55.0),
+            (0.163, 23.2e-4, 25.0),
+        ] {
+            let phi0 = f64::to_radians(phi0_deg);
+            let f_n = (k / i).sqrt() / TAU;
+            let g = |f: f64| wing_amplitude(k, i, gamma, phi0, f) / phi0;
+            let (mut a, mut b) = (0.5 * f_n, 1.05 * f_n);
+            let r = (5f64.sqrt() - 1.0) / 2.0;
+            for _ in 0..30 {
+                let (x1, x2) = (b - r * (b - a), a + r * (b - a));
+                if g(x1) > g(x2) {
+                    b = x2;
+                } else {
+                    a = x1;
+                }
+            }
+            let f_r = 0.5 * (a + b);
+            let theta0 = g(f_r) * phi0;
+            let n = i / (gamma * theta0);
+            let khat = k / (i * (TAU * f_r).powi(2));
+            let hb = gain_peak_reduced_stiffness(n);
+            assert!(
+                (khat / hb - 1.0).abs() < 0.02,
+                "k {k} φ0 {phi0_deg}: K̂ {khat} at N {n}, harmonic balance {hb}"
+            );
+            let eq125 = crate::dimensionless::optimal_reduced_stiffness(n);
+            assert!(
+                eq125 > khat,
+                "N {n}: Eq 1.25 {eq125} not above the peak {khat}"
+            );
+            if n < 1.5 {
+                assert!(eq125 > 1.1 * khat, "N {n}: Eq 1.25 {eq125} vs peak {khat}");
+            }
+            assert!((gain_peak_frequency_ratio(n) - (f_r / f_n)).abs() < 0.01);
+        }
+        // the closed form itself: d = 8/(3πN)
+        assert!(
+            (gain_peak_reduced_stiffness(1.0) - (1.0 + (8.0 / (3.0 * PI)).powi(2))).abs() < 1e-15
+        );
+        let g = gain_peak_locus_goodness(&[1.0, 2.0], &[gain_peak_reduced_stiffness(1.0), 1.5])
+            .unwrap();
+        assert!(g.rmse > 0.0);
     }
 }
