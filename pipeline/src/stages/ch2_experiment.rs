@@ -53,8 +53,13 @@ pub struct Ch2Analysis {
     /// Cross-flow: periods of the steady record fitted (not stated; the last
     /// 10 of 30), ending half a period before the end (filter edge).
     pub crossflow_fit_periods: f64,
-    /// Cross-flow sine fit with a free offset. MATLAB's `sin1` model has none
-    /// [inference], so a flow-induced centre shift counts as fit error.
+    /// Cross-flow sine fit with a free offset (not stated), so the flow's
+    /// steady deflection of the spring is not fit error: §2.3.4 measures the
+    /// "deviation from a symmetrical sine wave", §2.4.2 calls sinusoidal
+    /// "circular in phase space", and §2.5.3 expects the flow to cause "a
+    /// consistent off-center stretch in the spring" (Eq 2.20) beside the
+    /// non-sinusoidality. `false` counts the centre shift as error (MATLAB's
+    /// `sin1` has no offset term).
     pub crossflow_fit_offset: bool,
     /// Periods drawn in the phase plots of Fig 2.5b (2, caption).
     pub phase_plot_periods: f64,
@@ -73,7 +78,7 @@ impl Default for Ch2Analysis {
             fit_last_periods: 5.0,
             fix_theta0: true,
             crossflow_fit_periods: 10.0,
-            crossflow_fit_offset: false,
+            crossflow_fit_offset: true,
             phase_plot_periods: 2.0,
             example_n: 5.0,
             phase_plot_n: vec![1.0, 2.0, 4.0, 7.0, 9.0, 10.0],

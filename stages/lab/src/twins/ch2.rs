@@ -307,16 +307,55 @@ pub fn step_pair(p: &Protocol, n: u32) -> Result<(Portion, Portion), ProtocolErr
     Ok(step_portions(&o.wing_true, rate, c.frequency_hz, t_step))
 }
 
+/// Least-squares line `(slope, intercept)` of the noise-free start-up t̂95
+/// against the noise-free start-up N (N = I_t/(Γ θ0), θ0 the portion's
+/// final amplitude) over the configurations the design runs (`n_values`):
+/// the Fig 2.4b fit of §2.4.1 on the nominal rig.
+pub fn step_startup_line(p: &Protocol) -> Result<(f64, f64), ProtocolError> {
+    let d: super::Ch2StepDesign = p.design()?;
+    let gamma = p.param("drag_coefficient_gamma")?;
+    let mut pts = Vec::new();
+    for &n in &d.n_values {
+        let c = d
+            .configs
+            .iter()
+            .find(|c| c.n == n)
+            .ok_or_else(|| err(p, "design.n_values", format!("no config for N = {n}")))?;
+        let i_t = lookup(p, &d.inertias, &c.inertia, "design.configs.inertia")?;
+        let (start, _) = step_pair(p, n)?;
+        pts.push((i_t / (gamma * start.amplitude), start.t95_strokes));
+    }
+    if pts.len() < 2 {
+        return Err(err(
+            p,
+            "design.n_values",
+            "a start-up line needs at least two configurations",
+        ));
+    }
+    let m = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|q| q.0).sum::<f64>() / m,
+        pts.iter().map(|q| q.1).sum::<f64>() / m,
+    );
+    let sxy: f64 = pts.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
+    let slope = sxy / sxx;
+    Ok((slope, my - slope * mx))
+}
+
 /// The Experiment 1 observables a calibration may target:
 /// `t95_start_strokes_N<n>` and `t95_step_strokes_N<n>` (the thesis's t̂95,
-/// noise free) of configuration N = n.
+/// noise free) of configuration N = n, and `t95_start_slope` (the slope of
+/// [`step_startup_line`], what Eq 2.26 reports).
 pub fn step_observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
     let parse = |prefix: &str| {
         quantity
             .strip_prefix(prefix)
             .and_then(|n| n.parse::<u32>().ok())
     };
-    if let Some(n) = parse("t95_start_strokes_N") {
+    if quantity == "t95_start_slope" {
+        Ok(step_startup_line(p)?.0)
+    } else if let Some(n) = parse("t95_start_strokes_N") {
         Ok(step_pair(p, n)?.0.t95_strokes)
     } else if let Some(n) = parse("t95_step_strokes_N") {
         Ok(step_pair(p, n)?.1.t95_strokes)
@@ -325,7 +364,7 @@ pub fn step_observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> 
             p,
             "calibration.targets",
             format!(
-                "twin kind `ch2_step` has no observable `{quantity}` (known: t95_start_strokes_N<n>, t95_step_strokes_N<n>)"
+                "twin kind `ch2_step` has no observable `{quantity}` (known: t95_start_slope, t95_start_strokes_N<n>, t95_step_strokes_N<n>)"
             ),
         ))
     }
@@ -408,8 +447,10 @@ pub fn flow_pair(p: &Protocol, n: u32) -> Result<(Fundamental, Fundamental), Pro
 }
 
 /// The cross-flow observables a calibration may target:
-/// `relative_amplitude_N<n>` (pump on over pump off) and
-/// `sine_fit_nrmse_flow_N<n>` (pump on) of configuration N = n.
+/// `relative_amplitude_N<n>` (pump on over pump off),
+/// `sine_fit_nrmse_flow_N<n>` (pump on, the mean counted as error) and
+/// `sine_fit_nrmse_free_offset_flow_N<n>` (pump on, the mean removed) of
+/// configuration N = n.
 pub fn flow_observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
     let parse = |prefix: &str| {
         quantity
@@ -421,12 +462,14 @@ pub fn flow_observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> 
         Ok(on.amplitude / off.amplitude)
     } else if let Some(n) = parse("sine_fit_nrmse_flow_N") {
         Ok(flow_pair(p, n)?.1.nrmse())
+    } else if let Some(n) = parse("sine_fit_nrmse_free_offset_flow_N") {
+        Ok(flow_pair(p, n)?.1.nrmse_free_offset())
     } else {
         Err(err(
             p,
             "calibration.targets",
             format!(
-                "twin kind `ch2_crossflow` has no observable `{quantity}` (known: relative_amplitude_N<n>, sine_fit_nrmse_flow_N<n>)"
+                "twin kind `ch2_crossflow` has no observable `{quantity}` (known: relative_amplitude_N<n>, sine_fit_nrmse_flow_N<n>, sine_fit_nrmse_free_offset_flow_N<n>)"
             ),
         ))
     }
@@ -589,6 +632,43 @@ mod tests {
         );
         assert!(step_observe(&p, "t95_start_strokes_N11").is_err());
         assert!(step_observe(&p, "rise").is_err());
+    }
+
+    /// The start-up slope observable is the least-squares line through the
+    /// configurations' own noise-free (N, t̂95), computed here independently
+    /// from two configurations (a line through two points is exact), and the
+    /// higher-N system takes longer (§2.4.1).
+    #[test]
+    fn startup_slope_is_the_line_through_the_configurations() {
+        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../data/protocols/ch2_step.toml");
+        let mut p = crate::load_protocol(&f, crate::Profile::Full).unwrap();
+        let mut d: super::super::Ch2StepDesign = p.design().unwrap();
+        d.n_values = vec![2, 8];
+        p.design.insert(
+            "n_values".into(),
+            toml::Value::Array(vec![toml::Value::Integer(2), toml::Value::Integer(8)]),
+        );
+        let gamma = p.param("drag_coefficient_gamma").unwrap();
+        let point = |n: u32| {
+            let c = d.configs.iter().find(|c| c.n == n).unwrap();
+            let i = lookup(&p, &d.inertias, &c.inertia, "i").unwrap();
+            let (start, _) = step_pair(&p, n).unwrap();
+            (i / (gamma * start.amplitude), start.t95_strokes)
+        };
+        let (a, b) = (point(2), point(8));
+        let want = (b.1 - a.1) / (b.0 - a.0);
+        let (slope, intercept) = step_startup_line(&p).unwrap();
+        assert!((slope - want).abs() < 1e-9 * want.abs(), "{slope} vs {want}");
+        assert!((intercept - (a.1 - want * a.0)).abs() < 1e-9, "{intercept}");
+        assert!(slope > 0.0, "{slope}");
+        assert_eq!(step_observe(&p, "t95_start_slope").unwrap(), slope);
+        // one configuration has no line
+        p.design.insert(
+            "n_values".into(),
+            toml::Value::Array(vec![toml::Value::Integer(2)]),
+        );
+        assert!(step_startup_line(&p).is_err());
     }
 
     #[test]
