@@ -1942,6 +1942,27 @@ mod tests {
         assert_eq!(TABLE_2_3[6], (7.0, 6.9, 0.02));
     }
 
+    /// The cross-flow calibration fits the jet to the error as this analysis
+    /// measures it: with a free offset, the mean removed; without, counted.
+    #[test]
+    fn crossflow_calibration_measures_the_error_as_the_analysis_does() {
+        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../data/protocols/ch2_crossflow.toml");
+        let proto = springwing_lab::load_protocol(&f, springwing_lab::Profile::Full).unwrap();
+        let spec = proto.calibration.as_ref().expect("a [calibration] table");
+        let error_targets: Vec<&str> = spec
+            .targets
+            .iter()
+            .map(|t| t.quantity.as_str())
+            .filter(|q| q.starts_with("sine_fit_nrmse"))
+            .collect();
+        assert!(!error_targets.is_empty());
+        let free = Ch2Analysis::default().crossflow_fit_offset;
+        for q in error_targets {
+            assert_eq!(q.starts_with("sine_fit_nrmse_free_offset"), free, "{q}");
+        }
+    }
+
     #[test]
     fn table_2_2_defaults_are_the_metrics_defaults() {
         let p = Table22Params::default();

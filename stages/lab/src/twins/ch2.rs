@@ -671,6 +671,24 @@ mod tests {
         assert!(step_startup_line(&p).is_err());
     }
 
+    /// The cross-flow error observables are the pump-on steady state's, and
+    /// removing the mean can only lower the RMS about the fundamental.
+    #[test]
+    fn flow_error_observables() {
+        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../data/protocols/ch2_crossflow.toml");
+        let p = crate::load_protocol(&f, crate::Profile::Full).unwrap();
+        let (off, on) = flow_pair(&p, 2).unwrap();
+        let free = flow_observe(&p, "sine_fit_nrmse_free_offset_flow_N2").unwrap();
+        let with_mean = flow_observe(&p, "sine_fit_nrmse_flow_N2").unwrap();
+        assert_eq!(free, on.nrmse_free_offset());
+        assert_eq!(with_mean, on.nrmse());
+        assert!(free <= with_mean, "{free} {with_mean}");
+        // the jet makes the strokes less sinusoidal than without it
+        assert!(free > off.nrmse_free_offset(), "{free} vs {off:?}");
+        assert!(flow_observe(&p, "sine_fit_nrmse_free_offset_flow_N11").is_err());
+    }
+
     #[test]
     fn flow_ratios_pair_pump_states() {
         let v = vec![
