@@ -152,6 +152,34 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
     .unwrap();
     let figures = data["figures"].as_array().unwrap();
     assert!(figures.len() > 50, "only {} figures", figures.len());
+    // every figure and table of the thesis has an entry (data, schematic or
+    // a placeholder saying what is missing): 50 figures and 7 tables
+    let numbers: Vec<&str> = figures
+        .iter()
+        .map(|f| f["number"].as_str().unwrap())
+        .collect();
+    let covers = |thesis: &str| {
+        numbers.iter().any(|n| {
+            n.strip_prefix(thesis)
+                .is_some_and(|rest| !rest.starts_with(|c: char| c.is_ascii_digit()))
+        })
+    };
+    let mut thesis: Vec<String> = Vec::new();
+    for (chapter, count) in [
+        ("1", 11),
+        ("2", 7),
+        ("3", 12),
+        ("4", 6),
+        ("A", 1),
+        ("B", 1),
+        ("C", 4),
+        ("D", 8),
+    ] {
+        thesis.extend((1..=count).map(|i| format!("Figure {chapter}.{i}")));
+    }
+    thesis.extend(["2.1", "2.2", "2.3", "3.1", "D.1", "D.2", "D.3"].map(|t| format!("Table {t}")));
+    let missing: Vec<&String> = thesis.iter().filter(|t| !covers(t)).collect();
+    assert!(missing.is_empty(), "no entry for {missing:?}");
     // List entries read "Figure 1.9b Title . . . page"; captions read "Figure 1.9b. Title".
     let list = text.as_str();
     for f in figures {
@@ -999,6 +1027,16 @@ fn an_ensemble_member_is_the_plain_run_of_its_seed_and_a_rerun_recomputes_nothin
         ["0.0", "0.5", "1.0"].contains(&finding[8].as_str()),
         "{finding:?}"
     );
+    // the ensemble's report: its tables, the findings' shares, and no
+    // scorecard rows (the scorecard is not among the targets)
+    let pdf = pdf_text(&root.join("reports/out/ensemble/ensemble.pdf"));
+    assert!(pdf.contains("Seed ensemble: 2 seeds"), "{pdf}");
+    assert!(pdf.contains("Of 0 predicted rows"), "{pdf}");
+    let share = format!("{} % of 2", 100.0 * finding[8].parse::<f64>().unwrap());
+    assert!(
+        pdf.contains("Table E.2") && pdf.contains(&share),
+        "{share}: {pdf}"
+    );
 
     // the plain run with the second seed finds every stage computed
     let cfg = root.join("pipeline.toml");
@@ -1020,6 +1058,27 @@ fn an_ensemble_member_is_the_plain_run_of_its_seed_and_a_rerun_recomputes_nothin
         fs::read_to_string(root.join("reports/out/ensemble/ensemble.csv")).unwrap(),
         csv
     );
+}
+
+#[test]
+fn a_killed_ensemble_resumes_without_recomputing_its_finished_members() {
+    let dir = project();
+    let root = dir.path();
+    let args = ["ensemble", "--seeds", "3", "--first-seed", "70", "fig1_3"];
+    // killed as by `kill -9` after the second member
+    let killed = springwing(root, &args, &[("SPRINGWING_FAULT_ABORT", "@member-71")]);
+    assert!(!killed.status.success());
+    assert!(!root.join("reports/out/ensemble/ensemble.csv").exists());
+    let resumed = ok(&springwing(root, &args, &[]));
+    // members 70 and 71 come from the cache; only 72 computes
+    let members: Vec<&str> = resumed.lines().filter(|l| l.contains(" ran,")).collect();
+    assert_eq!(members.len(), 3, "{resumed}");
+    assert!(
+        members[0].contains(" 0 ran,") && members[1].contains(" 0 ran,"),
+        "{resumed}"
+    );
+    assert!(!members[2].contains(" 0 ran,"), "{resumed}");
+    assert!(root.join("reports/out/ensemble/ensemble.csv").is_file());
 }
 
 #[test]
