@@ -35,6 +35,9 @@ pub struct MothAnalysis {
     pub min_search_s: f64,
     /// Samples per second of the plotted traces (and of the Eq D.1 fit to their mean).
     pub trace_rate_hz: f64,
+    /// System rate of the dSA FIR filter of the IIR correction (the thesis's
+    /// Δt = 1e-4 s, §D.1.3–D.1.6).
+    pub fir_rate_hz: f64,
 }
 
 impl Default for MothAnalysis {
@@ -44,6 +47,7 @@ impl Default for MothAnalysis {
             tetanus_window_s: 0.05,
             min_search_s: 0.015,
             trace_rate_hz: 2000.0,
+            fir_rate_hz: 10_000.0,
         }
     }
 }
@@ -53,7 +57,8 @@ impl Params for MothAnalysis {
         positive("stimulation_hz", self.stimulation_hz)?;
         positive("tetanus_window_s", self.tetanus_window_s)?;
         positive("min_search_s", self.min_search_s)?;
-        positive("trace_rate_hz", self.trace_rate_hz)
+        positive("trace_rate_hz", self.trace_rate_hz)?;
+        positive("fir_rate_hz", self.fir_rate_hz)
     }
 }
 
@@ -410,7 +415,9 @@ fn run_fig4_2(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
         .iter()
         .copied()
         .fold(f64::INFINITY, f64::min)
-        * 1e-3;
+        * 1e-3
+        // the period mean of a later sample averages in the release (muscle::trial::hold_end)
+        - 1.0 / p.stimulation_hz;
     let (ht, hy): (Vec<f64>, Vec<f64>) = tr
         .mean
         .iter()
@@ -419,10 +426,10 @@ fn run_fig4_2(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
         .unzip();
     let d1 = muscle::fit_sum_of_exponentials(&ht, &hy, &muscle::SumExpOptions::default());
     let ramp_s = s_mean(ind.v("ramp_ms")) * 1e-3;
-    let iir = d1
-        .as_ref()
-        .ok()
-        .map(|f| muscle::iir_correction(&f.values(), ramp_s));
+    // the IIR correction of the fitted rates (the kernel Eq D.2 with r3, r4 of Eq D.1)
+    let iir = d1.as_ref().ok().map(|f| {
+        muscle::iir_correction(f.params[3].value, f.params[5].value, ramp_s, p.fir_rate_hz)
+    });
     if let Ok(f) = &d1 {
         for (n, e) in ["K2", "r2", "K3", "r3", "K4", "r4", "c"]
             .iter()
@@ -439,6 +446,10 @@ fn run_fig4_2(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
         "f_a_pct_tetanus_iir_mean",
         s("f_a_pct_tetanus").0 * iir_factor,
     )?;
+    // §4.3.3's 36.2 % is 2.29 × 32.1/203: the IIR-scaled ratio of the means
+    let of_means = s("f_a_kpa").0 / s("tetanus_kpa").0 * 100.0;
+    ctx.metric("f_a_pct_tetanus_of_means", of_means)?;
+    ctx.metric("f_a_pct_tetanus_iir_of_means", of_means * iir_factor)?;
     let share = muscle::async_force_ratio(s("f_a_kpa").0, s("tetanus_kpa").0);
     ctx.metric("eq_d11_async_share", share)?;
     let found = findings(&ind, &d1, iir_factor);
@@ -767,10 +778,14 @@ fn fig4_2_caption(
     let (t0, t0_sd) = s("t0_ms");
     let iir_txt = match iir {
         Some(c) => format!(
-            "IIR correction (§D.1.2): the Eq D.1 fit is the response to the {:.2} ms ramp actually imposed; deconvolving it by that rectangular strain-rate pulse (each exponential's amplitude divided by (1 − e#super[−rw])/(rw)) gives the response to an ideal step of the same strain, whose dSA magnitude is {:.2} times the fit's (thesis: 2.29), so F#sub[a] = {:.1} % of tetanus IIR-corrected.",
+            "IIR correction (§D.1.2): the dSA kernel (Eq D.2) with the Eq D.1 fit's r#sub[3] = {:.1}, r#sub[4] = {:.1} s⁻¹ is the response to an ideal strain-rate impulse; applied as the thesis's FIR (unit-area kernel, {:.0} Hz tap sum) to the rectangular strain-rate pulse of the {:.2} ms ramp actually imposed, its dSA magnitude (lowest force after the stretch to the peak) is 1/{:.2} of the impulse's (thesis: 2.29), so F#sub[a] = {:.1} % of tetanus IIR-corrected ({:.1} % from the ratio of the means, the reading of the thesis's 36.2 %).",
+            c.r3,
+            c.r4,
+            c.rate_hz,
             c.pulse_width_s * 1e3,
             c.factor,
-            r * c.factor
+            r * c.factor,
+            fa / tet * 100.0 * c.factor
         ),
         None => "IIR correction not computed (no Eq D.1 fit with a delayed rise).".into(),
     };

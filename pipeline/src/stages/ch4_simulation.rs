@@ -11,13 +11,13 @@ use anyhow::{Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use springwing_figures::caption::printed;
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle};
-use springwing_simulation::dsa::DsaParams;
+use springwing_metrics::muscle::iir_correction;
 use springwing_simulation::ode::FixedMethod;
 use springwing_simulation::synch_asynch::analysis::find_peaks;
 use springwing_simulation::synch_asynch::kernel::t0_coefficient;
 use springwing_simulation::synch_asynch::linear::{
     HawkmothMorphology, async_ratio, bridge_origin, effective_gain, fig_d7 as fig_d7_points,
-    iir_correction, kr_estimate, stretch_duration, t0_for_linear_frequency,
+    kr_estimate, stretch_duration, t0_for_linear_frequency,
 };
 use springwing_simulation::synch_asynch::model::HAWKMOTH_ASYNC_GAIN_START;
 use springwing_simulation::synch_asynch::sweep::{
@@ -1233,6 +1233,8 @@ pub struct Ch4Estimates {
     /// (the 7-parameter fit of Eq D.1 is not printed).
     pub r3: f64,
     pub kappa: f64,
+    /// System rate of the dSA FIR filter (the thesis's Δt = 1e-4 s, §D.1.3).
+    pub fir_rate_hz: f64,
 }
 
 impl Default for Ch4Estimates {
@@ -1245,6 +1247,7 @@ impl Default for Ch4Estimates {
             wingbeat_hz: 25.0,
             r3: 123.4,
             kappa: KAPPA_MSEXTA,
+            fir_rate_hz: 10_000.0,
         }
     }
 }
@@ -1257,7 +1260,8 @@ impl Params for Ch4Estimates {
         positive("dsa_delay_s", self.dsa_delay_s)?;
         positive("wingbeat_hz", self.wingbeat_hz)?;
         positive("r3", self.r3)?;
-        positive("kappa", self.kappa)
+        between("kappa", self.kappa, f64::MIN_POSITIVE, 1.0 - f64::EPSILON)?;
+        positive("fir_rate_hz", self.fir_rate_hz)
     }
 }
 
@@ -1309,17 +1313,9 @@ fn run_estimates(ctx: &Ctx, p: &Ch4Estimates) -> Result<()> {
         max_async,
         b.tuned.f_sync,
     );
-    // the printed kernel (r3, κ) as the fit, K3 = K4 (the Eq D.1 fit is not printed)
-    let fit = DsaParams {
-        k2: 0.0,
-        k3: 1.0,
-        k4: 1.0,
-        offset: 0.0,
-        r3: p.r3,
-        psi: 1.0,
-        kappa: p.kappa,
-    };
-    let iir = iir_correction(&fit, w)?;
+    // the printed kernel (r3, κ r3) as the ideal response (Eq D.2), against its
+    // response to the ramp's rectangular strain-rate pulse
+    let iir = iir_correction(p.r3, p.kappa * p.r3, w, p.fir_rate_hz)?;
     ctx.metric("kr_estimate_from_stresses", est_stress.k_r)?;
     ctx.metric("iir_correction_factor", iir.factor)?;
     // Eq D.11 from the mean stresses of §4.3.1 (the text prints ≈ 0.12)
@@ -1366,18 +1362,16 @@ fn run_estimates_lab(ctx: &Ctx, _: &NoParams) -> Result<()> {
         "msexta_t0_over_tn_eq_d4",
         t0_kernel / b.model.mech.natural_period(),
     )?;
-    let iir = f
-        .eq_d1
-        .map(|d1| springwing_metrics::muscle::iir_correction(&d1, f.ramp_s))
-        .transpose()?;
-    ctx.metric("iir_correction_factor", iir.map_or(f64::NAN, |c| c.factor))?;
+    // the IIR factor of the Eq D.1 fit's rates, as Fig 4.2 computed it
+    let iir = f.iir_factor;
+    ctx.metric("iir_correction_factor", iir.unwrap_or(f64::NAN))?;
     let out = Estimates {
         k_r,
         k_r_from_stresses: k_r,
         msexta_t0_over_tn: t0_ratio,
         max_async_force_n: max_async,
         f_sync_n: b.tuned.f_sync,
-        iir_correction_factor: iir.map_or(f64::NAN, |c| c.factor),
+        iir_correction_factor: iir.unwrap_or(f64::NAN),
         pulse_width_s: f.ramp_s,
     };
     std::fs::write(

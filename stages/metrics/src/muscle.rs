@@ -505,68 +505,113 @@ pub fn dsa_magnitude(p: &[f64; 7]) -> f64 {
     (hi.max(lo) - lo).max(0.0)
 }
 
-/// The infinite-impulse-response correction of §D.1.2 for an Eq D.1 fit
-/// `[K2, r2, K3, r3, K4, r4, c]` of the response to the stretch actually
-/// imposed: a ramp of width `pulse_s`, i.e. a rectangular strain-rate pulse
-/// of the same area as the ideal impulse (a step of the same strain).
+/// The infinite-impulse-response correction of §D.1.2: the model's dSA
+/// kernel (Eq D.2, `e^(−r4 t) − e^(−r3 t)`, K3 = K4) is the muscle's response
+/// to an ideal impulse of strain rate; the stretch actually imposed is a
+/// rectangular strain-rate pulse of width `pulse_width_s` and the same
+/// strain. Both responses are computed as the thesis's public code computes
+/// its dSA force: the kernel sampled at the system rate, cut one sample after
+/// it falls below 1 % of its peak, normalised to unit area (trapezoidal), and
+/// applied as a plain FIR tap sum to the sampled strain rate. Each response's
+/// dSA magnitude is measured as F_a is (§D.1.2): from the lowest force
+/// immediately after the stretch (the last sample of the pulse; for the
+/// impulse, its first) to the following peak. The factor is their ratio (the
+/// thesis prints 2.29); it does not depend on the kernel's normalisation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct IirCorrection {
     pub pulse_width_s: f64,
-    /// The fit, and the ideal (step) response whose pulse response it is.
-    pub fit: [f64; 7],
-    pub iir: [f64; 7],
-    pub fit_magnitude: f64,
+    pub rate_hz: f64,
+    pub r3: f64,
+    pub r4: f64,
+    /// Samples of the pulse (`round(pulse_width_s · rate_hz)`, at least 1).
+    pub pulse_samples: usize,
+    /// dSA magnitudes of the pulse response (as measured) and of the impulse
+    /// response (IIR), per unit strain and unit kernel area.
+    pub pulse_magnitude: f64,
     pub iir_magnitude: f64,
-    /// `iir_magnitude / fit_magnitude` (the thesis's 2.29).
+    /// `iir_magnitude / pulse_magnitude`.
     pub factor: f64,
 }
 
-/// [`IirCorrection`] of a fit. The fit is the measured (pulse) response, so
-/// the ideal response is found by deconvolution: an ideal term
-/// `K e^(−r t)` (t from the step) answers the pulse with
-/// `K (1 − e^(−r w))/(r w) e^(−r t′)` after it (t′ from the end of the
-/// pulse), so each exponential's amplitude is divided by that factor; the
-/// constant part (K3 + c, the long-time stiffness) is a step response and
-/// stays. The factor → 1 as the pulse gets short against every 1/r.
-pub fn iir_correction(fit: &[f64; 7], pulse_s: f64) -> Result<IirCorrection, MetricError> {
-    if !(pulse_s >= 0.0) || fit.iter().any(|v| !v.is_finite()) {
+/// The sampled dSA kernel of the thesis's code: `e^(−r4 t) − e^(−r3 t)` at
+/// `t = k/rate_hz`, cut one sample after it first falls below 1 % of its
+/// peak (after the peak), divided by its trapezoidal area.
+pub fn fir_kernel(r3: f64, r4: f64, rate_hz: f64) -> Result<Vec<f64>, MetricError> {
+    if !(r3 > r4 && r4 > 0.0 && rate_hz > 0.0 && r3.is_finite()) {
         return Err(MetricError::Invalid(format!(
-            "IIR correction of {fit:?} for a {pulse_s} s pulse"
+            "dSA kernel with r3 = {r3}, r4 = {r4} at {rate_hz} Hz (needs r3 > r4 > 0)"
         )));
     }
-    let spread = |r: f64| {
-        let x = r * pulse_s;
-        if x > 1e-12 {
-            (1.0 - (-x).exp()) / x
-        } else {
-            1.0
-        }
-    };
-    let [k2, r2, k3, r3, k4, r4, c] = *fit;
-    let k3i = k3 / spread(r3);
-    // K3 (1 − e^(−r3 t)) + c: only −K3 e^(−r3 t) is scaled, K3 + c stays
-    let iir = [
-        k2 / spread(r2),
-        r2,
-        k3i,
-        r3,
-        k4 / spread(r4),
-        r4,
-        k3 + c - k3i,
-    ];
-    let (fm, im) = (dsa_magnitude(fit), dsa_magnitude(&iir));
-    if !(fm > 0.0) {
+    let dt = 1.0 / rate_hz;
+    let peak = (-r4 * kernel_peak_time(r3, r4)).exp() - (-r3 * kernel_peak_time(r3, r4)).exp();
+    let n_max = ((60.0 / r4) * rate_hz).ceil() as usize + 2;
+    if n_max > 50_000_000 {
         return Err(MetricError::Invalid(format!(
-            "the fit {fit:?} has no delayed rise to correct"
+            "dSA kernel of {n_max} taps (r4 = {r4} at {rate_hz} Hz)"
+        )));
+    }
+    let t_pk = kernel_peak_time(r3, r4);
+    let mut g = Vec::new();
+    for k in 0..n_max {
+        let t = k as f64 * dt;
+        let v = (-r4 * t).exp() - (-r3 * t).exp();
+        g.push(v);
+        if t > t_pk && v < 0.01 * peak {
+            break;
+        }
+    }
+    let area: f64 = g.windows(2).map(|w| 0.5 * (w[0] + w[1]) * dt).sum();
+    if !(area > 0.0) {
+        return Err(MetricError::Invalid(format!(
+            "dSA kernel with r3 = {r3}, r4 = {r4} has no area at {rate_hz} Hz"
+        )));
+    }
+    Ok(g.into_iter().map(|v| v / area).collect())
+}
+
+/// [`IirCorrection`] for kernel rates `r3 > r4 > 0`, a pulse of
+/// `pulse_width_s` (≥ 0) sampled at `rate_hz`.
+pub fn iir_correction(
+    r3: f64,
+    r4: f64,
+    pulse_width_s: f64,
+    rate_hz: f64,
+) -> Result<IirCorrection, MetricError> {
+    if !(pulse_width_s >= 0.0 && pulse_width_s.is_finite()) {
+        return Err(MetricError::Invalid(format!(
+            "IIR correction for a {pulse_width_s} s pulse"
+        )));
+    }
+    let g = fir_kernel(r3, r4, rate_hz)?;
+    let dt = 1.0 / rate_hz;
+    let n = ((pulse_width_s * rate_hz).round() as usize).max(1);
+    // unit strain: the pulse is 1/(n dt) for n samples, the impulse 1/dt for one
+    let len = g.len() + n;
+    let pulse: Vec<f64> = (0..len)
+        .map(|k| {
+            let lo = k.saturating_sub(n - 1);
+            (lo..=k.min(g.len() - 1)).map(|j| g[j]).sum::<f64>() / (n as f64 * dt)
+        })
+        .collect();
+    let impulse: Vec<f64> = g.iter().map(|v| v / dt).collect();
+    let magnitude = |y: &[f64], from: usize| {
+        y[from..].iter().copied().fold(f64::NEG_INFINITY, f64::max) - y[from]
+    };
+    let (pm, im) = (magnitude(&pulse, n - 1), magnitude(&impulse, 0));
+    if !(pm > 0.0) {
+        return Err(MetricError::Invalid(format!(
+            "the response to a {pulse_width_s} s pulse (r3 = {r3}, r4 = {r4}) does not rise after it"
         )));
     }
     Ok(IirCorrection {
-        pulse_width_s: pulse_s,
-        fit: *fit,
-        iir,
-        fit_magnitude: fm,
+        pulse_width_s,
+        rate_hz,
+        r3,
+        r4,
+        pulse_samples: n,
+        pulse_magnitude: pm,
         iir_magnitude: im,
-        factor: im / fm,
+        factor: im / pm,
     })
 }
 
@@ -708,65 +753,74 @@ mod tests {
         assert!(phases(&[0.0; 10]).is_err());
     }
 
-    /// The response to the ramp actually imposed, by numerical convolution of
-    /// an ideal step response with the rectangular strain-rate pulse, sampled
-    /// from the end of the ramp (an independent reference for the IIR factor).
-    fn ramp_response(ideal: &[f64; 7], w: f64, t: &[f64]) -> Vec<f64> {
-        let m = 2000;
-        t.iter()
-            .map(|&tp| {
-                (0..m)
-                    .map(|j| sum_of_exponentials(tp + (j as f64 + 0.5) * w / m as f64, ideal))
-                    .sum::<f64>()
-                    / m as f64
-            })
-            .collect()
+    /// The continuous limit of [`iir_correction`], by closed form: the kernel
+    /// g(t) = e^(−r4 t) − e^(−r3 t) peaks at t0 with g(t0); its response to a
+    /// unit-strain rectangular pulse of width w is (G(t) − G(t − w))/w with
+    /// G(t) = (1 − e^(−r4 t))/r4 − (1 − e^(−r3 t))/r3, which peaks after the
+    /// pulse where g(t) = g(t − w) (bisection).
+    fn iir_closed_form(r3: f64, r4: f64, w: f64) -> f64 {
+        let g = |t: f64| (-r4 * t).exp() - (-r3 * t).exp();
+        let big_g = |t: f64| (1.0 - (-r4 * t).exp()) / r4 - (1.0 - (-r3 * t).exp()) / r3;
+        let y = |t: f64| (big_g(t) - big_g((t - w).max(0.0))) / w;
+        let (mut lo, mut hi) = (w, w + 50.0 / r4);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if g(mid) - g(mid - w) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let t0 = kernel_peak_time(r3, r4);
+        let area = 1.0 / r4 - 1.0 / r3;
+        (g(t0) / area) / ((y(lo) - y(w)) / area)
     }
 
     #[test]
-    fn iir_correction_deconvolves_the_measured_ramp_response() {
-        // An ideal step response with phase 2 and unequal K3, K4; the ramp of
-        // Fig 4.2 (6.37 ms).
-        let ideal = [0.4, 900.0, 0.5, 120.0, 0.6, 45.0, 0.3];
-        let w = 1.0 / (std::f64::consts::TAU * 25.0);
-        let t: Vec<f64> = (0..1500).map(|i| i as f64 * 1e-4).collect();
-        let measured = ramp_response(&ideal, w, &t);
-        let fit = fit_sum_of_exponentials(&t, &measured, &SumExpOptions::default()).unwrap();
-        assert!(fit.r_squared > 0.99999, "{fit:?}");
-        // reference: magnitudes of the ideal and the measured traces themselves
-        let ideal_trace: Vec<f64> = t.iter().map(|&x| sum_of_exponentials(x, &ideal)).collect();
-        let mag = |y: &[f64]| {
-            let imin = (1..y.len()).find(|&i| y[i] > y[i - 1]).unwrap() - 1;
-            y[imin..].iter().cloned().fold(f64::MIN, f64::max) - y[imin]
-        };
-        let reference = mag(&ideal_trace) / mag(&measured);
-        let c = iir_correction(&fit.values(), w).unwrap();
-        assert!(
-            (c.factor - reference).abs() < 0.01 * reference,
-            "{} vs {reference}",
-            c.factor
-        );
-        // the deconvolved response is the ideal one
-        for &x in &[0.002, 0.01, 0.03, 0.1] {
-            let (a, b) = (
-                sum_of_exponentials(x, &c.iir),
-                sum_of_exponentials(x, &ideal),
+    fn iir_correction_converges_to_the_closed_form() {
+        for &(r3, k, w) in &[
+            (123.4, 0.62, 0.00637),
+            (60.0, 0.3, 0.01),
+            (300.0, 0.8, 0.004),
+        ] {
+            let r4 = k * r3;
+            let reference = iir_closed_form(r3, r4, w);
+            // a fine FIR (the pulse an exact number of samples) is the continuous response
+            let fine = iir_correction(r3, r4, w, 4.0 / w * 1000.0).unwrap();
+            assert_eq!(fine.pulse_samples, 4000);
+            assert!(
+                (fine.factor - reference).abs() < 2e-3 * reference,
+                "{r3} {k} {w}: {} vs {reference}",
+                fine.factor
             );
-            assert!((a - b).abs() < 0.01 * b.abs(), "t = {x}: {a} vs {b}");
+            // and the 1 % cut of the kernel does not change the peaks
+            assert!(fine.iir_magnitude > fine.pulse_magnitude);
         }
     }
 
     #[test]
     fn iir_correction_limits() {
-        let fit = [0.0, 0.0, 1.0, 123.4, 1.0, 76.5, 0.0];
-        // no pulse width: no correction
-        assert!((iir_correction(&fit, 0.0).unwrap().factor - 1.0).abs() < 1e-12);
+        let (r3, r4) = (123.4, 0.62 * 123.4);
+        // a pulse of one sample is the impulse itself: no correction
+        let c = iir_correction(r3, r4, 0.0, 1e4).unwrap();
+        assert_eq!(c.pulse_samples, 1);
+        assert!((c.factor - 1.0).abs() < 1e-12, "{c:?}");
         // a longer pulse needs a larger correction
-        let a = iir_correction(&fit, 0.00637).unwrap().factor;
-        let b = iir_correction(&fit, 0.02).unwrap().factor;
+        let a = iir_correction(r3, r4, 0.00637, 1e4).unwrap().factor;
+        let b = iir_correction(r3, r4, 0.02, 1e4).unwrap().factor;
         assert!(a > 1.0 && b > a, "{a} {b}");
-        assert!(iir_correction(&[f64::NAN; 7], 0.01).is_err());
-        // a response without a delayed rise cannot be corrected
-        assert!(iir_correction(&[1.0, 100.0, 0.0, 10.0, 0.0, 1.0, 0.0], 0.01).is_err());
+        // the kernel's normalisation does not enter: the factor at 10 kHz is
+        // the discrete pulse's (64 samples), close to the continuous one
+        let cont = iir_closed_form(r3, r4, 64e-4);
+        assert!((a - cont).abs() < 0.03 * cont, "{a} vs {cont}");
+        assert!(iir_correction(r3, r3, 0.01, 1e4).is_err());
+        assert!(iir_correction(r3, 2.0 * r3, 0.01, 1e4).is_err());
+        assert!(iir_correction(r3, r4, f64::NAN, 1e4).is_err());
+        // the FIR kernel has unit trapezoidal area and ends below 1 % of its peak
+        let g = fir_kernel(r3, r4, 1e4).unwrap();
+        let area: f64 = g.windows(2).map(|w| 0.5 * (w[0] + w[1]) * 1e-4).sum();
+        assert!((area - 1.0).abs() < 1e-12);
+        let pk = g.iter().cloned().fold(0.0, f64::max);
+        assert!(*g.last().unwrap() < 0.01 * pk && g[g.len() - 2] >= 0.01 * pk);
     }
 }

@@ -242,25 +242,9 @@ fn table_d1_derived_values() {
 }
 
 #[test]
-fn iir_correction_procedure() {
-    // a kernel-shaped fit (phases 3-4 only) measured after the 6.37 ms ramp
-    let w = stretch_duration(25.0);
-    assert!((w - 6.366e-3).abs() < 1e-6);
-    let fit = springwing_simulation::dsa::DsaParams {
-        k2: 0.0,
-        k3: 1.0,
-        k4: 1.0,
-        offset: 0.0,
-        r3: 123.4,
-        psi: 10.0,
-        kappa: KAPPA_MSEXTA,
-    };
-    let c = iir_correction(&fit, w).unwrap();
-    assert!(c.factor > 1.0 && c.factor.is_finite(), "{c:?}");
-    // the Eq 3.2 offset (final tension) of a step response is kept
-    assert!((c.iir.offset - fit.offset).abs() < 1e-12);
-    // zero-width pulse: no correction
-    assert!((iir_correction(&fit, 0.0).unwrap().factor - 1.0).abs() < 1e-12);
+fn stretch_ramp_of_the_protocol() {
+    // strain ε0 at the in-vivo rate 2π f ε0 (§D.1.2) takes 1/(2π f)
+    assert!((stretch_duration(25.0) - 6.366e-3).abs() < 1e-6);
 }
 
 #[test]

@@ -16,7 +16,9 @@
 //!   transmits tension only (slack on shortening: no shortening
 //!   deactivation below the calcium level), and its anchorage creeps, so the
 //!   sensed strain — and with it the recruited force — declines during the
-//!   hold (phase 4);
+//!   hold (phase 4). The anchorage is a standard linear solid: it slips, at
+//!   the bridges' own detach rate, by a share of the stretch only, so the
+//!   rest of the tether keeps a sustained stretch activation;
 //! - the attached cross-bridges are elastic: their mean strain follows the
 //!   imposed strain rate and relaxes by strain-dependent detachment and
 //!   reattachment (phases 1 and 2 of the active force); the force of a
@@ -54,7 +56,7 @@ pub const PARAMS: &[&str] = &[
     "kinetics_cv",
     "stretch_sensitivity",
     "stretch_sensitivity_cv",
-    "tether_creep_rate",
+    "tether_creep_fraction",
     "xb_strain",
     "xb_relax_rate",
     "eccentric_max",
@@ -172,6 +174,8 @@ pub struct Muscle {
     pub g_det: f64,
     pub eps_s: f64,
     pub creep: f64,
+    /// Share of the tether's stretch that its anchorage can take up by creep.
+    pub creep_fraction: f64,
     pub x0: f64,
     pub r2: f64,
     pub ecc: f64,
@@ -217,7 +221,9 @@ impl Muscle {
             f_att,
             g_det,
             eps_s: m.stretch_sensitivity,
-            creep: g("tether_creep_rate")?,
+            // the anchorage slips by the bridges' own detachment (see the protocol)
+            creep: g_det,
+            creep_fraction: g("tether_creep_fraction")?,
             x0: g("xb_strain")?,
             r2: g("xb_relax_rate")?,
             ecc: g("eccentric_max")?,
@@ -300,7 +306,9 @@ impl Muscle {
         dd[MX_F] = (s[EPS] - s[MX_F]) / self.tau_fa;
         dd[MX_S] = (s[EPS] - s[MX_S]) / self.tau_sl;
         dd[XB] = s[EPS_DOT] - self.r2 * s[XB];
-        dd[TETHER] = self.creep * (s[EPS] - s[TETHER]);
+        // the anchorage creeps towards its share of the strain (a standard
+        // linear solid: the elastic rest of the tether keeps a sustained strain)
+        dd[TETHER] = self.creep * (self.creep_fraction * s[EPS] - s[TETHER]);
     }
 
     /// Active and passive force (N) at state `s`, time `t`.
@@ -544,8 +552,8 @@ pub struct DsaTruth {
     /// From the end of the commanded stretch to that peak, and to the minimum (s).
     pub delay_s: f64,
     pub t_min_s: f64,
-    /// Cycle-averaged stress (Pa) from the minimum to the release, its times
-    /// from the minimum (s).
+    /// Cycle-averaged stress (Pa) from the minimum to one stimulation period
+    /// before the release, its times from the minimum (s).
     pub hold: (Vec<f64>, Vec<f64>),
 }
 
@@ -580,7 +588,9 @@ pub fn dsa_truth(p: &Protocol, d: &ErgoDesign, moth: &Moth) -> Result<DsaTruth, 
     let avg = period_mean(&stress, PER_PERIOD);
     let idx = |t: f64| ((t / h).round() as usize).min(avg.len() - 1);
     let [_, t_h, t_r, _, _] = tr.marks;
-    let (e, r) = (idx(t_h), idx(t_r));
+    // the hold ends one stimulation period before the release: the period
+    // mean of a later sample averages in the release's fall of force
+    let (e, r) = (idx(t_h), idx(t_r - 1.0 / d.stim_hz));
     // up to the phase-1 peak, then down to the first local minimum
     let mut i = e;
     while i + 1 < r && avg[i + 1] >= avg[i] {
@@ -876,6 +886,27 @@ mod tests {
             .cloned()
             .fold(f64::MAX, f64::min);
         assert!(low >= b0 * (1.0 - 1e-4), "{low} vs {b0}");
+    }
+
+    #[test]
+    fn the_truths_hold_ends_before_the_release_reaches_its_period_mean() {
+        let p = protocol();
+        let d: ErgoDesign = p.design().unwrap();
+        let m = nominal(&p).unwrap();
+        let t = dsa_truth(&p, &d, &m).unwrap();
+        let tl = Timeline::new(&d);
+        // the last sample of the hold, plus half the averaging period, is
+        // still before the release command
+        let last = tl.t_h + t.t_min_s + t.hold.0.last().unwrap();
+        assert!(
+            last + 0.5 / d.stim_hz <= tl.t_r + 1e-9,
+            "{last} vs {}",
+            tl.t_r
+        );
+        // and the hold's stress never shows the release's fall: it stays above
+        // the pre-stretch tetanic level minus F_a
+        let lowest = t.hold.1.iter().cloned().fold(f64::MAX, f64::min);
+        assert!(lowest > t.hold.1[0] - t.f_a_pa, "{lowest}");
     }
 
     #[test]

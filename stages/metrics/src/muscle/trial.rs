@@ -8,8 +8,10 @@
 //!   after the stretch's force spike into a false minimum and peak.
 //! - F_a and its delay: [`super::dsa_response`].
 //! - Eq D.2 (phases 3–4): [`super::fit_kernel`] on the stress from the
-//!   minimum after the stretch to the start of the release, normalised to
-//!   0 at the minimum and 1 at the peak.
+//!   minimum after the stretch to one stimulation period before the start of
+//!   the release (the period mean of a later sample already averages in the
+//!   release's fall of force), normalised to 0 at the minimum and 1 at the
+//!   peak.
 //! - Delayed shortening deactivation: a delayed fall of force after the
 //!   release, below what the force had already recovered to, followed by a
 //!   recovery (a valley). Its depth is the deepest such valley from the
@@ -75,7 +77,8 @@ pub fn analyse(
         .collect();
     let ph = phases(length)?;
     let dsa = dsa_response(t, &stress, &ph, o.tetanus_window_s, o.min_search_s)?;
-    let kernel = hold_kernel(t, &stress, &dsa, ph.release_start).map_err(|e| e.to_string());
+    let hold_end = hold_end(t, ph.release_start, o.stimulation_hz);
+    let kernel = hold_kernel(t, &stress, &dsa, hold_end).map_err(|e| e.to_string());
     let stim_off = stimulation_off(t, stimulus);
     let shortening_dip_kpa = stim_off
         .ok_or_else(|| "no stimulation in the stimulus record".to_string())
@@ -93,17 +96,29 @@ pub fn analyse(
     })
 }
 
-/// Eq D.2 on phases 3–4: from the minimum to the start of the release.
+/// End (exclusive) of the hold that the stimulation-period mean does not mix
+/// with the release: one period before the release starts.
+pub fn hold_end(t: &[f64], release_start: usize, stimulation_hz: f64) -> usize {
+    let r = release_start.min(t.len() - 1);
+    t.partition_point(|&v| v < t[r] - 1.0 / stimulation_hz)
+}
+
+/// Eq D.2 on phases 3–4: from the minimum to `end` (exclusive).
 fn hold_kernel(
     t: &[f64],
     stress: &[f64],
     d: &DsaResponse,
-    release_start: usize,
+    end: usize,
 ) -> Result<KernelFit, MetricError> {
     if !(d.f_a > 0.0) {
         return Err(MetricError::Invalid("no rise after the minimum".into()));
     }
-    let range = d.i_min..release_start;
+    if end <= d.i_min + 8 {
+        return Err(MetricError::Invalid(
+            "the hold ends before the delayed rise".into(),
+        ));
+    }
+    let range = d.i_min..end;
     let x: Vec<f64> = t[range.clone()].iter().map(|v| v - t[d.i_min]).collect();
     let y: Vec<f64> = stress[range]
         .iter()
@@ -357,6 +372,10 @@ mod tests {
         // phase-2 tail, so only roughly
         let k = a.kernel.as_ref().unwrap();
         assert!((k.r3.value - 60.0).abs() < 25.0, "{k:?}");
+        // the fitted hold is phases 3–4 only: the release's fall of force,
+        // which the period mean smears into the hold's last 3 ms, is left out
+        // (with it R² was 0.996)
+        assert!(k.r_squared > 0.999, "{k:?}");
         assert!(
             a.shortening_dip_kpa.clone().unwrap() < 0.2,
             "{:?}",
@@ -369,6 +388,20 @@ mod tests {
             t_min_s: a.dsa.t_min_s,
         };
         assert_eq!(delayed_rise(&[r, r]), (2, true));
+    }
+
+    #[test]
+    fn the_fitted_hold_ends_before_the_period_mean_reaches_the_release() {
+        let fs = 10_000.0;
+        let t: Vec<f64> = (0..5000).map(|i| i as f64 / fs).collect();
+        let period = (fs / 150.0_f64).round() as usize;
+        for release in [1000, 2500, 4999] {
+            let end = hold_end(&t, release, 150.0);
+            // the centred window of the last fitted sample stops short of the release
+            assert!(end - 1 + period / 2 < release, "{end} {release}");
+            // and no more than one period is given up
+            assert!(release - end <= period + 1, "{end} {release}");
+        }
     }
 
     #[test]

@@ -123,52 +123,6 @@ pub fn async_ratio(f_a: f64, f_tet: f64) -> f64 {
     f_a / (f_a + f_tet)
 }
 
-/// IIR correction of §D.1.2 for a sum-of-exponentials fit measured after a
-/// rectangular strain-rate pulse of width `w` (s): the deconvolution of
-/// `springwing_metrics::muscle::iir_correction` (one implementation), with
-/// the parameters in the Eq 3.2 form. Returned: the IIR parameters and the
-/// scalar = dSA magnitude (peak − lowest force after the stretch) of the IIR
-/// over that of the fit.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
-pub struct IirCorrection {
-    pub pulse_width_s: f64,
-    pub fit: crate::dsa::DsaParams,
-    pub iir: crate::dsa::DsaParams,
-    pub fit_magnitude: f64,
-    pub iir_magnitude: f64,
-    pub factor: f64,
-}
-
-pub fn iir_correction(
-    fit: &crate::dsa::DsaParams,
-    pulse_width_s: f64,
-) -> Result<IirCorrection, springwing_metrics::MetricError> {
-    // Eq 3.2 (final tension C = c + K3) as Eq D.1 [K2, r2, K3, r3, K4, r4, c]
-    let d1 = [
-        fit.k2,
-        fit.r2(),
-        fit.k3,
-        fit.r3,
-        fit.k4,
-        fit.r4(),
-        fit.final_tension() - fit.k3,
-    ];
-    let c = springwing_metrics::muscle::iir_correction(&d1, pulse_width_s)?;
-    let mut iir = *fit;
-    iir.k2 = c.iir[0];
-    iir.k3 = c.iir[2];
-    iir.k4 = c.iir[4];
-    iir.offset = c.iir[2] + c.iir[6];
-    Ok(IirCorrection {
-        pulse_width_s,
-        fit: *fit,
-        iir,
-        fit_magnitude: c.fit_magnitude,
-        iir_magnitude: c.iir_magnitude,
-        factor: c.factor,
-    })
-}
-
 /// Stretch-ramp duration of the §D.1.2 protocol: strain ε0 at rate 2π f ε0,
 /// i.e. 1/(2π f) (6.37 ms at 25 Hz).
 pub fn stretch_duration(f_hz: f64) -> f64 {
