@@ -29,7 +29,9 @@ pub struct MothAnalysis {
     /// The force is averaged over one period of the stimulation before F_a
     /// and the fits (the thesis states no filter; see `muscle::trial`).
     pub stimulation_hz: f64,
-    /// Tetanic stress: mean over this window before the stretch (s).
+    /// Tetanic stress: mean over this window (s), ending one stimulation
+    /// period before the stretch (the period mean mixes the stretch into the
+    /// half period before it).
     pub tetanus_window_s: f64,
     /// "Immediately following stretch": the minimum is searched in this window (s).
     pub min_search_s: f64,
@@ -44,7 +46,7 @@ impl Default for MothAnalysis {
     fn default() -> Self {
         Self {
             stimulation_hz: 150.0,
-            tetanus_window_s: 0.05,
+            tetanus_window_s: 0.02,
             min_search_s: 0.015,
             trace_rate_hz: 2000.0,
             fir_rate_hz: 10_000.0,
@@ -795,6 +797,6 @@ fn fig4_2_caption(
         format!(" Excluded: {}.", ind.excluded.join("; "))
     };
     format!(
-        "M. sexta DLM on the ergometer (virtual twin), 150 Hz tetanic stimulation, stretch–hold–release–hold of 4.5 % at 2π·25 Hz·ε. Force averaged over one stimulation period (our choice, to remove the tetanic ripple without ringing), divided by the cross-sectional area and by each individual's tetanic stress (mean of the 50 ms before the stretch). (b) individuals (grey) and mean; (c) the hold with the Eq D.1 fit; (e) F#sub[a] and tetanic stress per individual. {rise} Tetanic stress {tet:.0} ± {tet_sd:.0} kN/m² (thesis 203 ± 44, injected as the twin's specimen property); F#sub[a] (lowest stress in the 15 ms after the stretch to the following peak) {fa:.1} ± {fa_sd:.1} kN/m² (thesis 32.1 ± 9.9) peaking {dl:.1} ± {dl_sd:.1} ms after the end of the stretch (thesis 29.0 ± 6.6 ms; both means are the twin's calibration targets, the spreads are predictions); F#sub[a] = {r:.1} ± {r_sd:.1} % of tetanus (thesis 36.2 ± 13.6 %, which equals 2.29 × 32.1/203, the IIR-scaled ratio of its own means). Eq D.11 share F#sub[a]/(F#sub[a] + F#sub[tet]) = {share:.3} (thesis ≈ 0.12). {dsd} {fit} Eq D.2 fits per individual (phases 3–4, from the minimum to the release, normalised): r#sub[3] = {r3:.1} ± {r3_sd:.1} s⁻¹ (thesis 123.4 ± 52.6, temperature-scaled to ambient by Molloy's Eq 2–3, which the thesis does not give), κ = {k:.2} ± {k_sd:.2} (thesis 0.62), t#sub[0] = {t0:.1} ± {t0_sd:.1} ms after the minimum (mean ± sd, n = {n}). {iir_txt} Not drawn: the twitch stress (the protocol has no twitch), panel (a) (photo) and panel (d) (Fig 4.2d).{excl}"
+        "M. sexta DLM on the ergometer (virtual twin), 150 Hz tetanic stimulation, stretch–hold–release–hold of 4.5 % at 2π·25 Hz·ε. Force averaged over one stimulation period (our choice, to remove the tetanic ripple without ringing), divided by the cross-sectional area and by each individual's tetanic stress (mean over the window ending one stimulation period before the stretch). (b) individuals (grey) and mean; (c) the hold with the Eq D.1 fit; (e) F#sub[a] and tetanic stress per individual. {rise} Tetanic stress {tet:.0} ± {tet_sd:.0} kN/m² (thesis 203 ± 44, injected as the twin's specimen property); F#sub[a] (lowest stress in the 15 ms after the stretch to the following peak) {fa:.1} ± {fa_sd:.1} kN/m² (thesis 32.1 ± 9.9) peaking {dl:.1} ± {dl_sd:.1} ms after the end of the stretch (thesis 29.0 ± 6.6 ms; both means are the twin's calibration targets, the spreads are predictions); F#sub[a] = {r:.1} ± {r_sd:.1} % of tetanus (thesis 36.2 ± 13.6 %, which equals 2.29 × 32.1/203, the IIR-scaled ratio of its own means). Eq D.11 share F#sub[a]/(F#sub[a] + F#sub[tet]) = {share:.3} (thesis ≈ 0.12). {dsd} {fit} Eq D.2 fits per individual (phases 3–4, from the minimum to the release, normalised): r#sub[3] = {r3:.1} ± {r3_sd:.1} s⁻¹ (thesis 123.4 ± 52.6, temperature-scaled to ambient by Molloy's Eq 2–3, which the thesis does not give), κ = {k:.2} ± {k_sd:.2} (thesis 0.62), t#sub[0] = {t0:.1} ± {t0_sd:.1} ms after the minimum (mean ± sd, n = {n}). {iir_txt} Not drawn: the twitch stress (the protocol has no twitch), panel (a) (photo) and panel (d) (Fig 4.2d).{excl}"
     )
 }

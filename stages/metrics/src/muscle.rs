@@ -91,21 +91,28 @@ pub struct DsaResponse {
     pub i_peak: usize,
 }
 
-/// F_a, its delay and the tetanic level of a (filtered) force record.
+/// F_a, its delay and the tetanic level of a (filtered) force record. The
+/// tetanic window of `tetanus_window` seconds ends `guard` seconds before the
+/// stretch starts (a centred average of the force over one stimulation
+/// period mixes the stretch's phase-1 rise into the half period before it).
 pub fn dsa_response(
     t: &[f64],
     force: &[f64],
     ph: &Phases,
     tetanus_window: f64,
+    guard: f64,
     min_search: f64,
 ) -> Result<DsaResponse, MetricError> {
     crate::check_len(t.len(), force.len())?;
     let t_s = t[ph.stretch_start];
-    let a = t.partition_point(|&v| v < t_s - tetanus_window);
-    if ph.stretch_start <= a + 1 {
+    let b = t
+        .partition_point(|&v| v < t_s - guard.max(0.0))
+        .min(ph.stretch_start);
+    let a = t.partition_point(|&v| v < t_s - guard.max(0.0) - tetanus_window);
+    if b <= a + 1 {
         return Err(MetricError::Invalid("no record before the stretch".into()));
     }
-    let tetanus = force[a..ph.stretch_start].iter().sum::<f64>() / (ph.stretch_start - a) as f64;
+    let tetanus = force[a..b].iter().sum::<f64>() / (b - a) as f64;
     let t_e = t[ph.stretch_end];
     // A filtered (period-averaged) force still climbs to its phase-1 peak
     // after the end of the stretch: the minimum is searched after that peak,
@@ -745,12 +752,34 @@ mod tests {
                 }
             })
             .collect();
-        let d = dsa_response(&t, &force, &ph, 0.05, 0.01).unwrap();
+        let d = dsa_response(&t, &force, &ph, 0.05, 0.0, 0.01).unwrap();
         assert!((d.tetanus - 1.0).abs() < 1e-12);
         assert!((d.f_a - 0.2).abs() < 1e-3, "{d:?}");
         assert!((d.delay_s - kernel_peak_time(100.0, 60.0)).abs() < 2e-4);
         assert!((async_force_ratio(d.f_a, d.tetanus) - 0.2 / 1.2).abs() < 1e-3);
         assert!(phases(&[0.0; 10]).is_err());
+    }
+
+    #[test]
+    fn the_tetanic_window_stops_short_of_the_averaged_stretch() {
+        // a force of 1 that steps to 2 when the stretch starts, averaged over
+        // one 150 Hz period (67 samples at 10 kHz), as the trial analysis does
+        let fs = 10_000.0;
+        let t: Vec<f64> = (0..3000).map(|i| i as f64 / fs).collect();
+        let len: Vec<f64> = t
+            .iter()
+            .map(|&s| ((s - 0.2) / 0.005).clamp(0.0, 1.0) * (s < 0.25) as u8 as f64)
+            .collect();
+        let ph = phases(&len).unwrap();
+        let raw: Vec<f64> = (0..t.len())
+            .map(|i| if i >= ph.stretch_start { 2.0 } else { 1.0 })
+            .collect();
+        let avg = springwing_signal::moving_average::moving_average(&raw, 67).unwrap();
+        let guarded = dsa_response(&t, &avg, &ph, 0.02, 1.0 / 150.0, 0.01).unwrap();
+        assert!((guarded.tetanus - 1.0).abs() < 1e-12, "{guarded:?}");
+        // without the guard the averaged step leaks into the tetanic level
+        let bare = dsa_response(&t, &avg, &ph, 0.02, 0.0, 0.01).unwrap();
+        assert!(bare.tetanus > 1.01, "{bare:?}");
     }
 
     /// The continuous limit of [`iir_correction`], by closed form: the kernel

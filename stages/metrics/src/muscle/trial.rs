@@ -29,7 +29,8 @@ use crate::MetricError;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TrialOptions {
     pub stimulation_hz: f64,
-    /// Tetanic stress: mean over this window before the stretch (s).
+    /// Tetanic stress: mean over this window (s), ending one stimulation
+    /// period before the stretch.
     pub tetanus_window_s: f64,
     /// "Immediately following stretch" (and the release): the minimum is
     /// searched in this window (s).
@@ -76,7 +77,15 @@ pub fn analyse(
         .map(|f| f / csa / 1e3)
         .collect();
     let ph = phases(length)?;
-    let dsa = dsa_response(t, &stress, &ph, o.tetanus_window_s, o.min_search_s)?;
+    // the period mean mixes the stretch into the half period before it
+    let dsa = dsa_response(
+        t,
+        &stress,
+        &ph,
+        o.tetanus_window_s,
+        1.0 / o.stimulation_hz,
+        o.min_search_s,
+    )?;
     let hold_end = hold_end(t, ph.release_start, o.stimulation_hz);
     let kernel = hold_kernel(t, &stress, &dsa, hold_end).map_err(|e| e.to_string());
     let stim_off = stimulation_off(t, stimulus);
