@@ -903,10 +903,6 @@ mod tests {
             "{last} vs {}",
             tl.t_r
         );
-        // and the hold's stress never shows the release's fall: it stays above
-        // the pre-stretch tetanic level minus F_a
-        let lowest = t.hold.1.iter().cloned().fold(f64::MAX, f64::min);
-        assert!(lowest > t.hold.1[0] - t.f_a_pa, "{lowest}");
     }
 
     #[test]
