@@ -29,21 +29,27 @@ pub struct MothAnalysis {
     /// The force is averaged over one period of the stimulation before F_a
     /// and the fits (the thesis states no filter; see `muscle::trial`).
     pub stimulation_hz: f64,
-    /// Tetanic stress: mean over this window before the stretch (s).
+    /// Tetanic stress: mean over this window (s), ending one stimulation
+    /// period before the stretch (the period mean mixes the stretch into the
+    /// half period before it).
     pub tetanus_window_s: f64,
     /// "Immediately following stretch": the minimum is searched in this window (s).
     pub min_search_s: f64,
     /// Samples per second of the plotted traces (and of the Eq D.1 fit to their mean).
     pub trace_rate_hz: f64,
+    /// System rate of the dSA FIR filter of the IIR correction (the thesis's
+    /// Δt = 1e-4 s, §D.1.3–D.1.6).
+    pub fir_rate_hz: f64,
 }
 
 impl Default for MothAnalysis {
     fn default() -> Self {
         Self {
             stimulation_hz: 150.0,
-            tetanus_window_s: 0.05,
+            tetanus_window_s: 0.02,
             min_search_s: 0.015,
             trace_rate_hz: 2000.0,
+            fir_rate_hz: 10_000.0,
         }
     }
 }
@@ -53,7 +59,8 @@ impl Params for MothAnalysis {
         positive("stimulation_hz", self.stimulation_hz)?;
         positive("tetanus_window_s", self.tetanus_window_s)?;
         positive("min_search_s", self.min_search_s)?;
-        positive("trace_rate_hz", self.trace_rate_hz)
+        positive("trace_rate_hz", self.trace_rate_hz)?;
+        positive("fir_rate_hz", self.fir_rate_hz)
     }
 }
 
@@ -410,7 +417,9 @@ fn run_fig4_2(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
         .iter()
         .copied()
         .fold(f64::INFINITY, f64::min)
-        * 1e-3;
+        * 1e-3
+        // the period mean of a later sample averages in the release (muscle::trial::hold_end)
+        - 1.0 / p.stimulation_hz;
     let (ht, hy): (Vec<f64>, Vec<f64>) = tr
         .mean
         .iter()
@@ -419,10 +428,10 @@ fn run_fig4_2(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
         .unzip();
     let d1 = muscle::fit_sum_of_exponentials(&ht, &hy, &muscle::SumExpOptions::default());
     let ramp_s = s_mean(ind.v("ramp_ms")) * 1e-3;
-    let iir = d1
-        .as_ref()
-        .ok()
-        .map(|f| muscle::iir_correction(&f.values(), ramp_s));
+    // the IIR correction of the fitted rates (the kernel Eq D.2 with r3, r4 of Eq D.1)
+    let iir = d1.as_ref().ok().map(|f| {
+        muscle::iir_correction(f.params[3].value, f.params[5].value, ramp_s, p.fir_rate_hz)
+    });
     if let Ok(f) = &d1 {
         for (n, e) in ["K2", "r2", "K3", "r3", "K4", "r4", "c"]
             .iter()
@@ -439,6 +448,10 @@ fn run_fig4_2(ctx: &Ctx, p: &MothAnalysis) -> Result<()> {
         "f_a_pct_tetanus_iir_mean",
         s("f_a_pct_tetanus").0 * iir_factor,
     )?;
+    // §4.3.3's 36.2 % is 2.29 × 32.1/203: the IIR-scaled ratio of the means
+    let of_means = s("f_a_kpa").0 / s("tetanus_kpa").0 * 100.0;
+    ctx.metric("f_a_pct_tetanus_of_means", of_means)?;
+    ctx.metric("f_a_pct_tetanus_iir_of_means", of_means * iir_factor)?;
     let share = muscle::async_force_ratio(s("f_a_kpa").0, s("tetanus_kpa").0);
     ctx.metric("eq_d11_async_share", share)?;
     let found = findings(&ind, &d1, iir_factor);
@@ -767,10 +780,14 @@ fn fig4_2_caption(
     let (t0, t0_sd) = s("t0_ms");
     let iir_txt = match iir {
         Some(c) => format!(
-            "IIR correction (§D.1.2): the Eq D.1 fit is the response to the {:.2} ms ramp actually imposed; deconvolving it by that rectangular strain-rate pulse (each exponential's amplitude divided by (1 − e#super[−rw])/(rw)) gives the response to an ideal step of the same strain, whose dSA magnitude is {:.2} times the fit's (thesis: 2.29), so F#sub[a] = {:.1} % of tetanus IIR-corrected.",
+            "IIR correction (§D.1.2): the dSA kernel (Eq D.2) with the Eq D.1 fit's r#sub[3] = {:.1}, r#sub[4] = {:.1} s⁻¹ is the response to an ideal strain-rate impulse; applied as the thesis's FIR (unit-area kernel, {:.0} Hz tap sum) to the rectangular strain-rate pulse of the {:.2} ms ramp actually imposed, its dSA magnitude (lowest force after the stretch to the peak) is 1/{:.2} of the impulse's (thesis: 2.29), so F#sub[a] = {:.1} % of tetanus IIR-corrected ({:.1} % from the ratio of the means, the reading of the thesis's 36.2 %).",
+            c.r3,
+            c.r4,
+            c.rate_hz,
             c.pulse_width_s * 1e3,
             c.factor,
-            r * c.factor
+            r * c.factor,
+            fa / tet * 100.0 * c.factor
         ),
         None => "IIR correction not computed (no Eq D.1 fit with a delayed rise).".into(),
     };
@@ -780,6 +797,6 @@ fn fig4_2_caption(
         format!(" Excluded: {}.", ind.excluded.join("; "))
     };
     format!(
-        "M. sexta DLM on the ergometer (virtual twin), 150 Hz tetanic stimulation, stretch–hold–release–hold of 4.5 % at 2π·25 Hz·ε. Force averaged over one stimulation period (our choice, to remove the tetanic ripple without ringing), divided by the cross-sectional area and by each individual's tetanic stress (mean of the 50 ms before the stretch). (b) individuals (grey) and mean; (c) the hold with the Eq D.1 fit; (e) F#sub[a] and tetanic stress per individual. {rise} Tetanic stress {tet:.0} ± {tet_sd:.0} kN/m² (thesis 203 ± 44, injected as the twin's specimen property); F#sub[a] (lowest stress in the 15 ms after the stretch to the following peak) {fa:.1} ± {fa_sd:.1} kN/m² (thesis 32.1 ± 9.9) peaking {dl:.1} ± {dl_sd:.1} ms after the end of the stretch (thesis 29.0 ± 6.6 ms; both means are the twin's calibration targets, the spreads are predictions); F#sub[a] = {r:.1} ± {r_sd:.1} % of tetanus (thesis 36.2 ± 13.6 %, which equals 2.29 × 32.1/203, the IIR-scaled ratio of its own means). Eq D.11 share F#sub[a]/(F#sub[a] + F#sub[tet]) = {share:.3} (thesis ≈ 0.12). {dsd} {fit} Eq D.2 fits per individual (phases 3–4, from the minimum to the release, normalised): r#sub[3] = {r3:.1} ± {r3_sd:.1} s⁻¹ (thesis 123.4 ± 52.6, temperature-scaled to ambient by Molloy's Eq 2–3, which the thesis does not give), κ = {k:.2} ± {k_sd:.2} (thesis 0.62), t#sub[0] = {t0:.1} ± {t0_sd:.1} ms after the minimum (mean ± sd, n = {n}). {iir_txt} Not drawn: the twitch stress (the protocol has no twitch), panel (a) (photo) and panel (d) (Fig 4.2d).{excl}"
+        "M. sexta DLM on the ergometer (virtual twin), 150 Hz tetanic stimulation, stretch–hold–release–hold of 4.5 % at 2π·25 Hz·ε. Force averaged over one stimulation period (our choice, to remove the tetanic ripple without ringing), divided by the cross-sectional area and by each individual's tetanic stress (mean over the window ending one stimulation period before the stretch). (b) individuals (grey) and mean; (c) the hold with the Eq D.1 fit; (e) F#sub[a] and tetanic stress per individual. {rise} Tetanic stress {tet:.0} ± {tet_sd:.0} kN/m² (thesis 203 ± 44, injected as the twin's specimen property); F#sub[a] (lowest stress in the 15 ms after the stretch to the following peak) {fa:.1} ± {fa_sd:.1} kN/m² (thesis 32.1 ± 9.9) peaking {dl:.1} ± {dl_sd:.1} ms after the end of the stretch (thesis 29.0 ± 6.6 ms; both means are the twin's calibration targets, the spreads are predictions); F#sub[a] = {r:.1} ± {r_sd:.1} % of tetanus (thesis 36.2 ± 13.6 %, which equals 2.29 × 32.1/203, the IIR-scaled ratio of its own means). Eq D.11 share F#sub[a]/(F#sub[a] + F#sub[tet]) = {share:.3} (thesis ≈ 0.12). {dsd} {fit} Eq D.2 fits per individual (phases 3–4, from the minimum to the release, normalised): r#sub[3] = {r3:.1} ± {r3_sd:.1} s⁻¹ (thesis 123.4 ± 52.6, temperature-scaled to ambient by Molloy's Eq 2–3, which the thesis does not give), κ = {k:.2} ± {k_sd:.2} (thesis 0.62), t#sub[0] = {t0:.1} ± {t0_sd:.1} ms after the minimum (mean ± sd, n = {n}). {iir_txt} Not drawn: the twitch stress (the protocol has no twitch), panel (a) (photo) and panel (d) (Fig 4.2d).{excl}"
     )
 }
