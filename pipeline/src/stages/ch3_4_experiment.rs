@@ -210,7 +210,7 @@ impl Row {
     }
 }
 
-const NUMS: [&str; 34] = [
+const NUMS: [&str; 36] = [
     "mu",
     "stiffness",
     "r3",
@@ -239,6 +239,8 @@ const NUMS: [&str; 34] = [
     "mu_hat",
     "contact_s",
     "pp_cv",
+    "transitions_fluct",
+    "entrained",
     "torque_range_before",
     "torque_range_held",
     "async_first_pp_deg",
@@ -460,6 +462,7 @@ fn analyse(trial: &Trial, p: &Ch34Analysis) -> Result<Row> {
             row.regime = oscillating(tr.oscillating);
             row.motion("", &tr.motion);
             row.set("pp_cv", tr.pp_cv);
+            row.set("transitions_fluct", tr.transitions_fluctuation);
             for (name, m) in [
                 ("async_first", tr.async_first),
                 ("async_last", tr.async_last),
@@ -574,10 +577,12 @@ fn forced_row(
             row.guess("kr", amp / trial.param_f64("sync_torque")?);
         }
     } else {
+        // entrained: periodic at the drive frequency. A quasi-periodic
+        // motion beating slowly near the tongue's edge also has its spectral
+        // peak within the tolerance of f_s, but its cycle periods vary.
         let f_s = opt(trial, "f_s_hz");
-        let locked = w
-            .f_fft
-            .is_some_and(|f| (f / f_s - 1.0).abs() <= p.entrain_tol);
+        let locked = w.entrained(f_s, p.entrain_tol, p.periodic_cv);
+        row.set("entrained", if locked { 1.0 } else { 0.0 });
         row.guess("entrained", if locked { 1.0 } else { 0.0 });
         let sd = w.motion.summary.pp_sd.to_degrees();
         if sd >= 1.0 {
@@ -860,7 +865,7 @@ fn slope_of(x: &[f64], y: &[f64]) -> f64 {
     springwing_signal::fits::linear_fit(x, y).map_or(f64::NAN, |f| f.slope.value)
 }
 
-const RULE: &str = "Regimes by our rule (the text describes them in words only): no oscillation when fewer than 3 cycles of at least 2° peak-to-peak follow the start pulse; stable when such cycles continue into the last quarter of the record at no less than half the earlier mean amplitude; borderline otherwise.";
+const RULE: &str = "Regimes by our rule (the text describes them in words only): stable when cycles of at least 2° peak-to-peak continue into the last quarter of the record at no less than half the earlier mean amplitude; a motion that dies out is borderline (“oscillates for a few periods before decaying”) when its first 3 such cycles after the start pulse all keep at least half the first one's amplitude, and no oscillation (the perturbation decays) when it falls below half sooner or fewer than 3 such cycles follow the pulse.";
 
 pub fn fig3_9() -> Stage {
     tested_fig_stage("fig3_9", run_fig3_9)
@@ -1118,14 +1123,31 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     ));
     let mut found = Vec::new();
     if let Some(&i) = change.first() {
+        let mut step = osc::findings::higher_amplitude_lower_frequency(
+            (t.n("before_pp_deg", i), t.n("before_f_hz", i)),
+            (t.n("after_pp_deg", i), t.n("after_f_hz", i)),
+        );
+        // the thesis's own model at the inertias before and after t*
+        let (i0, i1) = (t.n("inertia", i), t.n("inertia_after", i));
+        let ((a0, f0), (a1, f1)) = (ch3_model(&t, i, i0), ch3_model(&t, i, i1));
+        if !step.holds && a1 < a0 {
+            let (k, r3, ka) = (t.n("stiffness", i), t.n("r3", i), t.n("kappa", i));
+            let mu_c = |ii: f64| ii * (1.0 + ka) / (1.0 - ka) * (ka * r3 * r3 - k / ii);
+            step.detail.push_str(&format!(
+                ". The thesis contradicts itself at the stated κ and fixed μ = {}: by Eq 3.25 with Eq 3.15 the Hopf threshold (Eq 3.31) μ_c = I (1 + κ)/(1 − κ) (κ r3² − k/I) rises from {:.2} to {:.2} with the added inertia, so its own model gives the amplitude falling (I = {:.2}e-3: {a0:.1}° at {f0:.2} Hz, I = {:.2}e-3: {a1:.1}°{})",
+                t.n("mu", i),
+                mu_c(i0),
+                mu_c(i1),
+                i0 * 1e3,
+                i1 * 1e3,
+                if f1.is_finite() { format!(" at {f1:.2} Hz") } else { ", no oscillation".into() }
+            ));
+        }
         found.push(finding(
             "Figure 3.10",
             "As soon as the inertia changes at t = t*, the asynchronous flapper adjusts to the new loads, increasing in amplitude and decreasing in frequency",
             "§3.3.2, Fig 3.10a",
-            osc::findings::higher_amplitude_lower_frequency(
-                (t.n("before_pp_deg", i), t.n("before_f_hz", i)),
-                (t.n("after_pp_deg", i), t.n("after_f_hz", i)),
-            ),
+            step,
         ));
     }
     // every inertia of the sweep: one without oscillation has amplitude 0
@@ -1658,7 +1680,7 @@ fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         .collect();
     let fluct: Vec<(f64, f64)> = rows
         .iter()
-        .map(|&i| (t.n("fs_over_fa", i), t.n("pp_cv", i)))
+        .map(|&i| (t.n("fs_over_fa", i), t.n("transitions_fluct", i)))
         .collect();
     let found = [
         finding(
@@ -1671,7 +1693,11 @@ fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
             "Figure 4.6",
             "Smooth transitions occur only when the synchronous and emergent asynchronous frequencies are matched; in all other cases, including nearly matched, there is interference",
             "§4.6.2, Fig 4.6 caption",
-            osc::findings::smooth_only_when_matched(&fluct, 2.0),
+            osc::findings::smooth_only_when_matched(
+                &fluct,
+                springwing_metrics::transition::SMOOTH_FLUCTUATION,
+                springwing_metrics::transition::FLUCTUATING,
+            ),
         ),
     ];
     evidence::write_findings(ctx, &found)?;
@@ -1727,7 +1753,8 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
             })
             .collect();
         let sd: Vec<f64> = r.iter().map(|&i| t.n("pp_sd_deg", i)).collect();
-        let bands = osc::entrainment_bands(&fs, &f, p.entrain_tol)?;
+        let locked: Vec<bool> = r.iter().map(|&i| t.n("entrained", i) == 1.0).collect();
+        let bands = osc::entrained_bands(&fs, &locked)?;
         let widest = bands
             .iter()
             .copied()
@@ -1741,7 +1768,7 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
                 .collect();
             fluct.push((
                 lv,
-                osc::findings::fluctuation_peaks_at_band_edge(&fs, &sd0, (lo, hi), 1.0),
+                osc::findings::fluctuation_rises_toward_band(&fs, &sd0, (lo, hi), 1.0),
             ));
         }
         widths.push((lv, widest.map_or(0.0, |(a, b)| b - a)));
@@ -1834,7 +1861,8 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         "Figure D.5",
         "Synchronous entrainment of asynchronous oscillations",
         &format!(
-            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (|f/f#sub[s] − 1| ≤ {}, our threshold): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn. Tested findings: {verdicts}.{}",
+            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (periodic, the cycle frequencies' coefficient of variation below {}, at |f/f#sub[s] − 1| ≤ {}: our thresholds): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn. Tested findings: {verdicts}.{}",
+            p.periodic_cv,
             p.entrain_tol,
             bands_txt.join("; "),
             t.failures("ch4_entrainment")

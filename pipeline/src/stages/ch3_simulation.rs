@@ -433,6 +433,10 @@ fn run_fig3_7_sweep(ctx: &Ctx, p: &Fig37) -> Result<()> {
                 "linear_growth_rate",
                 cells.iter().map(|c| c.linear_growth_rate).collect(),
             ),
+            Col::f64(
+                "ratio_from_small",
+                cells.iter().map(|c| c.ratio_from_small).collect(),
+            ),
             Col::i64("ok", cells.iter().map(|c| c.ok as i64).collect()),
         ],
     )
@@ -468,6 +472,7 @@ fn read_fig37(ctx: &Ctx) -> Result<Fig37Data> {
     let growth = table::f64s(&df, "linear_growth_rate", path)?;
     let steady = table::i64s(&df, "steady", path)?;
     let ok = table::i64s(&df, "ok", path)?;
+    let from_small = table::f64s(&df, "ratio_from_small", path)?;
     let wn = AsyncWingParams::bumblebee().omega_n();
     let cells = (0..cells_r3.len())
         .map(|k| LimitCycle {
@@ -480,6 +485,7 @@ fn read_fig37(ctx: &Ctx) -> Result<Fig37Data> {
             amplitude_ratio: ratio[k],
             steady: steady[k] != 0,
             linear_growth_rate: growth[k],
+            ratio_from_small: from_small[k],
             ok: ok[k] != 0,
         })
         .collect();

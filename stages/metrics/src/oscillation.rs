@@ -17,8 +17,12 @@
 //!   at least `min_pp` follow the perturbation; *stable* when cycles of at
 //!   least `min_pp` continue into the last `tail_fraction` of the record and
 //!   the mean amplitude there is at least `sustain_ratio` of the mean over the
-//!   preceding cycles after the perturbation (not decaying away); otherwise
-//!   *borderline* (it oscillated for a few periods, then decayed).
+//!   preceding cycles after the perturbation (not decaying away). A motion
+//!   that dies out is *borderline* when it "oscillates for a few periods
+//!   before decaying": its first `min_cycles` cycles after the perturbation
+//!   all keep at least `sustain_ratio` of the first one's amplitude; when
+//!   it falls below that sooner the perturbation simply decays (*no
+//!   oscillation*), as a damped ring-down does.
 
 use serde::Serialize;
 
@@ -436,15 +440,27 @@ pub fn classify(cycles: &[Cycle], t_start: f64, t_end: f64, o: &RegimeOptions) -
     let t_tail = t_end - o.tail_fraction * (t_end - t_start);
     let tail: Vec<f64> = big.iter().filter(|c| c.t >= t_tail).map(|c| c.pp).collect();
     let before: Vec<f64> = big.iter().filter(|c| c.t < t_tail).map(|c| c.pp).collect();
-    if tail.len() < 2 {
-        return Regime::Borderline;
-    }
     let (m_tail, _) = mean_sd(&tail);
     let (m_before, _) = mean_sd(&before);
-    if before.is_empty() || m_tail >= o.sustain_ratio * m_before {
-        Regime::Stable
-    } else {
+    if tail.len() >= 2 && (before.is_empty() || m_tail >= o.sustain_ratio * m_before) {
+        return Regime::Stable;
+    }
+    dies_out(&big, o)
+}
+
+/// A motion that dies out: borderline when its first `min_cycles` cycles
+/// hold at least `sustain_ratio` of the first one's amplitude, else the
+/// perturbation just decays.
+fn dies_out(big: &[&Cycle], o: &RegimeOptions) -> Regime {
+    let first = big[0].pp;
+    let held = big
+        .iter()
+        .take(o.min_cycles)
+        .all(|c| c.pp >= o.sustain_ratio * first);
+    if held {
         Regime::Borderline
+    } else {
+        Regime::NoOscillation
     }
 }
 
@@ -530,15 +546,28 @@ pub fn cycle_power(
     Ok((work / (t[b] - t[a]), ups.len() - 1))
 }
 
+/// Entrained at drive frequency `f_s`: the emergent frequency `f` lies
+/// within `tol` of it (relative).
+pub fn entrained(f: f64, f_s: f64, tol: f64) -> bool {
+    f.is_finite() && f_s > 0.0 && (f / f_s - 1.0).abs() <= tol
+}
+
 /// Contiguous runs of drive frequencies `f_s` (sorted ascending) where the
 /// emergent frequency `f` is locked to the drive, |f/f_s − 1| ≤ `tol`:
 /// returns each run's (lowest, highest) f_s.
 pub fn entrainment_bands(f_s: &[f64], f: &[f64], tol: f64) -> Result<Vec<(f64, f64)>, MetricError> {
     crate::check_len(f_s.len(), f.len())?;
+    let locked: Vec<bool> = f_s.iter().zip(f).map(|(&fs, &fe)| entrained(fe, fs, tol)).collect();
+    entrained_bands(f_s, &locked)
+}
+
+/// The runs of consecutive entrained drive frequencies (`f_s` ascending,
+/// `locked` per run) as (lowest, highest) f_s.
+pub fn entrained_bands(f_s: &[f64], locked: &[bool]) -> Result<Vec<(f64, f64)>, MetricError> {
+    crate::check_len(f_s.len(), locked.len())?;
     let mut out = Vec::new();
     let mut run: Option<(f64, f64)> = None;
-    for (&fs, &fe) in f_s.iter().zip(f) {
-        let locked = fe.is_finite() && fs > 0.0 && (fe / fs - 1.0).abs() <= tol;
+    for (&fs, &locked) in f_s.iter().zip(locked) {
         run = match (run, locked) {
             (None, true) => Some((fs, fs)),
             (Some((lo, _)), true) => Some((lo, fs)),
@@ -637,7 +666,15 @@ mod tests {
         // Decays within a cycle: no oscillation.
         assert_eq!(run(&|s| 0.3 * (-5.0 * s).exp()), Regime::NoOscillation);
         // A few periods then gone: borderline.
-        assert_eq!(run(&|s| 0.3 * (-0.5 * s).exp()), Regime::Borderline);
+        assert_eq!(run(&|s| 0.3 * (-0.3 * s).exp()), Regime::Borderline);
+        // Holds for a few periods, then dies out: borderline.
+        assert_eq!(
+            run(&|s| if s < 3.0 { 0.3 } else { 0.3 * (-3.0 * (s - 3.0)).exp() }),
+            Regime::Borderline
+        );
+        // A ring-down that halves within two cycles of the perturbation
+        // (≥ 3 cycles above min_pp): the perturbation decays, no oscillation.
+        assert_eq!(run(&|s| 0.6 * (-0.8 * s).exp()), Regime::NoOscillation);
         // Grows to a limit cycle: stable.
         assert_eq!(run(&|s| 0.3 * (1.0 - (-s).exp())), Regime::Stable);
     }

@@ -267,6 +267,12 @@ pub struct LimitCycle {
     pub steady: bool,
     /// Largest real part of the linearisation's eigenvalues (s⁻¹).
     pub linear_growth_rate: f64,
+    /// For a run that decays from `theta0`: the amplitude ratio of a second
+    /// run started a hundred times smaller ([`SMALL_START`]). At least 0.99
+    /// (growing or settled) the motion grows from below and decays from
+    /// above, so it is settling onto a limit cycle between the two starts,
+    /// not coming to rest. NaN when not run.
+    pub ratio_from_small: f64,
     /// Whether the run reached the end without numerical failure.
     pub ok: bool,
 }
@@ -341,8 +347,32 @@ pub fn simulate_limit_cycle(p: &AsyncWingParams, s: &LimitCycleSettings) -> Limi
         amplitude_ratio: ratio,
         steady: ok && amp > s.min_amplitude && (ratio - 1.0).abs() < 0.01,
         linear_growth_rate: p.growth_rate(),
+        ratio_from_small: f64::NAN,
         ok,
     }
+}
+
+/// The second start of a decaying run, as a fraction of `theta0`.
+pub const SMALL_START: f64 = 0.01;
+
+/// [`simulate_limit_cycle`], and when that run decays (amplitude ratio below
+/// 0.99) a second one from `SMALL_START` × `theta0` whose ratio tells a decay
+/// to rest (it decays too) from a decay onto a limit cycle smaller than the
+/// first start (it grows).
+pub fn simulate_from_both_sides(p: &AsyncWingParams, s: &LimitCycleSettings) -> LimitCycle {
+    let mut lc = simulate_limit_cycle(p, s);
+    if lc.ok && lc.amplitude_ratio < 0.99 {
+        let small = LimitCycleSettings {
+            theta0: SMALL_START * s.theta0,
+            min_amplitude: SMALL_START * s.min_amplitude,
+            ..*s
+        };
+        let b = simulate_limit_cycle(p, &small);
+        if b.ok {
+            lc.ratio_from_small = b.amplitude_ratio;
+        }
+    }
+    lc
 }
 
 /// Fig 3.7 grid: r3/ω_n from `r3_lo` to `r3_hi`, μ from `mu_lo` to `mu_hi`,
@@ -396,7 +426,7 @@ pub fn sweep_fig37(
             let mut p = *base;
             p.r3 = grid.r3_over_wn_at(i) * wn;
             p.mu = grid.mu_at(j);
-            simulate_limit_cycle(&p, settings)
+            simulate_from_both_sides(&p, settings)
         })
         .collect()
 }

@@ -9,6 +9,15 @@ fn oscillates(c: &LimitCycle) -> bool {
     c.ok && c.frequency_hz.is_some() && c.amplitude_ratio >= 0.99
 }
 
+/// A cell oscillates or settles onto a limit cycle smaller than its start:
+/// it decays from the start but grows (or has settled) from a start a
+/// hundred times smaller
+/// ([`crate::async_wing::simulate_from_both_sides`]). Only the two runs
+/// decide, not the linearisation.
+fn oscillatory(c: &LimitCycle) -> bool {
+    oscillates(c) || (c.ok && c.ratio_from_small >= 0.99)
+}
+
 /// "The stability boundary in Eq. 3.31 does divide the plane into
 /// oscillatory and non-oscillatory regions": every cell the linearisation
 /// calls unstable (largest Re λ > 0) oscillates and every stable one comes to
@@ -23,18 +32,22 @@ pub fn boundary_divides(cells: &[LimitCycle], window_s: f64) -> (bool, String) {
     // the two ways to disagree: unstable at rest, stable yet oscillating
     let at_rest = decided
         .iter()
-        .filter(|c| c.linear_growth_rate > 0.0 && !oscillates(c))
+        .filter(|c| c.linear_growth_rate > 0.0 && !oscillatory(c))
         .count();
     let sustained = decided
         .iter()
-        .filter(|c| c.linear_growth_rate <= 0.0 && oscillates(c))
+        .filter(|c| c.linear_growth_rate <= 0.0 && oscillatory(c))
+        .count();
+    let onto_small = decided
+        .iter()
+        .filter(|c| !oscillates(c) && oscillatory(c))
         .count();
     let wrong = at_rest + sustained;
     let failed = cells.iter().filter(|c| !c.ok).count();
     (
         wrong == 0 && !decided.is_empty(),
         format!(
-            "{} of {} decided cells agree with the sign of the linear growth rate ({at_rest} unstable but not oscillating, {sustained} stable but oscillating; {} too close to the boundary to tell in the window, {failed} failed runs)",
+            "{} of {} decided cells agree with the sign of the linear growth rate ({at_rest} unstable but not oscillating, {sustained} stable but oscillating; {onto_small} of the oscillating ones decay from the start onto a smaller limit cycle, growing from a start 100 × smaller; {} too close to the boundary to tell in the window, {failed} failed runs)",
             decided.len() - wrong,
             decided.len(),
             cells.len() - decided.len() - failed
@@ -135,8 +148,24 @@ mod tests {
             amplitude_ratio: ratio,
             steady: (ratio - 1.0).abs() < 0.01,
             linear_growth_rate: growth,
+            ratio_from_small: f64::NAN,
             ok: true,
         }
+    }
+
+    #[test]
+    fn a_decay_onto_a_smaller_limit_cycle_is_an_oscillation() {
+        // unstable, decaying from the start; grows from the small start
+        let mut c = cell(3.0, 1.0, 0.6, Some(90.0), 0.85, 5.0);
+        let (holds, detail) = boundary_divides(&[c], 1.0);
+        assert!(!holds, "{detail}");
+        c.ratio_from_small = 1.4;
+        let (holds, detail) = boundary_divides(&[c], 1.0);
+        assert!(holds && detail.contains("1 of the oscillating ones"), "{detail}");
+        // stable, decaying from both starts: at rest
+        let mut d = cell(3.0, -1.0, 0.6, Some(90.0), 0.85, -5.0);
+        d.ratio_from_small = 0.8;
+        assert!(boundary_divides(&[c, d], 1.0).0);
     }
 
     #[test]

@@ -80,11 +80,27 @@ pub fn power_only_on_bridge(cells: &[Cell], fraction: f64, tol: f64) -> (bool, S
         .filter(|c| c.k_r > 0.0 && c.k_r < 1.0)
         .filter(strong)
         .collect();
-    let off = mid.iter().filter(|c| !entrained(c, tol)).count();
+    let off_cells: Vec<&&Cell> = mid.iter().filter(|c| !entrained(c, tol)).collect();
+    let off = off_cells.len();
+    // where the strong cells off the bridge lie
+    let span = |v: &mut dyn Iterator<Item = f64>| {
+        v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
+    };
+    let where_off = if off == 0 {
+        String::new()
+    } else {
+        let k = span(&mut off_cells.iter().map(|c| c.k_r));
+        let t = span(&mut off_cells.iter().map(|c| c.t0_over_tn));
+        let f = span(&mut off_cells.iter().map(|c| c.f_over_fs));
+        format!(
+            "; the {off} others lie at K_r {:.2}–{:.2}, t0/T_n {:.3}–{:.3}, f/f_s {:.3}–{:.3}",
+            k.0, k.1, t.0, t.1, f.0, f.1
+        )
+    };
     (
         async_strong > 0 && !mid.is_empty() && off == 0,
         format!(
-            "threshold {:.2} mW ({fraction} × the median K_r = 1 power); {async_strong} K_r = 0 cells reach it; {} of {} intermediate cells that reach it are entrained (|f/f_s − 1| < {tol})",
+            "threshold {:.2} mW ({fraction} × the median K_r = 1 power); {async_strong} K_r = 0 cells reach it; {} of {} intermediate cells that reach it are entrained (|f/f_s − 1| < {tol}){where_off}",
             1e3 * threshold,
             mid.len() - off,
             mid.len()

@@ -141,3 +141,24 @@ fn table_3_1_transmission_follows_from_stroke_and_strain() {
     assert!((transmission_from_stroke(140.0, 0.04, 4e-3) - t / 2.0).abs() < 1e-9);
     assert!((t - AsyncWingParams::bumblebee().transmission).abs() / t < 0.002);
 }
+
+#[test]
+fn an_unstable_cell_decays_onto_a_limit_cycle_smaller_than_its_start() {
+    // r3 = 3 ω_n, μ = 0.8: just above Eq 3.31 (the linearisation grows), the
+    // limit cycle (under 1° peak-to-peak) is far below the 0.1 rad start, so
+    // the first run still decays at its end; from 100 × smaller it grows.
+    let mut p = AsyncWingParams::bumblebee();
+    p.r3 = 3.0 * p.omega_n();
+    p.mu = 0.8;
+    assert!(p.growth_rate() > 0.0);
+    let s = LimitCycleSettings::default();
+    let lc = simulate_from_both_sides(&p, &s);
+    assert!(lc.ok && lc.amplitude_ratio < 0.99, "{lc:?}");
+    assert!(lc.ratio_from_small > 1.0, "{lc:?}");
+    // below the boundary (Eq 3.31: 15.8 at r3 = 4 ω_n) both runs decay
+    p.r3 = 4.0 * p.omega_n();
+    p.mu = 5.0;
+    assert!(p.growth_rate() < 0.0);
+    let lc = simulate_from_both_sides(&p, &s);
+    assert!(!(lc.ratio_from_small > 1.0), "{lc:?}");
+}

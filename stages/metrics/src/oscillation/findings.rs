@@ -391,10 +391,17 @@ pub fn transitions_reversible(first_last_pp: &[(f64, f64, f64)], tol: f64) -> Ou
     )
 }
 
-/// Fig 4.6: smooth only on the bridge: the trial with f_s = f_a has the
-/// smallest fluctuation of cycle amplitude, and every other trial's is at
-/// least `factor` times larger.
-pub fn smooth_only_when_matched(ratio_fluct: &[(f64, f64)], factor: f64) -> Outcome {
+/// Fig 4.6: smooth only on the bridge. `ratio_fluct` holds each trial's
+/// f_s/f_a and the RMS cycle-to-cycle change of its amplitude over the
+/// transitions; smooth and interference are read as in Figs 4.3h–i
+/// ([`crate::transition`]): the matched trial (f_s = f_a) changes by less
+/// than `smooth` from cycle to cycle, every other trial by more than
+/// `interference`.
+pub fn smooth_only_when_matched(
+    ratio_fluct: &[(f64, f64)],
+    smooth: f64,
+    interference: f64,
+) -> Outcome {
     let matched = ratio_fluct.iter().find(|(r, _)| (r - 1.0).abs() < 1e-9);
     let Some(&(_, m)) = matched else {
         return Outcome::untested("no trial with f_s = f_a");
@@ -406,16 +413,18 @@ pub fn smooth_only_when_matched(ratio_fluct: &[(f64, f64)], factor: f64) -> Outc
     if others.is_empty() {
         return Outcome::untested("no trial with f_s ≠ f_a");
     }
-    let ok = others.iter().all(|(_, v)| *v >= factor * m);
+    let ok = m < smooth && others.iter().all(|(_, v)| *v > interference);
     let list: Vec<String> = ratio_fluct
         .iter()
-        .map(|(r, v)| format!("f_s/f_a = {r}: {v:.3}"))
+        .map(|(r, v)| format!("f_s/f_a = {r}: {:.1} %", 100.0 * v))
         .collect();
     Outcome::new(
         ok,
         format!(
-            "coefficient of variation of the cycles' peak-to-peak amplitude: {} (smooth only when matched: every other ≥ {factor} × the matched)",
-            list.join(", ")
+            "RMS cycle-to-cycle change of the peak-to-peak amplitude over the transitions (from the end of the first K_r = 0 hold): {} (smooth: below {:.0} % when matched; interference: above {:.0} % in every other trial, the definitions of Figs 4.3h–i)",
+            list.join(", "),
+            100.0 * smooth,
+            100.0 * interference
         ),
     )
 }
@@ -436,11 +445,14 @@ pub fn band_widens(level_width: &[(f64, f64)]) -> Outcome {
     Outcome::new(ok, format!("entrained band width {}", list.join(", ")))
 }
 
-/// Fig D.5c: the amplitude fluctuation grows as f_s approaches f_a from
-/// outside the band and vanishes inside it: at every level, the largest
-/// fluctuation lies at a drive frequency adjacent to the band, and inside
-/// the band it is below `small` (deg) everywhere.
-pub fn fluctuation_peaks_at_band_edge(
+/// Fig D.5c: "the amplitude fluctuations increase as the synchronous
+/// frequency approaches the asynchronous frequency ... when the emergent
+/// frequency becomes entrained ... the amplitude fluctuations disappear":
+/// on each side of the entrained band with at least three drive
+/// frequencies, the fluctuation falls with the distance from the band (the
+/// fitted slope's 95 % interval below zero), and inside the band it is
+/// below `small` (deg) everywhere.
+pub fn fluctuation_rises_toward_band(
     f_s: &[f64],
     sd_deg: &[f64],
     band: (f64, f64),
@@ -453,22 +465,36 @@ pub fn fluctuation_peaks_at_band_edge(
         .filter(|(f, _)| inside(**f))
         .map(|(_, s)| *s)
         .fold(0.0, f64::max);
-    let peak = f_s
-        .iter()
-        .zip(sd_deg)
-        .filter(|(f, s)| !inside(**f) && s.is_finite())
-        .max_by(|a, b| a.1.total_cmp(b.1));
-    let steps: Vec<f64> = f_s.windows(2).map(|w| w[1] - w[0]).collect();
-    let step = steps.iter().copied().fold(f64::INFINITY, f64::min);
-    let adjacent = peak
-        .is_some_and(|(f, _)| (f - band.0).abs() <= 1.5 * step || (f - band.1).abs() <= 1.5 * step);
+    let side = |below: bool| -> (Vec<f64>, Vec<f64>) {
+        f_s.iter()
+            .zip(sd_deg)
+            .filter(|(f, s)| s.is_finite() && if below { **f < band.0 } else { **f > band.1 })
+            .map(|(f, s)| (if below { band.0 - f } else { f - band.1 }, *s))
+            .unzip()
+    };
+    let mut rises = true;
+    let mut tested = 0;
+    let mut parts = Vec::new();
+    for (below, name) in [(true, "below"), (false, "above")] {
+        let (d, v) = side(below);
+        match trend(&d, &v) {
+            Some((sign, fit)) => {
+                tested += 1;
+                rises &= sign < 0;
+                parts.push(format!(
+                    "{name} the band ({} drive frequencies) fluctuation vs distance from it: {}",
+                    d.len(),
+                    slope_text(&fit, "deg per Hz")
+                ));
+            }
+            None => parts.push(format!("{name} the band: fewer than 3 drive frequencies")),
+        }
+    }
     Outcome::new(
-        adjacent && max_in < small,
+        tested > 0 && rises && max_in < small,
         format!(
-            "largest fluctuation outside the band {} ; inside the band at most {max_in:.2}° (vanishes: < {small}°)",
-            peak.map_or("none".to_string(), |(f, s)| format!(
-                "{s:.2}° at f_s = {f:.3} Hz"
-            )),
+            "{}; inside the band at most {max_in:.2}° (vanishes: < {small}°)",
+            parts.join("; ")
         ),
     )
 }
@@ -566,22 +592,44 @@ mod tests {
     fn transition_findings() {
         assert!(transitions_reversible(&[(0.5, 100.0, 103.0), (1.0, 106.0, 105.0)], 0.1).holds);
         assert!(!transitions_reversible(&[(0.5, 100.0, 60.0)], 0.1).holds);
-        let f = [(0.5, 0.2), (1.0, 0.02), (1.1, 0.1), (1.5, 0.3)];
-        assert!(smooth_only_when_matched(&f, 2.0).holds);
-        let g = [(0.5, 0.2), (1.0, 0.02), (1.1, 0.03), (1.5, 0.3)];
-        assert!(!smooth_only_when_matched(&g, 2.0).holds);
+        let f = [(0.5, 0.2), (1.0, 0.02), (1.1, 0.12), (1.5, 0.3)];
+        assert!(smooth_only_when_matched(&f, 0.05, 0.1).holds);
+        // nearly matched without interference
+        let g = [(0.5, 0.2), (1.0, 0.02), (1.1, 0.08), (1.5, 0.3)];
+        assert!(!smooth_only_when_matched(&g, 0.05, 0.1).holds);
+        // the matched trial itself not smooth
+        let h = [(0.5, 0.2), (1.0, 0.06), (1.1, 0.12), (1.5, 0.3)];
+        assert!(!smooth_only_when_matched(&h, 0.05, 0.1).holds);
     }
 
     #[test]
     fn entrainment_findings() {
         assert!(band_widens(&[(0.3, 0.9), (0.1, 0.3), (0.2, 0.6)]).holds);
         assert!(!band_widens(&[(0.1, 0.3), (0.2, 0.3), (0.3, 0.9)]).holds);
-        let fs = [2.6, 2.75, 2.9, 3.05, 3.2, 3.35, 3.5, 3.65];
-        let sd = [2.0, 4.0, 9.0, 0.1, 0.1, 0.2, 8.0, 3.0];
-        assert!(fluctuation_peaks_at_band_edge(&fs, &sd, (3.05, 3.35), 1.0).holds);
-        let sd_far = [9.0, 4.0, 2.0, 0.1, 0.1, 0.2, 1.0, 0.5];
-        assert!(!fluctuation_peaks_at_band_edge(&fs, &sd_far, (3.05, 3.35), 1.0).holds);
-        let sd_in = [2.0, 4.0, 9.0, 0.1, 3.0, 0.2, 8.0, 3.0];
-        assert!(!fluctuation_peaks_at_band_edge(&fs, &sd_in, (3.05, 3.35), 1.0).holds);
+        // f_s 2.0–4.4 Hz in 0.1 Hz steps, entrained 3.1–3.3 Hz
+        let fs: Vec<f64> = (0..25).map(|i| 2.0 + 0.1 * i as f64).collect();
+        let band = (3.1 - 1e-9, 3.3 + 1e-9);
+        let dist = |f: f64| (band.0 - f).max(f - band.1).max(0.0);
+        let with = |g: &dyn Fn(f64) -> f64| -> Vec<f64> {
+            fs.iter()
+                .map(|&f| if dist(f) == 0.0 { 0.1 } else { g(dist(f)) })
+                .collect()
+        };
+        let rising = with(&|d| 10.0 / (1.0 + 5.0 * d));
+        assert!(fluctuation_rises_toward_band(&fs, &rising, band, 1.0).holds);
+        // a dip at the point next to the band does not undo the rise
+        let mut dip = rising.clone();
+        dip[10] = 5.0;
+        assert!(fluctuation_rises_toward_band(&fs, &dip, band, 1.0).holds);
+        // largest far from the band below it
+        let mut far = rising.clone();
+        for (k, v) in far.iter_mut().enumerate().take(11) {
+            *v = 2.0 + 0.8 * (10 - k) as f64;
+        }
+        assert!(!fluctuation_rises_toward_band(&fs, &far, band, 1.0).holds);
+        // fluctuating inside the band
+        let mut inside = rising.clone();
+        inside[12] = 3.0;
+        assert!(!fluctuation_rises_toward_band(&fs, &inside, band, 1.0).holds);
     }
 }

@@ -378,6 +378,22 @@ pub struct Window {
     pub power: Option<f64>,
 }
 
+impl Window {
+    /// Periodic: the cycle frequencies vary by less than `periodic_cv`
+    /// (coefficient of variation).
+    pub fn periodic(&self, periodic_cv: f64) -> bool {
+        let s = &self.motion.summary;
+        self.oscillating && s.f_sd / s.f_mean < periodic_cv
+    }
+    /// Entrained to a drive at `f_s`: periodic, at the drive frequency
+    /// (spectral peak within `tol`, relative). A slowly beating
+    /// quasi-periodic motion near the edge of the tongue has its spectral
+    /// peak at f_s too, but its cycle periods vary with the beat.
+    pub fn entrained(&self, f_s: f64, tol: f64, periodic_cv: f64) -> bool {
+        self.periodic(periodic_cv) && self.f_fft.is_some_and(|f| super::entrained(f, f_s, tol))
+    }
+}
+
 /// The last `window_s` of the record (its second half if it is shorter than
 /// two windows).
 pub fn steady_window(
@@ -430,6 +446,12 @@ pub struct Transition {
     /// Coefficient of variation of the cycles' peak-to-peak amplitude after
     /// the perturbation (how smooth the transitions are).
     pub pp_cv: f64,
+    /// RMS of the cycle-to-cycle relative change of peak-to-peak amplitude
+    /// over the transitions: every cycle from the end of the first K_r = 0
+    /// hold (the free oscillation has built up from the start pulse) to the
+    /// end of the run ([`crate::transition::fluctuation`], the measure of
+    /// Figs 4.3h–i). NaN without a first hold or with fewer than 3 cycles.
+    pub transitions_fluctuation: f64,
     /// Over the second half of the first and of the last K_r = 0 hold, and of
     /// the first K_r = 1 hold.
     pub async_first: Option<SteadyMotion>,
@@ -467,7 +489,25 @@ pub fn transition(
     let motion = steady_motion(&r.cycles, t_start, end + 1.0, min_pp, q);
     let half = |h: (f64, f64)| steady_motion(&r.cycles, 0.5 * (h.0 + h.1), h.1, min_pp, q);
     let asyn = holds(schedule, 0.0, end);
+    // the transitions start where the first asynchronous hold ends
+    let transitions_fluctuation = match asyn.first() {
+        Some(&(_, t1)) => {
+            let pp: Vec<f64> = r
+                .cycles
+                .iter()
+                .filter(|c| c.t >= t1 && c.t <= end)
+                .map(|c| c.pp)
+                .collect();
+            if pp.len() >= 3 {
+                crate::transition::fluctuation(&pp)
+            } else {
+                f64::NAN
+            }
+        }
+        None => f64::NAN,
+    };
     Transition {
+        transitions_fluctuation,
         oscillating: motion.summary.cycles >= o.regime.min_cycles,
         motion,
         pp_cv: motion.summary.pp_sd / motion.summary.pp_mean,
@@ -815,6 +855,61 @@ mod tests {
         assert!((tr.sync_first.unwrap().pp.value - 1.2).abs() < 3e-3);
         assert!((tr.async_last.unwrap().f.value - 3.2).abs() < 0.01);
         assert!(tr.pp_cv > 0.05 && tr.oscillating);
+        // two steps (+20 %, −1/6) among the ~38 cycles after the first hold
+        let expect = ((0.2f64.powi(2) + (1.0f64 / 6.0).powi(2)) / 37.0).sqrt();
+        assert!(
+            (tr.transitions_fluctuation - expect).abs() < 0.4 * expect,
+            "{}",
+            tr.transitions_fluctuation
+        );
+    }
+
+    #[test]
+    fn transitions_fluctuation_ignores_the_build_up_from_the_start_pulse() {
+        // the free oscillation grows from 0.05 to 1 rad over the first
+        // 2.5 s, then the amplitude stays at 1 through the schedule
+        let s = [(0.0, 0.0), (3.0, 0.0), (6.0, 1.0), (9.0, 1.0), (12.0, 0.0)];
+        let t = grid(1000.0, 15.0);
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&v| {
+                let a = 0.5 * (0.05 + 0.95 * (v / 2.5).min(1.0));
+                encoder(a * (2.0 * PI * 3.2 * v).sin())
+            })
+            .collect();
+        let r = Record::new(&t, &x, &opts().cycles).unwrap();
+        let tr = transition(&r, 0.3, &s, &opts());
+        assert!(tr.pp_cv > 0.1, "{}", tr.pp_cv);
+        assert!(tr.transitions_fluctuation < 0.01, "{}", tr.transitions_fluctuation);
+    }
+
+    #[test]
+    fn a_beating_motion_with_its_spectral_peak_at_the_drive_is_not_entrained() {
+        // phase-modulated at 0.1 Hz (β = 1): the carrier at f_s dominates the
+        // spectrum, but the cycle frequencies swing by ±0.1 Hz (±3 %)
+        let f_s = 3.0;
+        let t = grid(1000.0, 30.0);
+        let beat: Vec<f64> = t
+            .iter()
+            .map(|&s| {
+                let m = (2.0 * PI * 0.1 * s).sin();
+                encoder(0.5 * (1.0 + 0.2 * m) * (2.0 * PI * f_s * s + m).sin())
+            })
+            .collect();
+        let r = Record::new(&t, &beat, &opts().cycles).unwrap();
+        let w = steady_window(&r, None, 15.0, &opts()).unwrap();
+        let f = w.f_fft.unwrap();
+        assert!((f / f_s - 1.0).abs() < 0.02, "{f}");
+        assert!(!w.periodic(0.02) && !w.entrained(f_s, 0.02, 0.02), "{w:?}");
+        // a locked motion at f_s is
+        let locked: Vec<f64> = t
+            .iter()
+            .map(|&s| encoder(0.5 * (2.0 * PI * f_s * s).sin()))
+            .collect();
+        let r = Record::new(&t, &locked, &opts().cycles).unwrap();
+        let w = steady_window(&r, None, 15.0, &opts()).unwrap();
+        assert!(w.entrained(f_s, 0.02, 0.02), "{w:?}");
+        assert!(!w.entrained(1.05 * f_s, 0.02, 0.02));
     }
 
     #[test]
