@@ -149,9 +149,10 @@ enum Command {
         #[arg(long, default_value = "data/raw")]
         out: PathBuf,
     },
-    /// Convert a lab's own CSV logs to springwing's MCAP layout.
+    /// Convert a lab's own logs (text/CSV, or Aurora DMC `.ddf` recordings)
+    /// to springwing's MCAP layout.
     Import {
-        /// Mapping of CSV columns to channels and units (see data/README.md).
+        /// Mapping of columns (or `.ddf` channels) to topics and units (see data/README.md).
         #[arg(long)]
         map: PathBuf,
         files: Vec<PathBuf>,
@@ -677,7 +678,7 @@ fn real_main() -> Result<ExitCode> {
         }
         Command::Import { map, files, out } => {
             let mapping = springwing_ingest::load_mapping(map)?;
-            let written = springwing_ingest::import_csv(&mapping, files, &root.join(out))?;
+            let written = springwing_ingest::import_logs(&mapping, files, &root.join(out))?;
             println!(
                 "import: {} logs in {}; set raw_data = {:?} in pipeline.toml to analyse them",
                 written.len(),

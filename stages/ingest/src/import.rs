@@ -103,7 +103,8 @@ pub struct ImportMapping {
     #[serde(default)]
     pub header: bool,
     pub delimiter: Option<String>,
-    pub time: TimeColumn,
+    /// The time column of text logs (an Aurora `.ddf` file has its own clock).
+    pub time: Option<TimeColumn>,
     #[serde(rename = "channel")]
     pub channels: Vec<ColumnMap>,
     #[serde(default)]
@@ -137,10 +138,12 @@ pub fn parse_mapping(text: &str, path: &Path) -> Result<ImportMapping, IngestErr
         key: key.to_string(),
         detail,
     };
-    if time_scale(&m.time.unit).is_none() {
+    if let Some(t) = &m.time
+        && time_scale(&t.unit).is_none()
+    {
         return Err(bad(
             "time.unit",
-            format!("`{}` is not one of s, ms, us, ns", m.time.unit),
+            format!("`{}` is not one of s, ms, us, ns", t.unit),
         ));
     }
     if m.channels.is_empty() {
@@ -246,8 +249,15 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
                 .ok_or_else(|| csv_err(1, n, "no such column in the header".into())),
         }
     };
-    let tcol = resolve(&mapping.time.column)?;
-    let tscale = time_scale(&mapping.time.unit).unwrap_or(1e9);
+    let Some(time) = &mapping.time else {
+        return Err(IngestError::Mapping {
+            file: file.to_path_buf(),
+            key: "time".into(),
+            detail: "a text log needs a [time] column in the mapping".into(),
+        });
+    };
+    let tcol = resolve(&time.column)?;
+    let tscale = time_scale(&time.unit).unwrap_or(1e9);
     let cols: Vec<usize> = mapping
         .channels
         .iter()
@@ -282,11 +292,11 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
             s.parse::<f64>()
                 .map_err(|e| csv_err(lineno, &name.to_string(), format!("`{s}`: {e}")))
         };
-        let t = get(tcol, &mapping.time.column)?;
+        let t = get(tcol, &time.column)?;
         if !t.is_finite() {
             return Err(csv_err(
                 lineno,
-                &mapping.time.column.to_string(),
+                &time.column.to_string(),
                 "time is not finite".into(),
             ));
         }
@@ -296,7 +306,7 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
         if tn < 0.0 {
             return Err(csv_err(
                 lineno,
-                &mapping.time.column.to_string(),
+                &time.column.to_string(),
                 "time goes backwards past the first sample".into(),
             ));
         }
@@ -322,11 +332,24 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
     if time_ns.is_empty() {
         return Err(csv_err(0, "", "no data rows".into()));
     }
+    Ok(trial(mapping, file, BTreeMap::new(), &time_ns, data))
+}
+
+/// The trial of one imported file: the mapping's and the file's metadata
+/// (trial id = file stem), one channel per mapped column on one clock.
+fn trial(
+    mapping: &ImportMapping,
+    file: &Path,
+    from_file: BTreeMap<String, String>,
+    time_ns: &[u64],
+    data: Vec<RawData>,
+) -> RawTrial {
     let trial_id = file
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "trial".into());
-    let mut metadata = mapping.metadata.clone();
+    let mut metadata = from_file;
+    metadata.extend(mapping.metadata.clone());
     if let Some(fname) = file.file_name().map(|s| s.to_string_lossy().into_owned())
         && let Some(extra) = mapping.files.get(&fname)
     {
@@ -349,19 +372,103 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
         .map(|(c, d)| RawChannel {
             topic: c.topic.clone(),
             metadata: BTreeMap::from([("imported_from".to_string(), c.column.to_string())]),
-            time_ns: time_ns.clone(),
+            time_ns: time_ns.to_vec(),
             data: d,
         })
         .collect();
     let mut t = RawTrial { metadata, channels };
     t.declare_channels();
-    Ok(t)
+    t
 }
 
-/// Converts each CSV file into `out_dir/<experiment>/<stem>.mcap`; returns
-/// the files written. Every file is read and checked before any is written,
-/// so a bad file writes nothing; two files with one stem are an error.
-pub fn import_csv(
+/// Converts one Aurora DMC `.ddf` recording into a [`RawTrial`]: each mapped
+/// column is a channel of the file (`AI0`, `AI1`, …, `Stim`) in the physical
+/// units its calibration gives, checked against the mapping's `unit` (a
+/// different unit needs the `scale` and `offset` that convert to it),
+/// on the file's own sample clock; the header, the test comments, the
+/// protocol and the experiment type it implies are kept as `ddf.*` metadata.
+pub fn ddf_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, IngestError> {
+    let rec = crate::ddf::read_ddf(file)?;
+    let bad = |column: &str, detail: String| IngestError::Mapping {
+        file: file.to_path_buf(),
+        key: format!("channel `{column}`"),
+        detail,
+    };
+    let mut data = Vec::new();
+    for c in &mapping.channels {
+        let name = c.column.to_string();
+        if c.kind != ColumnKind::Scalar {
+            return Err(bad(&name, "a .ddf channel is a scalar reading".into()));
+        }
+        let (values, units) = if name == "Stim" {
+            (rec.volts.get("Stim").cloned(), "TTL".to_string())
+        } else {
+            let units = rec
+                .channels
+                .iter()
+                .find(|ch| ch.name == name)
+                .map(|ch| ch.units.clone());
+            (rec.physical(&name), units.unwrap_or_default())
+        };
+        let Some(values) = values else {
+            let known: Vec<&str> = rec.channels.iter().map(|ch| ch.name.as_str()).collect();
+            return Err(bad(
+                &name,
+                format!(
+                    "no such channel in the file (it has {}, Stim)",
+                    known.join(", ")
+                ),
+            ));
+        };
+        let unit = c.unit.clone().unwrap_or_else(|| units.clone());
+        if unit != units && c.scale == 1.0 && c.offset == 0.0 {
+            return Err(bad(
+                &name,
+                format!(
+                    "the file records it in {units}, the mapping says {unit}: give the scale (and offset) between them"
+                ),
+            ));
+        }
+        data.push(RawData::Scalar {
+            unit,
+            values: values
+                .iter()
+                .map(|v| (v * c.scale + c.offset) as f32)
+                .collect(),
+        });
+    }
+    let n = rec.time_s().len();
+    let time_ns: Vec<u64> = (0..n)
+        .map(|i| (i as f64 * 1e9 / rec.sample_hz).round() as u64)
+        .collect();
+    let mut meta: BTreeMap<String, String> = rec
+        .header
+        .iter()
+        .map(|(k, v)| (format!("ddf.{k}"), v.clone()))
+        .collect();
+    meta.insert("ddf.format".into(), rec.format.clone());
+    meta.insert("ddf.sample_hz".into(), rec.sample_hz.to_string());
+    meta.insert("ddf.experiment".into(), rec.experiment.name().into());
+    meta.insert("ddf.comments".into(), rec.comments.clone());
+    let protocol: Vec<String> = rec
+        .protocol
+        .iter()
+        .map(|p| format!("{}\t{}\t{}\t{}", p.wait_s, p.action, p.port, p.parameters))
+        .collect();
+    meta.insert("ddf.protocol".into(), protocol.join("\n"));
+    for ch in &rec.channels {
+        meta.insert(format!("ddf.{}.units", ch.name), ch.units.clone());
+        meta.insert(format!("ddf.{}.scale", ch.name), ch.scale.to_string());
+        meta.insert(format!("ddf.{}.offset", ch.name), ch.offset.to_string());
+    }
+    Ok(trial(mapping, file, meta, &time_ns, data))
+}
+
+/// Converts each file (an Aurora `.ddf` recording, or a text/CSV log) into
+/// `out_dir/<experiment>/<stem>.mcap`; returns the files written. Every file
+/// is read and checked before any is written, so a bad file writes nothing;
+/// two files with one stem are an error.
+pub fn import_logs(
     mapping: &ImportMapping,
     files: &[PathBuf],
     out_dir: &Path,
@@ -383,7 +490,12 @@ pub fn import_csv(
     }
     let mut trials: BTreeMap<String, (PathBuf, RawTrial)> = BTreeMap::new();
     for f in files {
-        let t = csv_to_trial(mapping, f)?;
+        let is_ddf = f.extension().is_some_and(|e| e.eq_ignore_ascii_case("ddf"));
+        let t = if is_ddf {
+            ddf_to_trial(mapping, f)?
+        } else {
+            csv_to_trial(mapping, f)?
+        };
         let id = t.metadata[keys::TRIAL_ID].clone();
         if let Some((first, _)) = trials.get(&id) {
             return Err(IngestError::Csv {

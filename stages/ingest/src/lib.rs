@@ -11,7 +11,7 @@
 //! * [`write_log`] writes a [`RawTrial`] (raw counts / readings);
 //! * [`read_raw`] reads it back exactly; [`read_log`] returns a [`Trial`] in
 //!   physical units (rad, N m, N, m, V, s);
-//! * [`import_csv`] converts a lab's own CSV logs into the same layout;
+//! * [`import_logs`] converts a lab's own logs (Aurora `.ddf`, text/CSV) into the same layout;
 //! * [`write_table`] / [`read_table`] store a [`Trial`] as a polars
 //!   DataFrame in Parquet, the form every analysis reads.
 //!
@@ -33,8 +33,8 @@ mod write;
 
 pub use error::IngestError;
 pub use import::{
-    ColumnKind, ColumnMap, ColumnRef, ImportMapping, TimeColumn, csv_to_trial, import_csv,
-    load_mapping, parse_mapping,
+    ColumnKind, ColumnMap, ColumnRef, ImportMapping, TimeColumn, csv_to_trial, ddf_to_trial,
+    import_logs, load_mapping, parse_mapping,
 };
 pub use read::{
     Channel, Exclusion, Trial, ingest_dir, list_logs, read_log, read_log_bytes, read_log_expect,

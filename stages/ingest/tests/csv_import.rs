@@ -53,7 +53,7 @@ fn imports_matlab_style_csv() {
     std::fs::write(&mpath, MAPPING).unwrap();
     let m = load_mapping(&mpath).unwrap();
     let out = dir.path().join("raw");
-    let files = import_csv(&m, std::slice::from_ref(&csv), &out).unwrap();
+    let files = import_logs(&m, std::slice::from_ref(&csv), &out).unwrap();
     assert_eq!(files, vec![out.join("ch1_sweep/run_017.mcap")]);
     let t = read_log(&files[0]).unwrap();
     assert_eq!(t.trial_id, "run_017");
@@ -172,12 +172,12 @@ fn an_experiment_name_cannot_leave_the_output_folder_and_stems_cannot_collide() 
     }
     let mut m = scalar_mapping();
     m.experiment = "../../etc".into();
-    let e = import_csv(&m, &[a.join("run.csv")], &out)
+    let e = import_logs(&m, &[a.join("run.csv")], &out)
         .unwrap_err()
         .to_string();
     assert!(e.contains("not a plain experiment name"), "{e}");
     let m = scalar_mapping();
-    let e = import_csv(&m, &[a.join("run.csv"), b.join("run.csv")], &out)
+    let e = import_logs(&m, &[a.join("run.csv"), b.join("run.csv")], &out)
         .unwrap_err()
         .to_string();
     assert!(e.contains("two inputs would write one log"), "{e}");

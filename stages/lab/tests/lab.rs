@@ -188,7 +188,10 @@ fn dsa_twin_self_excites_above_a_threshold() {
         amps.push(a);
     }
     assert!(amps[0] < 1.0, "mu = 1 decays");
-    assert!(amps[amps.len() - 1] > 10.0, "the largest mu (10) oscillates");
+    assert!(
+        amps[amps.len() - 1] > 10.0,
+        "the largest mu (10) oscillates"
+    );
 }
 
 /// Every quick Ch3/Ch4 torque-rig trial runs and ends with a finite wing

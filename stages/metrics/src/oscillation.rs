@@ -557,7 +557,11 @@ pub fn entrained(f: f64, f_s: f64, tol: f64) -> bool {
 /// returns each run's (lowest, highest) f_s.
 pub fn entrainment_bands(f_s: &[f64], f: &[f64], tol: f64) -> Result<Vec<(f64, f64)>, MetricError> {
     crate::check_len(f_s.len(), f.len())?;
-    let locked: Vec<bool> = f_s.iter().zip(f).map(|(&fs, &fe)| entrained(fe, fs, tol)).collect();
+    let locked: Vec<bool> = f_s
+        .iter()
+        .zip(f)
+        .map(|(&fs, &fe)| entrained(fe, fs, tol))
+        .collect();
     entrained_bands(f_s, &locked)
 }
 
@@ -669,7 +673,11 @@ mod tests {
         assert_eq!(run(&|s| 0.3 * (-0.3 * s).exp()), Regime::Borderline);
         // Holds for a few periods, then dies out: borderline.
         assert_eq!(
-            run(&|s| if s < 3.0 { 0.3 } else { 0.3 * (-3.0 * (s - 3.0)).exp() }),
+            run(&|s| if s < 3.0 {
+                0.3
+            } else {
+                0.3 * (-3.0 * (s - 3.0)).exp()
+            }),
             Regime::Borderline
         );
         // A ring-down that halves within two cycles of the perturbation

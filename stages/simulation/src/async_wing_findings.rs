@@ -161,7 +161,10 @@ mod tests {
         assert!(!holds, "{detail}");
         c.ratio_from_small = 1.4;
         let (holds, detail) = boundary_divides(&[c], 1.0);
-        assert!(holds && detail.contains("1 of the oscillating ones"), "{detail}");
+        assert!(
+            holds && detail.contains("1 of the oscillating ones"),
+            "{detail}"
+        );
         // stable, decaying from both starts: at rest
         let mut d = cell(3.0, -1.0, 0.6, Some(90.0), 0.85, -5.0);
         d.ratio_from_small = 0.8;

@@ -84,7 +84,9 @@ pub fn power_only_on_bridge(cells: &[Cell], fraction: f64, tol: f64) -> (bool, S
     let off = off_cells.len();
     // where the strong cells off the bridge lie
     let span = |v: &mut dyn Iterator<Item = f64>| {
-        v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
+        v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        })
     };
     let where_off = if off == 0 {
         String::new()

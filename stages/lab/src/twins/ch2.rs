@@ -659,7 +659,10 @@ mod tests {
         let (a, b) = (point(2), point(8));
         let want = (b.1 - a.1) / (b.0 - a.0);
         let (slope, intercept) = step_startup_line(&p).unwrap();
-        assert!((slope - want).abs() < 1e-9 * want.abs(), "{slope} vs {want}");
+        assert!(
+            (slope - want).abs() < 1e-9 * want.abs(),
+            "{slope} vs {want}"
+        );
         assert!((intercept - (a.1 - want * a.0)).abs() < 1e-9, "{intercept}");
         assert!(slope > 0.0, "{slope}");
         assert_eq!(step_observe(&p, "t95_start_slope").unwrap(), slope);

@@ -880,7 +880,11 @@ mod tests {
         let r = Record::new(&t, &x, &opts().cycles).unwrap();
         let tr = transition(&r, 0.3, &s, &opts());
         assert!(tr.pp_cv > 0.1, "{}", tr.pp_cv);
-        assert!(tr.transitions_fluctuation < 0.01, "{}", tr.transitions_fluctuation);
+        assert!(
+            tr.transitions_fluctuation < 0.01,
+            "{}",
+            tr.transitions_fluctuation
+        );
     }
 
     #[test]
