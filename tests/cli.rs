@@ -1208,3 +1208,56 @@ fn muscle_times_a_real_recording_and_names_a_malformed_one() {
         "{err}"
     );
 }
+
+#[test]
+fn import_turns_aurora_recordings_into_logs_and_names_a_malformed_one() {
+    let dir = project();
+    let root = dir.path();
+    let map = root.join("lever.toml");
+    fs::write(
+        &map,
+        "experiment = \"aurora_lever\"\nrig = \"lever\"\n\
+         [[channel]]\ncolumn = \"AI0\"\ntopic = \"/lever/length\"\nkind = \"scalar\"\nunit = \"mm\"\n\
+         [[channel]]\ncolumn = \"AI1\"\ntopic = \"/lever/force\"\nkind = \"scalar\"\nunit = \"mN\"\n",
+    )
+    .unwrap();
+    let aurora = root.join("data/recordings/aurora");
+    let good: Vec<String> = ["twitch.ddf", "tetanus.ddf", "workloop.ddf"]
+        .iter()
+        .map(|f| aurora.join(f).to_string_lossy().into_owned())
+        .collect();
+    let mut args = vec![
+        "import",
+        "--map",
+        map.to_str().unwrap(),
+        "--out",
+        "imported",
+    ];
+    args.extend(good.iter().map(String::as_str));
+    let out = ok(&springwing(root, &args, &[]));
+    assert!(out.contains("import: 3 logs"), "{out}");
+    for stem in ["twitch", "tetanus", "workloop"] {
+        let log = root.join(format!("imported/aurora_lever/{stem}.mcap"));
+        let trial = springwing_ingest::read_log(&log).unwrap();
+        assert_eq!(trial.metadata["trial_id"], stem);
+    }
+    let bad = aurora.join("bad/non-numeric.ddf");
+    let out = springwing(
+        root,
+        &[
+            "import",
+            "--map",
+            map.to_str().unwrap(),
+            "--out",
+            "bad",
+            bad.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("non-numeric.ddf"),
+        "{err}"
+    );
+    assert!(!root.join("bad").exists());
+}
