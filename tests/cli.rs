@@ -274,6 +274,27 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
     assert!(second.contains(" 0 ran,"), "{second}");
     let status = ok(&springwing(dir.path(), &["status"], &[]));
     assert!(status.contains(": 0 stale"), "{status}");
+
+    // the other documents' templates are not the report's inputs: editing
+    // them reruns nothing; editing the report's own library reruns it
+    let reports = dir.path().join("reports");
+    for other in ["ensemble.typ", "diff.typ"] {
+        let path = reports.join(other);
+        let text = fs::read_to_string(&path).unwrap();
+        fs::write(&path, format!("{text}\n// edited\n")).unwrap();
+        let run = ok(&springwing(dir.path(), &["run"], &[]));
+        fs::write(&path, text).unwrap();
+        assert!(run.contains(" 0 ran,"), "{other}: {run}");
+    }
+    let library = reports.join("lib/figures.typ");
+    let text = fs::read_to_string(&library).unwrap();
+    fs::write(&library, format!("{text}\n// edited\n")).unwrap();
+    let status = ok(&springwing(dir.path(), &["status"], &[]));
+    fs::write(&library, text).unwrap();
+    assert!(
+        status.contains("report") && !status.contains(": 0 stale"),
+        "{status}"
+    );
 }
 
 #[test]
