@@ -737,10 +737,9 @@ mod tests {
         (t, x)
     }
 
-    #[test]
-    fn contact_is_the_return_onto_the_block_not_the_outward_swing() {
-        // the wing crosses +20° going up at 10.0138 s, peaks at 10.05 s and
-        // comes back down through +20° at 10.0862 s: that is the contact
+    /// A 5 Hz wing meeting a block at +20° inserted at 10 s (removed at
+    /// 12 s): the contact time, the record and the block.
+    fn blocked() -> (f64, Vec<f64>, Vec<f64>, Block) {
         let t_c = 10.0 + (0.5 - (0.5f64).asin() / PI) / 5.0;
         let (t, x) = collided(t_c);
         let b = Block {
@@ -748,6 +747,14 @@ mod tests {
             remove_s: 12.0,
             angle: 20f64.to_radians(),
         };
+        (t_c, t, x, b)
+    }
+
+    #[test]
+    fn contact_is_the_return_onto_the_block_not_the_outward_swing() {
+        // the wing crosses +20° going up at 10.0138 s, peaks at 10.05 s and
+        // comes back down through +20° at 10.0862 s: that is the contact
+        let (t_c, t, x, b) = blocked();
         let c = contact_time(&t, &x, &b).unwrap();
         assert!((c - t_c).abs() < 2e-3, "{c} vs {t_c}");
         let r = Record::new(&t, &x, &opts().cycles).unwrap();
@@ -776,13 +783,7 @@ mod tests {
     /// held, whatever the controller did.)
     #[test]
     fn command_range_while_held_is_measured_after_the_stop() {
-        let t_c = 10.0 + (0.5 - (0.5f64).asin() / PI) / 5.0;
-        let (t, x) = collided(t_c);
-        let b = Block {
-            insert_s: 10.0,
-            remove_s: 12.0,
-            angle: 20f64.to_radians(),
-        };
+        let (t_c, t, x, b) = blocked();
         let r = Record::new(&t, &x, &opts().cycles).unwrap();
         let col = collision(&r, 0.6, &b, 12.0, &opts()).unwrap();
         let held = col.held_from().unwrap();
