@@ -80,6 +80,10 @@ pub struct Ch34Analysis {
     /// by less than this (coefficient of variation): a periodic motion.
     #[serde(default = "periodic_cv")]
     pub periodic_cv: f64,
+    /// Entrained only when the motion keeps phase with the drive: it gains
+    /// or loses at most this many cycles on it over the steady window.
+    #[serde(default = "lock_slip_cycles")]
+    pub lock_slip_cycles: f64,
 }
 
 fn bee_perturbation_end() -> f64 {
@@ -88,6 +92,10 @@ fn bee_perturbation_end() -> f64 {
 
 fn periodic_cv() -> f64 {
     0.02
+}
+
+fn lock_slip_cycles() -> f64 {
+    0.1
 }
 
 impl Default for Ch34Analysis {
@@ -103,6 +111,7 @@ impl Default for Ch34Analysis {
             trace_rate_hz: 200.0,
             robobee_perturbation_end_s: bee_perturbation_end(),
             periodic_cv: periodic_cv(),
+            lock_slip_cycles: lock_slip_cycles(),
         }
     }
 }
@@ -121,7 +130,8 @@ impl Params for Ch34Analysis {
             "robobee_perturbation_end_s",
             self.robobee_perturbation_end_s,
         )?;
-        positive("periodic_cv", self.periodic_cv)
+        positive("periodic_cv", self.periodic_cv)?;
+        positive("lock_slip_cycles", self.lock_slip_cycles)
     }
 }
 
@@ -581,7 +591,7 @@ fn forced_row(
         // motion beating slowly near the tongue's edge also has its spectral
         // peak within the tolerance of f_s, but its cycle periods vary.
         let f_s = opt(trial, "f_s_hz");
-        let locked = w.entrained(f_s, p.entrain_tol, p.periodic_cv);
+        let locked = w.entrained(f_s, p.entrain_tol, p.periodic_cv, p.lock_slip_cycles);
         row.set("entrained", if locked { 1.0 } else { 0.0 });
         row.guess("entrained", if locked { 1.0 } else { 0.0 });
         let sd = w.motion.summary.pp_sd.to_degrees();
@@ -1861,9 +1871,10 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         "Figure D.5",
         "Synchronous entrainment of asynchronous oscillations",
         &format!(
-            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (periodic, the cycle frequencies' coefficient of variation below {}, at |f/f#sub[s] − 1| ≤ {}: our thresholds): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn. Tested findings: {verdicts}.{}",
+            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (periodic, the cycle frequencies' coefficient of variation below {}, at |f/f#sub[s] − 1| ≤ {}, and keeping phase with the drive, at most {} cycles gained or lost on it over the window: our thresholds): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn. Tested findings: {verdicts}.{}",
             p.periodic_cv,
             p.entrain_tol,
+            p.lock_slip_cycles,
             bands_txt.join("; "),
             t.failures("ch4_entrainment")
         ),

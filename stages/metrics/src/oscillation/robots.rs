@@ -386,11 +386,28 @@ impl Window {
         self.oscillating && s.f_sd / s.f_mean < periodic_cv
     }
     /// Entrained to a drive at `f_s`: periodic, at the drive frequency
-    /// (spectral peak within `tol`, relative). A slowly beating
-    /// quasi-periodic motion near the edge of the tongue has its spectral
-    /// peak at f_s too, but its cycle periods vary with the beat.
-    pub fn entrained(&self, f_s: f64, tol: f64, periodic_cv: f64) -> bool {
-        self.periodic(periodic_cv) && self.f_fft.is_some_and(|f| super::entrained(f, f_s, tol))
+    /// (spectral peak within `tol`, relative), and keeping phase with the
+    /// drive: over the window's cycles it falls behind or runs ahead of the
+    /// drive by at most `max_slip` cycles ("forced to oscillate exactly at
+    /// the frequency of an external driving frequency", §4.5.2). A slowly
+    /// beating quasi-periodic motion near the edge of the tongue has its
+    /// spectral peak at f_s too, but its cycle periods vary with the beat;
+    /// a periodic motion just outside the tongue, detuned by less than the
+    /// spectrum's resolution (1/window), slips against the drive.
+    pub fn entrained(&self, f_s: f64, tol: f64, periodic_cv: f64, max_slip: f64) -> bool {
+        self.periodic(periodic_cv)
+            && self.f_fft.is_some_and(|f| super::entrained(f, f_s, tol))
+            && self.slip_cycles(f_s) <= max_slip
+    }
+    /// Cycles the motion gains on or loses to a drive at `f_s` over the
+    /// window: n cycles at mean frequency f take n/f, in which the drive makes
+    /// n f_s/f cycles.
+    pub fn slip_cycles(&self, f_s: f64) -> f64 {
+        let s = &self.motion.summary;
+        if !(s.f_mean > 0.0) {
+            return f64::INFINITY;
+        }
+        s.cycles as f64 * (f_s / s.f_mean - 1.0).abs()
     }
 }
 
@@ -905,7 +922,7 @@ mod tests {
         let w = steady_window(&r, None, 15.0, &opts()).unwrap();
         let f = w.f_fft.unwrap();
         assert!((f / f_s - 1.0).abs() < 0.02, "{f}");
-        assert!(!w.periodic(0.02) && !w.entrained(f_s, 0.02, 0.02), "{w:?}");
+        assert!(!w.periodic(0.02) && !w.entrained(f_s, 0.02, 0.02, 0.1), "{w:?}");
         // a locked motion at f_s is
         let locked: Vec<f64> = t
             .iter()
@@ -913,8 +930,30 @@ mod tests {
             .collect();
         let r = Record::new(&t, &locked, &opts().cycles).unwrap();
         let w = steady_window(&r, None, 15.0, &opts()).unwrap();
-        assert!(w.entrained(f_s, 0.02, 0.02), "{w:?}");
-        assert!(!w.entrained(1.05 * f_s, 0.02, 0.02));
+        assert!(w.entrained(f_s, 0.02, 0.02, 0.1), "{w:?}");
+        assert!(!w.entrained(1.05 * f_s, 0.02, 0.02, 0.1));
+    }
+
+    #[test]
+    fn a_periodic_motion_slightly_off_the_drive_slips_and_is_not_entrained() {
+        // just outside the tongue: periodic at 0.5 % above f_s, inside the
+        // spectral peak's tolerance, but 0.22 cycles ahead of the drive after
+        // the 15 s window's 45 cycles
+        let f_s = 3.0;
+        let t = grid(1000.0, 30.0);
+        let x: Vec<f64> = t
+            .iter()
+            .map(|&s| encoder(0.5 * (2.0 * PI * 1.005 * f_s * s).sin()))
+            .collect();
+        let r = Record::new(&t, &x, &opts().cycles).unwrap();
+        let w = steady_window(&r, None, 15.0, &opts()).unwrap();
+        let f = w.f_fft.unwrap();
+        assert!((f / f_s - 1.0).abs() < 0.02 && w.periodic(0.02), "{w:?}");
+        let slip = w.slip_cycles(f_s);
+        assert!((slip - 0.005 * 45.0).abs() < 0.03, "{slip}");
+        assert!(!w.entrained(f_s, 0.02, 0.02, 0.1), "{w:?}");
+        // and the same motion driven at its own frequency is
+        assert!(w.entrained(1.005 * f_s, 0.02, 0.02, 0.1), "{w:?}");
     }
 
     #[test]
