@@ -325,15 +325,18 @@ fn ch4_calibration_meets_its_targets_on_other_days_too() {
     }
 }
 
-/// The grid's gain puts the K_r = 0 cut-off where the thesis saw it; a
-/// smaller gain moves it down (less negative damping against the same
-/// friction and drag), a larger one up.
+/// The grid's calibration puts the K_r = 0 cut-off where the thesis saw it
+/// with a force-tuned gain (the best K_r = 0 amplitude equals the K_r = 1
+/// one, App D.1.5); a smaller gain moves the cut-off down (less negative
+/// damping against the same friction and drag), a larger one up.
 #[test]
 fn grid_gain_sets_the_kr0_cutoff_and_it_moves_with_the_gain() {
     let (p, c) = calibrated("ch4_grid.toml");
     println!("{c:?}");
     let fit = &c.targets[0];
     assert!((fit.twin - 0.3).abs() < 0.02, "cut-off {}", fit.twin);
+    let tuned = springwing_lab::twins::observe(&p, "kr0_peak_over_kr1_pp").unwrap();
+    assert!((tuned - 1.0).abs() < 0.01, "K_r = 0 over K_r = 1 amplitude {tuned}");
     let a = c.parameters["async_gain"];
     let at = |gain: f64| {
         let mut q = p.clone();

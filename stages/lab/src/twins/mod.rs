@@ -1266,7 +1266,14 @@ pub fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
         "ch2_step" => ch2::step_observe(p, quantity),
         "ch4_grid" => {
             let d: Ch4GridDesign = p.design()?;
-            torque::observe_grid(p, &d.rig, &d.rig.gains(p)?, d.duration_s, quantity)
+            torque::observe_grid(
+                p,
+                &d.rig,
+                &d.rig.gains(p)?,
+                d.duration_s,
+                d.f_s_hz,
+                quantity,
+            )
         }
         "ch4_transitions" => {
             let d: Ch4TransDesign = p.design()?;

@@ -656,6 +656,72 @@ pub fn observe_ch4(
     })
 }
 
+/// The noise-free grid rig's steady peak-to-peak amplitude (deg; 0 when it
+/// does not oscillate) at constant K_r over the grid's own window (the last
+/// [`super::torque_truth::GRID_WINDOW_S`], or the second half).
+fn grid_pp_deg(
+    q: &Protocol,
+    rig: &Ch4Rig,
+    g: &Ch4Gains,
+    duration: f64,
+    f_s: f64,
+    kr: f64,
+    t0_over_tn: f64,
+) -> Result<f64, ProtocolError> {
+    let run = Run {
+        stiffness: rig.stiffness,
+        inertia: rig.inertia,
+        duration,
+        controller: Controller::Combined {
+            t0: t0_over_tn * rig.natural_period(),
+            r4_ratio: rig.r4_ratio,
+            async_gain: g.async_gain,
+            sync_torque: g.sync_torque,
+            f_s,
+            kr: vec![(0.0, kr)],
+            sync_fixed: 0.0,
+        },
+        pulses: rig.pulses.clone(),
+        inertia_change: None,
+        obstacle: None,
+    };
+    let out = simulate(q, &run, &mut Rng::from_seed(0))?;
+    let end = out.t.last().copied().unwrap_or(0.0);
+    let (from, to) =
+        super::torque_truth::forced_window(end, super::torque_truth::GRID_WINDOW_S);
+    Ok(motion_of(&out.t, &out.true_angle, from, to).map_or(0.0, |m| m.pp_deg))
+}
+
+/// t0/T_n of the grid's force tuning: 12 log-spaced points over the grid's
+/// range 0.02..1 (App D.1.5), as the hawkmoth simulation's tuning looks for
+/// the largest K_r = 0 response over its t0/T_n range.
+fn tuning_t0_over_tn() -> Vec<f64> {
+    let (a, b, n) = (0.02f64.ln(), 1.0f64.ln(), 12);
+    (0..n)
+        .map(|i| (a + (b - a) * i as f64 / (n - 1) as f64).exp())
+        .collect()
+}
+
+/// The grid's force-tuning observable `kr0_peak_over_kr1_pp`: the largest
+/// K_r = 0 peak-to-peak amplitude over [`tuning_t0_over_tn`] divided by the
+/// K_r = 1 amplitude under the synchronous drive F_s at f_s (App D.1.5: the
+/// asynchronous gain "set using the same iterative force tuning procedure",
+/// §D.1.4: K_r = 0 reaches the K_r = 1 amplitude within 1 %).
+fn kr0_peak_over_kr1(
+    q: &Protocol,
+    rig: &Ch4Rig,
+    g: &Ch4Gains,
+    duration: f64,
+    f_s: f64,
+) -> Result<f64, ProtocolError> {
+    let sync = grid_pp_deg(q, rig, g, duration, f_s, 1.0, 0.5)?;
+    let mut best = 0.0f64;
+    for r in tuning_t0_over_tn() {
+        best = best.max(grid_pp_deg(q, rig, g, duration, f_s, 0.0, r)?);
+    }
+    Ok(if sync > 0.0 { best / sync } else { f64::NAN })
+}
+
 /// Whether a noise-free K_r = 0 run of the grid rig at `t0_over_tn` still
 /// oscillates over its last [`torque_truth::GRID_WINDOW_S`] (the grid's own
 /// definition, [`torque_truth::grid`]).
@@ -692,23 +758,29 @@ fn kr0_oscillates(
 /// Bisection steps of the K_r = 0 cut-off (resolution 0.9 / 2^8 in t0/T_n).
 const CUTOFF_STEPS: usize = 8;
 
-/// The Ch4 grid's calibration observable `kr0_cutoff_t0_over_tn`: the largest
-/// t0/T_n in [0.1, 1] at which the noise-free K_r = 0 run still oscillates
-/// (bisection from the first of 0.1, 0.15, 0.2 that oscillates; 1 when it
-/// oscillates at 1, 0.1 when none of those does).
+/// The Ch4 grid's calibration observables: `kr0_cutoff_t0_over_tn`, the
+/// largest t0/T_n in [0.1, 1] at which the noise-free K_r = 0 run still
+/// oscillates (bisection from the first of 0.1, 0.15, 0.2 that oscillates; 1
+/// when it oscillates at 1, 0.1 when none of those does); and
+/// `kr0_peak_over_kr1_pp`, the force tuning's ratio ([`kr0_peak_over_kr1`],
+/// drive at `f_s`).
 pub fn observe_grid(
     p: &Protocol,
     rig: &Ch4Rig,
     g: &Ch4Gains,
     duration: f64,
+    f_s: f64,
     quantity: &str,
 ) -> Result<f64, ProtocolError> {
+    if quantity == "kr0_peak_over_kr1_pp" {
+        return kr0_peak_over_kr1(&nominal(p), rig, g, duration, f_s);
+    }
     if quantity != "kr0_cutoff_t0_over_tn" {
         return Err(ProtocolError {
             file: p.file.clone(),
             key: "calibration.targets".into(),
             detail: format!(
-                "twin kind `{}` has no calibration observable `{quantity}` (kr0_cutoff_t0_over_tn)",
+                "twin kind `{}` has no calibration observable `{quantity}` (kr0_cutoff_t0_over_tn, kr0_peak_over_kr1_pp)",
                 p.experiment.kind
             ),
         });

@@ -152,7 +152,7 @@ pub fn ch3(run: &Run, out: &Output, trial: &str) -> Vec<Truth> {
 }
 
 /// Window of a forced run: the last `window_s`, or the second half.
-fn forced_window(end: f64, window_s: f64) -> (f64, f64) {
+pub(crate) fn forced_window(end: f64, window_s: f64) -> (f64, f64) {
     let w = if end >= 2.0 * window_s {
         window_s
     } else {
