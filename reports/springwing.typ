@@ -88,16 +88,25 @@ Only reproduced and predicted rows count as matches.
 = Findings
 Each qualitative finding the thesis states for a data figure, phrased as the thesis states it and tested by code on this run's data (`findings.csv`). The caption of each figure says whether its finding holds.
 
-#let holding = data.findings.filter(f => f.holds).len()
+A finding whose test needs data the thesis used and this project does not have (a stand-in takes its place) is listed as not testable, with the reason and the stand-in's result, and counted apart.
+
+#let untestable = data.findings.filter(f => f.at("untestable", default: none) != none)
+#let tested = data.findings.filter(f => f.at("untestable", default: none) == none)
+#let holding = tested.filter(f => f.holds).len()
 #if data.findings.len() == 0 [
   No finding was tested in this run.
 ] else [
-  #holding of #data.findings.len() findings hold.
+  #holding of #tested.len() tested findings hold#if untestable.len() > 0 [; #untestable.len() cannot be tested on this project's inputs].
   #table(
     columns: (auto, 1fr, auto, auto, 1fr),
     stroke: 0.4pt + luma(180),
     table.header([*figure*], [*finding*], [*where*], [*holds*], [*detail*]),
-    ..data.findings.map(f => ([#f.figure], [#f.finding], [#f.at("where")], [#if f.holds [yes] else [*no*]], [#text(8pt)[#f.detail]])).flatten()
+    ..data.findings.map(f => {
+      let why = f.at("untestable", default: none)
+      let verdict = if why != none [not testable] else if f.holds [yes] else [*no*]
+      let detail = if why != none [#why. #f.detail] else [#f.detail]
+      ([#f.figure], [#f.finding], [#f.at("where")], verdict, [#text(8pt)[#detail]])
+    }).flatten()
   )
 ]
 

@@ -254,7 +254,8 @@ fn summarise(members: &[(u64, Project, Vec<Outcome>)]) -> Result<Vec<Row>> {
             if o.stage != "findings" && findings.is_file() {
                 let list: Vec<serde_json::Value> =
                     serde_json::from_value(read_json(&findings)?).unwrap_or_default();
-                for f in list {
+                // a finding this input cannot test has no share to report
+                for f in list.iter().filter(|f| f["untestable"].is_null()) {
                     let name = format!(
                         "{}: {}",
                         f["figure"].as_str().unwrap_or(""),

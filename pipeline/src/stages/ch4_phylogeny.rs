@@ -81,6 +81,15 @@ impl Reconstruction {
     /// Which tree a finding was tested on: the thesis's species-level tree
     /// (Tong et al. 2015) is not available, and a finding on the order-level
     /// stand-in must say so.
+    /// Why a finding of the thesis's reconstruction cannot be tested on
+    /// this run's tree: the order-level stand-in has neither the thesis's
+    /// nodes nor its per-species coding of the mixed orders.
+    fn substitute(&self) -> Option<String> {
+        (self.tree == Self::default().tree).then(|| {
+            "needs the thesis's species-level tree (Tong et al. 2015) and its per-species coding of Hemiptera, Psocodea and Hymenoptera; tested here on the order-level stand-in".into()
+        })
+    }
+
     fn on_tree(&self) -> String {
         if self.tree == Self::default().tree {
             "order-level Misof et al. 2014 tree, not the thesis's species-level tree".into()
@@ -359,7 +368,7 @@ fn run_fig4_1c(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
                 p.model,
                 p.on_tree()
             ),
-        )],
+        ).untestable(p.substitute())],
     )?;
     tree_figure(
         ctx,
@@ -596,7 +605,7 @@ fn run_simmap(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
             "§4.2.1, Fig 4.1",
             holds,
             format!("{detail} ({} model; {})", p.model, p.on_tree()),
-        )],
+        ).untestable(p.substitute())],
     )?;
     figure::publish(
         ctx,
@@ -674,7 +683,7 @@ fn run_lineage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
                 p.model,
                 p.on_tree()
             ),
-        )],
+        ).untestable(p.substitute())],
     )?;
     let ages: Vec<f64> = result.steps.iter().map(|s| s.age).collect();
     let probs: Vec<f64> = result.steps.iter().map(|s| s.probability).collect();

@@ -60,6 +60,12 @@ pub struct Finding {
     pub holds: bool,
     /// The numbers the test looked at.
     pub detail: String,
+    /// Why this run cannot test the finding: its input is a stand-in for
+    /// data the thesis used and that are not available (the substitute's
+    /// result stays in `detail`). Such a finding is counted apart, never as
+    /// holding or failing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub untestable: Option<String>,
 }
 
 impl Finding {
@@ -70,7 +76,19 @@ impl Finding {
             place: place.into(),
             holds,
             detail,
+            untestable: None,
         }
+    }
+
+    /// Not testable on this run's inputs, for `reason` (when there is one).
+    pub fn untestable(mut self, reason: Option<String>) -> Self {
+        self.untestable = reason;
+        self
+    }
+
+    /// Tested, and holds.
+    pub fn passes(&self) -> bool {
+        self.untestable.is_none() && self.holds
     }
 }
 

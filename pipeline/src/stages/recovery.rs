@@ -187,20 +187,12 @@ fn run_findings(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let figures: std::collections::BTreeSet<&str> =
         rows.iter().map(|f| f.figure.as_str()).collect();
     ctx.metric("findings", rows.len())?;
-    ctx.metric("hold", rows.iter().filter(|f| f.holds).count())?;
+    let untestable = rows.iter().filter(|f| f.untestable.is_some()).count();
+    ctx.metric("hold", rows.iter().filter(|f| f.passes()).count())?;
+    ctx.metric("tested", rows.len() - untestable)?;
+    ctx.metric("untestable", untestable)?;
     ctx.metric("figures", figures.len())?;
-    let mut csv = String::from("figure,finding,where,holds,detail\n");
-    for f in &rows {
-        csv.push_str(&format!(
-            "{},{},{},{},{}\n",
-            quote(&f.figure),
-            quote(&f.finding),
-            quote(&f.place),
-            f.holds,
-            quote(&f.detail)
-        ));
-    }
-    std::fs::write(ctx.output("findings.csv")?, csv)?;
+    std::fs::write(ctx.output("findings.csv")?, findings_csv(&rows))?;
     std::fs::write(
         ctx.output("findings.json")?,
         serde_json::to_string_pretty(&rows)?,
@@ -208,10 +200,50 @@ fn run_findings(ctx: &Ctx, _: &NoParams) -> Result<()> {
     Ok(())
 }
 
+/// `findings.csv`: one row per finding; `holds` is empty where the finding
+/// cannot be tested on this run's inputs, and `untestable` says why.
+fn findings_csv(rows: &[Finding]) -> String {
+    let mut csv = String::from("figure,finding,where,holds,detail,untestable\n");
+    for f in rows {
+        let holds = match f.untestable {
+            Some(_) => String::new(),
+            None => f.holds.to_string(),
+        };
+        csv.push_str(&format!(
+            "{},{},{},{holds},{},{}\n",
+            quote(&f.figure),
+            quote(&f.finding),
+            quote(&f.place),
+            quote(&f.detail),
+            quote(f.untestable.as_deref().unwrap_or(""))
+        ));
+    }
+    csv
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::evidence::Estimate;
     use super::*;
+
+    #[test]
+    fn an_untestable_finding_neither_holds_nor_fails() {
+        let rows = [
+            Finding::new("Figure 1.7", "a", "§1", true, "x".into()),
+            Finding::new("Figure 4.1c", "b, c", "§4", true, "y".into())
+                .untestable(Some("needs the species tree".into())),
+        ];
+        assert!(rows[0].passes() && !rows[1].passes());
+        let csv = findings_csv(&rows);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines[0], "figure,finding,where,holds,detail,untestable");
+        assert_eq!(lines[1], "Figure 1.7,a,§1,true,x,");
+        assert_eq!(lines[2], "Figure 4.1c,\"b, c\",§4,,y,needs the species tree");
+        // the reason survives the report's JSON; a tested finding has none
+        let json = serde_json::to_value(&rows).unwrap();
+        assert!(json[0].get("untestable").is_none());
+        assert_eq!(json[1]["untestable"], "needs the species tree");
+    }
 
     #[test]
     fn an_estimate_reads_back_as_the_guess_recovery_pairs() {
