@@ -286,6 +286,19 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
         fs::write(&path, text).unwrap();
         assert!(run.contains(" 0 ran,"), "{other}: {run}");
     }
+    // a caption template is the report's: editing one reruns the report
+    // and no figure stage
+    let template = reports.join("captions/ch4.typ");
+    let text = fs::read_to_string(&template).unwrap();
+    fs::write(&template, text.replace("Following §D.1.1:", "As §D.1.1 says:")).unwrap();
+    let run = ok(&springwing(dir.path(), &["run"], &[]));
+    fs::write(&template, text).unwrap();
+    assert!(run.contains(" 1 ran,"), "{run}");
+    assert_eq!(summary_status(&run, "fig4_1d"), "cached", "{run}");
+    let html = fs::read_to_string(dir.path().join("reports/out/html/index.html")).unwrap();
+    assert!(html.contains("As §D.1.1 says:"), "the edited caption is not in the report");
+    ok(&springwing(dir.path(), &["run"], &[]));
+
     let library = reports.join("lib/figures.typ");
     let text = fs::read_to_string(&library).unwrap();
     fs::write(&library, format!("{text}\n// edited\n")).unwrap();

@@ -1,6 +1,18 @@
 // How one thesis figure is laid out: the image, its thesis number and
 // caption, a data-source badge and a provenance line.
 
+#import "/captions/captions.typ": captions
+
+// The caption: the figure's template fed with its stage's values, or the
+// stage's own words.
+#let caption-text(f) = {
+  let vars = f.at("vars", default: none)
+  if vars == none { return eval(f.caption, mode: "markup") }
+  let template = captions.at(f.number, default: none)
+  if template == none { panic(f.number + " has caption values but no template in reports/captions/") }
+  template(vars)
+}
+
 #let chapters = (
   ("1", [Chapter 1 — Dimensional analysis of spring-wing systems]),
   ("2", [Chapter 2 — Energetic and control tradeoffs in spring-wing systems]),
@@ -77,7 +89,7 @@
       // embedded: the page is one self-contained file
       image(f.file, alt: f.number + " " + f.title)
     }
-    html.elem("p", attrs: (class: "caption"))[*#f.number.* #f.title. #eval(f.caption, mode: "markup")]
+    html.elem("p", attrs: (class: "caption"))[*#f.number.* #f.title. #caption-text(f)]
     html.elem("p", attrs: (class: "meta"), {
       html.elem("span", attrs: (class: "badge", style: "border-color: " + colour.to-hex() + "; color: " + colour.darken(30%).to-hex()), label)
       [ ]
@@ -97,7 +109,7 @@
   #figure(
     body(f),
     kind: if f.kind == "table" { table } else { image },
-    caption: flex-caption([*#f.number.* #f.title. #eval(f.caption, mode: "markup")], [#f.number #f.title]),
+    caption: flex-caption([*#f.number.* #f.title. #caption-text(f)], [#f.number #f.title]),
     supplement: none,
     numbering: none,
   )

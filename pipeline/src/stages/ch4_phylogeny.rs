@@ -7,6 +7,7 @@ use std::collections::HashMap;
 
 use anyhow::{Context, Result, anyhow};
 use serde::{Deserialize, Serialize};
+use serde_json::json;
 use springwing_figures::{LineChart, Series, SeriesStyle, TreeChart, TreeNode};
 use springwing_phylogenetics::claims::{node_in_state, secondarily_in_state, single_origin_likely};
 use springwing_phylogenetics::compare::{ModelSpec, compare_models};
@@ -19,7 +20,7 @@ use springwing_phylogenetics::states::{CharacterData, code_tips, read_tip_states
 use springwing_phylogenetics::{Tree, parse_newick};
 
 use super::evidence::{self, Finding};
-use super::figure::{self, Source, TableBody};
+use super::figure::{self, Caption, Source, TableBody};
 use crate::rules::{Rule, at_least, at_most, one_of};
 use crate::stage::{Ctx, Params, Stage};
 use crate::table::Col;
@@ -88,6 +89,11 @@ impl Reconstruction {
         (self.tree == Self::default().tree).then(|| {
             "needs the thesis's species-level tree (Tong et al. 2015) and its per-species coding of Hemiptera, Psocodea and Hymenoptera; tested here on the order-level stand-in".into()
         })
+    }
+
+    /// What a caption says of the tree: the stand-in's note, or its file.
+    fn tree_vars(&self) -> serde_json::Value {
+        json!({ "stand_in": self.substitute().is_some(), "file": self.tree })
     }
 
     fn on_tree(&self) -> String {
@@ -248,7 +254,7 @@ fn tree_figure(
     p: &Reconstruction,
     number: &str,
     title: &str,
-    caption: &str,
+    caption: Caption,
     style: TreeStyle,
 ) -> Result<()> {
     let inp = p.load(ctx)?;
@@ -327,8 +333,6 @@ fn tree_figure(
     )
 }
 
-const TREE_NOTE: &str = "The tree is the order-level Misof et al. (2014) phylogeny with median ages; the thesis used the species-level recalibration of Tong et al. (2015), which is not available here, so node numbers and ages differ from the thesis's (its Node 200 is our crown of Thysanoptera + Hemiptera + Psocodea + Holometabola).";
-
 pub fn fig4_1c() -> Stage {
     phylo_stage("fig4_1c", run_fig4_1c)
         .input("asr", "asr.json")
@@ -343,22 +347,7 @@ fn run_fig4_1c(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
         .ok_or_else(|| anyhow!("origin node {origin} missing from asr.json"))?
         [state_index(&inp.data, "async")?];
     let (holds, detail) = node_in_state(p_async, "async");
-    let verdict = if holds {
-        format!(
-            "It is asynchronous with marginal probability {p_async:.2} under this model, as the thesis finds (86 % at its Node 200)."
-        )
-    } else {
-        format!(
-            "Here it is asynchronous with marginal probability only {p_async:.2}: the thesis's finding (86 % at its Node 200) does not hold on this tree and coding."
-        )
-    };
-    let caption = format!(
-        "Marginal ancestral-state probabilities of synchronous (blue) and asynchronous (vermillion) flight muscle under the {} Mk model, drawn as pies at every internal node; tips are coloured by their coded state (split pies: unknown or ambiguous). The ringed node is the crown of Thysanoptera + Hemiptera + Psocodea + Holometabola, where the thesis places the single origin of asynchrony. {verdict} {TREE_NOTE}",
-        p.model
-    );
-    evidence::write_findings(
-        ctx,
-        &[Finding::new(
+    let finding = Finding::new(
             "Figure 4.1c",
             "The ancestor of Thysanoptera, Hemiptera, Psocodea and the holometabolous insects (Node 200) had asynchronous flight muscle (86 % likelihood)",
             "§4.2.1",
@@ -368,14 +357,16 @@ fn run_fig4_1c(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
                 p.model,
                 p.on_tree()
             ),
-        ).untestable(p.substitute())],
-    )?;
+        ).untestable(p.substitute());
+    evidence::write_findings(ctx, std::slice::from_ref(&finding))?;
     tree_figure(
         ctx,
         p,
         "Figure 4.1c",
         "Ancestral states of flight-muscle type",
-        &caption,
+        Caption::template(json!({
+            "model": p.model, "p_async": p_async, "finding": finding, "tree": p.tree_vars(),
+        })),
         TreeStyle {
             pies: true,
             node_numbers: false,
@@ -386,7 +377,7 @@ fn run_fig4_1c(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
 
 pub fn fig_d1() -> Stage {
     phylo_stage("figD_1", |ctx, p| {
-        tree_figure(ctx, p, "Figure D.1", "The insect-wide phylogeny", &format!("The dated insect-order phylogeny with the coded muscle type of each tip. {TREE_NOTE}"), TreeStyle { pies: false, node_numbers: false, mark_origin: false })
+        tree_figure(ctx, p, "Figure D.1", "The insect-wide phylogeny", Caption::template(json!({ "tree": p.tree_vars() })), TreeStyle { pies: false, node_numbers: false, mark_origin: false })
     })
     .input("asr", "asr.json")
     .outputs(&figure::OUTPUTS)
@@ -394,7 +385,7 @@ pub fn fig_d1() -> Stage {
 
 pub fn fig_d2() -> Stage {
     phylo_stage("figD_2", |ctx, p| {
-        tree_figure(ctx, p, "Figure D.2", "The phylogeny with node numbers", &format!("Internal nodes labelled with ape's numbers (tips 1…n, root n + 1, preorder), so every number in the node table can be found on the tree and compared with R. {TREE_NOTE}"), TreeStyle { pies: false, node_numbers: true, mark_origin: false })
+        tree_figure(ctx, p, "Figure D.2", "The phylogeny with node numbers", Caption::template(json!({ "tree": p.tree_vars() })), TreeStyle { pies: false, node_numbers: true, mark_origin: false })
     })
     .input("asr", "asr.json")
     .outputs(&figure::OUTPUTS)
@@ -402,7 +393,7 @@ pub fn fig_d2() -> Stage {
 
 pub fn fig_d3() -> Stage {
     phylo_stage("figD_3", |ctx, p| {
-        tree_figure(ctx, p, "Figure D.3", "Posterior probability of muscle type at each ancestral node", &format!("Marginal probabilities as pies at every internal node, with node numbers. {TREE_NOTE}"), TreeStyle { pies: true, node_numbers: true, mark_origin: false })
+        tree_figure(ctx, p, "Figure D.3", "Posterior probability of muscle type at each ancestral node", Caption::template(json!({ "tree": p.tree_vars() })), TreeStyle { pies: true, node_numbers: true, mark_origin: false })
     })
     .input("asr", "asr.json")
     .outputs(&figure::OUTPUTS)
@@ -431,7 +422,7 @@ pub fn table_s2() -> Stage {
         for (i, s) in inp.data.states.iter().enumerate() {
             cols.push(Col::f64(format!("p_{s}"), internal.iter().map(|&v| probs[&(v + 1)][i]).collect()));
         }
-        figure::publish_table(ctx, "Table S2", "Ancestral-state posterior probabilities per node", &format!("Marginal probabilities of each state at every internal node ({} model, flat root prior), nodes numbered as ape does. {TREE_NOTE}", p.model), reconstruction(marginal_method(&p.model)), &TableBody { header, rows }, cols)
+        figure::publish_table(ctx, "Table S2", "Ancestral-state posterior probabilities per node", Caption::template(json!({ "model": p.model, "tree": p.tree_vars() })), reconstruction(marginal_method(&p.model)), &TableBody { header, rows }, cols)
     })
     .input("asr", "asr.json")
     .outputs(&figure::TABLE_OUTPUTS)
@@ -513,7 +504,7 @@ fn run_models(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
         ctx,
         "Table S-IIA",
         "Model comparison of the ancestral-state reconstruction",
-        "Every rate model (equal rates, symmetric, all rates different, and two-rate-class hidden-rates models) fitted to every coding of the tips, with AIC within each coding and the probability of asynchrony at the putative origin. The thesis reports that single-rate-class models all place a single origin there and that hidden-rates models overfit by AIC, but gives no AIC values.",
+        Caption::template(json!({})),
         reconstruction(
             "Mk and hidden-rates models fitted by maximum likelihood, compared by AIC".into(),
         ),
@@ -589,34 +580,28 @@ fn run_simmap(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
         ..Default::default()
     };
     let svg = chart.to_svg().map_err(anyhow::Error::msg)?;
-    let origin_text = summary.origin_branches.first().map_or(String::new(), |b| format!(" The most frequent branch of a single origin leads to the node above {} ({:.0} % of maps).", b.tips.join(", "), 100.0 * b.fraction));
     let origin = inp.tree.mrca(&p.origin_clade)? + 1;
     let (holds, detail) = single_origin_likely(&summary, origin);
-    let verdict = if holds {
-        "A single origin on the branch to the crown of Thysanoptera + Hemiptera + Psocodea + Holometabola is the likeliest history, as the thesis finds."
-    } else {
-        "A single origin at the crown of Thysanoptera + Hemiptera + Psocodea + Holometabola is not the likeliest history here, so the thesis's finding does not hold on this tree and coding."
-    };
-    evidence::write_findings(
-        ctx,
-        &[Finding::new(
-            "Figure 4.1c",
-            "Phylogenetic comparative analysis of insect wingbeat actuation reveals a likely single origin of asynchronous flight muscle",
-            "§4.2.1, Fig 4.1",
-            holds,
-            format!("{detail} ({} model; {})", p.model, p.on_tree()),
-        ).untestable(p.substitute())],
-    )?;
+    let finding = Finding::new(
+        "Figure 4.1c",
+        "Phylogenetic comparative analysis of insect wingbeat actuation reveals a likely single origin of asynchronous flight muscle",
+        "§4.2.1, Fig 4.1",
+        holds,
+        format!("{detail} ({} model; {})", p.model, p.on_tree()),
+    )
+    .untestable(p.substitute());
+    evidence::write_findings(ctx, std::slice::from_ref(&finding))?;
+    let branch = summary.origin_branches.first();
     figure::publish(
         ctx,
         "Figure 4.1c (maps)",
         "Stochastic character maps: number of origins of asynchrony",
-        &format!(
-            "Distribution of the number of transitions over {} stochastic character maps simulated on the {} model's ML rates, conditioned on the tips. A single origin (root synchronous, exactly one gain of asynchrony) occurs in {:.1} % of maps; the thesis reports 86 % on its species-level tree.{origin_text} {verdict}",
-            p.n_maps,
-            p.model,
-            100.0 * summary.p_single_origin
-        ),
+        Caption::template(json!({
+            "n_maps": p.n_maps, "model": p.model, "p_single_origin": summary.p_single_origin,
+            "branch_tips": branch.map(|b| b.tips.join(", ")),
+            "branch_fraction": branch.map(|b| b.fraction),
+            "finding": finding,
+        })),
         reconstruction(format!(
             "stochastic character maps on the {} Mk model's ML rates",
             p.model
@@ -658,33 +643,19 @@ fn run_lineage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
     )?;
     ctx.metric("p_lepidoptera_synchronous_ancestry", result.product)?;
     let (secondary, detail) = secondarily_in_state(&result);
-    let verdict = if secondary {
+    let finding = Finding::new(
+        "Figure 4.1d",
+        "Lepidoptera (including M. sexta) are most likely secondarily synchronous",
+        "§4.2.1, Fig 4.1d",
+        secondary,
         format!(
-            "a descent synchronous all along is the less likely history ({:.2}), so {} are most likely secondarily synchronous, as the thesis concludes",
-            result.product, p.lineage_target
-        )
-    } else {
-        format!(
-            "a descent synchronous all along is the more likely history ({:.2} against {:.2} for a secondary return), so on this tree and coding the procedure does not support the thesis's conclusion that {} are secondarily synchronous",
-            result.product,
-            1.0 - result.product,
-            p.lineage_target
-        )
-    };
-    evidence::write_findings(
-        ctx,
-        &[Finding::new(
-            "Figure 4.1d",
-            "Lepidoptera (including M. sexta) are most likely secondarily synchronous",
-            "§4.2.1, Fig 4.1d",
-            secondary,
-            format!(
-                "{detail} ({} model; the thesis does not print its product; {})",
-                p.model,
-                p.on_tree()
-            ),
-        ).untestable(p.substitute())],
-    )?;
+            "{detail} ({} model; the thesis does not print its product; {})",
+            p.model,
+            p.on_tree()
+        ),
+    )
+    .untestable(p.substitute());
+    evidence::write_findings(ctx, std::slice::from_ref(&finding))?;
     let ages: Vec<f64> = result.steps.iter().map(|s| s.age).collect();
     let probs: Vec<f64> = result.steps.iter().map(|s| s.probability).collect();
     let chart = LineChart {
@@ -705,12 +676,10 @@ fn run_lineage(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
         ctx,
         "Figure 4.1d",
         "Probability that Lepidoptera descend from synchronous ancestors only",
-        &format!(
-            "Following §D.1.1: the probability that the putative origin of asynchrony is synchronous is recorded; that node is then constrained to be synchronous and the probability recorded at the next node towards {}, and so on (constraints accumulate and the rates are refitted each time; the text does not say whether it did either). The x-axis is minus the node age. The product of the {} probabilities is {:.3}: {verdict}. {TREE_NOTE}",
-            p.lineage_target,
-            probs.len(),
-            result.product
-        ),
+        Caption::template(json!({
+            "target": p.lineage_target, "steps": probs.len(), "product": result.product,
+            "secondary": secondary, "finding": finding, "tree": p.tree_vars(),
+        })),
         reconstruction(format!(
             "§D.1.1 constrained-lineage procedure on the {} Mk model",
             p.model

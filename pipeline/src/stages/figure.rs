@@ -87,10 +87,48 @@ pub struct FigureMeta {
     /// Chapter or appendix it belongs to ("1".."4", "A".."D").
     pub chapter: String,
     pub title: String,
-    /// Our own words; Typst markup.
+    /// Our own words; Typst markup. Empty when a caption template writes it.
     pub caption: String,
+    /// What the figure's caption template (`reports/captions/`, keyed by
+    /// the thesis number) is fed: the stage's numbers and verdicts, so the
+    /// caption can say only what this run computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vars: Option<serde_json::Value>,
     pub source: Source,
     pub provenance: Provenance,
+}
+
+/// A figure's caption: our words as Typst markup, or the values its
+/// template in `reports/captions/` is fed (numbers are formatted there).
+#[derive(Debug, Clone)]
+pub enum Caption {
+    Text(String),
+    Template(serde_json::Value),
+}
+
+impl From<&str> for Caption {
+    fn from(text: &str) -> Self {
+        Caption::Text(text.into())
+    }
+}
+
+impl From<&String> for Caption {
+    fn from(text: &String) -> Self {
+        Caption::Text(text.clone())
+    }
+}
+
+impl From<String> for Caption {
+    fn from(text: String) -> Self {
+        Caption::Text(text)
+    }
+}
+
+impl Caption {
+    /// The values a caption template reads, as a JSON object.
+    pub fn template(vars: serde_json::Value) -> Self {
+        Caption::Template(vars)
+    }
 }
 
 /// A rendered table: column headings and rows of cell text (Typst markup).
@@ -105,12 +143,12 @@ pub fn publish(
     ctx: &Ctx,
     number: &str,
     title: &str,
-    caption: &str,
+    caption: impl Into<Caption>,
     source: Source,
     svg: &str,
     data: Vec<Col>,
 ) -> Result<()> {
-    let meta = describe(ctx, "figure", number, title, caption, source);
+    let meta = describe(ctx, "figure", number, title, caption.into(), source);
     std::fs::write(ctx.output("figure.svg")?, svg)?;
     std::fs::write(
         ctx.output("figure.json")?,
@@ -124,12 +162,12 @@ pub fn publish_table(
     ctx: &Ctx,
     number: &str,
     title: &str,
-    caption: &str,
+    caption: impl Into<Caption>,
     source: Source,
     body: &TableBody,
     data: Vec<Col>,
 ) -> Result<()> {
-    let meta = describe(ctx, "table", number, title, caption, source);
+    let meta = describe(ctx, "table", number, title, caption.into(), source);
     std::fs::write(
         ctx.output("table.json")?,
         serde_json::to_string_pretty(body)?,
@@ -146,9 +184,13 @@ fn describe(
     kind: &str,
     number: &str,
     title: &str,
-    caption: &str,
+    caption: Caption,
     source: Source,
 ) -> FigureMeta {
+    let (caption, vars) = match caption {
+        Caption::Text(text) => (text, None),
+        Caption::Template(vars) => (String::new(), Some(vars)),
+    };
     let chapter = number
         .trim_start_matches("Figure ")
         .trim_start_matches("Table ")
@@ -167,7 +209,8 @@ fn describe(
         number: number.into(),
         chapter,
         title: title.into(),
-        caption: caption.into(),
+        caption,
+        vars,
         source,
         provenance: Provenance {
             stage: ctx.stage.clone(),

@@ -17,6 +17,8 @@ use crate::store::walk;
 /// the report's inputs, so editing them reruns nothing here).
 pub const MAIN_SOURCE: &str = "reports/springwing.typ";
 pub const LIBRARY: &str = "reports/lib";
+/// The caption templates, one file per chapter, keyed by thesis number.
+pub const CAPTIONS: &str = "reports/captions";
 pub const MAIN: &str = "springwing.typ";
 
 /// Facts about the run printed on the title page; they are part of the key.
@@ -36,6 +38,7 @@ pub fn report(stages: &[Stage], facts: &RunFacts) -> Stage {
     let mut stage = Stage::new("report", file!(), run_report)
         .path(MAIN_SOURCE, &[])
         .path(LIBRARY, &[".typ", ".css", ".js"])
+        .path(CAPTIONS, &[".typ"])
         .outputs(&["springwing.pdf", "report.json", "index.html"])
         .export("springwing.pdf", "springwing.pdf")
         .export("index.html", "html/index.html")
@@ -105,6 +108,10 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
         if [".typ", ".css", ".js"].iter().any(|e| rel.ends_with(e)) {
             files.insert(format!("lib/{rel}"), std::fs::read(library.join(&rel))?);
         }
+    }
+    let captions = ctx.path(CAPTIONS)?;
+    for rel in walk(captions)?.into_iter().filter(|r| r.ends_with(".typ")) {
+        files.insert(format!("captions/{rel}"), std::fs::read(captions.join(&rel))?);
     }
     let mut figures = Vec::new();
     let mut warnings = Vec::new();

@@ -243,4 +243,55 @@ mod tests {
         let err = compile_pdf(&doc("#image(\"nope.svg\")")).unwrap_err();
         assert!(err.to_string().contains("nope.svg"), "{err}");
     }
+
+    /// The caption number format (`reports/lib/format.typ`), rendered by
+    /// Typst itself and read back from the HTML export.
+    fn formatted(calls: &[&str]) -> Vec<String> {
+        let format = std::fs::read(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../reports/lib/format.typ"
+        ))
+        .unwrap();
+        let body: String = calls.iter().map(|c| format!("#html.elem(\"i\")[#{c}]\n")).collect();
+        let main = format!("#import \"/lib/format.typ\": *\n{body}");
+        let doc = Document {
+            main: "main.typ".into(),
+            files: BTreeMap::from([
+                ("main.typ".into(), main.into_bytes()),
+                ("lib/format.typ".into(), format),
+            ]),
+            date: (2023, 6, 1),
+            ident: "format-test".into(),
+        };
+        let html = compile_html(&doc).unwrap();
+        html.split("<i>")
+            .skip(1)
+            .map(|s| s.split("</i>").next().unwrap().trim().to_string())
+            .collect()
+    }
+
+    #[test]
+    fn caption_numbers_have_fixed_significant_figures_and_none_is_said_in_words() {
+        let cases = [
+            ("num(0.5, sig: 2)", "0.50"),
+            ("num(0.37812)", "0.378"),
+            ("num(1234.5)", "1230"),
+            ("num(1000)", "1000"),
+            ("num(9.996)", "10.0"),
+            ("num(0.1 + 0.2)", "0.300"),
+            ("num(-0.01234)", "\u{2212}0.0123"),
+            ("num(30.599999999999998)", "30.6"),
+            ("num(2.5e-7, sig: 2)", "0.00000025"),
+            ("num(0)", "0"),
+            ("pct(0.0008)", "0.080 %"),
+            ("pct(0.552, sig: 3)", "55.2 %"),
+            ("count(10000.0)", "10000"),
+            ("num(none)", "<em>not computed</em>"),
+            ("pct(\"NaN\")", "<em>not computed</em>"),
+        ];
+        let got = formatted(&cases.map(|c| c.0));
+        for ((call, want), got) in cases.iter().zip(&got) {
+            assert_eq!(got, want, "{call}");
+        }
+    }
 }

@@ -1,0 +1,9 @@
+// Caption templates, keyed by the thesis number of their figure or table.
+// Each is a function of the values its stage computed (figure.json's
+// `vars`), so a caption says only what this run shows: every number is
+// formatted here (lib/format.typ) and every verdict is chosen by a result.
+// A figure with `vars` and no template here fails the report, naming it.
+#import "ch4.typ": ch4
+#import "app_d.typ": app-d
+
+#let captions = ch4 + app-d
