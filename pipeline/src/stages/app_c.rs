@@ -197,7 +197,7 @@ fn run_c2(ctx: &Ctx, p: &MolloyFits) -> Result<()> {
             series: vec![data, Series::line("Eq C.1 fit", t.clone(), model.clone())],
             ..Default::default()
         };
-        charts.push((c.name.clone(), chart.to_svg().map_err(|e| anyhow!(e))?));
+        charts.push((c.name.clone(), chart));
         let v = fit.values();
         let est = |i: usize| fit.params[i];
         let mut params: Vec<Param> = ["K2", "r2", "K3", "r3", "K4", "r4", "c"]
@@ -240,7 +240,7 @@ fn run_c2(ctx: &Ctx, p: &MolloyFits) -> Result<()> {
         )
     } else {
         (
-            panels::grid(&charts, 2).map_err(|e| anyhow!(e))?,
+            panels::small_multiples_of(&charts).map_err(|e| anyhow!(e))?,
             format!(
                 "Digitised stretch-hold tension (points) and the bounded Eq. C.1 fit (line): K#sub[2] e#super[−r#sub[2]t] + K#sub[3] (1 − e#super[−r#sub[3]t]) + K#sub[4] e#super[−r#sub[4]t] + c, all parameters positive, κ = r#sub[4]/r#sub[3] < {}, c below the last point. {}. {thesis}",
                 p.kappa_max,
@@ -333,7 +333,7 @@ fn run_c3(ctx: &Ctx, _: &MolloyFits) -> Result<()> {
             x_range: Some((0.5, fits.len() as f64 + 0.5)),
             ..Default::default()
         };
-        charts.push((name.clone(), chart.to_svg().map_err(|e| anyhow!(e))?));
+        charts.push((name.clone(), chart));
     }
     figure::publish(
         ctx,
@@ -343,7 +343,7 @@ fn run_c3(ctx: &Ctx, _: &MolloyFits) -> Result<()> {
         Source::Literature {
             citation: CITATION.into(),
         },
-        &panels::grid(&charts, 3).map_err(|e| anyhow!(e))?,
+        &panels::small_multiples_of(&charts).map_err(|e| anyhow!(e))?,
         vec![
             Col::str("insect", insect),
             Col::str("parameter", param),

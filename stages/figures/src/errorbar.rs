@@ -87,7 +87,7 @@ impl ErrorBarChart {
         let (y0, y1) = self.y_range.unwrap_or(ey);
         let mut svg = String::new();
         {
-            let root = SVGBackend::with_string(&mut svg, (style::WIDTH, style::HEIGHT))
+            let root = SVGBackend::with_string(&mut svg, style::canvas())
                 .into_drawing_area();
             root.fill(&WHITE).map_err(|e| e.to_string())?;
             let mut chart =

@@ -60,10 +60,11 @@ impl Heatmap {
         self.check()?;
         let mut svg = String::new();
         {
-            let root = SVGBackend::with_string(&mut svg, (style::WIDTH, style::HEIGHT))
+            let (width, _) = style::canvas();
+            let root = SVGBackend::with_string(&mut svg, style::canvas())
                 .into_drawing_area();
             root.fill(&WHITE).map_err(|e| e.to_string())?;
-            let (main, bar) = root.split_horizontally(style::WIDTH - 90);
+            let (main, bar) = root.split_horizontally(width - 90);
             let limits = self.limits();
             self.draw(&main, limits, None)?;
             colour_bar(&bar, limits, &self.z_label)?;
@@ -88,7 +89,9 @@ impl Heatmap {
                 (a.0.min(l.0), a.1.max(l.1))
             });
         let limits = panels[0].1.z_range.unwrap_or((lo, hi));
-        let (w, h) = (style::WIDTH + 260, 250 * rows as u32 + 20);
+        // as wide and tall as still prints the tick labels readably
+        let row = 250.min((style::READABLE_HEIGHT - 20) / rows as u32);
+        let (w, h) = (style::READABLE_WIDTH, row * rows as u32 + 20);
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
@@ -136,8 +139,8 @@ impl Heatmap {
             .disable_mesh()
             .x_desc(self.x_label.as_str())
             .y_desc(self.y_label.as_str())
-            .axis_desc_style((style::FONT, style::LABEL_SIZE - 2))
-            .label_style((style::FONT, style::TICK_SIZE - 1))
+            .axis_desc_style((style::FONT, style::LABEL_SIZE))
+            .label_style((style::FONT, style::TICK_SIZE))
             .x_label_formatter(&style::tick)
             .y_label_formatter(&style::tick)
             .x_labels(5)
@@ -220,7 +223,7 @@ fn colour_bar<DB: DrawingBackend>(
         .disable_x_axis()
         .y_desc(label)
         .axis_desc_style((style::FONT, style::TICK_SIZE))
-        .label_style((style::FONT, style::TICK_SIZE - 1))
+        .label_style((style::FONT, style::TICK_SIZE))
         .y_label_formatter(&style::tick)
         .draw()
         .map_err(|e| e.to_string())?;

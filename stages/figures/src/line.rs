@@ -53,7 +53,7 @@ impl LineChart {
     pub fn to_svg(&self) -> Result<String, String> {
         let mut svg = String::new();
         {
-            let root = SVGBackend::with_string(&mut svg, (style::WIDTH, style::HEIGHT))
+            let root = SVGBackend::with_string(&mut svg, style::canvas())
                 .into_drawing_area();
             root.fill(&WHITE).map_err(|e| e.to_string())?;
             let (x0, x1) = self

@@ -12,6 +12,52 @@ pub const TITLE_SIZE: u32 = 16;
 pub const WIDTH: u32 = 560;
 pub const HEIGHT: u32 = 380;
 
+/// The report prints a figure at most this wide and tall, in points
+/// (`reports/lib/figures.typ`: 0.92 of the A4 text width, at most 15.5 cm
+/// tall), so a figure's size in user units sets its text size on paper.
+pub const PRINT_WIDTH_PT: f64 = 433.0;
+pub const PRINT_HEIGHT_PT: f64 = 439.0;
+/// The smallest text a reader can read at print size.
+pub const MIN_TEXT_PT: f64 = 7.0;
+/// The widest and tallest a figure may be, in user units, for its tick
+/// labels to print at [`MIN_TEXT_PT`] or more (plotters writes a font of
+/// size s as `font-size` s / 1.24: [`TICK_SIZE`] is 9.68 units).
+pub const READABLE_WIDTH: u32 = 598;
+pub const READABLE_HEIGHT: u32 = 606;
+
+thread_local! {
+    static CANVAS: std::cell::Cell<(u32, u32)> = const { std::cell::Cell::new((WIDTH, HEIGHT)) };
+}
+
+/// The size a chart renders at: [`WIDTH`] × [`HEIGHT`], or a panel's size
+/// while [`with_canvas`] runs (small multiples draw smaller panels with the
+/// same text, so the text stays readable when the figure is printed).
+pub fn canvas() -> (u32, u32) {
+    CANVAS.with(|c| c.get())
+}
+
+/// Runs `draw` with charts rendering at `size`.
+pub fn with_canvas<R>(size: (u32, u32), draw: impl FnOnce() -> R) -> R {
+    let before = CANVAS.with(|c| c.replace(size));
+    let out = draw();
+    CANVAS.with(|c| c.set(before));
+    out
+}
+
+/// How large `svg`'s smallest text prints, in points, when the report fits
+/// the figure to the page; `None` when it has no sized text.
+pub fn smallest_printed_text(svg: &str) -> Option<f64> {
+    let (w, h) = crate::panels::size(svg).ok()?;
+    let scale = (PRINT_WIDTH_PT / w).min(PRINT_HEIGHT_PT / h);
+    svg.match_indices("font-size=\"")
+        .filter_map(|(i, key)| {
+            let rest = &svg[i + key.len()..];
+            rest[..rest.find('"')?].trim_end_matches("px").parse::<f64>().ok()
+        })
+        .reduce(f64::min)
+        .map(|px| px * scale)
+}
+
 /// Okabe–Ito palette: distinguishable under the common colour-vision deficiencies.
 pub const PALETTE: [RGBColor; 8] = [
     RGBColor(0, 114, 178),
@@ -174,8 +220,9 @@ pub fn legend_corner(
     // label text at TICK_SIZE is about 0.55 em per character, plus the
     // swatch and margins; each entry about 1.6 em high
     let em = TICK_SIZE as f64;
-    let w = ((longest * 0.55 * em + 40.0) / (WIDTH as f64 * 0.8)).min(1.0);
-    let h = ((labels.len() as f64 * 1.6 * em + 10.0) / (HEIGHT as f64 * 0.75)).min(1.0);
+    let (width, height) = canvas();
+    let w = ((longest * 0.55 * em + 40.0) / (width as f64 * 0.8)).min(1.0);
+    let h = ((labels.len() as f64 * 1.6 * em + 10.0) / (height as f64 * 0.75)).min(1.0);
     let (sx, sy) = (x1 - x0, y1 - y0);
     let covered = |right: bool, upper: bool| {
         points
@@ -236,5 +283,33 @@ mod legend_tests {
             }
         }
         assert_eq!(corner(&most), "lower right");
+    }
+}
+
+#[cfg(test)]
+mod print_tests {
+    use super::*;
+
+    #[test]
+    fn the_readable_size_is_the_one_that_prints_tick_labels_at_the_minimum() {
+        let pt = |w: u32, h: u32| {
+            let size = TICK_SIZE as f64 / 1.24;
+            let svg = format!("<svg width=\"{w}\" height=\"{h}\"><text font-size=\"{size}\">1</text></svg>");
+            smallest_printed_text(&svg).unwrap()
+        };
+        assert!(pt(READABLE_WIDTH, 100) >= MIN_TEXT_PT);
+        assert!(pt(READABLE_WIDTH + 2, 100) < MIN_TEXT_PT);
+        assert!(pt(100, READABLE_HEIGHT) >= MIN_TEXT_PT);
+        assert!(pt(100, READABLE_HEIGHT + 2) < MIN_TEXT_PT);
+        // a chart of the default size prints larger than the minimum
+        assert!(pt(WIDTH, HEIGHT) > MIN_TEXT_PT);
+        assert_eq!(smallest_printed_text("<svg width=\"10\" height=\"10\"></svg>"), None);
+    }
+
+    #[test]
+    fn a_canvas_is_restored_after_drawing() {
+        let inner = with_canvas((100, 50), || (canvas(), with_canvas((7, 8), canvas)));
+        assert_eq!(inner, ((100, 50), (7, 8)));
+        assert_eq!(canvas(), (WIDTH, HEIGHT));
     }
 }
