@@ -82,7 +82,8 @@ impl TreeChart {
     pub fn to_svg(&self) -> Result<String, String> {
         let lay = layout(&self.nodes)?;
         let height = (lay.tips as u32 * 18 + 110).max(240);
-        let width = style::WIDTH + 80;
+        // as wide as still prints the labels readably
+        let width = style::READABLE_WIDTH;
         let depth = lay.x.iter().copied().fold(0.0, f64::max).max(1e-9);
         let (left, right, top) = (20.0, width as f64 - 150.0, 20.0);
         let px = |x: f64| (left + (right - left) * x / depth) as i32;
@@ -120,7 +121,7 @@ impl TreeChart {
                     e(root.draw(&Text::new(
                         node.label.clone(),
                         (cx - 4, cy + 8),
-                        (style::FONT, style::TICK_SIZE - 3),
+                        font,
                     )))?;
                 }
             }
@@ -266,5 +267,21 @@ mod tests {
             .to_svg()
             .is_err()
         );
+    }
+
+    #[test]
+    fn a_tree_of_the_insect_orders_prints_its_labels_readably() {
+        // 26 tips, as the order-level tree, with node numbers
+        let mut nodes = vec![TreeNode { parent: None, length: 0.0, label: "27".into(), probs: None }];
+        for i in 0..25 {
+            let parent = nodes.len() - if i == 0 { 1 } else { 2 };
+            nodes.push(TreeNode { parent: Some(parent), length: 1.0, label: format!("tip{i}"), probs: None });
+            nodes.push(TreeNode { parent: Some(parent), length: 1.0, label: format!("{}", 28 + i), probs: None });
+        }
+        nodes.last_mut().unwrap().label = "tip25".into();
+        let chart = TreeChart { nodes, show_internal_labels: true, x_label: "Myr".into(), ..Default::default() };
+        let svg = chart.to_svg().unwrap();
+        let pt = crate::style::smallest_printed_text(&svg).unwrap();
+        assert!(pt >= crate::style::MIN_TEXT_PT, "labels print at {pt:.1} pt");
     }
 }
