@@ -87,9 +87,34 @@ impl ErrorBarChart {
         let (y0, y1) = self.y_range.unwrap_or(ey);
         let mut svg = String::new();
         {
-            let root = SVGBackend::with_string(&mut svg, style::canvas())
-                .into_drawing_area();
+            let root = SVGBackend::with_string(&mut svg, style::canvas()).into_drawing_area();
             root.fill(&WHITE).map_err(|e| e.to_string())?;
+            // every drawn point, bar end and line vertex counts as data
+            let mut points: Vec<(f64, f64)> = Vec::new();
+            for s in &self.points {
+                for j in 0..s.x.len().min(s.y.len()) {
+                    let e = |v: &Option<Vec<f64>>| {
+                        v.as_ref().and_then(|v| v.get(j)).copied().unwrap_or(0.0)
+                    };
+                    let (ex, ey) = (e(&s.x_err), e(&s.y_err));
+                    points.extend([
+                        (s.x[j], s.y[j]),
+                        (s.x[j], s.y[j] - ey),
+                        (s.x[j], s.y[j] + ey),
+                        (s.x[j] - ex, s.y[j]),
+                        (s.x[j] + ex, s.y[j]),
+                    ]);
+                }
+            }
+            for l in &self.lines {
+                points.extend(l.x.iter().copied().zip(l.y.iter().copied()));
+            }
+            let mut labels: Vec<&str> = self.points.iter().map(|s| s.label.as_str()).collect();
+            labels.extend(self.lines.iter().map(|l| l.label.as_str()));
+            labels.extend(self.arrow_label.as_deref());
+            let legend =
+                style::place_legend(&points, (x0, x1), (y0, y1), &labels, self.y_range.is_none());
+            let y1 = if self.legend { legend.y_top } else { y1 };
             let mut chart =
                 style::xy_axes(&root, (x0, x1), (y0, y1), &self.x_label, &self.y_label)?;
             // Arrows first, so points sit on top of them.
@@ -187,32 +212,9 @@ impl ErrorBarChart {
                 }
             }
             if self.legend {
-                // every drawn point, bar end and line vertex counts as data
-                let mut points: Vec<(f64, f64)> = Vec::new();
-                for s in &self.points {
-                    for j in 0..s.x.len().min(s.y.len()) {
-                        let e = |v: &Option<Vec<f64>>| {
-                            v.as_ref().and_then(|v| v.get(j)).copied().unwrap_or(0.0)
-                        };
-                        let (ex, ey) = (e(&s.x_err), e(&s.y_err));
-                        points.extend([
-                            (s.x[j], s.y[j]),
-                            (s.x[j], s.y[j] - ey),
-                            (s.x[j], s.y[j] + ey),
-                            (s.x[j] - ex, s.y[j]),
-                            (s.x[j] + ex, s.y[j]),
-                        ]);
-                    }
-                }
-                for l in &self.lines {
-                    points.extend(l.x.iter().copied().zip(l.y.iter().copied()));
-                }
-                let mut labels: Vec<&str> = self.points.iter().map(|s| s.label.as_str()).collect();
-                labels.extend(self.lines.iter().map(|l| l.label.as_str()));
-                labels.extend(self.arrow_label.as_deref());
                 chart
                     .configure_series_labels()
-                    .position(style::legend_corner(&points, (x0, x1), (y0, y1), &labels))
+                    .position(legend.position)
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK.mix(0.3))
                     .label_font((style::FONT, style::TICK_SIZE))

@@ -61,8 +61,7 @@ impl Heatmap {
         let mut svg = String::new();
         {
             let (width, _) = style::canvas();
-            let root = SVGBackend::with_string(&mut svg, style::canvas())
-                .into_drawing_area();
+            let root = SVGBackend::with_string(&mut svg, style::canvas()).into_drawing_area();
             root.fill(&WHITE).map_err(|e| e.to_string())?;
             let (main, bar) = root.split_horizontally(width - 90);
             let limits = self.limits();

@@ -53,8 +53,7 @@ impl LineChart {
     pub fn to_svg(&self) -> Result<String, String> {
         let mut svg = String::new();
         {
-            let root = SVGBackend::with_string(&mut svg, style::canvas())
-                .into_drawing_area();
+            let root = SVGBackend::with_string(&mut svg, style::canvas()).into_drawing_area();
             root.fill(&WHITE).map_err(|e| e.to_string())?;
             let (x0, x1) = self
                 .x_range
@@ -62,6 +61,15 @@ impl LineChart {
             let (y0, y1) = self
                 .y_range
                 .unwrap_or_else(|| extent(self.series.iter().flat_map(|s| s.y.iter())));
+            let points: Vec<(f64, f64)> = self
+                .series
+                .iter()
+                .flat_map(|s| s.x.iter().copied().zip(s.y.iter().copied()))
+                .collect();
+            let labels: Vec<&str> = self.series.iter().map(|s| s.label.as_str()).collect();
+            let legend =
+                style::place_legend(&points, (x0, x1), (y0, y1), &labels, self.y_range.is_none());
+            let y1 = if self.legend { legend.y_top } else { y1 };
             let mut chart =
                 style::xy_axes(&root, (x0, x1), (y0, y1), &self.x_label, &self.y_label)?;
             for (i, s) in self.series.iter().enumerate() {
@@ -93,15 +101,9 @@ impl LineChart {
                 }
             }
             if self.legend {
-                let points: Vec<(f64, f64)> = self
-                    .series
-                    .iter()
-                    .flat_map(|s| s.x.iter().copied().zip(s.y.iter().copied()))
-                    .collect();
-                let labels: Vec<&str> = self.series.iter().map(|s| s.label.as_str()).collect();
                 chart
                     .configure_series_labels()
-                    .position(style::legend_corner(&points, (x0, x1), (y0, y1), &labels))
+                    .position(legend.position)
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK.mix(0.3))
                     .label_font((style::FONT, style::TICK_SIZE))

@@ -110,8 +110,13 @@ pub fn small_multiples(panels: &[(&str, &dyn Chart)]) -> Result<String, String> 
         _ => 3,
     };
     let rows = n.div_ceil(cols) as u32;
-    let width = if n == 1 { style::WIDTH } else { style::READABLE_WIDTH / cols as u32 };
-    let height = (style::READABLE_HEIGHT / rows - LABEL_ROW).min(width * style::HEIGHT / style::WIDTH);
+    let width = if n == 1 {
+        style::WIDTH
+    } else {
+        style::READABLE_WIDTH / cols as u32
+    };
+    let height =
+        (style::READABLE_HEIGHT / rows - LABEL_ROW).min(width * style::HEIGHT / style::WIDTH);
     let svgs = style::with_canvas((width, height), || {
         panels
             .iter()
@@ -189,17 +194,29 @@ mod tests {
     fn small_multiples_print_their_text_readably_whatever_the_panel_count() {
         let chart = line();
         for n in 1..=9 {
-            let panels: Vec<(&str, &dyn Chart)> = (0..n).map(|_| ("a", &chart as &dyn Chart)).collect();
+            let panels: Vec<(&str, &dyn Chart)> =
+                (0..n).map(|_| ("a", &chart as &dyn Chart)).collect();
             let svg = small_multiples(&panels).unwrap();
             assert_eq!(svg.matches("<svg").count(), n + 1, "{n} panels");
             let pt = style::smallest_printed_text(&svg).unwrap();
-            assert!(pt >= style::MIN_TEXT_PT, "{n} panels print text at {pt:.1} pt");
+            assert!(
+                pt >= style::MIN_TEXT_PT,
+                "{n} panels print text at {pt:.1} pt"
+            );
             let (w, h) = size(&svg).unwrap();
             assert!(w <= style::READABLE_WIDTH as f64 && h <= style::READABLE_HEIGHT as f64);
         }
         // the old side-by-side grid of full-size charts did not
         let s = chart.to_svg().unwrap();
-        let wide = grid(&[("a".into(), s.clone()), ("b".into(), s.clone()), ("c".into(), s)], 3).unwrap();
+        let wide = grid(
+            &[
+                ("a".into(), s.clone()),
+                ("b".into(), s.clone()),
+                ("c".into(), s),
+            ],
+            3,
+        )
+        .unwrap();
         assert!(style::smallest_printed_text(&wide).unwrap() < style::MIN_TEXT_PT);
         // and the canvas is back to the default after drawing
         assert_eq!(style::canvas(), (style::WIDTH, style::HEIGHT));
@@ -218,10 +235,14 @@ mod tests {
             ..Default::default()
         };
         for n in [1, 2, 3, 6, 9] {
-            let panels: Vec<(String, crate::Heatmap)> = (0..n).map(|i| (format!("p{i}"), map.clone())).collect();
+            let panels: Vec<(String, crate::Heatmap)> =
+                (0..n).map(|i| (format!("p{i}"), map.clone())).collect();
             let svg = crate::Heatmap::grid_svg(&panels, 3).unwrap();
             let pt = style::smallest_printed_text(&svg).unwrap();
-            assert!(pt >= style::MIN_TEXT_PT, "{n} heatmaps print text at {pt:.1} pt");
+            assert!(
+                pt >= style::MIN_TEXT_PT,
+                "{n} heatmaps print text at {pt:.1} pt"
+            );
         }
     }
 }

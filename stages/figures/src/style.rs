@@ -52,7 +52,10 @@ pub fn smallest_printed_text(svg: &str) -> Option<f64> {
     svg.match_indices("font-size=\"")
         .filter_map(|(i, key)| {
             let rest = &svg[i + key.len()..];
-            rest[..rest.find('"')?].trim_end_matches("px").parse::<f64>().ok()
+            rest[..rest.find('"')?]
+                .trim_end_matches("px")
+                .parse::<f64>()
+                .ok()
         })
         .reduce(f64::min)
         .map(|px| px * scale)
@@ -206,16 +209,9 @@ pub fn xy_axes<'a, DB: plotters::prelude::DrawingBackend>(
     Ok(chart)
 }
 
-/// The plot corner whose legend box would cover the fewest data points, so
-/// a legend sits beside the data rather than over it. The box is estimated
-/// from the entries' count and longest label as fractions of the plot.
-pub fn legend_corner(
-    points: &[(f64, f64)],
-    (x0, x1): (f64, f64),
-    (y0, y1): (f64, f64),
-    labels: &[&str],
-) -> plotters::prelude::SeriesLabelPosition {
-    use plotters::prelude::SeriesLabelPosition as P;
+/// The legend box's size as fractions of the plot (width, height),
+/// estimated from the entries' count and longest label.
+fn legend_box(labels: &[&str]) -> (f64, f64) {
     let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
     // label text at TICK_SIZE is about 0.55 em per character, plus the
     // swatch and margins; each entry about 1.6 em high
@@ -223,6 +219,20 @@ pub fn legend_corner(
     let (width, height) = canvas();
     let w = ((longest * 0.55 * em + 40.0) / (width as f64 * 0.8)).min(1.0);
     let h = ((labels.len() as f64 * 1.6 * em + 10.0) / (height as f64 * 0.75)).min(1.0);
+    (w, h)
+}
+
+/// The plot corner whose legend box would cover the fewest data points, so
+/// a legend sits beside the data rather than over it, with how many it
+/// covers there.
+pub fn legend_corner(
+    points: &[(f64, f64)],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    labels: &[&str],
+) -> (plotters::prelude::SeriesLabelPosition, usize) {
+    use plotters::prelude::SeriesLabelPosition as P;
+    let (w, h) = legend_box(labels);
     let (sx, sy) = (x1 - x0, y1 - y0);
     let covered = |right: bool, upper: bool| {
         points
@@ -244,9 +254,48 @@ pub fn legend_corner(
         (P::LowerLeft, false, false),
     ]
     .into_iter()
-    .min_by_key(|&(_, right, upper)| covered(right, upper))
-    .map(|(p, _, _)| p)
-    .unwrap_or(P::UpperRight)
+    .map(|(p, right, upper)| (p, covered(right, upper)))
+    .min_by_key(|&(_, n)| n)
+    .unwrap_or((P::UpperRight, 0))
+}
+
+/// Where a legend goes, and the top of the y-axis that makes room for it.
+pub struct LegendPlace {
+    pub position: plotters::prelude::SeriesLabelPosition,
+    pub y_top: f64,
+}
+
+/// A legend that covers no data: in a free corner, or, when every corner
+/// holds data and the y-axis fits the data (`y_fitted`), above the data on
+/// an axis raised by the legend's height. A fixed axis (a probability from
+/// 0 to 1) keeps its range and the least-covered corner.
+pub fn place_legend(
+    points: &[(f64, f64)],
+    x: (f64, f64),
+    (y0, y1): (f64, f64),
+    labels: &[&str],
+    y_fitted: bool,
+) -> LegendPlace {
+    use plotters::prelude::SeriesLabelPosition as P;
+    let (position, covered) = legend_corner(points, x, (y0, y1), labels);
+    if covered == 0 || !y_fitted {
+        return LegendPlace {
+            position,
+            y_top: y1,
+        };
+    }
+    let (_, h) = legend_box(labels);
+    let top = points
+        .iter()
+        .map(|p| p.1)
+        .filter(|y| y.is_finite())
+        .fold(y0, f64::max);
+    // the data end at 1 - h of the raised axis, a little below the box
+    let y_top = y0 + (top - y0) / (1.0 - h.min(0.6)) * 1.02;
+    LegendPlace {
+        position: P::UpperRight,
+        y_top,
+    }
 }
 
 #[cfg(test)]
@@ -255,7 +304,7 @@ mod legend_tests {
     use plotters::prelude::SeriesLabelPosition as P;
 
     fn corner(points: &[(f64, f64)]) -> &'static str {
-        match legend_corner(points, (0.0, 1.0), (0.0, 1.0), &["cycle a", "cycle b"]) {
+        match legend_corner(points, (0.0, 1.0), (0.0, 1.0), &["cycle a", "cycle b"]).0 {
             P::UpperRight => "upper right",
             P::UpperLeft => "upper left",
             P::LowerRight => "lower right",
@@ -284,6 +333,31 @@ mod legend_tests {
         }
         assert_eq!(corner(&most), "lower right");
     }
+
+    #[test]
+    fn a_legend_with_no_free_corner_gets_room_above_the_data() {
+        let full: Vec<(f64, f64)> = (0..=20)
+            .flat_map(|i| (0..=20).map(move |j| (i as f64 / 20.0, j as f64 / 20.0)))
+            .collect();
+        let labels = ["cycle a", "cycle b"];
+        assert!(legend_corner(&full, (0.0, 1.0), (0.0, 1.0), &labels).1 > 0);
+        let place = place_legend(&full, (0.0, 1.0), (0.0, 1.0), &labels, true);
+        assert!(place.y_top > 1.0);
+        // on the raised axis the upper right corner is free
+        let (corner, covered) = legend_corner(&full, (0.0, 1.0), (0.0, place.y_top), &labels);
+        assert_eq!((covered, matches!(corner, P::UpperRight)), (0, true));
+        // a fixed axis keeps its range
+        let fixed = place_legend(&full, (0.0, 1.0), (0.0, 1.0), &labels, false);
+        assert_eq!(fixed.y_top, 1.0);
+        // with a free corner the axis is not raised
+        let rising: Vec<(f64, f64)> = (0..=100)
+            .map(|i| (i as f64 / 100.0, i as f64 / 100.0))
+            .collect();
+        assert_eq!(
+            place_legend(&rising, (0.0, 1.0), (0.0, 1.0), &labels, true).y_top,
+            1.0
+        );
+    }
 }
 
 #[cfg(test)]
@@ -294,7 +368,9 @@ mod print_tests {
     fn the_readable_size_is_the_one_that_prints_tick_labels_at_the_minimum() {
         let pt = |w: u32, h: u32| {
             let size = TICK_SIZE as f64 / 1.24;
-            let svg = format!("<svg width=\"{w}\" height=\"{h}\"><text font-size=\"{size}\">1</text></svg>");
+            let svg = format!(
+                "<svg width=\"{w}\" height=\"{h}\"><text font-size=\"{size}\">1</text></svg>"
+            );
             smallest_printed_text(&svg).unwrap()
         };
         assert!(pt(READABLE_WIDTH, 100) >= MIN_TEXT_PT);
@@ -303,7 +379,10 @@ mod print_tests {
         assert!(pt(100, READABLE_HEIGHT + 2) < MIN_TEXT_PT);
         // a chart of the default size prints larger than the minimum
         assert!(pt(WIDTH, HEIGHT) > MIN_TEXT_PT);
-        assert_eq!(smallest_printed_text("<svg width=\"10\" height=\"10\"></svg>"), None);
+        assert_eq!(
+            smallest_printed_text("<svg width=\"10\" height=\"10\"></svg>"),
+            None
+        );
     }
 
     #[test]

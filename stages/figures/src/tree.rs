@@ -118,11 +118,7 @@ impl TreeChart {
                 if tip {
                     e(root.draw(&Text::new(node.label.clone(), (cx + 10, cy - 6), font)))?;
                 } else if self.show_internal_labels && !node.label.is_empty() {
-                    e(root.draw(&Text::new(
-                        node.label.clone(),
-                        (cx - 4, cy + 8),
-                        font,
-                    )))?;
+                    e(root.draw(&Text::new(node.label.clone(), (cx - 4, cy + 8), font)))?;
                 }
             }
             for (i, text) in &self.marked {
@@ -272,16 +268,39 @@ mod tests {
     #[test]
     fn a_tree_of_the_insect_orders_prints_its_labels_readably() {
         // 26 tips, as the order-level tree, with node numbers
-        let mut nodes = vec![TreeNode { parent: None, length: 0.0, label: "27".into(), probs: None }];
+        let mut nodes = vec![TreeNode {
+            parent: None,
+            length: 0.0,
+            label: "27".into(),
+            probs: None,
+        }];
         for i in 0..25 {
             let parent = nodes.len() - if i == 0 { 1 } else { 2 };
-            nodes.push(TreeNode { parent: Some(parent), length: 1.0, label: format!("tip{i}"), probs: None });
-            nodes.push(TreeNode { parent: Some(parent), length: 1.0, label: format!("{}", 28 + i), probs: None });
+            nodes.push(TreeNode {
+                parent: Some(parent),
+                length: 1.0,
+                label: format!("tip{i}"),
+                probs: None,
+            });
+            nodes.push(TreeNode {
+                parent: Some(parent),
+                length: 1.0,
+                label: format!("{}", 28 + i),
+                probs: None,
+            });
         }
         nodes.last_mut().unwrap().label = "tip25".into();
-        let chart = TreeChart { nodes, show_internal_labels: true, x_label: "Myr".into(), ..Default::default() };
+        let chart = TreeChart {
+            nodes,
+            show_internal_labels: true,
+            x_label: "Myr".into(),
+            ..Default::default()
+        };
         let svg = chart.to_svg().unwrap();
         let pt = crate::style::smallest_printed_text(&svg).unwrap();
-        assert!(pt >= crate::style::MIN_TEXT_PT, "labels print at {pt:.1} pt");
+        assert!(
+            pt >= crate::style::MIN_TEXT_PT,
+            "labels print at {pt:.1} pt"
+        );
     }
 }
