@@ -147,10 +147,18 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
             table = Some(serde_json::to_value(body)?);
         } else {
             let name = format!("figures/{stage}.svg");
-            files.insert(
-                name.clone(),
-                std::fs::read(ctx.input(stage, "figure.svg")?)?,
+            let svg = std::fs::read(ctx.input(stage, "figure.svg")?)?;
+            let missing = springwing_report::lint::missing_panels(
+                &meta.caption,
+                &String::from_utf8_lossy(&svg),
             );
+            if !missing.is_empty() {
+                warnings.push(format!(
+                    "the caption of {} (stage `{stage}`) names panels {missing:?} that the figure does not draw",
+                    meta.number
+                ));
+            }
+            files.insert(name.clone(), svg);
             // Rooted, so templates in subfolders resolve it too.
             file = Some(format!("/{name}"));
         }

@@ -49,6 +49,36 @@ pub fn lint_pages(pages: &[&str]) -> Vec<Defect> {
     out
 }
 
+/// Panels a caption names, as "(c)", that its figure does not draw, judged
+/// by the figure's panel labels (the bold single letters small multiples
+/// write above their panels). A figure without panel labels is one panel
+/// and is not judged.
+pub fn missing_panels(caption: &str, svg: &str) -> Vec<char> {
+    let drawn: Vec<char> = svg
+        .match_indices("font-weight=\"bold\">")
+        .filter_map(|(i, key)| {
+            let rest = &svg[i + key.len()..];
+            let label = rest[..rest.find('<')?].trim();
+            let mut chars = label.chars();
+            match (chars.next(), chars.next()) {
+                (Some(c), None) if c.is_ascii_lowercase() => Some(c),
+                _ => None,
+            }
+        })
+        .collect();
+    if drawn.is_empty() {
+        return Vec::new();
+    }
+    let named = caption.as_bytes().windows(3).filter_map(|w| match w {
+        [b'(', c, b')'] if c.is_ascii_lowercase() => Some(*c as char),
+        _ => None,
+    });
+    let mut missing: Vec<char> = named.filter(|c| !drawn.contains(c)).collect();
+    missing.sort();
+    missing.dedup();
+    missing
+}
+
 /// Words of a line: runs of letters, digits and `.`, with their neighbours.
 fn words(line: &str) -> impl Iterator<Item = (Option<char>, &str)> {
     let mut prev = None;
@@ -188,6 +218,21 @@ mod tests {
         ] {
             assert_eq!(kinds(clean), Vec::<&str>::new(), "{clean}");
         }
+    }
+
+    #[test]
+    fn a_caption_naming_a_panel_the_figure_lacks_is_found() {
+        let svg = |labels: &[&str]| {
+            labels
+                .iter()
+                .map(|l| format!("<text font-weight=\"bold\">{l}</text>"))
+                .collect::<String>()
+        };
+        assert_eq!(missing_panels("(a) traces; (c) fits", &svg(&["a", "b"])), vec!['c']);
+        assert!(missing_panels("(a) traces; (b) fits", &svg(&["a", "b"])).is_empty());
+        // one panel: nothing to judge; a bold word is not a panel label
+        assert!(missing_panels("(c) fits", "<svg/>").is_empty());
+        assert!(missing_panels("(c) fits", &svg(&["Figure 1.2"])).is_empty());
     }
 
     #[test]
