@@ -1,6 +1,7 @@
 // The springwing report. Stages hand this template its data in
 // data/report.json (figures, captions, provenance); edit the layout here.
 #import "lib/figures.typ": thesis-figure, chapters, in-outline
+#import "lib/format.typ": num, printed
 
 #let data = json("data/report.json")
 
@@ -68,22 +69,27 @@ Only reproduced and predicted rows count as matches.
   [*all*], [*#data.scorecard.len()*], [*#counted counted matches*],
 )
 
-#let fmt(v) = if v == none { [—] } else { str(calc.round(v, digits: 4)) }
-#table(
-  columns: (auto, 1fr, auto, auto, auto, auto, auto),
+// the thesis's numbers as printed; ours to four significant figures
+#let ours(v) = if v == none { [—] } else { num(v, sig: 4) }
+#{
+  set text(8pt)
+  table(
+  // fixed widths, so a long entry in one column cannot squeeze the quantity
+  columns: (2.3cm, 1fr, 1.45cm, 1.45cm, 1.45cm, 1.55cm, 2.05cm),
   align: (left, left, right, right, right, left, left),
   stroke: 0.4pt + luma(180),
   table.header([*where*], [*quantity*], [*thesis*], [*ours*], [*difference*], [*status*], [*evidence*]),
   ..data.scorecard.map(r => (
     [#r.at("where")],
-    [#r.quantity #if r.note != "" [ #text(8pt, fill: luma(90))[(#r.note)]]],
-    [#fmt(r.thesis)#if r.uncertainty != none [ ± #fmt(r.uncertainty)]],
-    [#fmt(r.ours)],
-    [#fmt(r.difference)],
+    [#r.quantity #if r.note != "" [ #text(7pt, fill: luma(90))[(#r.note)]]],
+    [#if r.thesis == none [—] else [#printed(r.thesis)]#if r.uncertainty != none [ ± #printed(r.uncertainty)]],
+    [#ours(r.ours)],
+    [#ours(r.difference)],
     [#r.status],
     [#r.evidence],
   )).flatten()
-)
+  )
+}
 
 = Findings
 Each qualitative finding the thesis states for a data figure, phrased as the thesis states it and tested by code on this run's data (`findings.csv`). The caption of each figure says whether its finding holds.
@@ -97,15 +103,16 @@ A finding whose test needs data the thesis used and this project does not have (
   No finding was tested in this run.
 ] else [
   #holding of #tested.len() tested findings hold#if untestable.len() > 0 [; #untestable.len() cannot be tested on this project's inputs].
+  #set text(8pt)
   #table(
-    columns: (auto, 1fr, auto, auto, 1fr),
+    columns: (1.9cm, 1fr, 2.1cm, 1.3cm, 1fr),
     stroke: 0.4pt + luma(180),
     table.header([*figure*], [*finding*], [*where*], [*holds*], [*detail*]),
     ..data.findings.map(f => {
       let why = f.at("untestable", default: none)
       let verdict = if why != none [not testable] else if f.holds [yes] else [*no*]
       let detail = if why != none [#why. #f.detail] else [#f.detail]
-      ([#f.figure], [#f.finding], [#f.at("where")], verdict, [#text(8pt)[#detail]])
+      ([#f.figure], [#f.finding], [#f.at("where")], verdict, [#text(7pt)[#detail]])
     }).flatten()
   )
 ]
