@@ -115,6 +115,7 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
     }
     let mut figures = Vec::new();
     let mut warnings = Vec::new();
+    let (mut small_text, mut small_schematics) = (Vec::new(), 0);
     for id in ctx
         .input_digests()
         .keys()
@@ -158,6 +159,17 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
                     meta.number
                 ));
             }
+            // text a reader cannot read on paper; the drawn schematics are
+            // counted apart (their block diagrams need laying out anew)
+            if let Some(pt) = springwing_figures::style::smallest_printed_text(&String::from_utf8_lossy(&svg))
+                && pt < springwing_figures::style::MIN_TEXT_PT
+            {
+                if matches!(meta.source, super::figure::Source::Schematic) {
+                    small_schematics += 1;
+                } else {
+                    small_text.push(format!("{} (stage `{stage}`) prints text at {pt:.1} pt", meta.number));
+                }
+            }
             files.insert(name.clone(), svg);
             // Rooted, so templates in subfolders resolve it too.
             file = Some(format!("/{name}"));
@@ -175,6 +187,11 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
         eprintln!("warning: {w}");
     }
     ctx.metric("caption warnings", warnings.len())?;
+    for w in &small_text {
+        eprintln!("warning: {w}, below the {} pt minimum", springwing_figures::style::MIN_TEXT_PT);
+    }
+    ctx.metric("figures with text under the minimum size", small_text.len())?;
+    ctx.metric("schematics with text under the minimum size", small_schematics)?;
     let (y, m, d) = parse_date(ctx.context("date")?);
     let data = ReportData {
         version: env!("CARGO_PKG_VERSION"),
