@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use springwing_figures::panels::Chart;
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle, panels};
 use springwing_ingest::{Trial, read_table};
 use springwing_metrics::oscillation::robots::{Block, Mean, Record, RobotOptions, SteadyMotion};
@@ -815,8 +816,12 @@ fn points(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, colour: usize) -> 
     }
 }
 
-fn grid_svg(p: Vec<(String, String)>, cols: usize) -> Result<String> {
-    panels::grid(&p, cols).map_err(anyhow::Error::msg)
+type Panels = Vec<(String, Box<dyn Chart>)>;
+
+/// Small multiples, each panel sized so the figure prints readably.
+fn grid_svg(p: Panels) -> Result<String> {
+    let refs: Vec<(&str, &dyn Chart)> = p.iter().map(|(l, c)| (l.as_str(), c.as_ref())).collect();
+    panels::small_multiples(&refs).map_err(anyhow::Error::msg)
 }
 
 fn fig_stage(name: &str, run: fn(&Ctx, &Ch34Analysis) -> Result<()>) -> Stage {
@@ -1002,15 +1007,14 @@ fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         vec![
             (
                 "a".into(),
-                svg(chart("time (s)", "wing angle (deg)", traces))?,
+                Box::new(chart("time (s)", "wing angle (deg)", traces)),
             ),
             (
                 "b".into(),
-                svg(chart("μ", "peak-to-peak amplitude (deg)", amp_series))?,
+                Box::new(chart("μ", "peak-to-peak amplitude (deg)", amp_series)),
             ),
-            ("c".into(), svg(chart("μ", "frequency (Hz)", freq_series))?),
+            ("c".into(), Box::new(chart("μ", "frequency (Hz)", freq_series))),
         ],
-        3,
     )?;
     figure::publish(
         ctx,
@@ -1045,7 +1049,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         .filter(|&i| !t.n("t_change_s", i).is_finite())
         .collect();
     sweep.sort_by(|&a, &b| t.n("inertia", a).total_cmp(&t.n("inertia", b)));
-    let mut panels_ = Vec::new();
+    let mut panels_: Panels = Vec::new();
     let mut text = String::new();
     if let Some(&i) = change.first() {
         let (x, y, _) = t.trace(i);
@@ -1053,15 +1057,15 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         let ts = t.n("t_change_s", i);
         panels_.push((
             "a".to_string(),
-            svg(chart(
+            Box::new(chart(
                 "time (s)",
                 "wing angle (deg)",
                 vec![line(format!("inertia change at t* = {ts} s"), x, y, 0)],
-            ))?,
+            )),
         ));
         panels_.push((
             "a (cycles)".to_string(),
-            svg(chart(
+            Box::new(chart(
                 "time (s)",
                 "amplitude (deg) / frequency (Hz × 10)",
                 vec![
@@ -1073,7 +1077,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
                         1,
                     ),
                 ],
-            ))?,
+            )),
         ));
         let (b_pp, b_f, a_pp, a_f) = (
             t.n("before_pp_deg", i),
@@ -1111,7 +1115,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     }
     panels_.push((
         "b".to_string(),
-        svg(chart(
+        Box::new(chart(
             "inertia (10⁻³ kg m²)",
             "amplitude (deg) / frequency (Hz × 10)",
             vec![
@@ -1129,7 +1133,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
                     2,
                 ),
             ],
-        ))?,
+        )),
     ));
     let mut found = Vec::new();
     if let Some(&i) = change.first() {
@@ -1255,7 +1259,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         " Tested findings: {}.",
         springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)))
     ));
-    let svg = grid_svg(panels_, 3)?;
+    let svg = grid_svg(panels_)?;
     let mut all = change.clone();
     all.extend(&sweep);
     figure::publish(
@@ -1388,18 +1392,18 @@ pub fn fig3_12c() -> Stage {
 fn run_fig3_12c(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     let t = Trials::read(ctx)?;
     let rows = t.of("robobee_dsa");
-    let mut p = Vec::new();
+    let mut p: Panels = Vec::new();
     let mut text = Vec::new();
     for &i in &rows {
         let (x, y, _) = t.trace(i);
         let mh = t.n("mu_hat", i);
         p.push((
             format!("{} (μ̂ = {:.1e} s⁻²): {}", t.trial[i], mh, t.regime[i]),
-            svg(chart(
+            Box::new(chart(
                 "time (s)",
                 "wing angle (deg)",
                 vec![line(t.trial[i].clone(), x, y, 0)],
-            ))?,
+            )),
         ));
         let (pp, f) = (t.n("pp_deg", i), t.n("f_peaks_hz", i));
         text.push(if pp.is_finite() && f.is_finite() {
@@ -1421,10 +1425,10 @@ fn run_fig3_12c(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     if p.is_empty() {
         p.push((
             "no robobee_dsa trials".into(),
-            svg(chart("time (s)", "wing angle (deg)", vec![]))?,
+            Box::new(chart("time (s)", "wing angle (deg)", vec![])),
         ));
     }
-    let svg = grid_svg(p, 1)?;
+    let svg = grid_svg(p)?;
     figure::publish(
         ctx,
         "Figure 3.12c",
@@ -1564,11 +1568,9 @@ fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         missing_label: Some("no oscillation / failed".into()),
         ..Default::default()
     };
-    let a = hm(power, "cycle-averaged power (mW)")
-        .to_svg()
-        .map_err(anyhow::Error::msg)?;
-    let b = hm(freq, "f / f_s").to_svg().map_err(anyhow::Error::msg)?;
-    let svg = grid_svg(vec![("e".into(), a), ("f".into(), b)], 2)?;
+    let a = hm(power, "cycle-averaged power (mW)");
+    let b = hm(freq, "f / f_s");
+    let svg = grid_svg(vec![("e".into(), Box::new(a)), ("f".into(), Box::new(b))])?;
     let data = t.table(&rows);
     figure::publish(
         ctx,
@@ -1598,8 +1600,8 @@ fn transition_panels(
     rows: &[usize],
     label: &dyn Fn(usize) -> String,
     zoom: Option<f64>,
-) -> Result<Vec<(String, String)>> {
-    let mut out = Vec::new();
+) -> Result<Panels> {
+    let mut out: Panels = Vec::new();
     for &i in rows {
         let (x, y, k) = t.trace(i);
         let (ct, cpp, cf) = t.cyc(i);
@@ -1620,7 +1622,7 @@ fn transition_panels(
             let end = x.last().copied().unwrap_or(1.0);
             a.x_range = Some((end - z, end));
         }
-        out.push((format!("{}: wing angle, K_r", label(i)), svg(a)?));
+        out.push((format!("{}: wing angle, K_r", label(i)), Box::new(a)));
         let f_s = t.n("f_s_hz", i);
         let mut s2 = vec![
             points("peak-to-peak amplitude (deg)", ct.clone(), cpp, 0),
@@ -1640,7 +1642,7 @@ fn transition_panels(
         }
         out.push((
             format!("{}: amplitude, frequency", label(i)),
-            svg(chart("time (s)", "amplitude (deg) / frequency (Hz)", s2))?,
+            Box::new(chart("time (s)", "amplitude (deg) / frequency (Hz)", s2)),
         ));
     }
     Ok(out)
@@ -1713,7 +1715,7 @@ fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     evidence::write_findings(ctx, &found)?;
     let verdicts =
         springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)));
-    let svg = grid_svg(p, 2)?;
+    let svg = grid_svg(p)?;
     figure::publish(
         ctx,
         "Figure 4.6",
@@ -1824,22 +1826,21 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         vec![
             (
                 "b".into(),
-                svg(chart(
+                Box::new(chart(
                     "drive frequency f_s (Hz)",
                     "emergent frequency (Hz, FFT peak)",
                     fser,
-                ))?,
+                )),
             ),
             (
                 "c".into(),
-                svg(chart(
+                Box::new(chart(
                     "drive frequency f_s (Hz)",
                     "sd of peak-to-peak amplitude (deg)",
                     aser,
-                ))?,
+                )),
             ),
         ],
-        2,
     )?;
     let mut found = vec![finding(
         "Figure D.5",

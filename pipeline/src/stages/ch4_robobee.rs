@@ -186,13 +186,9 @@ fn chart(x: &str, y: &str, series: Vec<Series>) -> LineChart {
     }
 }
 
-fn svg(c: LineChart) -> Result<String> {
-    c.to_svg().map_err(anyhow::Error::msg)
-}
-
 /// One run's whole course and its asynchronous onset: each cycle's
 /// peak-to-peak amplitude and frequency (9-cycle mean), f_s and the phases.
-fn panels_of(run: &Run) -> Result<[(String, String); 2]> {
+fn panels_of(run: &Run) -> Result<[(String, LineChart); 2]> {
     let ct: Vec<f64> = run.cycles.iter().map(|c| c.t).collect();
     let cpp: Vec<f64> = run.cycles.iter().map(|c| c.pp).collect();
     let cf: Vec<f64> = run.cycles.iter().map(|c| c.frequency()).collect();
@@ -235,7 +231,7 @@ fn panels_of(run: &Run) -> Result<[(String, String); 2]> {
         });
     }
     let y = "amplitude (deg) / frequency (Hz)";
-    let full = svg(chart("time (s)", y, s.clone()))?;
+    let full = chart("time (s)", y, s.clone());
     let mut z = chart("time (s)", y, s);
     if let Ok(ph) = run.phases() {
         let w = 0.25 * (ph.end - ph.ramp_start);
@@ -245,7 +241,7 @@ fn panels_of(run: &Run) -> Result<[(String, String); 2]> {
         (format!("f_s = {} Hz: full course", run.f_s), full),
         (
             format!("f_s = {} Hz: onset of asynchrony", run.f_s),
-            svg(z)?,
+            z,
         ),
     ])
 }
@@ -478,7 +474,7 @@ fn run_fig_d6(ctx: &Ctx, _: &NoParams) -> Result<()> {
             verdicts(&found)
         ),
         r.source.clone(),
-        &panels::grid(&p, 2).map_err(anyhow::Error::msg)?,
+        &panels::small_multiples_of(&p).map_err(anyhow::Error::msg)?,
         table_of(&v),
     )
 }
@@ -537,7 +533,7 @@ fn run_fig4_3hi(ctx: &Ctx, _: &NoParams) -> Result<()> {
             verdicts(&found)
         ),
         r.source.clone(),
-        &panels::grid(&p, 2).map_err(anyhow::Error::msg)?,
+        &panels::small_multiples_of(&p).map_err(anyhow::Error::msg)?,
         table_of(&sub),
     )
 }
