@@ -105,6 +105,13 @@ fn run_calibrate(ctx: &Ctx, _: &NoParams) -> Result<()> {
     Ok(())
 }
 
+/// The spring bench, whose calibration fits the springs' own damping.
+pub const SPRING_BENCH: &str = "spring_characterization";
+
+/// Experiments that mount the bench's springs and whose analysis reads the
+/// bench's loss curves: their twins take the bench's fitted spring values.
+pub const MOUNTS_BENCH_SPRINGS: [&str; 1] = ["ch1_sweep"];
+
 /// `lab_<experiment>`: runs every trial of the (calibrated) protocol.
 pub fn lab(experiment: &str, calibrated: bool) -> Stage {
     let stage = Stage::new(&stage_name(experiment), file!(), run_lab)
@@ -113,6 +120,11 @@ pub fn lab(experiment: &str, calibrated: bool) -> Stage {
         .context("experiment", experiment)
         .seeded()
         .outputs(&["logs/", "truth.json"]);
+    let stage = if MOUNTS_BENCH_SPRINGS.contains(&experiment) {
+        stage.input(&calibrate_name(SPRING_BENCH), "calibration.json")
+    } else {
+        stage
+    };
     if calibrated {
         stage.input(&calibrate_name(experiment), "calibration.json")
     } else {
@@ -127,6 +139,12 @@ fn run_lab(ctx: &Ctx, p: &Lab) -> Result<()> {
         .parse()
         .map_err(|e| anyhow::anyhow!("[stages.lab] protocols: {e}"))?;
     let mut protocol = load(ctx, profile)?;
+    if MOUNTS_BENCH_SPRINGS.contains(&experiment) {
+        let path = ctx.input(&calibrate_name(SPRING_BENCH), "calibration.json")?;
+        let c: Calibrated = serde_json::from_slice(&std::fs::read(path)?)
+            .with_context(|| format!("reading {}", path.display()))?;
+        protocol = apply_calibration(&protocol, &c)?;
+    }
     if let Ok(path) = ctx.input(&calibrate_name(experiment), "calibration.json") {
         let c: Calibrated = serde_json::from_slice(&std::fs::read(path)?)
             .with_context(|| format!("reading {}", path.display()))?;

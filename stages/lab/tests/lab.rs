@@ -155,7 +155,7 @@ fn series_integrator_step_is_converged() {
     use springwing_lab::twins::series::{Drive, Rig, simulate, steady_amplitude};
     let p = load_protocol(&protocols().join("ch1_sweep.toml"), Profile::Quick).unwrap();
     // hardest corner: stiff spring, light wing, large fast stroke
-    let mut rig = Rig::new(&p, 0.632, 10.5e-4, None).unwrap();
+    let mut rig = Rig::new(&p, "K3", 0.632, 10.5e-4, None).unwrap();
     let d = Drive {
         phi0: 64f64.to_radians(),
         f_hz: 4.1,

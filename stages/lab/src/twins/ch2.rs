@@ -276,7 +276,7 @@ fn nominal<'a>(
         .ok_or_else(|| err(p, "design.configs", format!("no config for N = {n}")))?;
     let k_s = lookup(p, springs, &c.spring, "design.configs.spring")?;
     let i_t = lookup(p, inertias, &c.inertia, "design.configs.inertia")?;
-    let rig = series::Rig::new(p, k_s, i_t, None)?;
+    let rig = series::Rig::new(p, &c.spring, k_s, i_t, None)?;
     let (phi0, _, _) = series::calibrate(
         &rig,
         c.frequency_hz,

@@ -330,10 +330,26 @@ fn lookup(p: &Protocol, list: &[Named], name: &str, key: &str) -> Result<f64, Pr
         .ok_or_else(|| err(p, key, format!("`{name}` is not listed")))
 }
 
+/// The names of the springs a design mounts (every series design lists them).
+fn design_springs(p: &Protocol) -> Result<Vec<String>, ProtocolError> {
+    #[derive(Deserialize)]
+    struct Springs {
+        springs: Vec<Named>,
+    }
+    let d: Springs = p.design()?;
+    Ok(d.springs.into_iter().map(|s| s.name).collect())
+}
+
 pub(crate) fn validate(p: &Protocol) -> Result<(), ProtocolError> {
     match p.experiment.kind.as_str() {
-        "ch1_sweep" | "ch2_step" | "ch2_crossflow" => p.expect_params(series::PARAMS)?,
-        "spring_tester" => p.expect_params(spring_tester::PARAMS)?,
+        "ch1_sweep" | "ch2_step" | "ch2_crossflow" => {
+            spring_tester::expect_params_with_springs(p, series::PARAMS, &design_springs(p)?)?
+        }
+        "spring_tester" => {
+            let d: SpringDesign = p.design()?;
+            let names: Vec<String> = d.springs.iter().map(|s| s.name.clone()).collect();
+            spring_tester::expect_params_with_springs(p, spring_tester::PARAMS, &names)?
+        }
         "ergometer" => p.expect_params(ergometer::PARAMS)?,
         "robobee_dsa" => p.expect_params(robobee::PARAMS)?,
         "robobee_transitions" => {
@@ -702,6 +718,11 @@ fn encoder_channel(topic: &str, sensor: &str, t: &[u64], cpr: u32, c: Vec<i32>) 
     }
 }
 
+/// The spring a trial mounts (its plan's metadata).
+fn spring_of(t: &TrialPlan) -> &str {
+    t.metadata.get("spring").map_or("", |s| s.as_str())
+}
+
 /// Runs one trial: its raw log and what the twin knows about it.
 pub(crate) fn run(
     p: &Protocol,
@@ -722,7 +743,7 @@ pub(crate) fn run(
             let mut drive = drive.clone();
             let mut extra = BTreeMap::new();
             if let Some((target, cal)) = calibrate {
-                let nominal = series::Rig::new(p, *k_s, *i_t, None)?;
+                let nominal = series::Rig::new(p, spring_of(t), *k_s, *i_t, None)?;
                 let (phi0, got, it) = series::calibrate(
                     &nominal,
                     drive.f_hz,
@@ -739,7 +760,7 @@ pub(crate) fn run(
                 );
                 extra.insert("calibration_iterations".to_string(), it.to_string());
             }
-            let r = series::Rig::new(p, *k_s, *i_t, Some(rng))?;
+            let r = series::Rig::new(p, spring_of(t), *k_s, *i_t, Some(rng))?;
             let window = truth_from.map(|a| (a, *duration));
             let (o, account) =
                 series::simulate_accounted(&r, &drive, *duration, *rate, Some(rng), window);
@@ -1189,7 +1210,7 @@ pub(crate) fn truth(p: &Protocol) -> Result<Vec<Truth>, ProtocolError> {
             let mut curves = Vec::new();
             for s in &d.springs {
                 for i in &d.inertias {
-                    let rig = series::Rig::new(p, s.value, i.value, None)?;
+                    let rig = series::Rig::new(p, &s.name, s.value, i.value, None)?;
                     out.push(Truth::new(
                         "natural_frequency_hz",
                         format!("{}_{}", s.name, i.name),
@@ -1286,6 +1307,13 @@ pub fn observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
                 quantity,
             )
         }
+        "spring_tester" => spring_tester::observe(p, quantity)?.ok_or_else(|| {
+            err(
+                p,
+                "calibration.targets",
+                format!("the spring tester has no calibration observable `{quantity}`"),
+            )
+        }),
         "ergometer" => ergometer::observe(p, quantity)?.ok_or_else(|| {
             err(
                 p,

@@ -45,7 +45,6 @@ pub const PARAMS: &[&str] = &[
     "bearing_viscous",
     "spring_loss_factor",
     "spring_stiffening",
-    "spring_viscous",
     "wake_lag",
     "wake_fraction",
     "water_viscosity",
@@ -112,8 +111,11 @@ impl Rig {
     /// Builds the rig from the protocol's twin table. With `rng`, applies the
     /// per-trial variations (water temperature, spring temperature, bearing
     /// state); without, the nominal rig (used by the calibration program).
+    /// `spring` names the mounted spring (its viscous part may be its own,
+    /// see [`super::spring_tester::spring_viscous`]).
     pub fn new(
         p: &Protocol,
+        spring: &str,
         k_s: f64,
         inertia_total: f64,
         rng: Option<&mut Rng>,
@@ -147,7 +149,7 @@ impl Rig {
                 k_s * m_k,
                 g("spring_loss_factor")?,
                 g("spring_stiffening")?,
-                g("spring_viscous")?,
+                super::spring_tester::spring_viscous(p, spring)?,
             ),
             cpr: g("encoder_cpr")? as u32,
             span: g("wing_span")?,

@@ -24,7 +24,6 @@ pub const PARAMS: &[&str] = &[
     "torque_noise",
     "spring_loss_factor",
     "spring_stiffening",
-    "spring_viscous",
     "daq_jitter",
     "daq_tick_ns",
     "sim_dt",
@@ -34,9 +33,46 @@ pub const PARAMS: &[&str] = &[
 
 const N: usize = 2 + NB;
 
+/// The viscous part of the spring's damping is a property of each spring
+/// (the three silicone cylinders differ in size, so the viscous share of
+/// their loss is not one number): a twin table may give it per spring as
+/// `spring_viscous_<name>`, else one `spring_viscous` for all.
+pub(crate) const VISCOUS: &str = "spring_viscous";
+
+/// The spring's viscous coefficient (N m s/rad): its own key, else the
+/// shared one.
+pub(crate) fn spring_viscous(p: &Protocol, spring: &str) -> Result<f64, ProtocolError> {
+    p.param(&format!("{VISCOUS}_{spring}"))
+        .or_else(|_| p.param(VISCOUS))
+}
+
+/// Checks the twin table of a twin that mounts the silicone springs: the
+/// `keys`, plus the viscous coefficient either shared or per spring (every
+/// spring of `springs` must have one).
+pub(crate) fn expect_params_with_springs(
+    p: &Protocol,
+    keys: &[&str],
+    springs: &[String],
+) -> Result<(), ProtocolError> {
+    let mut all: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
+    all.extend(
+        p.twin
+            .keys()
+            .filter(|k| *k == VISCOUS || k.starts_with(&format!("{VISCOUS}_")))
+            .cloned(),
+    );
+    let refs: Vec<&str> = all.iter().map(|k| k.as_str()).collect();
+    p.expect_params(&refs)?;
+    for s in springs {
+        spring_viscous(p, s)?;
+    }
+    Ok(())
+}
+
 /// Twist command as a function of time.
 fn run_profile(
     p: &Protocol,
+    spring_name: &str,
     k_s: f64,
     duration: f64,
     cmd: impl Fn(f64) -> f64,
@@ -47,7 +83,7 @@ fn run_profile(
         rng.vary(k_s, g("trial_stiffness_cv")?),
         g("spring_loss_factor")?,
         g("spring_stiffening")?,
-        g("spring_viscous")?,
+        spring_viscous(p, spring_name)?,
     );
     let rate = p.rate_hz(1.0)?;
     let mut rt = rng.fork("daq");
@@ -158,7 +194,7 @@ pub(crate) fn run(
     trial: &str,
     rng: &mut Rng,
 ) -> Result<(RawTrial, Vec<Truth>), ProtocolError> {
-    let (raw, spring) = run_job(p, job, rng)?;
+    let (raw, spring) = run_job(p, job, spring_name, rng)?;
     let truth = truth_of(job, &spring, spring_name, trial);
     Ok((raw, truth))
 }
@@ -166,6 +202,7 @@ pub(crate) fn run(
 fn run_job(
     p: &Protocol,
     job: &Job,
+    spring_name: &str,
     rng: &mut Rng,
 ) -> Result<(RawTrial, SpringModel), ProtocolError> {
     match job {
@@ -202,7 +239,7 @@ fn run_job(
                 let s = if t1 > t0 { (tt - t0) / (t1 - t0) } else { 1.0 };
                 (a0 + s * (a1 - a0)).to_radians()
             };
-            run_profile(p, *k_s, duration, cmd, rng)
+            run_profile(p, spring_name, *k_s, duration, cmd, rng)
         }
         Job::SpringCyclic {
             k_s,
@@ -220,8 +257,53 @@ fn run_job(
                 let ramp = (tt * f / w.max(1e-9)).min(1.0);
                 ramp * a * (TAU * f * tt).sin()
             };
-            run_profile(p, *k_s, duration, cmd, rng)
+            run_profile(p, spring_name, *k_s, duration, cmd, rng)
         }
         _ => unreachable!("spring tester runs spring jobs only"),
     }
+}
+
+/// What the bench shows of one spring's damping over the protocol's cyclic
+/// tests, from the spring's closed-form complex stiffness (noise-free, no
+/// per-test draw): `structural_cv_percent_<spring>` and
+/// `viscous_cv_percent_<spring>`, the SD (n − 1) across the tests as % of the
+/// mean of the loss factor γ = loss/storage and of the viscous coefficient
+/// c = loss/ω, as the Fig 1.3e analysis reads them from each loop's fit.
+pub fn observe(p: &Protocol, quantity: &str) -> Result<Option<f64>, ProtocolError> {
+    let (model, spring) = match quantity.rsplit_once('_') {
+        Some((q @ ("structural_cv_percent" | "viscous_cv_percent"), s)) => (q, s),
+        _ => return Ok(None),
+    };
+    let d: super::SpringDesign = p.design()?;
+    let Some(named) = d.springs.iter().find(|s| s.name == spring) else {
+        return Ok(None);
+    };
+    let g = |k: &str| p.param(k);
+    let m = SpringModel::new(
+        named.value,
+        g("spring_loss_factor")?,
+        g("spring_stiffening")?,
+        spring_viscous(p, spring)?,
+    );
+    let mut v = Vec::new();
+    for a in d.cyclic_amplitudes_deg.values() {
+        for f in d.cyclic_frequencies_hz.values() {
+            let w = TAU * f;
+            let (storage, gamma) = m.dynamic(w, a.to_radians());
+            v.push(if model == "structural_cv_percent" {
+                gamma
+            } else {
+                gamma * storage / w
+            });
+        }
+    }
+    Ok(Some(cv_percent(&v)))
+}
+
+/// Sample SD (n − 1) as % of the mean.
+fn cv_percent(v: &[f64]) -> f64 {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    100.0 * var.sqrt() / mean.abs()
 }
