@@ -1,7 +1,8 @@
 //! The spring bench's calibration (E1.1, Fig 1.3e): each spring's viscous
 //! coefficient is fitted to the thesis's structural-model SD; the fit is
 //! unique above its lower bound, the observable is what the trials' truth
-//! shows, and the Ch1 sweep's rig mounts each spring with its own value.
+//! shows, and the Ch1 sweep's rig mounts each spring with its own value;
+//! and the Experiment 1 calibration (Ch2) that fits the stiffness drift.
 use std::path::{Path, PathBuf};
 
 use springwing_lab::twins::observe;
@@ -47,7 +48,10 @@ fn spring_calibration_meets_its_targets() {
     for s in ["K1", "K2", "K3"] {
         let v = observe(&q, &format!("viscous_cv_percent_{s}")).unwrap();
         let g = observe(&q, &format!("structural_cv_percent_{s}")).unwrap();
-        assert!(v.is_finite() && v > 2.0 * g, "{s}: viscous {v} vs structural {g}");
+        assert!(
+            v.is_finite() && v > 2.0 * g,
+            "{s}: viscous {v} vs structural {g}"
+        );
     }
 }
 
@@ -120,4 +124,22 @@ fn sweep_rig_mounts_each_spring_with_its_own_viscous_part() {
     std::fs::write(&f, cut).unwrap();
     let e = load_protocol(&f, Profile::Quick).unwrap_err();
     assert!(e.to_string().contains("spring_viscous"), "{e}");
+}
+
+/// The Experiment 1 calibration meets both its targets: the start-up t̂95
+/// slope (Eq 2.26) and the spread of N at goal N = 10 (Table 2.3).
+#[test]
+fn step_calibration_meets_its_targets() {
+    let p = load_protocol(&protocols().join("ch2_step.toml"), Profile::Full).unwrap();
+    let c = calibrate(&p).unwrap().expect("a [calibration] table");
+    println!("{c:?}");
+    for t in &c.targets {
+        assert!(
+            (t.twin / t.thesis - 1.0).abs() < 0.02,
+            "{}: twin {} vs thesis {}",
+            t.quantity,
+            t.twin,
+            t.thesis
+        );
+    }
 }

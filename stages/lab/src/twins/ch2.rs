@@ -343,10 +343,72 @@ pub fn step_startup_line(p: &Protocol) -> Result<(f64, f64), ProtocolError> {
     Ok((slope, my - slope * mx))
 }
 
+/// Linearised SD of the start-up N over the repeats of configuration N = n.
+/// Each repeat draws the spring's stiffness, the water's viscosity and the
+/// bearing friction (`trial_*_cv`, as [`series::Rig::new`] draws them)
+/// while the input amplitude stays the one the E2.0 program found on the
+/// nominal rig, as in the experiment. N = I_t/(Γ θ0), so its relative SD is
+/// that of the steady start-up amplitude θ0 (last 5 periods before the
+/// step), from central differences of noise-free runs at ±1 % of each drawn
+/// value, the three draws independent.
+pub fn step_sd_n(p: &Protocol, n: u32) -> Result<f64, ProtocolError> {
+    let d: super::Ch2StepDesign = p.design()?;
+    let (c, rig, phi0) = nominal(p, &d.configs, &d.springs, &d.inertias, &d.calibration, n)?;
+    let k_s = lookup(p, &d.springs, &c.spring, "design.configs.spring")?;
+    let i_t = lookup(p, &d.inertias, &c.inertia, "design.configs.inertia")?;
+    let f = c.frequency_hz;
+    let rate = p.rate_hz(f)?;
+    let drive = series::Drive {
+        phi0,
+        f_hz: f,
+        step: None,
+        jet: false,
+    };
+    let duration = d.periods_before / f;
+    let amp = |r: &series::Rig| {
+        series::steady_amplitude(
+            &series::simulate(r, &drive, duration, rate, None),
+            rate,
+            f,
+            5.0,
+        )
+    };
+    let a0 = amp(&rig);
+    const H: f64 = 0.01;
+    // relative change of θ0 per relative change of one drawn value
+    let sensitivity = |up: series::Rig, down: series::Rig| (amp(&up) - amp(&down)) / (2.0 * H * a0);
+    let s_k = sensitivity(
+        series::Rig::new(p, &c.spring, k_s * (1.0 + H), i_t, None)?,
+        series::Rig::new(p, &c.spring, k_s * (1.0 - H), i_t, None)?,
+    );
+    let scaled = |key: &str, by: f64| -> Result<series::Rig, ProtocolError> {
+        let mut q = p.clone();
+        q.twin
+            .get_mut(key)
+            .ok_or_else(|| err(p, &format!("twin.{key}"), "missing twin parameter"))?
+            .value *= by;
+        series::Rig::new(&q, &c.spring, k_s, i_t, None)
+    };
+    let s_nu = sensitivity(
+        scaled("water_viscosity", 1.0 + H)?,
+        scaled("water_viscosity", 1.0 - H)?,
+    );
+    let s_f = sensitivity(
+        scaled("coulomb_torque", 1.0 + H)?,
+        scaled("coulomb_torque", 1.0 - H)?,
+    );
+    let rel = ((s_k * p.param("trial_stiffness_cv")?).powi(2)
+        + (s_nu * p.param("trial_viscosity_cv")?).powi(2)
+        + (s_f * p.param("trial_friction_cv")?).powi(2))
+    .sqrt();
+    Ok(i_t / (p.param("drag_coefficient_gamma")? * a0) * rel)
+}
+
 /// The Experiment 1 observables a calibration may target:
 /// `t95_start_strokes_N<n>` and `t95_step_strokes_N<n>` (the thesis's t̂95,
 /// noise free) of configuration N = n, and `t95_start_slope` (the slope of
-/// [`step_startup_line`], what Eq 2.26 reports).
+/// [`step_startup_line`], what Eq 2.26 reports), and `sd_n_start_N<n>`
+/// (the spread of N over repeats, [`step_sd_n`]: Table 2.3).
 pub fn step_observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> {
     let parse = |prefix: &str| {
         quantity
@@ -359,12 +421,14 @@ pub fn step_observe(p: &Protocol, quantity: &str) -> Result<f64, ProtocolError> 
         Ok(step_pair(p, n)?.0.t95_strokes)
     } else if let Some(n) = parse("t95_step_strokes_N") {
         Ok(step_pair(p, n)?.1.t95_strokes)
+    } else if let Some(n) = parse("sd_n_start_N") {
+        step_sd_n(p, n)
     } else {
         Err(err(
             p,
             "calibration.targets",
             format!(
-                "twin kind `ch2_step` has no observable `{quantity}` (known: t95_start_slope, t95_start_strokes_N<n>, t95_step_strokes_N<n>)"
+                "twin kind `ch2_step` has no observable `{quantity}` (known: t95_start_slope, t95_start_strokes_N<n>, t95_step_strokes_N<n>, sd_n_start_N<n>)"
             ),
         ))
     }
@@ -632,6 +696,72 @@ mod tests {
         );
         assert!(step_observe(&p, "t95_start_strokes_N11").is_err());
         assert!(step_observe(&p, "rise").is_err());
+    }
+
+    /// The linearised spread of N is the spread the twin's own trial draws
+    /// give: a Monte Carlo of repeats (each rig drawn as a trial draws it,
+    /// the nominal E2.0 input kept) at N = 10 agrees with it, it grows with
+    /// the stiffness CV in proportion when the stiffness draw dominates, and
+    /// it vanishes without draws.
+    #[test]
+    fn spread_of_n_is_the_spread_of_the_trial_draws() {
+        let f = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../data/protocols/ch2_step.toml");
+        let p = crate::load_protocol(&f, crate::Profile::Full).unwrap();
+        let sd = step_sd_n(&p, 10).unwrap();
+        assert_eq!(step_observe(&p, "sd_n_start_N10").unwrap(), sd);
+        let d: super::super::Ch2StepDesign = p.design().unwrap();
+        let (c, _, phi0) =
+            nominal(&p, &d.configs, &d.springs, &d.inertias, &d.calibration, 10).unwrap();
+        let k_s = lookup(&p, &d.springs, &c.spring, "k").unwrap();
+        let i_t = lookup(&p, &d.inertias, &c.inertia, "i").unwrap();
+        let gamma = p.param("drag_coefficient_gamma").unwrap();
+        let f_hz = c.frequency_hz;
+        let rate = p.rate_hz(f_hz).unwrap();
+        let drive = series::Drive {
+            phi0,
+            f_hz,
+            step: None,
+            jet: false,
+        };
+        let mut rng = crate::rng::Rng::from_seed(11);
+        let ns: Vec<f64> = (0..24)
+            .map(|_| {
+                let rig = series::Rig::new(&p, &c.spring, k_s, i_t, Some(&mut rng)).unwrap();
+                let o = series::simulate(&rig, &drive, d.periods_before / f_hz, rate, None);
+                i_t / (gamma * series::steady_amplitude(&o, rate, f_hz, 5.0))
+            })
+            .collect();
+        let m = ns.iter().sum::<f64>() / ns.len() as f64;
+        let mc = (ns.iter().map(|n| (n - m).powi(2)).sum::<f64>() / (ns.len() - 1) as f64).sqrt();
+        // 24 repeats estimate an SD to about ±15 % (1 SD)
+        assert!(
+            (mc / sd - 1.0).abs() < 0.45,
+            "Monte Carlo {mc} vs linearised {sd}"
+        );
+        let with = |key: &str, v: f64| {
+            let mut q = p.clone();
+            q.twin.get_mut(key).unwrap().value = v;
+            q
+        };
+        let cv = p.param("trial_stiffness_cv").unwrap();
+        let twice = step_sd_n(&with("trial_stiffness_cv", 2.0 * cv), 10).unwrap();
+        assert!((twice / sd - 2.0).abs() < 0.05, "{twice} vs 2 x {sd}");
+        let none = with("trial_stiffness_cv", 0.0);
+        let none = with_all(
+            &none,
+            &[("trial_viscosity_cv", 0.0), ("trial_friction_cv", 0.0)],
+        );
+        assert_eq!(step_sd_n(&none, 10).unwrap(), 0.0);
+        assert!(step_observe(&p, "sd_n_start_N11").is_err());
+    }
+
+    fn with_all(p: &Protocol, values: &[(&str, f64)]) -> Protocol {
+        let mut q = p.clone();
+        for (k, v) in values {
+            q.twin.get_mut(*k).unwrap().value = *v;
+        }
+        q
     }
 
     /// The start-up slope observable is the least-squares line through the
