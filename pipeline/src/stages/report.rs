@@ -17,6 +17,8 @@ use crate::store::walk;
 /// the report's inputs, so editing them reruns nothing here).
 pub const MAIN_SOURCE: &str = "reports/springwing.typ";
 pub const LIBRARY: &str = "reports/lib";
+/// The caption templates, one file per chapter, keyed by thesis number.
+pub const CAPTIONS: &str = "reports/captions";
 pub const MAIN: &str = "springwing.typ";
 
 /// Facts about the run printed on the title page; they are part of the key.
@@ -36,6 +38,7 @@ pub fn report(stages: &[Stage], facts: &RunFacts) -> Stage {
     let mut stage = Stage::new("report", file!(), run_report)
         .path(MAIN_SOURCE, &[])
         .path(LIBRARY, &[".typ", ".css", ".js"])
+        .path(CAPTIONS, &[".typ"])
         .outputs(&["springwing.pdf", "report.json", "index.html"])
         .export("springwing.pdf", "springwing.pdf")
         .export("index.html", "html/index.html")
@@ -106,8 +109,13 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
             files.insert(format!("lib/{rel}"), std::fs::read(library.join(&rel))?);
         }
     }
+    let captions = ctx.path(CAPTIONS)?;
+    for rel in walk(captions)?.into_iter().filter(|r| r.ends_with(".typ")) {
+        files.insert(format!("captions/{rel}"), std::fs::read(captions.join(&rel))?);
+    }
     let mut figures = Vec::new();
     let mut warnings = Vec::new();
+    let (mut small_text, mut small_schematics) = (Vec::new(), 0);
     for id in ctx
         .input_digests()
         .keys()
@@ -140,10 +148,29 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
             table = Some(serde_json::to_value(body)?);
         } else {
             let name = format!("figures/{stage}.svg");
-            files.insert(
-                name.clone(),
-                std::fs::read(ctx.input(stage, "figure.svg")?)?,
+            let svg = std::fs::read(ctx.input(stage, "figure.svg")?)?;
+            let missing = springwing_report::lint::missing_panels(
+                &meta.caption,
+                &String::from_utf8_lossy(&svg),
             );
+            if !missing.is_empty() {
+                warnings.push(format!(
+                    "the caption of {} (stage `{stage}`) names panels {missing:?} that the figure does not draw",
+                    meta.number
+                ));
+            }
+            // text a reader cannot read on paper; the drawn schematics are
+            // counted apart (their block diagrams need laying out anew)
+            if let Some(pt) = springwing_figures::style::smallest_printed_text(&String::from_utf8_lossy(&svg))
+                && pt < springwing_figures::style::MIN_TEXT_PT
+            {
+                if matches!(meta.source, super::figure::Source::Schematic) {
+                    small_schematics += 1;
+                } else {
+                    small_text.push(format!("{} (stage `{stage}`) prints text at {pt:.1} pt", meta.number));
+                }
+            }
+            files.insert(name.clone(), svg);
             // Rooted, so templates in subfolders resolve it too.
             file = Some(format!("/{name}"));
         }
@@ -160,6 +187,11 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
         eprintln!("warning: {w}");
     }
     ctx.metric("caption warnings", warnings.len())?;
+    for w in &small_text {
+        eprintln!("warning: {w}, below the {} pt minimum", springwing_figures::style::MIN_TEXT_PT);
+    }
+    ctx.metric("figures with text under the minimum size", small_text.len())?;
+    ctx.metric("schematics with text under the minimum size", small_schematics)?;
     let (y, m, d) = parse_date(ctx.context("date")?);
     let data = ReportData {
         version: env!("CARGO_PKG_VERSION"),
