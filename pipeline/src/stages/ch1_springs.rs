@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use springwing_figures::panels::Chart;
 use springwing_figures::{
     ErrorBarChart, Heatmap, LineChart, Series, SeriesStyle, errorbar::ErrorSeries, panels,
 };
@@ -582,9 +583,7 @@ fn run_fig1_3(ctx: &Ctx, _: &NoParams) -> Result<()> {
         ],
         legend: true,
         ..Default::default()
-    }
-    .to_svg()
-    .map_err(anyhow::Error::msg)?;
+    };
 
     // (c) static plateaus per spring with the fitted lines.
     let springs = table::strs(&sp, "spring", &spath)?;
@@ -646,9 +645,7 @@ fn run_fig1_3(ctx: &Ctx, _: &NoParams) -> Result<()> {
         series: c_series,
         legend: false,
         ..Default::default()
-    }
-    .to_svg()
-    .map_err(anyhow::Error::msg)?;
+    };
 
     // (d) stiffness against radius with k = aR⁴ (Eq A.8).
     let ok: Vec<usize> = (0..springs.len())
@@ -680,9 +677,7 @@ fn run_fig1_3(ctx: &Ctx, _: &NoParams) -> Result<()> {
         }],
         legend: true,
         ..Default::default()
-    }
-    .to_svg()
-    .map_err(anyhow::Error::msg)?;
+    };
 
     // (e) loss factor per spring; (f) coefficient of variation of the two readings.
     let e = ErrorBarChart {
@@ -716,9 +711,7 @@ fn run_fig1_3(ctx: &Ctx, _: &NoParams) -> Result<()> {
         y_range: Some((0.0, 0.25)),
         legend: true,
         ..Default::default()
-    }
-    .to_svg()
-    .map_err(anyhow::Error::msg)?;
+    };
     let thesis = |t: &[(&str, f64)]| -> (Vec<f64>, Vec<f64>) {
         t.iter().map(|(s, v)| (spring_index(s) + 0.1, *v)).unzip()
     };
@@ -761,19 +754,14 @@ fn run_fig1_3(ctx: &Ctx, _: &NoParams) -> Result<()> {
         x_range: Some((0.5, 3.5)),
         legend: true,
         ..Default::default()
-    }
-    .to_svg()
-    .map_err(anyhow::Error::msg)?;
-    let svg = panels::grid(
-        &[
-            ("b  cyclic loading".into(), b),
-            ("c  static load tests".into(), c),
-            ("d  stiffness and radius".into(), d),
-            ("e  structural loss factor".into(), e),
-            ("e′  damping-model selection (§1.3.1)".into(), fchart),
-        ],
-        2,
-    )
+    };
+    let svg = panels::small_multiples(&[
+        ("b  cyclic loading", &b),
+        ("c  static load tests", &c),
+        ("d  stiffness and radius", &d),
+        ("e  structural loss factor", &e),
+        ("e′  damping-model selection (§1.3.1)", &fchart),
+    ])
     .map_err(anyhow::Error::msg)?;
     let summary: Vec<String> = (0..springs.len())
         .map(|i| {
@@ -944,9 +932,7 @@ fn run_fig1_4(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
         series: b_series,
         legend: true,
         ..Default::default()
-    }
-    .to_svg()
-    .map_err(anyhow::Error::msg)?;
+    };
 
     // (a) three trials of the curve: lowest, middle and highest tested frequency.
     let picks: Vec<usize> = {
@@ -1071,7 +1057,7 @@ fn run_fig1_4(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
             legend: panels_a.is_empty(),
             ..Default::default()
         };
-        panels_a.push((title, chart.to_svg().map_err(anyhow::Error::msg)?));
+        panels_a.push((title, Box::new(chart) as Box<dyn Chart>));
     }
 
     // (c) G_K over amplitude and frequency for the same configuration.
@@ -1094,14 +1080,13 @@ fn run_fig1_4(ctx: &Ctx, p: &Ch1Analysis) -> Result<()> {
         z_label: "kinematic gain G_K".into(),
         missing_label: Some("excluded".into()),
         ..Default::default()
-    }
-    .to_svg()
-    .map_err(anyhow::Error::msg)?;
+    };
 
     let mut all = panels_a;
-    all.push(("b  resonance curve".into(), b));
-    all.push(("c  all amplitudes and frequencies".into(), c));
-    let svg = panels::grid(&all, 2).map_err(anyhow::Error::msg)?;
+    all.push(("b  resonance curve".into(), Box::new(b)));
+    all.push(("c  all amplitudes and frequencies".into(), Box::new(c)));
+    let refs: Vec<(&str, &dyn Chart)> = all.iter().map(|(l, c)| (l.as_str(), c.as_ref())).collect();
+    let svg = panels::small_multiples(&refs).map_err(anyhow::Error::msg)?;
     let exact = (k - EXAMPLE_K).abs() < 1e-9
         && (it - EXAMPLE_I).abs() < 1e-9
         && (amp - EXAMPLE_PHI0).abs() < 1e-9;
