@@ -581,7 +581,7 @@ fn findings(
         Ok(f) => (
             mt::accurate_fit(f.r_squared),
             format!(
-                "R² = {:.4} over the hold (criterion ≥ {})",
+                "R² = {:.4} over the hold (criterion > {}: the thesis states no number for Fig 4.2c; for the same Eq C.1 = D.1 fits of App C.1 it writes \"the resulting fits all had R² values greater than 0.94\" and \"the curves fit well to the data\")",
                 f.r_squared,
                 mt::ACCURATE_FIT_R2
             ),

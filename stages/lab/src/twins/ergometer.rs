@@ -636,14 +636,21 @@ pub fn nominal(p: &Protocol) -> Result<Moth, ProtocolError> {
     })
 }
 
-/// Calibration observables: F_a (kN/m²) and its delay (ms) of the nominal
-/// individual, noise-free.
+/// Calibration observables of the nominal individual, noise-free: F_a
+/// (kN/m²), its delay (ms), and r3 (s⁻¹) and κ of its own Eq D.2 phase-3–4
+/// form (as in [`truths`]; NaN when the response has no delayed rise).
 pub fn observe(p: &Protocol, quantity: &str) -> Result<Option<f64>, ProtocolError> {
     let d: ErgoDesign = p.design()?;
     let truth = || dsa_truth(p, &d, &nominal(p)?);
+    let kernel = || -> Result<(f64, f64), ProtocolError> {
+        let t = truth()?;
+        Ok(best_phase34(&t.hold.0, &t.hold.1).unwrap_or((f64::NAN, f64::NAN)))
+    };
     Ok(match quantity {
         "f_a_kpa" => Some(truth()?.f_a_pa / 1e3),
         "dsa_delay_ms" => Some(truth()?.delay_s * 1e3),
+        "r3_per_s" => Some(kernel()?.0),
+        "kappa" => Some(kernel()?.1),
         _ => None,
     })
 }
@@ -920,5 +927,28 @@ mod tests {
             t.delay_s * 1e3
         );
         assert!(t.f_a_pa > 0.0 && t.delay_s > t.t_min_s);
+    }
+
+    #[test]
+    fn more_anchorage_creep_means_more_phase_four_decay() {
+        // the calibration fits the creep share on kappa: that only works if
+        // the share is what sets the decay of the recruited force against
+        // its rise (kappa = r4/r3 of the response's own phase-3-4 form)
+        let p = protocol();
+        let at = |frac: f64| {
+            let mut q = p.clone();
+            q.twin.get_mut("tether_creep_fraction").unwrap().value = frac;
+            observe(&q, "kappa").unwrap().unwrap()
+        };
+        let k: Vec<f64> = [0.0, 0.3, 0.6].iter().map(|&f| at(f)).collect();
+        println!("kappa at creep share 0, 0.3, 0.6 (uncalibrated rates): {k:?}");
+        assert!(k[0] < k[1] && k[1] < k[2], "{k:?}");
+        // the observable is the truth the twin writes for the nominal individual
+        let d: ErgoDesign = p.design().unwrap();
+        let m = nominal(&p).unwrap();
+        let truth = truths(&p, &d, &m, "nominal").unwrap();
+        let tk = truth.iter().find(|t| t.quantity == "kappa").unwrap().value;
+        assert_eq!(tk, observe(&p, "kappa").unwrap().unwrap());
+        assert!(observe(&p, "no_such_quantity").unwrap().is_none());
     }
 }

@@ -249,11 +249,15 @@ pub fn far_below(ratio_pct: f64, reference_pct: f64) -> bool {
 }
 
 /// Fig 4.2c "a sum of exponentials (Eq. D.1) accurately fits the mean
-/// normalised stress": R² of at least this.
-pub const ACCURATE_FIT_R2: f64 = 0.98;
+/// normalised stress" states no number. The thesis's one stated standard for
+/// the same fit (Eq C.1 = Eq D.1, same bounded nonlinear least squares) is
+/// App C.1's: "The resulting fits all had R² values greater than 0.94" and
+/// "The curves fit well to the data" (its worst, the hoverfly, R² = 0.948).
+/// So an R² above this is what the thesis calls a good fit of Eq D.1.
+pub const ACCURATE_FIT_R2: f64 = 0.94;
 
 pub fn accurate_fit(r_squared: f64) -> bool {
-    r_squared >= ACCURATE_FIT_R2
+    r_squared > ACCURATE_FIT_R2
 }
 
 #[cfg(test)]
@@ -463,7 +467,14 @@ mod tests {
     fn magnitude_and_fit_findings() {
         assert!(far_below(36.2, ASYNC_RATIO_MIN_PCT));
         assert!(!far_below(60.0, 100.0) && !far_below(f64::NAN, 100.0));
-        assert!(accurate_fit(0.99) && !accurate_fit(0.9));
+        // App C.1's Eq C.1 fits of Molloy's curves, all of which the thesis
+        // says "fit well" (GF 0.998, CF 0.964, HF 0.948, FF 0.993) ...
+        for r2 in [0.998, 0.964, 0.948, 0.993] {
+            assert!(accurate_fit(r2), "{r2}");
+        }
+        // ... and a fit at the thesis's own bound, or the "fairly poor"
+        // R² = 0.80 of §2.4.2, is not accurate
+        assert!(!accurate_fit(0.94) && !accurate_fit(0.80) && !accurate_fit(f64::NAN));
     }
 
     #[test]
