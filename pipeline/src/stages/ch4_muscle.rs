@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use anyhow::{Result, anyhow};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use springwing_figures::panels::Chart;
 use springwing_figures::{LineChart, Series, SeriesStyle, panels};
 use springwing_ingest::{Trial, read_table};
 use springwing_metrics::muscle::{self, IirCorrection, SumExpFit, trial as mt};
@@ -620,7 +621,7 @@ fn line(
     }
 }
 
-fn chart(x: &str, y: &str, series: Vec<Series>) -> Result<String> {
+fn chart(x: &str, y: &str, series: Vec<Series>) -> LineChart {
     LineChart {
         x_label: x.into(),
         y_label: y.into(),
@@ -628,8 +629,6 @@ fn chart(x: &str, y: &str, series: Vec<Series>) -> Result<String> {
         legend: true,
         ..Default::default()
     }
-    .to_svg()
-    .map_err(anyhow::Error::msg)
 }
 
 fn fig4_2_svg(
@@ -696,26 +695,27 @@ fn fig4_2_svg(
         ..Default::default()
     };
     e.x_range = Some((0.5, 2.5));
-    let panels = vec![
+    let panels: Vec<(String, Box<dyn Chart>)> = vec![
         (
             "b".to_string(),
-            chart(
+            Box::new(chart(
                 "time from end of stretch (ms)",
                 "stress / tetanic stress",
                 b,
-            )?,
+            )),
         ),
         (
             "c".to_string(),
-            chart(
+            Box::new(chart(
                 "time from end of stretch (ms)",
                 "stress / tetanic stress",
                 c,
-            )?,
+            )),
         ),
-        ("e".to_string(), e.to_svg().map_err(anyhow::Error::msg)?),
+        ("e".to_string(), Box::new(e)),
     ];
-    panels::grid(&panels, 3).map_err(anyhow::Error::msg)
+    let refs: Vec<(&str, &dyn Chart)> = panels.iter().map(|(l, c)| (l.as_str(), c.as_ref())).collect();
+    panels::small_multiples(&refs).map_err(anyhow::Error::msg)
 }
 
 fn fig4_2_caption(
