@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # What `make test` needs beyond cargo, installed when missing: pdftotext
 # (poppler-utils) reads the report's text, chromium renders its HTML twin,
-# the official Python MCAP reader checks that our logs decode, and
-# Biopython reads the annotated tree back. A prerequisite that cannot be
+# the official Python MCAP reader checks that our logs decode,
+# Biopython reads the annotated tree back, and scipy writes the MATLAB .mat
+# fixtures of the importer's tests (tools/fixtures/write_mat_fixtures.py). A prerequisite that cannot be
 # installed fails here, loudly, rather than skipping a test later.
 set -euo pipefail
 
@@ -36,4 +37,8 @@ fi
 if ! python3 -c "import Bio.Phylo" 2>/dev/null; then
   echo "prerequisites: installing Biopython (reads the annotated NEXUS tree back)"
   python3 -m pip install --quiet --disable-pip-version-check biopython
+fi
+if ! python3 -c "import scipy.io, numpy" 2>/dev/null; then
+  echo "prerequisites: installing scipy (writes the .mat fixtures the importer's tests read)"
+  python3 -m pip install --quiet --disable-pip-version-check scipy
 fi

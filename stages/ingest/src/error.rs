@@ -106,6 +106,14 @@ pub enum IngestError {
         field: String,
         detail: String,
     },
+    /// A MATLAB `.mat` log that cannot be read as what it says, or whose
+    /// mapped variable cannot be a channel.
+    #[error("{}: {field}: {detail}", file.display())]
+    Mat {
+        file: PathBuf,
+        field: String,
+        detail: String,
+    },
 }
 
 impl IngestError {
@@ -124,7 +132,8 @@ impl IngestError {
             | IngestError::Write { file, .. }
             | IngestError::Mapping { file, .. }
             | IngestError::Csv { file, .. }
-            | IngestError::Ddf { file, .. } => file,
+            | IngestError::Ddf { file, .. }
+            | IngestError::Mat { file, .. } => file,
         }
     }
 
@@ -141,7 +150,10 @@ impl IngestError {
             | IngestError::UnknownSchema { trial, .. }
             | IngestError::Decode { trial, .. }
             | IngestError::Write { trial, .. } => trial.0.as_deref(),
-            IngestError::Mapping { .. } | IngestError::Csv { .. } | IngestError::Ddf { .. } => None,
+            IngestError::Mapping { .. }
+            | IngestError::Csv { .. }
+            | IngestError::Ddf { .. }
+            | IngestError::Mat { .. } => None,
         }
     }
 
@@ -161,6 +173,7 @@ impl IngestError {
             IngestError::Mapping { .. } => "mapping",
             IngestError::Csv { .. } => "csv",
             IngestError::Ddf { .. } => "ddf",
+            IngestError::Mat { .. } => "mat",
         }
     }
 
@@ -174,7 +187,7 @@ impl IngestError {
             | IngestError::InvalidMetadata { key, .. }
             | IngestError::Mapping { key, .. } => Some(key),
             IngestError::Csv { column, .. } => Some(column),
-            IngestError::Ddf { field, .. } => Some(field),
+            IngestError::Ddf { field, .. } | IngestError::Mat { field, .. } => Some(field),
             _ => None,
         }
     }

@@ -1,4 +1,5 @@
-//! Import of a lab's own text/CSV logs into the raw MCAP layout.
+//! Import of a lab's own logs (text/CSV, Aurora `.ddf`, MATLAB `.mat`) into
+//! the raw MCAP layout.
 //!
 //! A mapping TOML says which column is time (and its unit) and which
 //! columns become which channels:
@@ -103,7 +104,8 @@ pub struct ImportMapping {
     #[serde(default)]
     pub header: bool,
     pub delimiter: Option<String>,
-    /// The time column of text logs (an Aurora `.ddf` file has its own clock).
+    /// The time column of text logs, or time variable of `.mat` logs (an
+    /// Aurora `.ddf` file has its own clock).
     pub time: Option<TimeColumn>,
     #[serde(rename = "channel")]
     pub channels: Vec<ColumnMap>,
@@ -209,6 +211,36 @@ fn split(line: &str, delim: Option<&str>) -> Result<Vec<String>, String> {
     }
 }
 
+/// A mapped channel with no samples yet.
+fn empty_channel(c: &ColumnMap) -> RawData {
+    match c.kind {
+        ColumnKind::Encoder => RawData::Encoder {
+            counts_per_rev: c.counts_per_rev.unwrap_or(1),
+            counts: Vec::new(),
+        },
+        ColumnKind::Scalar => RawData::Scalar {
+            unit: c.unit.clone().unwrap_or_default(),
+            values: Vec::new(),
+        },
+    }
+}
+
+/// One read value into its channel: an encoder count (× `count_scale`, an
+/// integer) or a scalar (× `scale` + `offset`, in the mapping's unit).
+fn push_value(c: &ColumnMap, d: &mut RawData, v: f64) -> Result<(), String> {
+    match d {
+        RawData::Encoder { counts, .. } => {
+            let x = v * c.count_scale;
+            if !x.is_finite() || (x - x.round()).abs() > 1e-6 || x.abs() > i32::MAX as f64 {
+                return Err(format!("`{v}` is not an integer encoder count"));
+            }
+            counts.push(x.round() as i32);
+        }
+        RawData::Scalar { values, .. } => values.push((v * c.scale + c.offset) as f32),
+    }
+    Ok(())
+}
+
 /// Converts one CSV file into a [`RawTrial`] (trial id = file stem).
 pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, IngestError> {
     let text = std::fs::read_to_string(file).map_err(|source| IngestError::Io {
@@ -264,20 +296,7 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
         .map(|c| resolve(&c.column))
         .collect::<Result<_, _>>()?;
     let mut time_ns = Vec::new();
-    let mut data: Vec<RawData> = mapping
-        .channels
-        .iter()
-        .map(|c| match c.kind {
-            ColumnKind::Encoder => RawData::Encoder {
-                counts_per_rev: c.counts_per_rev.unwrap_or(1),
-                counts: Vec::new(),
-            },
-            ColumnKind::Scalar => RawData::Scalar {
-                unit: c.unit.clone().unwrap_or_default(),
-                values: Vec::new(),
-            },
-        })
-        .collect();
+    let mut data: Vec<RawData> = mapping.channels.iter().map(empty_channel).collect();
     let mut t0: Option<f64> = None;
     for (lineno, line) in lines {
         let f = split(line, delim).map_err(|e| csv_err(lineno, "", e))?;
@@ -313,20 +332,7 @@ pub fn csv_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
         time_ns.push(tn as u64);
         for ((c, &ix), d) in mapping.channels.iter().zip(&cols).zip(data.iter_mut()) {
             let v = get(ix, &c.column)?;
-            match d {
-                RawData::Encoder { counts, .. } => {
-                    let x = v * c.count_scale;
-                    if !x.is_finite() || (x - x.round()).abs() > 1e-6 || x.abs() > i32::MAX as f64 {
-                        return Err(csv_err(
-                            lineno,
-                            &c.column.to_string(),
-                            format!("`{v}` is not an integer encoder count"),
-                        ));
-                    }
-                    counts.push(x.round() as i32);
-                }
-                RawData::Scalar { values, .. } => values.push((v * c.scale + c.offset) as f32),
-            }
+            push_value(c, d, v).map_err(|e| csv_err(lineno, &c.column.to_string(), e))?;
         }
     }
     if time_ns.is_empty() {
@@ -464,7 +470,82 @@ pub fn ddf_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
     Ok(trial(mapping, file, meta, &time_ns, data))
 }
 
-/// Converts each file (an Aurora `.ddf` recording, or a text/CSV log) into
+/// Converts one MATLAB `.mat` log (level 5, see [`crate::mat`]) into a
+/// [`RawTrial`]: the mapping's `[time]` and each `[[channel]]` name a
+/// variable (`column = "force"`, a vector, or `"data(:,2)"`, a matrix's
+/// column), converted as CSV columns are (`unit`, `scale`, `offset`;
+/// encoder counts exactly). The file's header text and its variables
+/// (`whos`-style) are kept as `mat.*` metadata.
+pub fn mat_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, IngestError> {
+    let log = crate::mat::read_mat(file)?;
+    let bad = |column: &ColumnRef, detail: String| IngestError::Mat {
+        file: file.to_path_buf(),
+        field: format!("variable `{column}`"),
+        detail,
+    };
+    let column = |c: &ColumnRef| -> Result<Vec<f64>, IngestError> {
+        match c {
+            ColumnRef::Name(n) => log.column(n).map_err(|e| bad(c, e)),
+            ColumnRef::Index(_) => Err(IngestError::Mapping {
+                file: file.to_path_buf(),
+                key: format!("column {c}"),
+                detail: "a .mat file's variables are named, not numbered".into(),
+            }),
+        }
+    };
+    let Some(time) = &mapping.time else {
+        return Err(IngestError::Mapping {
+            file: file.to_path_buf(),
+            key: "time".into(),
+            detail: "a .mat log needs a [time] variable in the mapping".into(),
+        });
+    };
+    let t = column(&time.column)?;
+    let Some(&t0) = t.first() else {
+        return Err(bad(&time.column, "the time variable is empty".into()));
+    };
+    let tscale = time_scale(&time.unit).unwrap_or(1e9);
+    let mut time_ns = Vec::with_capacity(t.len());
+    for (i, &ti) in t.iter().enumerate() {
+        // the trial clock starts at the first sample
+        let tn = ((ti - t0) * tscale).round();
+        if !tn.is_finite() || tn < 0.0 {
+            return Err(bad(
+                &time.column,
+                format!("sample {}: time {ti} is not finite or before the first sample", i + 1),
+            ));
+        }
+        time_ns.push(tn as u64);
+    }
+    let mut data = Vec::new();
+    for c in &mapping.channels {
+        let values = column(&c.column)?;
+        if values.len() != t.len() {
+            return Err(bad(
+                &c.column,
+                format!("{} samples, the time variable has {}", values.len(), t.len()),
+            ));
+        }
+        let mut d = empty_channel(c);
+        for (i, v) in values.into_iter().enumerate() {
+            push_value(c, &mut d, v).map_err(|e| bad(&c.column, format!("sample {}: {e}", i + 1)))?;
+        }
+        data.push(d);
+    }
+    let mut meta = BTreeMap::from([
+        ("mat.header".to_string(), log.header.clone()),
+        ("mat.format".to_string(), "MATLAB level 5".to_string()),
+    ]);
+    let vars: Vec<String> = log
+        .variables
+        .iter()
+        .map(|v| format!("{} {}", v.name, v.describe()))
+        .collect();
+    meta.insert("mat.variables".into(), vars.join(", "));
+    Ok(trial(mapping, file, meta, &time_ns, data))
+}
+
+/// Converts each file (an Aurora `.ddf` recording, a MATLAB `.mat` log, or a text/CSV log) into
 /// `out_dir/<experiment>/<stem>.mcap`; returns the files written. Every file
 /// is read and checked before any is written, so a bad file writes nothing;
 /// two files with one stem are an error.
@@ -490,11 +571,11 @@ pub fn import_logs(
     }
     let mut trials: BTreeMap<String, (PathBuf, RawTrial)> = BTreeMap::new();
     for f in files {
-        let is_ddf = f.extension().is_some_and(|e| e.eq_ignore_ascii_case("ddf"));
-        let t = if is_ddf {
-            ddf_to_trial(mapping, f)?
-        } else {
-            csv_to_trial(mapping, f)?
+        let ext = f.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+        let t = match ext.as_deref() {
+            Some("ddf") => ddf_to_trial(mapping, f)?,
+            Some("mat") => mat_to_trial(mapping, f)?,
+            _ => csv_to_trial(mapping, f)?,
         };
         let id = t.metadata[keys::TRIAL_ID].clone();
         if let Some((first, _)) = trials.get(&id) {

@@ -11,7 +11,7 @@
 //! * [`write_log`] writes a [`RawTrial`] (raw counts / readings);
 //! * [`read_raw`] reads it back exactly; [`read_log`] returns a [`Trial`] in
 //!   physical units (rad, N m, N, m, V, s);
-//! * [`import_logs`] converts a lab's own logs (Aurora `.ddf`, text/CSV) into the same layout;
+//! * [`import_logs`] converts a lab's own logs (Aurora `.ddf`, MATLAB `.mat`, text/CSV) into the same layout;
 //! * [`write_table`] / [`read_table`] store a [`Trial`] as a polars
 //!   DataFrame in Parquet, the form every analysis reads.
 //!
@@ -25,6 +25,7 @@ pub mod proto {
 pub mod ddf;
 mod error;
 mod import;
+pub mod mat;
 mod read;
 pub mod schema;
 mod table;
@@ -34,7 +35,7 @@ mod write;
 pub use error::IngestError;
 pub use import::{
     ColumnKind, ColumnMap, ColumnRef, ImportMapping, TimeColumn, csv_to_trial, ddf_to_trial,
-    import_logs, load_mapping, parse_mapping,
+    import_logs, mat_to_trial, load_mapping, parse_mapping,
 };
 pub use read::{
     Channel, Exclusion, Trial, ingest_dir, list_logs, read_log, read_log_bytes, read_log_expect,
