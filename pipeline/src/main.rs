@@ -184,7 +184,7 @@ enum Command {
     /// tetanus timed as workloopR's isometric_timing does, a work loop's
     /// cycles with their work and power as its analyze_workloop does.
     #[command(
-        after_help = "Examples:\n  springwing muscle data/recordings/aurora/twitch.ddf\n  springwing muscle tetanus.ddf --rising 25,50,75 --json\n  springwing muscle data/recordings/aurora/workloop.ddf --gear-ratio 2"
+        after_help = "Examples:\n  springwing muscle data/recordings/aurora/twitch.ddf\n  springwing muscle tetanus.ddf --rising 25,50,75 --json\n  springwing muscle data/recordings/aurora/workloop.ddf --gear-ratio 2\n  springwing muscle data/recordings/aurora/workloop.ddf --gear-ratio 2 --cycle-def p2p --cycles 3:5 --json"
     )]
     Muscle {
         file: PathBuf,
@@ -197,9 +197,14 @@ enum Command {
         /// A work loop's lever gear ratio (length / GR, force × GR; workloopR's `fix_GR`).
         #[arg(long, default_value_t = 1.0)]
         gear_ratio: f64,
-        /// A work loop's cycles to analyse, numbered from 1 (L0 to L0).
-        #[arg(long, value_delimiter = ',', default_values_t = [4, 5, 6])]
-        cycles: Vec<usize>,
+        /// Where a work loop's cycles start and end, as workloopR's
+        /// `cycle_def`: lo (L0 to L0), p2p (peak to peak), t2t (trough to trough).
+        #[arg(long, default_value = "lo", value_parser = ["lo", "p2p", "t2t"])]
+        cycle_def: String,
+        /// A work loop's cycles to analyse, numbered from 1: a range `A:B`
+        /// (inclusive, as R's `4:6`) or a list `4,6`.
+        #[arg(long, default_value = "4:6")]
+        cycles: String,
         #[arg(long)]
         json: bool,
     },
@@ -314,6 +319,7 @@ fn real_main() -> Result<ExitCode> {
             rising,
             relaxing,
             gear_ratio,
+            cycle_def,
             cycles,
             json,
         } => {
@@ -322,7 +328,8 @@ fn real_main() -> Result<ExitCode> {
                 relaxing: relaxing.clone(),
                 work_loop: springwing_metrics::muscle::work_loop::WorkLoopOptions {
                     gear_ratio: *gear_ratio,
-                    keep_cycles: cycles.clone(),
+                    cycle_def: cycle_def.parse().map_err(anyhow::Error::msg)?,
+                    keep_cycles: springwing::muscle::parse_cycles(cycles)?,
                     ..Default::default()
                 },
             };

@@ -9,7 +9,7 @@ use anyhow::{Result, bail};
 use serde::Serialize;
 use springwing_ingest::ddf::{Experiment, read_ddf};
 use springwing_metrics::muscle::isometric::{IsometricTiming, isometric_timing};
-use springwing_metrics::muscle::work_loop::{WorkLoopCycle, WorkLoopOptions, work_loop};
+use springwing_metrics::muscle::work_loop::{CycleDef, WorkLoopCycle, WorkLoopOptions, work_loop};
 
 /// What `springwing muscle` reports of one recording.
 #[derive(Debug, Serialize)]
@@ -23,6 +23,9 @@ pub struct MuscleReport {
     /// A work loop's cycle frequency (Hz, from its sine-wave command).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cycle_hz: Option<f64>,
+    /// How a work loop was cut into cycles (`lo`, `p2p`, `t2t`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cycle_def: Option<&'static str>,
     /// A work loop's kept cycles.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub cycles: Vec<WorkLoopCycle>,
@@ -95,13 +98,36 @@ pub fn analyse(path: &Path, opts: &MuscleOptions) -> Result<MuscleReport> {
         sample_hz: rec.sample_hz,
         timing,
         cycle_hz: hz,
+        cycle_def: hz.map(|_| opts.work_loop.cycle_def.name()),
         cycles,
     })
+}
+
+/// The cycles of `--cycles`: `A:B` (inclusive, as R's `4:6`), `A,B,...`,
+/// or one number, each from 1.
+pub fn parse_cycles(spec: &str) -> Result<Vec<usize>> {
+    let number = |s: &str| -> Result<usize> {
+        match s.trim().parse::<usize>() {
+            Ok(n) if n >= 1 => Ok(n),
+            _ => bail!("--cycles {spec:?}: `{s}` is not a cycle number (cycles are numbered from 1)"),
+        }
+    };
+    if let Some((a, b)) = spec.split_once(':') {
+        let (a, b) = (number(a)?, number(b)?);
+        if a > b {
+            bail!("--cycles {spec:?}: the range runs backwards");
+        }
+        return Ok((a..=b).collect());
+    }
+    spec.split(',').map(number).collect()
 }
 
 /// The report as a table, one row per mark or per cycle.
 pub fn format(r: &MuscleReport) -> String {
     let mut out = format!("{} ({}, {} Hz)\n", r.file, r.experiment, r.sample_hz);
+    if let Some(def) = r.cycle_def {
+        out.push_str(&format!("cycles {def} at {} Hz\n", r.cycle_hz.unwrap_or(f64::NAN)));
+    }
     if !r.cycles.is_empty() {
         out.push_str("cycle  number  samples          work (J)     net power (W)\n");
         for c in &r.cycles {
@@ -182,6 +208,49 @@ mod tests {
         }
     }
 
+    /// workloopR's results for the same file cut peak to peak, printed in
+    /// its reference page of `analyze_workloop` (Examples:
+    /// docs.ropensci.org/workloopR/reference/analyze_workloop.html, also
+    /// man/analyze_workloop.Rd of ropensci/workloopR): `select_cycles(wl_dat,
+    /// cycle_def = "p2p", keep_cycles = 3:5) |> analyze_workloop(GR = 2)`,
+    /// its summary table to 7 significant digits, "Total Cycles
+    /// (peak-to-peak): 6", and 357 samples in each kept cycle
+    /// (`select_cycles`' own example).
+    #[test]
+    fn peak_to_peak_cycles_match_workloopr() {
+        let opts = MuscleOptions {
+            work_loop: WorkLoopOptions {
+                gear_ratio: 2.0,
+                cycle_def: CycleDef::PeakToPeak,
+                keep_cycles: vec![3, 4, 5],
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let r = analyse(&recording("workloop.ddf"), &opts).unwrap();
+        let published = [
+            ('a', 0.002785397, 0.07639783),
+            ('b', 0.003147250, 0.08661014),
+            ('c', 0.003305744, 0.09122522),
+        ];
+        assert_eq!(r.cycles.len(), 3);
+        for (c, (label, work, power)) in r.cycles.iter().zip(published) {
+            let close = |ours: f64, theirs: f64| (ours - theirs).abs() <= 5e-7 * theirs.abs();
+            assert!(
+                c.label == label
+                    && c.end - c.start == 357
+                    && close(c.work_j, work)
+                    && close(c.net_power_w, power),
+                "{c:?} vs workloopR {label} {work} J {power} W"
+            );
+        }
+        // a cycle past the last is ignored, as workloopR ignores it
+        let mut past = opts.clone();
+        past.work_loop.keep_cycles = vec![6, 7];
+        let r = analyse(&recording("workloop.ddf"), &past).unwrap();
+        assert_eq!(r.cycles.iter().map(|c| c.number).collect::<Vec<_>>(), [6]);
+    }
+
     #[test]
     fn twitch_and_tetanus_match_workloopr() {
         let close = |ours: f64, theirs: f64| (ours - theirs).abs() <= 1e-4 * theirs.abs().max(1.0);
@@ -245,6 +314,16 @@ mod tests {
             (t.rising[2].force, 2013.873),
         ] {
             assert!(close(ours, theirs), "{ours} vs workloopR {theirs}");
+        }
+    }
+
+    #[test]
+    fn cycles_are_a_range_or_a_list_from_one() {
+        assert_eq!(parse_cycles("4:6").unwrap(), [4, 5, 6]);
+        assert_eq!(parse_cycles("3").unwrap(), [3]);
+        assert_eq!(parse_cycles("2,5").unwrap(), [2, 5]);
+        for bad in ["0:2", "6:4", "a:b", "", "1:"] {
+            assert!(parse_cycles(bad).is_err(), "{bad}");
         }
     }
 

@@ -97,7 +97,7 @@ fn run(ctx: &Ctx, _: &NoParams) -> Result<()> {
         "A twitch and a tetanus recorded on an Aurora muscle lever",
         &caption,
         Source::Recorded {
-            description: "Aurora DMC files from workloopR, not hawkmoth data".into(),
+            description: "Aurora DMC files from workloopR (rOpenSci), GPL ≥ 3, not hawkmoth data".into(),
         },
         &svg,
         vec![
@@ -170,7 +170,7 @@ fn run_work_loop(ctx: &Ctx, _: &NoParams) -> Result<()> {
         "A work loop recorded on an Aurora muscle lever",
         &caption,
         Source::Recorded {
-            description: "Aurora DMC file from workloopR, not hawkmoth data".into(),
+            description: "Aurora DMC file from workloopR (rOpenSci), GPL ≥ 3, not hawkmoth data".into(),
         },
         &svg,
         vec![

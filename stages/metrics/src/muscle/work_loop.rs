@@ -3,10 +3,13 @@
 //! `select_cycles` and `analyze_workloop`:
 //! - Cycles: the length record low-pass filtered (R `signal::butter(2,
 //!   0.05)` with R's zero-padded `filtfilt`), peaks as runs of at least
-//!   `floor(0.25 fs / f) − 1` rises and falls (`pracma::findpeaks`), and an
-//!   L0-to-L0 cycle between the midpoints of each trough and peak (R's
-//!   `round`, half to even), from the first trough to the last peak. The
-//!   span after the last boundary joins cycle 0, which is never kept.
+//!   `floor(0.25 fs / f) − 1` rises and falls (`pracma::findpeaks`), and
+//!   cycles by one of workloopR's three definitions ([`CycleDef`]): L0 to L0
+//!   between the midpoints of each trough and peak (R's `round`, half to
+//!   even), from the first trough to the last peak; peak to peak; trough to
+//!   trough (each peak's preceding trough, and the last peak's following
+//!   one). The span after the last boundary joins cycle 0, which is never
+//!   kept.
 //! - Work: `−∮ F dL` by the trapezoidal rule over the cycle (J, from mN and
 //!   mm), positive when the muscle does work on the lever.
 //! - Net power: the mean of `F v` over the cycle, `v` the backward difference
@@ -23,9 +26,48 @@ use springwing_signal::findpeaks::findpeaks;
 
 use crate::MetricError;
 
+/// Where a cycle starts and ends (workloopR's `cycle_def`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CycleDef {
+    /// `lo`: from L0 (the rest length, midway up the lengthening) to L0.
+    #[default]
+    LoToLo,
+    /// `p2p`: from one length peak to the next.
+    PeakToPeak,
+    /// `t2t`: from one length trough to the next.
+    TroughToTrough,
+}
+
+impl CycleDef {
+    /// workloopR's name of the definition: `lo`, `p2p` or `t2t`.
+    pub fn name(self) -> &'static str {
+        match self {
+            CycleDef::LoToLo => "lo",
+            CycleDef::PeakToPeak => "p2p",
+            CycleDef::TroughToTrough => "t2t",
+        }
+    }
+}
+
+impl std::str::FromStr for CycleDef {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "lo" => Ok(CycleDef::LoToLo),
+            "p2p" => Ok(CycleDef::PeakToPeak),
+            "t2t" => Ok(CycleDef::TroughToTrough),
+            _ => Err(format!(
+                "`{s}` is not a cycle definition: lo (L0 to L0), p2p (peak to peak) or t2t (trough to trough)"
+            )),
+        }
+    }
+}
+
 /// How a work loop is split into cycles and its power computed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WorkLoopOptions {
+    /// Where each cycle starts and ends.
+    pub cycle_def: CycleDef,
     /// Lever gear ratio (length / GR, force × GR).
     pub gear_ratio: f64,
     /// Cycles to analyse, numbered from 1 as workloopR numbers them.
@@ -40,10 +82,12 @@ pub struct WorkLoopOptions {
 }
 
 impl Default for WorkLoopOptions {
-    /// workloopR's defaults (`keep_cycles = 4:6`, `bworth_order = 2`,
-    /// `bworth_freq = 0.05`, `vel_bf = 0.05`, `M = −1`), gear ratio 1.
+    /// workloopR's defaults (`cycle_def = "lo"`, `keep_cycles = 4:6`,
+    /// `bworth_order = 2`, `bworth_freq = 0.05`, `vel_bf = 0.05`, `M = −1`),
+    /// gear ratio 1.
     fn default() -> Self {
         Self {
+            cycle_def: CycleDef::LoToLo,
             gear_ratio: 1.0,
             keep_cycles: vec![4, 5, 6],
             filter_order: 2,
@@ -77,11 +121,12 @@ fn half_round_even(n: usize) -> usize {
 }
 
 /// The cycle number of every sample (0 for the spans before the first and
-/// after the last boundary), L0 to L0.
+/// after the last boundary), cycles as `def` defines them.
 pub fn cycle_numbers(
     length_mm: &[f64],
     fs: f64,
     cycle_hz: f64,
+    def: CycleDef,
     order: usize,
     cutoff: f64,
 ) -> Result<Vec<usize>, MetricError> {
@@ -99,15 +144,27 @@ pub fn cycle_numbers(
             "no length cycle found (runs of {runs} rises and falls at {cycle_hz} Hz)"
         )));
     }
-    // boundaries as R's 1-based sample counts: the first trough, midpoints,
-    // the last peak
-    let mut splits: Vec<usize> = peaks
-        .iter()
-        .map(|p| half_round_even(p.start + 1 + p.peak + 1))
-        .collect();
-    splits[0] = peaks[0].start + 1;
-    let last = splits.len() - 1;
-    splits[last] = peaks[last].peak + 1;
+    // boundaries as R's 1-based sample counts
+    let last = peaks.len() - 1;
+    let splits: Vec<usize> = match def {
+        // the first trough, the trough–peak midpoints, the last peak
+        CycleDef::LoToLo => {
+            let mut s: Vec<usize> = peaks
+                .iter()
+                .map(|p| half_round_even(p.start + 1 + p.peak + 1))
+                .collect();
+            s[0] = peaks[0].start + 1;
+            s[last] = peaks[last].peak + 1;
+            s
+        }
+        CycleDef::PeakToPeak => peaks.iter().map(|p| p.peak + 1).collect(),
+        // each peak's preceding trough and the last peak's following one
+        CycleDef::TroughToTrough => peaks
+            .iter()
+            .map(|p| p.start + 1)
+            .chain([peaks[last].end + 1])
+            .collect(),
+    };
     let mut bounds = vec![0];
     bounds.extend(splits);
     bounds.push(length_mm.len());
@@ -152,7 +209,14 @@ pub fn work_loop(
     }
     let length: Vec<f64> = length_mm.iter().map(|l| l / gr).collect();
     let force: Vec<f64> = force_mn.iter().map(|f| f * gr).collect();
-    let number = cycle_numbers(&length, fs, cycle_hz, opts.filter_order, opts.filter_cutoff)?;
+    let number = cycle_numbers(
+        &length,
+        fs,
+        cycle_hz,
+        opts.cycle_def,
+        opts.filter_order,
+        opts.filter_cutoff,
+    )?;
     let velocity_filter = butter(2, opts.velocity_cutoff, 2.0, FilterKind::LowPass)?;
     let mut kept: Vec<usize> = opts.keep_cycles.clone();
     kept.sort_unstable();
@@ -235,6 +299,41 @@ mod tests {
                 cy.net_power_w
             );
         }
+    }
+
+    /// On a pure sine of length the three definitions start their cycles
+    /// where the definitions say: at the peaks (p2p), at the troughs (t2t),
+    /// at rest length on the way up (lo); each cycle is one period long.
+    #[test]
+    fn each_cycle_definition_starts_its_cycles_where_it_says() {
+        let (fs, f) = (10_000.0, 25.0);
+        let period = (fs / f) as usize; // 400 samples
+        let n = period * 6 + 150;
+        let w = 2.0 * std::f64::consts::PI * f / fs;
+        // phase chosen so no extremum falls exactly between two samples
+        let length: Vec<f64> = (0..n).map(|i| (w * i as f64 + 0.3).sin()).collect();
+        for (def, phase_of_start) in [
+            (CycleDef::PeakToPeak, std::f64::consts::FRAC_PI_2),
+            (CycleDef::TroughToTrough, -std::f64::consts::FRAC_PI_2),
+            (CycleDef::LoToLo, 0.0),
+        ] {
+            let number = cycle_numbers(&length, fs, f, def, 2, 0.05).unwrap();
+            let top = *number.iter().max().unwrap();
+            assert!(top >= 4, "{def:?}: {top} cycles");
+            // the inner cycles: workloopR ends the last lo cycle at the last
+            // peak, and warns that the first and last extrema may be off
+            for k in 2..top {
+                let start = number.iter().position(|&c| c == k).unwrap();
+                let len = number.iter().filter(|&&c| c == k).count();
+                assert!(len.abs_diff(period) <= 2, "{def:?} cycle {k}: {len} samples");
+                // the start's phase, modulo a period, within 2 samples
+                let phase = (w * start as f64 + 0.3 - phase_of_start).rem_euclid(2.0 * std::f64::consts::PI);
+                let off = phase.min(2.0 * std::f64::consts::PI - phase) / w;
+                assert!(off <= 2.0, "{def:?} cycle {k} starts {off} samples off");
+            }
+        }
+        assert_eq!("t2t".parse::<CycleDef>(), Ok(CycleDef::TroughToTrough));
+        assert!("peak".parse::<CycleDef>().unwrap_err().contains("p2p"));
     }
 
     #[test]
