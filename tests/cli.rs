@@ -1282,3 +1282,110 @@ fn import_turns_aurora_recordings_into_logs_and_names_a_malformed_one() {
     );
     assert!(!root.join("bad").exists());
 }
+
+#[test]
+fn muscle_cuts_a_work_loop_as_asked_and_refuses_a_bad_range() {
+    let dir = project();
+    let root = dir.path();
+    let wl = root.join("data/recordings/aurora/workloop.ddf");
+    let json = ok(&springwing(
+        root,
+        &[
+            "muscle",
+            wl.to_str().unwrap(),
+            "--gear-ratio",
+            "2",
+            "--cycle-def",
+            "p2p",
+            "--cycles",
+            "3:5",
+            "--json",
+        ],
+        &[],
+    ));
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["cycle_def"], "p2p");
+    let cycles = v["cycles"].as_array().unwrap();
+    assert_eq!(cycles.len(), 3);
+    // workloopR's analyze_workloop example: cycle A 0.002785397 J
+    let w = cycles[0]["work_j"].as_f64().unwrap();
+    assert!((w - 0.002785397).abs() < 5e-7 * 0.002785397, "{w}");
+    assert_eq!(cycles[0]["number"], 3);
+    for bad in [&["--cycles", "5:3"][..], &["--cycle-def", "peak"][..]] {
+        let mut args = vec!["muscle", wl.to_str().unwrap()];
+        args.extend_from_slice(bad);
+        let out = springwing(root, &args, &[]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{bad:?}");
+        assert!(
+            err.contains("runs backwards") || err.contains("p2p"),
+            "{bad:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn import_turns_a_scipy_written_mat_log_into_a_log_and_names_a_v73_file() {
+    let dir = project();
+    let root = dir.path();
+    let fixtures =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../stages/ingest/tests/fixtures/mat");
+    let map = root.join("matlab.toml");
+    fs::write(
+        &map,
+        "experiment = \"matlab_lever\"\nrig = \"lever\"\n[time]\ncolumn = \"t\"\nunit = \"s\"\n\
+         [[channel]]\ncolumn = \"data(:,2)\"\ntopic = \"/lever/length\"\nkind = \"scalar\"\nunit = \"mm\"\n\
+         [[channel]]\ncolumn = \"force_mN\"\ntopic = \"/lever/force\"\nkind = \"scalar\"\nunit = \"N\"\nscale = 0.001\n",
+    )
+    .unwrap();
+    let v7 = fixtures.join("lever_v7.mat");
+    let out = ok(&springwing(
+        root,
+        &[
+            "import",
+            "--map",
+            map.to_str().unwrap(),
+            "--out",
+            "imported",
+            v7.to_str().unwrap(),
+        ],
+        &[],
+    ));
+    assert!(out.contains("import: 1 logs"), "{out}");
+    let trial =
+        springwing_ingest::read_log(&root.join("imported/matlab_lever/lever_v7.mcap")).unwrap();
+    assert_eq!(trial.metadata["trial_id"], "lever_v7");
+    let want: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(fixtures.join("expected.json")).unwrap()).unwrap();
+    let force = trial
+        .channels
+        .iter()
+        .find(|c| c.topic == "/lever/force")
+        .unwrap();
+    assert_eq!(force.unit, "N");
+    let f0 = want["force_mN"][0].as_f64().unwrap();
+    assert!(
+        (force.values[0] - f0 * 1e-3).abs() < 1e-6 * f0,
+        "{}",
+        force.values[0]
+    );
+    let v73 = fixtures.join("bad/v73.mat");
+    let out = springwing(
+        root,
+        &[
+            "import",
+            "--map",
+            map.to_str().unwrap(),
+            "--out",
+            "bad",
+            v73.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("v73.mat") && err.contains("v7.3"),
+        "{err}"
+    );
+    assert!(!root.join("bad").exists());
+}

@@ -9,7 +9,7 @@ use anyhow::{Result, bail};
 use serde::Serialize;
 use springwing_ingest::ddf::{Experiment, read_ddf};
 use springwing_metrics::muscle::isometric::{IsometricTiming, isometric_timing};
-use springwing_metrics::muscle::work_loop::{CycleDef, WorkLoopCycle, WorkLoopOptions, work_loop};
+use springwing_metrics::muscle::work_loop::{WorkLoopCycle, WorkLoopOptions, work_loop};
 
 /// What `springwing muscle` reports of one recording.
 #[derive(Debug, Serialize)]
@@ -109,7 +109,9 @@ pub fn parse_cycles(spec: &str) -> Result<Vec<usize>> {
     let number = |s: &str| -> Result<usize> {
         match s.trim().parse::<usize>() {
             Ok(n) if n >= 1 => Ok(n),
-            _ => bail!("--cycles {spec:?}: `{s}` is not a cycle number (cycles are numbered from 1)"),
+            _ => {
+                bail!("--cycles {spec:?}: `{s}` is not a cycle number (cycles are numbered from 1)")
+            }
         }
     };
     if let Some((a, b)) = spec.split_once(':') {
@@ -126,7 +128,10 @@ pub fn parse_cycles(spec: &str) -> Result<Vec<usize>> {
 pub fn format(r: &MuscleReport) -> String {
     let mut out = format!("{} ({}, {} Hz)\n", r.file, r.experiment, r.sample_hz);
     if let Some(def) = r.cycle_def {
-        out.push_str(&format!("cycles {def} at {} Hz\n", r.cycle_hz.unwrap_or(f64::NAN)));
+        out.push_str(&format!(
+            "cycles {def} at {} Hz\n",
+            r.cycle_hz.unwrap_or(f64::NAN)
+        ));
     }
     if !r.cycles.is_empty() {
         out.push_str("cycle  number  samples          work (J)     net power (W)\n");
@@ -158,6 +163,7 @@ pub fn format(r: &MuscleReport) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use springwing_metrics::muscle::work_loop::CycleDef;
 
     fn recording(name: &str) -> std::path::PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -97,7 +97,8 @@ fn run(ctx: &Ctx, _: &NoParams) -> Result<()> {
         "A twitch and a tetanus recorded on an Aurora muscle lever",
         &caption,
         Source::Recorded {
-            description: "Aurora DMC files from workloopR (rOpenSci), GPL ≥ 3, not hawkmoth data".into(),
+            description: "Aurora DMC files from workloopR (rOpenSci), GPL ≥ 3, not hawkmoth data"
+                .into(),
         },
         &svg,
         vec![
@@ -170,7 +171,8 @@ fn run_work_loop(ctx: &Ctx, _: &NoParams) -> Result<()> {
         "A work loop recorded on an Aurora muscle lever",
         &caption,
         Source::Recorded {
-            description: "Aurora DMC file from workloopR (rOpenSci), GPL ≥ 3, not hawkmoth data".into(),
+            description: "Aurora DMC file from workloopR (rOpenSci), GPL ≥ 3, not hawkmoth data"
+                .into(),
         },
         &svg,
         vec![

@@ -512,7 +512,10 @@ pub fn mat_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
         if !tn.is_finite() || tn < 0.0 {
             return Err(bad(
                 &time.column,
-                format!("sample {}: time {ti} is not finite or before the first sample", i + 1),
+                format!(
+                    "sample {}: time {ti} is not finite or before the first sample",
+                    i + 1
+                ),
             ));
         }
         time_ns.push(tn as u64);
@@ -523,12 +526,17 @@ pub fn mat_to_trial(mapping: &ImportMapping, file: &Path) -> Result<RawTrial, In
         if values.len() != t.len() {
             return Err(bad(
                 &c.column,
-                format!("{} samples, the time variable has {}", values.len(), t.len()),
+                format!(
+                    "{} samples, the time variable has {}",
+                    values.len(),
+                    t.len()
+                ),
             ));
         }
         let mut d = empty_channel(c);
         for (i, v) in values.into_iter().enumerate() {
-            push_value(c, &mut d, v).map_err(|e| bad(&c.column, format!("sample {}: {e}", i + 1)))?;
+            push_value(c, &mut d, v)
+                .map_err(|e| bad(&c.column, format!("sample {}: {e}", i + 1)))?;
         }
         data.push(d);
     }
@@ -571,7 +579,9 @@ pub fn import_logs(
     }
     let mut trials: BTreeMap<String, (PathBuf, RawTrial)> = BTreeMap::new();
     for f in files {
-        let ext = f.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+        let ext = f
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
         let t = match ext.as_deref() {
             Some("ddf") => ddf_to_trial(mapping, f)?,
             Some("mat") => mat_to_trial(mapping, f)?,

@@ -35,7 +35,7 @@ mod write;
 pub use error::IngestError;
 pub use import::{
     ColumnKind, ColumnMap, ColumnRef, ImportMapping, TimeColumn, csv_to_trial, ddf_to_trial,
-    import_logs, mat_to_trial, load_mapping, parse_mapping,
+    import_logs, load_mapping, mat_to_trial, parse_mapping,
 };
 pub use read::{
     Channel, Exclusion, Trial, ingest_dir, list_logs, read_log, read_log_bytes, read_log_expect,

@@ -228,7 +228,9 @@ fn list_variables(bytes: &[u8], big: bool, path: &Path) -> Result<Vec<MatVariabl
                     matrix_header(&element, big, true)
                 }
             }
-            k => Err(format!("element type {k}, not an array (14) or compressed array (15)")),
+            k => Err(format!(
+                "element type {k}, not an array (14) or compressed array (15)"
+            )),
         }
         .map_err(|d| err(field.clone(), d))?;
         vars.push(var);
@@ -328,7 +330,10 @@ impl MatLog {
             ));
         }
         if var.complex {
-            return Err(format!("is {}: a channel needs real numbers", var.describe()));
+            return Err(format!(
+                "is {}: a channel needs real numbers",
+                var.describe()
+            ));
         }
         let mut file = self.header_bytes.clone();
         let start = file.len();

@@ -108,11 +108,20 @@ fn import_and_check(dir: &Path) {
             panic!("encoder")
         };
         assert_eq!(*counts_per_rev, 4096);
-        let want_counts: Vec<i32> = floats(&want, "counts").iter().map(|c| -(*c as i32)).collect();
+        let want_counts: Vec<i32> = floats(&want, "counts")
+            .iter()
+            .map(|c| -(*c as i32))
+            .collect();
         assert_eq!(counts, &want_counts);
         // and in physical units through the reader ingest uses
-        let enc = trial.channels.iter().find(|c| c.topic == "/lever/encoder").unwrap();
-        assert!((enc.values[5] - want_counts[5] as f64 * std::f64::consts::TAU / 4096.0).abs() < 1e-12);
+        let enc = trial
+            .channels
+            .iter()
+            .find(|c| c.topic == "/lever/encoder")
+            .unwrap();
+        assert!(
+            (enc.values[5] - want_counts[5] as f64 * std::f64::consts::TAU / 4096.0).abs() < 1e-12
+        );
     }
 }
 
@@ -137,11 +146,18 @@ fn a_matrix_column_is_a_channel_as_matlab_indexes_it() {
     }
     let bad = MAP.replace("column = \"force_mN\"", "column = \"data(:,4)\"");
     let m = parse_mapping(&bad, Path::new("map.toml")).unwrap();
-    let e = mat_to_trial(&m, &fixtures().join("lever_v7.mat")).unwrap_err().to_string();
-    assert!(e.contains("400x3 double") && e.contains("no column 4"), "{e}");
+    let e = mat_to_trial(&m, &fixtures().join("lever_v7.mat"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("400x3 double") && e.contains("no column 4"),
+        "{e}"
+    );
     let whole = MAP.replace("column = \"force_mN\"", "column = \"data\"");
     let m = parse_mapping(&whole, Path::new("map.toml")).unwrap();
-    let e = mat_to_trial(&m, &fixtures().join("lever_v6.mat")).unwrap_err().to_string();
+    let e = mat_to_trial(&m, &fixtures().join("lever_v6.mat"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("name one column as `data(:,k)`"), "{e}");
 }
 
@@ -178,7 +194,10 @@ fn each_malformed_log_is_its_own_named_error_and_writes_nothing() {
         let e = import_logs(mapping, &files, out.path()).unwrap_err();
         let text = e.to_string();
         let name = Path::new(file).file_name().unwrap().to_string_lossy();
-        assert!(text.contains(&*name) && text.contains(expected), "{file}: {text}");
+        assert!(
+            text.contains(&*name) && text.contains(expected),
+            "{file}: {text}"
+        );
         assert_eq!(e.kind(), "mat", "{file}: {text}");
         assert_eq!(std::fs::read_dir(out.path()).unwrap().count(), 0, "{file}");
     }
@@ -188,7 +207,9 @@ fn each_malformed_log_is_its_own_named_error_and_writes_nothing() {
         Path::new("map.toml"),
     )
     .unwrap();
-    let e = mat_to_trial(&text, &fixtures().join("lever_v6.mat")).unwrap_err().to_string();
+    let e = mat_to_trial(&text, &fixtures().join("lever_v6.mat"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("is a 1x37 char, not a numeric array"), "{e}");
 }
 

@@ -325,9 +325,13 @@ mod tests {
             for k in 2..top {
                 let start = number.iter().position(|&c| c == k).unwrap();
                 let len = number.iter().filter(|&&c| c == k).count();
-                assert!(len.abs_diff(period) <= 2, "{def:?} cycle {k}: {len} samples");
+                assert!(
+                    len.abs_diff(period) <= 2,
+                    "{def:?} cycle {k}: {len} samples"
+                );
                 // the start's phase, modulo a period, within 2 samples
-                let phase = (w * start as f64 + 0.3 - phase_of_start).rem_euclid(2.0 * std::f64::consts::PI);
+                let phase = (w * start as f64 + 0.3 - phase_of_start)
+                    .rem_euclid(2.0 * std::f64::consts::PI);
                 let off = phase.min(2.0 * std::f64::consts::PI - phase) / w;
                 assert!(off <= 2.0, "{def:?} cycle {k} starts {off} samples off");
             }
