@@ -1,6 +1,5 @@
 //! MATLAB `.mat` logs (level 5: what `save` writes with `-v6` or `-v7`, the
-//! default before R2006b and the format of Simulink Desktop Real-Time's
-//! "To File"/"To Workspace" saves), read with the `matfile` crate.
+//! default), read with the `matfile` crate.
 //!
 //! The numeric arrays come from `matfile`; this module only lists the
 //! file's variables (name, class, size, from each top-level element's

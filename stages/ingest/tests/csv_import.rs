@@ -184,3 +184,49 @@ fn an_experiment_name_cannot_leave_the_output_folder_and_stems_cannot_collide() 
     // nothing was written for either
     assert!(!out.exists());
 }
+
+/// MATLAB's other text exports: `save -ascii` (whitespace, leading blanks,
+/// exponent notation, no header) and `writetable(..., 'Delimiter', '\t')`
+/// (tab separated, a header line, names that hold blanks).
+#[test]
+fn matlab_ascii_and_tab_separated_exports_import() {
+    let dir = tempfile::tempdir().unwrap();
+    let ascii = dir.path().join("ascii.txt");
+    std::fs::write(
+        &ascii,
+        "   1.0000000e-03   3.5000000e+00  -4.2500000e+01\n   2.0000000e-03   3.7500000e+00  -4.0000000e+01\n",
+    )
+    .unwrap();
+    let mut m = scalar_mapping();
+    m.header = false;
+    let t = csv_to_trial(&m, &ascii).unwrap();
+    let values = |t: &RawTrial, i: usize| match &t.channels[i].data {
+        RawData::Scalar { values, .. } => values.clone(),
+        _ => panic!(),
+    };
+    assert_eq!(t.channels[0].time_ns, vec![0, 1_000_000]);
+    assert_eq!(
+        (values(&t, 0), values(&t, 1)),
+        (vec![3.5, 3.75], vec![-42.5, -40.0])
+    );
+
+    let tab = dir.path().join("tab.txt");
+    std::fs::write(
+        &tab,
+        "time s\tforce mN\tlength mm\n0.5\t1.25\t-2\n0.75\t1.5\t-3\n",
+    )
+    .unwrap();
+    let mut m = scalar_mapping();
+    m.time = Some(TimeColumn {
+        column: ColumnRef::Name("time s".into()),
+        unit: "s".into(),
+    });
+    m.channels[0].column = ColumnRef::Name("force mN".into());
+    m.channels[1].column = ColumnRef::Name("length mm".into());
+    let t = csv_to_trial(&m, &tab).unwrap();
+    assert_eq!(t.channels[0].time_ns, vec![0, 250_000_000]);
+    assert_eq!(
+        (values(&t, 0), values(&t, 1)),
+        (vec![1.25, 1.5], vec![-2.0, -3.0])
+    );
+}
