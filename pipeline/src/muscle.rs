@@ -9,7 +9,9 @@ use anyhow::{Result, bail};
 use serde::Serialize;
 use springwing_ingest::ddf::{Experiment, read_ddf};
 use springwing_metrics::muscle::isometric::{IsometricTiming, isometric_timing};
-use springwing_metrics::muscle::work_loop::{WorkLoopCycle, WorkLoopOptions, work_loop};
+use springwing_metrics::muscle::work_loop::{
+    WorkLoopCycle, WorkLoopOptions, stimulus_phase, work_loop,
+};
 
 /// What `springwing muscle` reports of one recording.
 #[derive(Debug, Serialize)]
@@ -23,6 +25,10 @@ pub struct MuscleReport {
     /// A work loop's cycle frequency (Hz, from its sine-wave command).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cycle_hz: Option<f64>,
+    /// A work loop's stimulus phase, percent of a cycle from the length
+    /// peak (wrapped to ±50 %; workloopR's `phase` with `phase_from_peak`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stimulus_phase_pct: Option<f64>,
     /// How a work loop was cut into cycles (`lo`, `p2p`, `t2t`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cycle_def: Option<&'static str>,
@@ -69,7 +75,7 @@ pub fn analyse(path: &Path, opts: &MuscleOptions) -> Result<MuscleReport> {
     let rec = read_ddf(path)?;
     let (length, force, stim) = rec.length_force_stim()?;
     let named = |e: &dyn std::fmt::Display| anyhow::anyhow!("{}: {e}", path.display());
-    let (mut timing, mut cycles, mut hz) = (None, Vec::new(), None);
+    let (mut timing, mut cycles, mut hz, mut phase) = (None, Vec::new(), None, None);
     match rec.experiment {
         Experiment::Twitch | Experiment::Tetanus => {
             let relaxing: &[f64] = match rec.experiment {
@@ -85,6 +91,9 @@ pub fn analyse(path: &Path, opts: &MuscleOptions) -> Result<MuscleReport> {
             let f = cycle_hz(&rec, path)?;
             cycles = work_loop(&length, &force, rec.sample_hz, f, &opts.work_loop)
                 .map_err(|e| named(&e))?;
+            phase = Some(
+                stimulus_phase(&length, &stim, rec.sample_hz, f, true).map_err(|e| named(&e))?,
+            );
             hz = Some(f);
         }
     }
@@ -98,6 +107,7 @@ pub fn analyse(path: &Path, opts: &MuscleOptions) -> Result<MuscleReport> {
         sample_hz: rec.sample_hz,
         timing,
         cycle_hz: hz,
+        stimulus_phase_pct: phase,
         cycle_def: hz.map(|_| opts.work_loop.cycle_def.name()),
         cycles,
     })
@@ -129,8 +139,9 @@ pub fn format(r: &MuscleReport) -> String {
     let mut out = format!("{} ({}, {} Hz)\n", r.file, r.experiment, r.sample_hz);
     if let Some(def) = r.cycle_def {
         out.push_str(&format!(
-            "cycles {def} at {} Hz\n",
-            r.cycle_hz.unwrap_or(f64::NAN)
+            "cycles {def} at {} Hz; stimulus phase {:.2} % of a cycle after the length peak\n",
+            r.cycle_hz.unwrap_or(f64::NAN),
+            r.stimulus_phase_pct.unwrap_or(f64::NAN)
         ));
     }
     if !r.cycles.is_empty() {
@@ -240,6 +251,8 @@ mod tests {
             ('c', 0.003305744, 0.09122522),
         ];
         assert_eq!(r.cycles.len(), 3);
+        let phase = r.stimulus_phase_pct.unwrap();
+        assert!((-50.0..50.0).contains(&phase), "{phase}");
         for (c, (label, work, power)) in r.cycles.iter().zip(published) {
             let close = |ours: f64, theirs: f64| (ours - theirs).abs() <= 5e-7 * theirs.abs();
             assert!(

@@ -258,3 +258,60 @@ fn the_fixture_script_writes_logs_that_import_to_its_values() {
     assert_eq!(expected(dir.path()), expected(&fixtures()));
     import_and_check(dir.path());
 }
+
+/// Files MATLAB itself wrote (`fixtures/mat/matlab/SOURCE.md`), read to the
+/// values scipy's `loadmat` (an independent reader) gives, and refused
+/// where a variable cannot be a channel.
+#[test]
+fn files_written_by_matlab_read_as_scipy_reads_them() {
+    let dir = fixtures().join("matlab");
+    let log = |f: &str| mat::read_mat(&dir.join(f)).unwrap();
+    let two = log("two_arrays.mat");
+    assert!(
+        two.header
+            .starts_with("MATLAB 5.0 MAT-file, Platform: PCWIN64")
+    );
+    let names: Vec<String> = two.variables.iter().map(|v| v.describe()).collect();
+    assert_eq!(names, ["2x2 double", "2x3 double"]);
+    assert!(two.variables.iter().all(|v| v.compressed));
+    assert_eq!(two.column("B(:,1)").unwrap(), [-5.0, 8.0]);
+    assert_eq!(two.column("B(:,3)").unwrap(), [7.0, 10.0]);
+    assert_eq!(two.column("A(:,2)").unwrap(), [2.0, 4.0]);
+    // MATLAB stores these doubles as int16; they read back as the doubles
+    assert_eq!(
+        log("double_as_int16.mat").column("S").unwrap(),
+        [-1.0, 0.0, 3.0]
+    );
+    let e = log("character.mat").column("chr").unwrap_err();
+    assert!(e.contains("1x13 char, not a numeric array"), "{e}");
+    let e = log("single_complex.mat").column("C(:,1)").unwrap_err();
+    assert!(
+        e.contains("10x10 single complex") && e.contains("real numbers"),
+        "{e}"
+    );
+    let e = log("multidimensional.mat").column("A").unwrap_err();
+    assert!(e.contains("3x3x2 double"), "{e}");
+    // and a whole import: time from one column, a channel from another
+    let map = r#"
+experiment = "matlab_written"
+rig = "lever"
+[time]
+column = "B(:,2)"
+unit = "ms"
+[[channel]]
+column = "B(:,3)"
+topic = "/lever/force"
+kind = "scalar"
+unit = "mN"
+"#;
+    let m = parse_mapping(map, Path::new("map.toml")).unwrap();
+    let t = mat_to_trial(&m, &dir.join("two_arrays.mat")).unwrap();
+    assert_eq!(t.channels[0].time_ns, [0, 3_000_000]);
+    assert_eq!(
+        t.channels[0].data,
+        RawData::Scalar {
+            unit: "mN".into(),
+            values: vec![7.0, 10.0]
+        }
+    );
+}

@@ -182,6 +182,39 @@ pub fn cycle_numbers(
     Ok(number)
 }
 
+/// The stimulus phase as workloopR's `read_ddf` gives it: the time from the
+/// length maximum to the first stimulus (the first maximum of each record),
+/// in cycles of `cycle_hz`, as a percentage wrapped to [−50, 50): positive
+/// when the stimulus comes after the peak. Measured from the peak
+/// (`from_peak`, workloopR's `phase_from_peak = TRUE`) or, its default, from
+/// L0 on the way up, a quarter cycle before the peak (+25 %).
+pub fn stimulus_phase(
+    length_mm: &[f64],
+    stim: &[f64],
+    fs: f64,
+    cycle_hz: f64,
+    from_peak: bool,
+) -> Result<f64, MetricError> {
+    crate::check_len(length_mm.len(), stim.len())?;
+    if length_mm.is_empty() || !(fs > 0.0 && cycle_hz > 0.0) {
+        return Err(MetricError::Invalid(format!(
+            "stimulus phase of {} samples at {fs} Hz, cycle {cycle_hz} Hz",
+            length_mm.len()
+        )));
+    }
+    // R's which.max: the first maximum
+    let first_max = |x: &[f64]| {
+        x.iter()
+            .enumerate()
+            .fold(0, |best, (i, v)| if *v > x[best] { i } else { best })
+    };
+    let mut phase = (first_max(stim) as f64 - first_max(length_mm) as f64) / fs * cycle_hz;
+    if !from_peak {
+        phase += 0.25;
+    }
+    Ok(((phase + 0.5).rem_euclid(1.0) - 0.5) * 100.0)
+}
+
 /// `−∫ F dL` by the trapezoidal rule, in J from mN and mm.
 fn work(length_mm: &[f64], force_mn: &[f64]) -> f64 {
     -0.5 * length_mm
@@ -338,6 +371,33 @@ mod tests {
         }
         assert_eq!("t2t".parse::<CycleDef>(), Ok(CycleDef::TroughToTrough));
         assert!("peak".parse::<CycleDef>().unwrap_err().contains("p2p"));
+    }
+
+    /// A stimulus a known time after the length peak: its phase is that time
+    /// in cycles, wrapped to ±50 %, and a quarter cycle more from L0.
+    #[test]
+    fn the_stimulus_phase_is_the_delay_after_the_peak_in_cycles() {
+        let (fs, f) = (10_000.0, 25.0); // the peak at 10 ms, period 40 ms
+        let n = 2000;
+        let length: Vec<f64> = (0..n)
+            .map(|i| (2.0 * std::f64::consts::PI * f * i as f64 / fs).sin())
+            .collect();
+        for (stim_at, from_peak, want) in [
+            (110, true, 2.5),   // 1 ms after the peak: 1/40 cycle
+            (50, true, -12.5),  // 5 ms before it
+            (50, false, 12.5),  // the same from L0
+            (330, true, -42.5), // 23 ms after: wraps to 17 ms before
+        ] {
+            let mut stim = vec![0.0; n];
+            stim[stim_at] = 1.0;
+            stim[stim_at + 400] = 1.0; // later pulses do not count
+            let p = stimulus_phase(&length, &stim, fs, f, from_peak).unwrap();
+            assert!(
+                (p - want).abs() < 1e-9,
+                "{stim_at} {from_peak}: {p} vs {want}"
+            );
+            assert!((-50.0..50.0).contains(&p));
+        }
     }
 
     #[test]
