@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use springwing_figures::panels::Chart;
 use springwing_figures::{Heatmap, LineChart, Series, SeriesStyle, panels};
 use springwing_ingest::{Trial, read_table};
 use springwing_metrics::oscillation::robots::{Block, Mean, Record, RobotOptions, SteadyMotion};
@@ -80,6 +81,10 @@ pub struct Ch34Analysis {
     /// by less than this (coefficient of variation): a periodic motion.
     #[serde(default = "periodic_cv")]
     pub periodic_cv: f64,
+    /// Entrained only when the motion keeps phase with the drive: it gains
+    /// or loses at most this many cycles on it over the steady window.
+    #[serde(default = "lock_slip_cycles")]
+    pub lock_slip_cycles: f64,
 }
 
 fn bee_perturbation_end() -> f64 {
@@ -88,6 +93,10 @@ fn bee_perturbation_end() -> f64 {
 
 fn periodic_cv() -> f64 {
     0.02
+}
+
+fn lock_slip_cycles() -> f64 {
+    0.1
 }
 
 impl Default for Ch34Analysis {
@@ -103,6 +112,7 @@ impl Default for Ch34Analysis {
             trace_rate_hz: 200.0,
             robobee_perturbation_end_s: bee_perturbation_end(),
             periodic_cv: periodic_cv(),
+            lock_slip_cycles: lock_slip_cycles(),
         }
     }
 }
@@ -121,7 +131,8 @@ impl Params for Ch34Analysis {
             "robobee_perturbation_end_s",
             self.robobee_perturbation_end_s,
         )?;
-        positive("periodic_cv", self.periodic_cv)
+        positive("periodic_cv", self.periodic_cv)?;
+        positive("lock_slip_cycles", self.lock_slip_cycles)
     }
 }
 
@@ -581,7 +592,7 @@ fn forced_row(
         // motion beating slowly near the tongue's edge also has its spectral
         // peak within the tolerance of f_s, but its cycle periods vary.
         let f_s = opt(trial, "f_s_hz");
-        let locked = w.entrained(f_s, p.entrain_tol, p.periodic_cv);
+        let locked = w.entrained(f_s, p.entrain_tol, p.periodic_cv, p.lock_slip_cycles);
         row.set("entrained", if locked { 1.0 } else { 0.0 });
         row.guess("entrained", if locked { 1.0 } else { 0.0 });
         let sd = w.motion.summary.pp_sd.to_degrees();
@@ -805,8 +816,12 @@ fn points(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, colour: usize) -> 
     }
 }
 
-fn grid_svg(p: Vec<(String, String)>, cols: usize) -> Result<String> {
-    panels::grid(&p, cols).map_err(anyhow::Error::msg)
+type Panels = Vec<(String, Box<dyn Chart>)>;
+
+/// Small multiples, each panel sized so the figure prints readably.
+fn grid_svg(p: Panels) -> Result<String> {
+    let refs: Vec<(&str, &dyn Chart)> = p.iter().map(|(l, c)| (l.as_str(), c.as_ref())).collect();
+    panels::small_multiples(&refs).map_err(anyhow::Error::msg)
 }
 
 fn fig_stage(name: &str, run: fn(&Ctx, &Ch34Analysis) -> Result<()>) -> Stage {
@@ -992,15 +1007,14 @@ fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         vec![
             (
                 "a".into(),
-                svg(chart("time (s)", "wing angle (deg)", traces))?,
+                Box::new(chart("time (s)", "wing angle (deg)", traces)),
             ),
             (
                 "b".into(),
-                svg(chart("μ", "peak-to-peak amplitude (deg)", amp_series))?,
+                Box::new(chart("μ", "peak-to-peak amplitude (deg)", amp_series)),
             ),
-            ("c".into(), svg(chart("μ", "frequency (Hz)", freq_series))?),
+            ("c".into(), Box::new(chart("μ", "frequency (Hz)", freq_series))),
         ],
-        3,
     )?;
     figure::publish(
         ctx,
@@ -1035,7 +1049,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         .filter(|&i| !t.n("t_change_s", i).is_finite())
         .collect();
     sweep.sort_by(|&a, &b| t.n("inertia", a).total_cmp(&t.n("inertia", b)));
-    let mut panels_ = Vec::new();
+    let mut panels_: Panels = Vec::new();
     let mut text = String::new();
     if let Some(&i) = change.first() {
         let (x, y, _) = t.trace(i);
@@ -1043,15 +1057,15 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         let ts = t.n("t_change_s", i);
         panels_.push((
             "a".to_string(),
-            svg(chart(
+            Box::new(chart(
                 "time (s)",
                 "wing angle (deg)",
                 vec![line(format!("inertia change at t* = {ts} s"), x, y, 0)],
-            ))?,
+            )),
         ));
         panels_.push((
             "a (cycles)".to_string(),
-            svg(chart(
+            Box::new(chart(
                 "time (s)",
                 "amplitude (deg) / frequency (Hz × 10)",
                 vec![
@@ -1063,7 +1077,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
                         1,
                     ),
                 ],
-            ))?,
+            )),
         ));
         let (b_pp, b_f, a_pp, a_f) = (
             t.n("before_pp_deg", i),
@@ -1101,7 +1115,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     }
     panels_.push((
         "b".to_string(),
-        svg(chart(
+        Box::new(chart(
             "inertia (10⁻³ kg m²)",
             "amplitude (deg) / frequency (Hz × 10)",
             vec![
@@ -1119,7 +1133,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
                     2,
                 ),
             ],
-        ))?,
+        )),
     ));
     let mut found = Vec::new();
     if let Some(&i) = change.first() {
@@ -1245,7 +1259,7 @@ fn run_fig3_10(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
         " Tested findings: {}.",
         springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)))
     ));
-    let svg = grid_svg(panels_, 3)?;
+    let svg = grid_svg(panels_)?;
     let mut all = change.clone();
     all.extend(&sweep);
     figure::publish(
@@ -1378,18 +1392,18 @@ pub fn fig3_12c() -> Stage {
 fn run_fig3_12c(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     let t = Trials::read(ctx)?;
     let rows = t.of("robobee_dsa");
-    let mut p = Vec::new();
+    let mut p: Panels = Vec::new();
     let mut text = Vec::new();
     for &i in &rows {
         let (x, y, _) = t.trace(i);
         let mh = t.n("mu_hat", i);
         p.push((
             format!("{} (μ̂ = {:.1e} s⁻²): {}", t.trial[i], mh, t.regime[i]),
-            svg(chart(
+            Box::new(chart(
                 "time (s)",
                 "wing angle (deg)",
                 vec![line(t.trial[i].clone(), x, y, 0)],
-            ))?,
+            )),
         ));
         let (pp, f) = (t.n("pp_deg", i), t.n("f_peaks_hz", i));
         text.push(if pp.is_finite() && f.is_finite() {
@@ -1411,10 +1425,10 @@ fn run_fig3_12c(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     if p.is_empty() {
         p.push((
             "no robobee_dsa trials".into(),
-            svg(chart("time (s)", "wing angle (deg)", vec![]))?,
+            Box::new(chart("time (s)", "wing angle (deg)", vec![])),
         ));
     }
-    let svg = grid_svg(p, 1)?;
+    let svg = grid_svg(p)?;
     figure::publish(
         ctx,
         "Figure 3.12c",
@@ -1554,18 +1568,16 @@ fn run_fig4_3ef(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         missing_label: Some("no oscillation / failed".into()),
         ..Default::default()
     };
-    let a = hm(power, "cycle-averaged power (mW)")
-        .to_svg()
-        .map_err(anyhow::Error::msg)?;
-    let b = hm(freq, "f / f_s").to_svg().map_err(anyhow::Error::msg)?;
-    let svg = grid_svg(vec![("e".into(), a), ("f".into(), b)], 2)?;
+    let a = hm(power, "cycle-averaged power (mW)");
+    let b = hm(freq, "f / f_s");
+    let svg = grid_svg(vec![("e".into(), Box::new(a)), ("f".into(), Box::new(b))])?;
     let data = t.table(&rows);
     figure::publish(
         ctx,
         "Figure 4.3e–f",
         "Synchronous–asynchronous parameter sweep on the roboflapper",
         &format!(
-            "Roboflapper (Table D.2) under the combined law K#sub[r] F#sub[s] sin(2π f#sub[s] t) − (1 − K#sub[r]) A·dSA(θ̇), one 30 s trial per cell of the {}×{} grid (K#sub[r] linear, t0/T#sub[n] log-spaced; spacing and gains are our choices, see the protocol). Per cell, from the last {} s: (e) cycle-averaged power ∮τ dθ over the whole cycles divided by their duration (τ = commanded torque), (f) FFT-peak frequency over f#sub[s]. Grey cells: no oscillation (fewer than 3 cycles of ≥ 2° peak-to-peak in the window: {} cells) or failed analysis ({failed} cells, reasons in the data table). At K#sub[r] = 0 {} (thesis: oscillation fails above ≈ 0.3; the grid's asynchronous gain, which the thesis does not state, is calibrated on that observation, see the protocol). Tested findings: {verdicts}.",
+            "Roboflapper (Table D.2) under the combined law K#sub[r] F#sub[s] sin(2π f#sub[s] t) − (1 − K#sub[r]) A·dSA(θ̇), one 30 s trial per cell of the {}×{} grid (K#sub[r] linear, t0/T#sub[n] log-spaced; spacing and gains are our choices, see the protocol). Per cell, from the last {} s: (e) cycle-averaged power ∮τ dθ over the whole cycles divided by their duration (τ = commanded torque), (f) FFT-peak frequency over f#sub[s]. Grey cells: no oscillation (fewer than 3 cycles of ≥ 2° peak-to-peak in the window: {} cells) or failed analysis ({failed} cells, reasons in the data table). At K#sub[r] = 0 {} (thesis: oscillation fails above ≈ 0.3 “due to system friction”; the unmeasured friction is calibrated on that observation and the unstated asynchronous gain is force-tuned so that the best K#sub[r] = 0 amplitude equals the K#sub[r] = 1 one, App D.1.5; see the protocol). Tested findings: {verdicts}.",
             kr.len(),
             tt.len(),
             p.grid_window_s,
@@ -1588,8 +1600,8 @@ fn transition_panels(
     rows: &[usize],
     label: &dyn Fn(usize) -> String,
     zoom: Option<f64>,
-) -> Result<Vec<(String, String)>> {
-    let mut out = Vec::new();
+) -> Result<Panels> {
+    let mut out: Panels = Vec::new();
     for &i in rows {
         let (x, y, k) = t.trace(i);
         let (ct, cpp, cf) = t.cyc(i);
@@ -1610,7 +1622,7 @@ fn transition_panels(
             let end = x.last().copied().unwrap_or(1.0);
             a.x_range = Some((end - z, end));
         }
-        out.push((format!("{}: wing angle, K_r", label(i)), svg(a)?));
+        out.push((format!("{}: wing angle, K_r", label(i)), Box::new(a)));
         let f_s = t.n("f_s_hz", i);
         let mut s2 = vec![
             points("peak-to-peak amplitude (deg)", ct.clone(), cpp, 0),
@@ -1630,7 +1642,7 @@ fn transition_panels(
         }
         out.push((
             format!("{}: amplitude, frequency", label(i)),
-            svg(chart("time (s)", "amplitude (deg) / frequency (Hz)", s2))?,
+            Box::new(chart("time (s)", "amplitude (deg) / frequency (Hz)", s2)),
         ));
     }
     Ok(out)
@@ -1703,7 +1715,7 @@ fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     evidence::write_findings(ctx, &found)?;
     let verdicts =
         springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)));
-    let svg = grid_svg(p, 2)?;
+    let svg = grid_svg(p)?;
     figure::publish(
         ctx,
         "Figure 4.6",
@@ -1814,22 +1826,21 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         vec![
             (
                 "b".into(),
-                svg(chart(
+                Box::new(chart(
                     "drive frequency f_s (Hz)",
                     "emergent frequency (Hz, FFT peak)",
                     fser,
-                ))?,
+                )),
             ),
             (
                 "c".into(),
-                svg(chart(
+                Box::new(chart(
                     "drive frequency f_s (Hz)",
                     "sd of peak-to-peak amplitude (deg)",
                     aser,
-                ))?,
+                )),
             ),
         ],
-        2,
     )?;
     let mut found = vec![finding(
         "Figure D.5",
@@ -1861,9 +1872,10 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
         "Figure D.5",
         "Synchronous entrainment of asynchronous oscillations",
         &format!(
-            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (periodic, the cycle frequencies' coefficient of variation below {}, at |f/f#sub[s] − 1| ≤ {}: our thresholds): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn. Tested findings: {verdicts}.{}",
+            "Roboflapper under full asynchronous forcing plus F#sub[s]#super[\\*] sin(2π f#sub[s] t), three forcing levels. (b) emergent frequency (peak of the Hann-windowed spectrum of the wing angle over the second half of each run) against f#sub[s]; entrained band (periodic, the cycle frequencies' coefficient of variation below {}, at |f/f#sub[s] − 1| ≤ {}, and keeping phase with the drive, at most {} cycles gained or lost on it over the window: our thresholds): {}. (c) amplitude fluctuation, the sd of the cycles' peak-to-peak angles. Run length, f#sub[s] spacing and analysis window are not in the thesis and are our choices. The trace panel (a) is not drawn. Tested findings: {verdicts}.{}",
             p.periodic_cv,
             p.entrain_tol,
+            p.lock_slip_cycles,
             bands_txt.join("; "),
             t.failures("ch4_entrainment")
         ),
