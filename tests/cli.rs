@@ -255,6 +255,21 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
         );
     }
 
+    // every figure but the drawn schematics prints its text at 7 pt or more,
+    // and no caption names a panel its figure lacks
+    let report = manifest["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["stage"] == "report")
+        .unwrap();
+    assert_eq!(
+        report["metrics"]["figures with text under the minimum size"], 0,
+        "{}",
+        report["metrics"]
+    );
+    assert_eq!(report["metrics"]["caption warnings"], 0, "{}", report["metrics"]);
+
     // what a reader sees at once: no NaN printed as a value, no raw markup,
     // no float noise or negative zero, no provenance line without its figure
     let pages: Vec<&str> = text.split('\u{c}').collect();

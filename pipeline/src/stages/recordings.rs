@@ -70,7 +70,7 @@ fn run(ctx: &Ctx, _: &NoParams) -> Result<()> {
         }
         svgs.push((
             report.experiment.to_string(),
-            isometric_trace(&rec.time_s(), &f, &marks, window).map_err(anyhow::Error::msg)?,
+            isometric_trace(&rec.time_s(), &f, &marks, window),
         ));
         sentences.push(format!(
             "{}: stimulus at {:.4} s, peak {:.1} mN at {:.4} s ({:.1} ms after the stimulus)",
@@ -81,7 +81,7 @@ fn run(ctx: &Ctx, _: &NoParams) -> Result<()> {
             t.time_to_peak_s() * 1e3
         ));
     }
-    let svg = panels::grid(&svgs, 2).map_err(anyhow::Error::msg)?;
+    let svg = panels::small_multiples_of(&svgs).map_err(anyhow::Error::msg)?;
     let caption = format!(
         "Force of two real recordings from an Aurora Scientific dual-mode lever (the instrument of App. D.1.2), \
          read from the DMC `.ddf` files as written and timed as the reference package workloopR times them \

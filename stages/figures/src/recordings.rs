@@ -17,7 +17,7 @@ pub fn isometric_trace(
     force: &[f64],
     marks: &[Mark],
     window_s: (f64, f64),
-) -> Result<String, String> {
+) -> LineChart {
     let inside = |t: &f64| *t >= window_s.0 && *t <= window_s.1;
     let (t, f): (Vec<f64>, Vec<f64>) = time_s
         .iter()
@@ -44,7 +44,6 @@ pub fn isometric_trace(
         legend: true,
         ..Default::default()
     }
-    .to_svg()
 }
 
 /// One cycle of a work loop: its label and its length (mm) and force (mN).

@@ -52,7 +52,8 @@ pub fn lint_pages(pages: &[&str]) -> Vec<Defect> {
 /// Panels a caption names, as "(c)", that its figure does not draw, judged
 /// by the figure's panel labels (the bold single letters small multiples
 /// write above their panels). A figure without panel labels is one panel
-/// and is not judged.
+/// and is not judged; a sentence that says a panel is not drawn (or not
+/// regenerated, or a placeholder) may name it.
 pub fn missing_panels(caption: &str, svg: &str) -> Vec<char> {
     let drawn: Vec<char> = svg
         .match_indices("font-weight=\"bold\">")
@@ -69,10 +70,20 @@ pub fn missing_panels(caption: &str, svg: &str) -> Vec<char> {
     if drawn.is_empty() {
         return Vec::new();
     }
-    let named = caption.as_bytes().windows(3).filter_map(|w| match w {
-        [b'(', c, b')'] if c.is_ascii_lowercase() => Some(*c as char),
-        _ => None,
-    });
+    let excused = |sentence: &str| {
+        ["not drawn", "not regenerated", "placeholder"]
+            .iter()
+            .any(|w| sentence.to_lowercase().contains(w))
+    };
+    let named = caption
+        .split(". ")
+        .filter(|sentence| !excused(sentence))
+        .flat_map(|sentence| {
+            sentence.as_bytes().windows(3).filter_map(|w| match w {
+                [b'(', c, b')'] if c.is_ascii_lowercase() => Some(*c as char),
+                _ => None,
+            })
+        });
     let mut missing: Vec<char> = named.filter(|c| !drawn.contains(c)).collect();
     missing.sort();
     missing.dedup();
@@ -230,6 +241,10 @@ mod tests {
         };
         assert_eq!(missing_panels("(a) traces; (c) fits", &svg(&["a", "b"])), vec!['c']);
         assert!(missing_panels("(a) traces; (b) fits", &svg(&["a", "b"])).is_empty());
+        // a sentence saying the panel is not drawn may name it
+        assert!(missing_panels("(b) fits. Panel (a) is not drawn. (b) again", &svg(&["b"])).is_empty());
+        assert!(missing_panels("(b) fits. Not drawn: panel (a)", &svg(&["b"])).is_empty());
+        assert_eq!(missing_panels("(b) fits. (a) shows traces", &svg(&["b"])), vec!['a']);
         // one panel: nothing to judge; a bold word is not a panel label
         assert!(missing_panels("(c) fits", "<svg/>").is_empty());
         assert!(missing_panels("(c) fits", &svg(&["Figure 1.2"])).is_empty());
