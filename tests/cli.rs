@@ -89,6 +89,15 @@ fn summary_status(output: &str, stage: &str) -> String {
         .unwrap_or_default()
 }
 
+/// `springwing import --map MAP --out OUT FILE`.
+fn import(root: &Path, map: &Path, out: &str, file: &Path) -> Output {
+    springwing(
+        root,
+        &["import", "--map", map.to_str().unwrap(), "--out", out, file.to_str().unwrap()],
+        &[],
+    )
+}
+
 fn pdf(root: &Path) -> PathBuf {
     root.join("reports/out/springwing.pdf")
 }
@@ -1291,18 +1300,7 @@ fn import_turns_aurora_recordings_into_logs_and_names_a_malformed_one() {
         assert_eq!(trial.metadata["trial_id"], stem);
     }
     let bad = aurora.join("bad/non-numeric.ddf");
-    let out = springwing(
-        root,
-        &[
-            "import",
-            "--map",
-            map.to_str().unwrap(),
-            "--out",
-            "bad",
-            bad.to_str().unwrap(),
-        ],
-        &[],
-    );
+    let out = import(root, &map, "bad", &bad);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         !out.status.success() && err.contains("non-numeric.ddf"),
@@ -1367,18 +1365,7 @@ fn import_turns_a_scipy_written_mat_log_into_a_log_and_names_a_v73_file() {
     )
     .unwrap();
     let v7 = fixtures.join("lever_v7.mat");
-    let out = ok(&springwing(
-        root,
-        &[
-            "import",
-            "--map",
-            map.to_str().unwrap(),
-            "--out",
-            "imported",
-            v7.to_str().unwrap(),
-        ],
-        &[],
-    ));
+    let out = ok(&import(root, &map, "imported", &v7));
     assert!(out.contains("import: 1 logs"), "{out}");
     let trial =
         springwing_ingest::read_log(&root.join("imported/matlab_lever/lever_v7.mcap")).unwrap();
@@ -1398,18 +1385,7 @@ fn import_turns_a_scipy_written_mat_log_into_a_log_and_names_a_v73_file() {
         force.values[0]
     );
     let v73 = fixtures.join("bad/v73.mat");
-    let out = springwing(
-        root,
-        &[
-            "import",
-            "--map",
-            map.to_str().unwrap(),
-            "--out",
-            "bad",
-            v73.to_str().unwrap(),
-        ],
-        &[],
-    );
+    let out = import(root, &map, "bad", &v73);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         !out.status.success() && err.contains("v73.mat") && err.contains("v7.3"),

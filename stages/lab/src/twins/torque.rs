@@ -656,19 +656,10 @@ pub fn observe_ch4(
     })
 }
 
-/// The noise-free grid rig's steady peak-to-peak amplitude (deg; 0 when it
-/// does not oscillate) at constant K_r over the grid's own window (the last
-/// [`super::torque_truth::GRID_WINDOW_S`], or the second half).
-fn grid_pp_deg(
-    q: &Protocol,
-    rig: &Ch4Rig,
-    g: &Ch4Gains,
-    duration: f64,
-    f_s: f64,
-    kr: f64,
-    t0_over_tn: f64,
-) -> Result<f64, ProtocolError> {
-    let run = Run {
+/// A noise-free run of the grid rig at constant K_r and `t0_over_tn`,
+/// driven at `f_s`.
+fn grid_run(rig: &Ch4Rig, g: &Ch4Gains, duration: f64, f_s: f64, kr: f64, t0_over_tn: f64) -> Run {
+    Run {
         stiffness: rig.stiffness,
         inertia: rig.inertia,
         duration,
@@ -684,7 +675,22 @@ fn grid_pp_deg(
         pulses: rig.pulses.clone(),
         inertia_change: None,
         obstacle: None,
-    };
+    }
+}
+
+/// The noise-free grid rig's steady peak-to-peak amplitude (deg; 0 when it
+/// does not oscillate) at constant K_r over the grid's own window (the last
+/// [`super::torque_truth::GRID_WINDOW_S`], or the second half).
+fn grid_pp_deg(
+    q: &Protocol,
+    rig: &Ch4Rig,
+    g: &Ch4Gains,
+    duration: f64,
+    f_s: f64,
+    kr: f64,
+    t0_over_tn: f64,
+) -> Result<f64, ProtocolError> {
+    let run = grid_run(rig, g, duration, f_s, kr, t0_over_tn);
     let out = simulate(q, &run, &mut Rng::from_seed(0))?;
     let end = out.t.last().copied().unwrap_or(0.0);
     let (from, to) =
@@ -732,23 +738,7 @@ fn kr0_oscillates(
     duration: f64,
     t0_over_tn: f64,
 ) -> Result<bool, ProtocolError> {
-    let run = Run {
-        stiffness: rig.stiffness,
-        inertia: rig.inertia,
-        duration,
-        controller: Controller::Combined {
-            t0: t0_over_tn * rig.natural_period(),
-            r4_ratio: rig.r4_ratio,
-            async_gain: g.async_gain,
-            sync_torque: g.sync_torque,
-            f_s: 1.0 / rig.natural_period(),
-            kr: vec![(0.0, 0.0)],
-            sync_fixed: 0.0,
-        },
-        pulses: rig.pulses.clone(),
-        inertia_change: None,
-        obstacle: None,
-    };
+    let run = grid_run(rig, g, duration, 1.0 / rig.natural_period(), 0.0, t0_over_tn);
     let out = simulate(q, &run, &mut Rng::from_seed(0))?;
     let t = super::torque_truth::grid(&run, &out, "cut-off", super::torque_truth::GRID_WINDOW_S);
     Ok(t.iter()
