@@ -310,18 +310,31 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
         fs::write(&path, text).unwrap();
         assert!(run.contains(" 0 ran,"), "{other}: {run}");
     }
-    // a caption template is the report's: editing one reruns the report
-    // and no figure stage
+    // a caption template is the report's input: editing one changes the
+    // report's key (it reruns, or is found in the shared store from an
+    // earlier identical edit) and no figure stage's
+    let key_of = |stage: &str| {
+        let m: serde_json::Value = serde_json::from_slice(
+            &fs::read(dir.path().join("reports/out/manifest.json")).unwrap(),
+        )
+        .unwrap();
+        let entry = m["stages"].as_array().unwrap().iter().find(|s| s["stage"] == stage).cloned();
+        entry.unwrap()["key"].as_str().unwrap().to_string()
+    };
+    let (report_before, figure_before) = (key_of("report"), key_of("fig4_1d"));
     let template = reports.join("captions/ch4.typ");
     let text = fs::read_to_string(&template).unwrap();
     fs::write(&template, text.replace("Following §D.1.1:", "As §D.1.1 says:")).unwrap();
     let run = ok(&springwing(dir.path(), &["run"], &[]));
+    let (report_edited, figure_edited) = (key_of("report"), key_of("fig4_1d"));
     fs::write(&template, text).unwrap();
-    assert!(run.contains(" 1 ran,"), "{run}");
+    assert_ne!(report_before, report_edited, "{run}");
+    assert_eq!(figure_before, figure_edited, "{run}");
     assert_eq!(summary_status(&run, "fig4_1d"), "cached", "{run}");
     let html = fs::read_to_string(dir.path().join("reports/out/html/index.html")).unwrap();
     assert!(html.contains("As §D.1.1 says:"), "the edited caption is not in the report");
     ok(&springwing(dir.path(), &["run"], &[]));
+    assert_eq!(key_of("report"), report_before);
 
     let library = reports.join("lib/figures.typ");
     let text = fs::read_to_string(&library).unwrap();
