@@ -93,7 +93,14 @@ fn summary_status(output: &str, stage: &str) -> String {
 fn import(root: &Path, map: &Path, out: &str, file: &Path) -> Output {
     springwing(
         root,
-        &["import", "--map", map.to_str().unwrap(), "--out", out, file.to_str().unwrap()],
+        &[
+            "import",
+            "--map",
+            map.to_str().unwrap(),
+            "--out",
+            out,
+            file.to_str().unwrap(),
+        ],
         &[],
     )
 }
@@ -277,7 +284,11 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
         "{}",
         report["metrics"]
     );
-    assert_eq!(report["metrics"]["caption warnings"], 0, "{}", report["metrics"]);
+    assert_eq!(
+        report["metrics"]["caption warnings"], 0,
+        "{}",
+        report["metrics"]
+    );
 
     // what a reader sees at once: no NaN printed as a value, no raw markup,
     // no float noise or negative zero, no provenance line without its figure
@@ -318,13 +329,22 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
             &fs::read(dir.path().join("reports/out/manifest.json")).unwrap(),
         )
         .unwrap();
-        let entry = m["stages"].as_array().unwrap().iter().find(|s| s["stage"] == stage).cloned();
+        let entry = m["stages"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["stage"] == stage)
+            .cloned();
         entry.unwrap()["key"].as_str().unwrap().to_string()
     };
     let (report_before, figure_before) = (key_of("report"), key_of("fig4_1d"));
     let template = reports.join("captions/ch4.typ");
     let text = fs::read_to_string(&template).unwrap();
-    fs::write(&template, text.replace("Following §D.1.1:", "As §D.1.1 says:")).unwrap();
+    fs::write(
+        &template,
+        text.replace("Following §D.1.1:", "As §D.1.1 says:"),
+    )
+    .unwrap();
     let run = ok(&springwing(dir.path(), &["run"], &[]));
     let (report_edited, figure_edited) = (key_of("report"), key_of("fig4_1d"));
     fs::write(&template, text).unwrap();
@@ -332,7 +352,10 @@ fn report_is_a_pdf_with_the_figure_and_a_second_run_is_all_cached() {
     assert_eq!(figure_before, figure_edited, "{run}");
     assert_eq!(summary_status(&run, "fig4_1d"), "cached", "{run}");
     let html = fs::read_to_string(dir.path().join("reports/out/html/index.html")).unwrap();
-    assert!(html.contains("As §D.1.1 says:"), "the edited caption is not in the report");
+    assert!(
+        html.contains("As §D.1.1 says:"),
+        "the edited caption is not in the report"
+    );
     ok(&springwing(dir.path(), &["run"], &[]));
     assert_eq!(key_of("report"), report_before);
 

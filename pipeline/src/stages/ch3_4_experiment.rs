@@ -1003,19 +1003,20 @@ fn run_fig3_9(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     evidence::write_findings(ctx, &found)?;
     let verdicts =
         springwing_figures::caption::verdicts(found.iter().map(|f| (f.finding.as_str(), f.holds)));
-    let svg = grid_svg(
-        vec![
-            (
-                "a".into(),
-                Box::new(chart("time (s)", "wing angle (deg)", traces)),
-            ),
-            (
-                "b".into(),
-                Box::new(chart("μ", "peak-to-peak amplitude (deg)", amp_series)),
-            ),
-            ("c".into(), Box::new(chart("μ", "frequency (Hz)", freq_series))),
-        ],
-    )?;
+    let svg = grid_svg(vec![
+        (
+            "a".into(),
+            Box::new(chart("time (s)", "wing angle (deg)", traces)),
+        ),
+        (
+            "b".into(),
+            Box::new(chart("μ", "peak-to-peak amplitude (deg)", amp_series)),
+        ),
+        (
+            "c".into(),
+            Box::new(chart("μ", "frequency (Hz)", freq_series)),
+        ),
+    ])?;
     figure::publish(
         ctx,
         "Figure 3.9",
@@ -1822,26 +1823,24 @@ fn run_fig_d5(ctx: &Ctx, p: &Ch34Analysis) -> Result<()> {
             }
         }
     }
-    let svg = grid_svg(
-        vec![
-            (
-                "b".into(),
-                Box::new(chart(
-                    "drive frequency f_s (Hz)",
-                    "emergent frequency (Hz, FFT peak)",
-                    fser,
-                )),
-            ),
-            (
-                "c".into(),
-                Box::new(chart(
-                    "drive frequency f_s (Hz)",
-                    "sd of peak-to-peak amplitude (deg)",
-                    aser,
-                )),
-            ),
-        ],
-    )?;
+    let svg = grid_svg(vec![
+        (
+            "b".into(),
+            Box::new(chart(
+                "drive frequency f_s (Hz)",
+                "emergent frequency (Hz, FFT peak)",
+                fser,
+            )),
+        ),
+        (
+            "c".into(),
+            Box::new(chart(
+                "drive frequency f_s (Hz)",
+                "sd of peak-to-peak amplitude (deg)",
+                aser,
+            )),
+        ),
+    ])?;
     let mut found = vec![finding(
         "Figure D.5",
         "When the synchronous drive is close enough to the asynchronous frequency the emergent frequency entrains to it (an Arnold tongue, wider at stronger synchronous forcing)",

@@ -714,7 +714,10 @@ fn fig4_2_svg(
         ),
         ("e".to_string(), Box::new(e)),
     ];
-    let refs: Vec<(&str, &dyn Chart)> = panels.iter().map(|(l, c)| (l.as_str(), c.as_ref())).collect();
+    let refs: Vec<(&str, &dyn Chart)> = panels
+        .iter()
+        .map(|(l, c)| (l.as_str(), c.as_ref()))
+        .collect();
     panels::small_multiples(&refs).map_err(anyhow::Error::msg)
 }
 

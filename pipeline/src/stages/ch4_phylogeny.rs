@@ -377,7 +377,18 @@ fn run_fig4_1c(ctx: &Ctx, p: &Reconstruction) -> Result<()> {
 
 pub fn fig_d1() -> Stage {
     phylo_stage("figD_1", |ctx, p| {
-        tree_figure(ctx, p, "Figure D.1", "The insect-wide phylogeny", Caption::template(json!({ "tree": p.tree_vars() })), TreeStyle { pies: false, node_numbers: false, mark_origin: false })
+        tree_figure(
+            ctx,
+            p,
+            "Figure D.1",
+            "The insect-wide phylogeny",
+            Caption::template(json!({ "tree": p.tree_vars() })),
+            TreeStyle {
+                pies: false,
+                node_numbers: false,
+                mark_origin: false,
+            },
+        )
     })
     .input("asr", "asr.json")
     .outputs(&figure::OUTPUTS)
@@ -385,7 +396,18 @@ pub fn fig_d1() -> Stage {
 
 pub fn fig_d2() -> Stage {
     phylo_stage("figD_2", |ctx, p| {
-        tree_figure(ctx, p, "Figure D.2", "The phylogeny with node numbers", Caption::template(json!({ "tree": p.tree_vars() })), TreeStyle { pies: false, node_numbers: true, mark_origin: false })
+        tree_figure(
+            ctx,
+            p,
+            "Figure D.2",
+            "The phylogeny with node numbers",
+            Caption::template(json!({ "tree": p.tree_vars() })),
+            TreeStyle {
+                pies: false,
+                node_numbers: true,
+                mark_origin: false,
+            },
+        )
     })
     .input("asr", "asr.json")
     .outputs(&figure::OUTPUTS)
@@ -393,7 +415,18 @@ pub fn fig_d2() -> Stage {
 
 pub fn fig_d3() -> Stage {
     phylo_stage("figD_3", |ctx, p| {
-        tree_figure(ctx, p, "Figure D.3", "Posterior probability of muscle type at each ancestral node", Caption::template(json!({ "tree": p.tree_vars() })), TreeStyle { pies: true, node_numbers: true, mark_origin: false })
+        tree_figure(
+            ctx,
+            p,
+            "Figure D.3",
+            "Posterior probability of muscle type at each ancestral node",
+            Caption::template(json!({ "tree": p.tree_vars() })),
+            TreeStyle {
+                pies: true,
+                node_numbers: true,
+                mark_origin: false,
+            },
+        )
     })
     .input("asr", "asr.json")
     .outputs(&figure::OUTPUTS)
@@ -417,12 +450,29 @@ pub fn table_s2() -> Stage {
             .collect();
         let mut cols = vec![
             Col::i64("ape_node", internal.iter().map(|&v| v as i64 + 1).collect()),
-            Col::str("tips", internal.iter().map(|&v| inp.tree.tips_below(v).join(" ")).collect()),
+            Col::str(
+                "tips",
+                internal
+                    .iter()
+                    .map(|&v| inp.tree.tips_below(v).join(" "))
+                    .collect(),
+            ),
         ];
         for (i, s) in inp.data.states.iter().enumerate() {
-            cols.push(Col::f64(format!("p_{s}"), internal.iter().map(|&v| probs[&(v + 1)][i]).collect()));
+            cols.push(Col::f64(
+                format!("p_{s}"),
+                internal.iter().map(|&v| probs[&(v + 1)][i]).collect(),
+            ));
         }
-        figure::publish_table(ctx, "Table S2", "Ancestral-state posterior probabilities per node", Caption::template(json!({ "model": p.model, "tree": p.tree_vars() })), reconstruction(marginal_method(&p.model)), &TableBody { header, rows }, cols)
+        figure::publish_table(
+            ctx,
+            "Table S2",
+            "Ancestral-state posterior probabilities per node",
+            Caption::template(json!({ "model": p.model, "tree": p.tree_vars() })),
+            reconstruction(marginal_method(&p.model)),
+            &TableBody { header, rows },
+            cols,
+        )
     })
     .input("asr", "asr.json")
     .outputs(&figure::TABLE_OUTPUTS)

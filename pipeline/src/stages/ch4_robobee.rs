@@ -239,10 +239,7 @@ fn panels_of(run: &Run) -> Result<[(String, LineChart); 2]> {
     }
     Ok([
         (format!("f_s = {} Hz: full course", run.f_s), full),
-        (
-            format!("f_s = {} Hz: onset of asynchrony", run.f_s),
-            z,
-        ),
+        (format!("f_s = {} Hz: onset of asynchrony", run.f_s), z),
     ])
 }
 

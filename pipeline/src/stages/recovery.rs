@@ -238,7 +238,10 @@ mod tests {
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines[0], "figure,finding,where,holds,detail,untestable");
         assert_eq!(lines[1], "Figure 1.7,a,§1,true,x,");
-        assert_eq!(lines[2], "Figure 4.1c,\"b, c\",§4,,y,needs the species tree");
+        assert_eq!(
+            lines[2],
+            "Figure 4.1c,\"b, c\",§4,,y,needs the species tree"
+        );
         // the reason survives the report's JSON; a tested finding has none
         let json = serde_json::to_value(&rows).unwrap();
         assert!(json[0].get("untestable").is_none());

@@ -111,7 +111,10 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
     }
     let captions = ctx.path(CAPTIONS)?;
     for rel in walk(captions)?.into_iter().filter(|r| r.ends_with(".typ")) {
-        files.insert(format!("captions/{rel}"), std::fs::read(captions.join(&rel))?);
+        files.insert(
+            format!("captions/{rel}"),
+            std::fs::read(captions.join(&rel))?,
+        );
     }
     let mut figures = Vec::new();
     let mut warnings = Vec::new();
@@ -161,13 +164,17 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
             }
             // text a reader cannot read on paper; the drawn schematics are
             // counted apart (their block diagrams need laying out anew)
-            if let Some(pt) = springwing_figures::style::smallest_printed_text(&String::from_utf8_lossy(&svg))
+            if let Some(pt) =
+                springwing_figures::style::smallest_printed_text(&String::from_utf8_lossy(&svg))
                 && pt < springwing_figures::style::MIN_TEXT_PT
             {
                 if matches!(meta.source, super::figure::Source::Schematic) {
                     small_schematics += 1;
                 } else {
-                    small_text.push(format!("{} (stage `{stage}`) prints text at {pt:.1} pt", meta.number));
+                    small_text.push(format!(
+                        "{} (stage `{stage}`) prints text at {pt:.1} pt",
+                        meta.number
+                    ));
                 }
             }
             files.insert(name.clone(), svg);
@@ -188,10 +195,16 @@ fn run_report(ctx: &Ctx, _: &NoParams) -> Result<()> {
     }
     ctx.metric("caption warnings", warnings.len())?;
     for w in &small_text {
-        eprintln!("warning: {w}, below the {} pt minimum", springwing_figures::style::MIN_TEXT_PT);
+        eprintln!(
+            "warning: {w}, below the {} pt minimum",
+            springwing_figures::style::MIN_TEXT_PT
+        );
     }
     ctx.metric("figures with text under the minimum size", small_text.len())?;
-    ctx.metric("schematics with text under the minimum size", small_schematics)?;
+    ctx.metric(
+        "schematics with text under the minimum size",
+        small_schematics,
+    )?;
     let (y, m, d) = parse_date(ctx.context("date")?);
     let data = ReportData {
         version: env!("CARGO_PKG_VERSION"),

@@ -336,7 +336,10 @@ fn grid_gain_sets_the_kr0_cutoff_and_it_moves_with_the_gain() {
     let fit = &c.targets[0];
     assert!((fit.twin - 0.3).abs() < 0.02, "cut-off {}", fit.twin);
     let tuned = springwing_lab::twins::observe(&p, "kr0_peak_over_kr1_pp").unwrap();
-    assert!((tuned - 1.0).abs() < 0.01, "K_r = 0 over K_r = 1 amplitude {tuned}");
+    assert!(
+        (tuned - 1.0).abs() < 0.01,
+        "K_r = 0 over K_r = 1 amplitude {tuned}"
+    );
     let a = c.parameters["async_gain"];
     let at = |gain: f64| {
         let mut q = p.clone();

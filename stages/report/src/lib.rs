@@ -252,7 +252,10 @@ mod tests {
             "/../../reports/lib/format.typ"
         ))
         .unwrap();
-        let body: String = calls.iter().map(|c| format!("#html.elem(\"i\")[#{c}]\n")).collect();
+        let body: String = calls
+            .iter()
+            .map(|c| format!("#html.elem(\"i\")[#{c}]\n"))
+            .collect();
         let main = format!("#import \"/lib/format.typ\": *\n{body}");
         let doc = Document {
             main: "main.typ".into(),
@@ -282,7 +285,10 @@ mod tests {
             ("num(-0.01234)", "\u{2212}0.0123"),
             ("num(30.599999999999998)", "30.6"),
             ("num(2.5e-7, sig: 2)", "2.5 × 10<sup>\u{2212}7</sup>"),
-            ("num(-9.999e-12, sig: 3)", "\u{2212}1.00 × 10<sup>\u{2212}11</sup>"),
+            (
+                "num(-9.999e-12, sig: 3)",
+                "\u{2212}1.00 × 10<sup>\u{2212}11</sup>",
+            ),
             ("num(12345678)", "1.23 × 10<sup>7</sup>"),
             ("printed(2.4e-11)", "2.4 × 10<sup>\u{2212}11</sup>"),
             ("printed(0.0076)", "0.0076"),

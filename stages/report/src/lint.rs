@@ -239,12 +239,20 @@ mod tests {
                 .map(|l| format!("<text font-weight=\"bold\">{l}</text>"))
                 .collect::<String>()
         };
-        assert_eq!(missing_panels("(a) traces; (c) fits", &svg(&["a", "b"])), vec!['c']);
+        assert_eq!(
+            missing_panels("(a) traces; (c) fits", &svg(&["a", "b"])),
+            vec!['c']
+        );
         assert!(missing_panels("(a) traces; (b) fits", &svg(&["a", "b"])).is_empty());
         // a sentence saying the panel is not drawn may name it
-        assert!(missing_panels("(b) fits. Panel (a) is not drawn. (b) again", &svg(&["b"])).is_empty());
+        assert!(
+            missing_panels("(b) fits. Panel (a) is not drawn. (b) again", &svg(&["b"])).is_empty()
+        );
         assert!(missing_panels("(b) fits. Not drawn: panel (a)", &svg(&["b"])).is_empty());
-        assert_eq!(missing_panels("(b) fits. (a) shows traces", &svg(&["b"])), vec!['a']);
+        assert_eq!(
+            missing_panels("(b) fits. (a) shows traces", &svg(&["b"])),
+            vec!['a']
+        );
         // one panel: nothing to judge; a bold word is not a panel label
         assert!(missing_panels("(c) fits", "<svg/>").is_empty());
         assert!(missing_panels("(c) fits", &svg(&["Figure 1.2"])).is_empty());

@@ -693,8 +693,7 @@ fn grid_pp_deg(
     let run = grid_run(rig, g, duration, f_s, kr, t0_over_tn);
     let out = simulate(q, &run, &mut Rng::from_seed(0))?;
     let end = out.t.last().copied().unwrap_or(0.0);
-    let (from, to) =
-        super::torque_truth::forced_window(end, super::torque_truth::GRID_WINDOW_S);
+    let (from, to) = super::torque_truth::forced_window(end, super::torque_truth::GRID_WINDOW_S);
     Ok(motion_of(&out.t, &out.true_angle, from, to).map_or(0.0, |m| m.pp_deg))
 }
 
@@ -738,7 +737,14 @@ fn kr0_oscillates(
     duration: f64,
     t0_over_tn: f64,
 ) -> Result<bool, ProtocolError> {
-    let run = grid_run(rig, g, duration, 1.0 / rig.natural_period(), 0.0, t0_over_tn);
+    let run = grid_run(
+        rig,
+        g,
+        duration,
+        1.0 / rig.natural_period(),
+        0.0,
+        t0_over_tn,
+    );
     let out = simulate(q, &run, &mut Rng::from_seed(0))?;
     let t = super::torque_truth::grid(&run, &out, "cut-off", super::torque_truth::GRID_WINDOW_S);
     Ok(t.iter()

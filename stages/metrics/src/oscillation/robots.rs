@@ -922,7 +922,10 @@ mod tests {
         let w = steady_window(&r, None, 15.0, &opts()).unwrap();
         let f = w.f_fft.unwrap();
         assert!((f / f_s - 1.0).abs() < 0.02, "{f}");
-        assert!(!w.periodic(0.02) && !w.entrained(f_s, 0.02, 0.02, 0.1), "{w:?}");
+        assert!(
+            !w.periodic(0.02) && !w.entrained(f_s, 0.02, 0.02, 0.1),
+            "{w:?}"
+        );
         // a locked motion at f_s is
         let locked: Vec<f64> = t
             .iter()
