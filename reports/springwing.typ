@@ -94,15 +94,16 @@ Only reproduced and predicted rows count as matches.
 = Findings
 Each qualitative finding the thesis states for a data figure, phrased as the thesis states it and tested by code on this run's data (`findings.csv`). The caption of each figure says whether its finding holds.
 
-A finding whose test needs data the thesis used and this project does not have (a stand-in takes its place) is listed as not testable, with the reason and the stand-in's result, and counted apart.
+A finding this run cannot test (its test needs data the thesis used and this project does not have, a stand-in taking its place, or more trials than the profile runs) is listed as not testable, with the reason and whatever result there is, and counted apart. A finding that fails where the thesis's own model or fit, analysed the same way, fails it too is marked as such, with the equation: the thesis contradicts itself there, so no faithful twin can show it. It still counts as failing.
 
 #let untestable = data.findings.filter(f => f.at("untestable", default: none) != none)
 #let tested = data.findings.filter(f => f.at("untestable", default: none) == none)
 #let holding = tested.filter(f => f.holds).len()
+#let contradicted = tested.filter(f => not f.holds and f.at("contradicted_by", default: none) != none).len()
 #if data.findings.len() == 0 [
   No finding was tested in this run.
 ] else [
-  #holding of #tested.len() tested findings hold#if untestable.len() > 0 [; #untestable.len() cannot be tested on this project's inputs].
+  #holding of #tested.len() tested findings hold#if contradicted > 0 [; of the #(tested.len() - holding) that fail, #contradicted fail on the thesis's own model or fit too]#if untestable.len() > 0 [; #untestable.len() cannot be tested on this run].
   #set text(8pt)
   #table(
     columns: (1.9cm, 1fr, 2.1cm, 1.3cm, 1fr),
@@ -110,8 +111,9 @@ A finding whose test needs data the thesis used and this project does not have (
     table.header([*figure*], [*finding*], [*where*], [*holds*], [*detail*]),
     ..data.findings.map(f => {
       let why = f.at("untestable", default: none)
-      let verdict = if why != none [not testable] else if f.holds [yes] else [*no*]
-      let detail = if why != none [#why. #f.detail] else [#f.detail]
+      let by = f.at("contradicted_by", default: none)
+      let verdict = if why != none [not testable] else if f.holds [yes] else if by != none [*no*, nor on the thesis's own model] else [*no*]
+      let detail = if why != none and why == f.detail [#why] else if why != none [#why. #f.detail] else if by != none and not f.holds [Fails on the thesis's own model or fit too: #by. #f.detail] else [#f.detail]
       ([#f.figure], [#f.finding], [#f.at("where")], verdict, [#text(7pt)[#detail]])
     }).flatten()
   )

@@ -359,7 +359,8 @@ fn run_fig1_8b(ctx: &Ctx, _: &NoParams) -> Result<()> {
         "the experimental resonances follow the optimal stiffness–damping relationship K̂ = √(1 + 4/N²) (Eq 1.25)",
         "§1.5.1",
         findings::eq1_25_check(&e, &model),
-    );
+    )
+    .contradicted_by(findings::eq1_25_contradicted_by(&e, &model));
     evidence::write_findings(ctx, std::slice::from_ref(&found))?;
     let svg = charts::reduced_stiffness(&e.n, &e.khat).map_err(anyhow::Error::msg)?;
     let gof = e

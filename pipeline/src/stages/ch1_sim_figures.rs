@@ -143,7 +143,8 @@ fn run_fig1_6a(ctx: &Ctx, _: &NoParams) -> Result<()> {
         "§1.4.2",
         c.holds,
         c.detail,
-    );
+    )
+    .contradicted_by(nf.contradicted_by());
     evidence::write_findings(ctx, std::slice::from_ref(&finding))?;
     let svg = charts::identity_chart(
         "measured low-amplitude resonance f_r (Hz)",

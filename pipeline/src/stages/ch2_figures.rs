@@ -35,7 +35,8 @@ fn record_findings(ctx: &Ctx, tested: Vec<Result<Option<Tested>, String>>) -> Re
                     t.claim.place,
                     t.holds,
                     t.detail,
-                );
+                )
+                .contradicted_by(t.contradicted_by);
                 found.push(serde_json::to_value(&f)?);
                 rows.push(f);
             }

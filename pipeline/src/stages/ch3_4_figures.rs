@@ -120,6 +120,8 @@ fn tested_fig_stage(name: &str, run: fn(&Ctx, &Ch34Analysis) -> Result<()>) -> S
 /// A finding from an [`osc::findings::Outcome`].
 fn finding(figure: &str, text: &str, place: &str, o: osc::findings::Outcome) -> Finding {
     Finding::new(figure, text, place, o.holds, o.detail)
+        .untestable(o.untestable)
+        .contradicted_by(o.contradicted_by)
 }
 
 /// Writes the tested findings and returns them for the caption.

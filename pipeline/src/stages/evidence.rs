@@ -83,6 +83,11 @@ pub struct Finding {
     /// holding or failing.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub untestable: Option<String>,
+    /// The thesis's own model or fit (named, with what it gives) that fails
+    /// the finding too: the thesis contradicts itself, so no faithful twin
+    /// can show it. Counted apart among the findings that fail.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contradicted_by: Option<String>,
 }
 
 impl Finding {
@@ -94,7 +99,14 @@ impl Finding {
             holds,
             detail,
             untestable: None,
+            contradicted_by: None,
         }
+    }
+
+    /// Failed on the thesis's own model or fit `by` too (when there is one).
+    pub fn contradicted_by(mut self, by: Option<String>) -> Self {
+        self.contradicted_by = by;
+        self
     }
 
     /// Not testable on this run's inputs, for `reason` (when there is one).
@@ -106,6 +118,11 @@ impl Finding {
     /// Tested, and holds.
     pub fn passes(&self) -> bool {
         self.untestable.is_none() && self.holds
+    }
+
+    /// Tested, fails, and the thesis's own model or fit fails it too.
+    pub fn self_contradicted(&self) -> bool {
+        self.untestable.is_none() && !self.holds && self.contradicted_by.is_some()
     }
 }
 

@@ -159,6 +159,10 @@ fn run_findings(ctx: &Ctx, _: &NoParams) -> Result<()> {
     ctx.metric("hold", rows.iter().filter(|f| f.passes()).count())?;
     ctx.metric("tested", rows.len() - untestable)?;
     ctx.metric("untestable", untestable)?;
+    ctx.metric(
+        "fail on the thesis's own model too",
+        rows.iter().filter(|f| f.self_contradicted()).count(),
+    )?;
     ctx.metric("figures", figures.len())?;
     std::fs::write(ctx.output("findings.csv")?, findings_csv(&rows))?;
     std::fs::write(
@@ -169,21 +173,24 @@ fn run_findings(ctx: &Ctx, _: &NoParams) -> Result<()> {
 }
 
 /// `findings.csv`: one row per finding; `holds` is empty where the finding
-/// cannot be tested on this run's inputs, and `untestable` says why.
+/// cannot be tested on this run's inputs, and `untestable` says why;
+/// `contradicted_by` names the thesis's own model or fit where that fails
+/// the finding too.
 fn findings_csv(rows: &[Finding]) -> String {
-    let mut csv = String::from("figure,finding,where,holds,detail,untestable\n");
+    let mut csv = String::from("figure,finding,where,holds,detail,untestable,contradicted_by\n");
     for f in rows {
         let holds = match f.untestable {
             Some(_) => String::new(),
             None => f.holds.to_string(),
         };
         csv.push_str(&format!(
-            "{},{},{},{holds},{},{}\n",
+            "{},{},{},{holds},{},{},{}\n",
             quote(&f.figure),
             quote(&f.finding),
             quote(&f.place),
             quote(&f.detail),
-            quote(f.untestable.as_deref().unwrap_or(""))
+            quote(f.untestable.as_deref().unwrap_or("")),
+            quote(f.contradicted_by.as_deref().unwrap_or(""))
         ));
     }
     csv
@@ -200,16 +207,23 @@ mod tests {
             Finding::new("Figure 1.7", "a", "§1", true, "x".into()),
             Finding::new("Figure 4.1c", "b, c", "§4", true, "y".into())
                 .untestable(Some("needs the species tree".into())),
+            Finding::new("Figure 3.9", "d", "§3", false, "z".into())
+                .contradicted_by(Some("Eq 3.25".into())),
         ];
-        assert!(rows[0].passes() && !rows[1].passes());
+        assert!(rows[0].passes() && !rows[1].passes() && !rows[2].passes());
+        assert!(rows[2].self_contradicted() && !rows[0].self_contradicted());
         let csv = findings_csv(&rows);
         let lines: Vec<&str> = csv.lines().collect();
-        assert_eq!(lines[0], "figure,finding,where,holds,detail,untestable");
-        assert_eq!(lines[1], "Figure 1.7,a,§1,true,x,");
+        assert_eq!(
+            lines[0],
+            "figure,finding,where,holds,detail,untestable,contradicted_by"
+        );
+        assert_eq!(lines[1], "Figure 1.7,a,§1,true,x,,");
         assert_eq!(
             lines[2],
-            "Figure 4.1c,\"b, c\",§4,,y,needs the species tree"
+            "Figure 4.1c,\"b, c\",§4,,y,needs the species tree,"
         );
+        assert_eq!(lines[3], "Figure 3.9,d,§3,false,z,,Eq 3.25");
         // the reason survives the report's JSON; a tested finding has none
         let json = serde_json::to_value(&rows).unwrap();
         assert!(json[0].get("untestable").is_none());

@@ -23,6 +23,7 @@ use springwing_ingest::{IngestError, RawTrial, WriteConfig, write_log};
 
 pub mod calibration;
 pub mod daq;
+pub mod friction;
 pub mod protocol;
 pub mod rng;
 pub mod spring;
@@ -55,6 +56,15 @@ pub enum LabError {
     Protocol(#[from] ProtocolError),
     #[error(transparent)]
     Ingest(Box<IngestError>),
+    /// A twin produced a value that is not a number: a bug of the twin or a
+    /// protocol outside its physics, never data to analyse.
+    #[error("experiment `{experiment}`: the twin's true {quantity} of `{trial}` is {value}, not a finite number")]
+    NonFiniteTruth {
+        experiment: String,
+        quantity: String,
+        trial: String,
+        value: f64,
+    },
 }
 
 impl From<IngestError> for LabError {
@@ -193,6 +203,14 @@ pub fn run_protocol_with_truth(
     twins::summarise(p, &trials, &mut values);
     let derived = twins::derived(p, &values);
     values.extend(derived);
+    if let Some(t) = values.iter().find(|t| !t.value.is_finite()) {
+        return Err(LabError::NonFiniteTruth {
+            experiment: p.experiment.id.clone(),
+            quantity: t.quantity.clone(),
+            trial: t.trial.clone(),
+            value: t.value,
+        });
+    }
     Ok((files, ExperimentTruth::new(&p.experiment.id, values)))
 }
 

@@ -173,6 +173,39 @@ fn series_integrator_step_is_converged() {
     assert!((a - b).abs() / b < 2e-3, "{a} vs {b}");
 }
 
+/// A frictionless bearing (Coulomb torque 0) is a rig the series twin can
+/// be: its motion stays finite (the bristle rate was 0/0) and is the limit
+/// of a vanishing friction, and its truth is finite.
+#[test]
+fn a_frictionless_series_rig_is_the_limit_of_vanishing_friction() {
+    use springwing_lab::twins::series::{Drive, Rig, simulate, steady_amplitude};
+    let frictionless = |c: &str| {
+        with_text("ch1_sweep.toml", |t| {
+            let key = "coulomb_torque = { value = 4e-4,";
+            assert!(t.contains(key));
+            t.replace(key, &format!("coulomb_torque = {{ value = {c},"))
+        })
+        .unwrap()
+    };
+    let d = Drive {
+        phi0: 25f64.to_radians(),
+        f_hz: 2.9,
+        step: None,
+        jet: false,
+    };
+    let amp = |p: &Protocol| {
+        let rig = Rig::new(p, "K2", 0.416, 10.5e-4, None).unwrap();
+        steady_amplitude(&simulate(&rig, &d, 4.0, 1000.0, None), 1000.0, 2.9, 3.0)
+    };
+    let (zero, tiny) = (amp(&frictionless("0.0")), amp(&frictionless("1e-9")));
+    assert!(zero.is_finite() && zero > 0.1, "frictionless amplitude {zero}");
+    assert!((zero - tiny).abs() < 1e-6 * zero, "{zero} vs {tiny}");
+    let p = frictionless("0.0");
+    let dir = tempfile::tempdir().unwrap();
+    let (_, truth) = run_protocol_with_truth(&p, 1, dir.path(), &|_| {}).unwrap();
+    assert!(truth.values.iter().all(|t| t.value.is_finite()));
+}
+
 fn tail_amp(raw: &springwing_ingest::RawTrial, n: usize) -> f64 {
     amp(raw, "/roboflapper/wing_encoder", n)
 }

@@ -276,6 +276,24 @@ pub fn eq1_25(curves: &[CurveResonance]) -> Result<Eq125, MetricError> {
     })
 }
 
+/// Fig 1.8b's finding fails on the thesis's own model too (`model`, the
+/// simulated sweep analysed identically) where the run's points and the
+/// model's both fall short of the R² the finding needs.
+pub fn eq1_25_contradicted_by(e: &Eq125, model: &Eq125) -> Option<String> {
+    let fails = |x: &Eq125| {
+        x.eq1_25
+            .as_ref()
+            .is_some_and(|g| g.r_squared < EQ1_25_MIN_R_SQUARED)
+    };
+    (fails(e) && fails(model)).then(|| {
+        let g = model.eq1_25.as_ref().expect("checked by `fails`");
+        format!(
+            "Eq 1.2 simulated on the same grid and analysed identically: R² = {:.3} against Eq 1.25 (its gain peaks follow K̂ = 1 + (8/(3πN))²)",
+            g.r_squared
+        )
+    })
+}
+
 /// Fig 1.8b: "the experimental resonances follow the optimal
 /// stiffness–damping relationship" (Eq 1.25), with what the thesis's own
 /// model (`model`, the simulated sweep analysed identically) shows.
@@ -379,6 +397,18 @@ mod tests {
         assert!(c.detail.contains("0 with K̂ < 1"));
         let c = eq1_25_check(&e, &e);
         assert!(c.detail.contains("own model"));
+        assert!(eq1_25_contradicted_by(&e, &e).is_none(), "it holds");
+        // points on the model's gain-peak locus miss Eq 1.25 (R² < 0.8 at
+        // low N); the same points as the model fail it too
+        let locus: Vec<CurveResonance> = [0.6, 0.8, 1.0, 1.5, 3.0]
+            .iter()
+            .map(|&n| curve(n, 1.0, 1.0 + (8.0 / (3.0 * std::f64::consts::PI * n)).powi(2), "ok"))
+            .collect();
+        let off = eq1_25(&locus).unwrap();
+        assert!(!eq1_25_check(&off, &off).holds);
+        assert!(eq1_25_contradicted_by(&off, &off).unwrap().contains("Eq 1.2"));
+        assert!(eq1_25_contradicted_by(&off, &e).is_none(), "the model follows it");
+        assert!(eq1_25_contradicted_by(&off, &none).is_none(), "no model");
     }
 
     #[test]

@@ -138,6 +138,23 @@ pub struct NaturalFrequency {
     pub check: Check,
 }
 
+impl NaturalFrequency {
+    /// The thesis's own model fails Fig 1.6a's finding too where the offset
+    /// of f_n above f_r it expects at these curves' N exceeds the finding's
+    /// tolerance and the measured offsets do as well.
+    pub fn contradicted_by(&self) -> Option<String> {
+        let (lo, hi) = self.model_offset?;
+        let beyond = lo.abs().max(hi.abs()) > NATURAL_FREQUENCY_TOLERANCE;
+        (!self.check.holds && self.stats.is_some() && beyond).then(|| {
+            format!(
+                "Eq 1.2 (gain peak at f_n/√(1 + (8/(3πN))²)): f_n above f_r by {:+.1} % to {:+.1} % at these curves' N",
+                100.0 * lo,
+                100.0 * hi
+            )
+        })
+    }
+}
+
 /// f_n from each spring's bench-test storage stiffness (the measured
 /// curve's `f_n_hz`: the root of I_t ω² = k(f)), √(k_s/I_t)/2π with the
 /// nominal k_s where the experiment gives none, against the measured
@@ -414,7 +431,25 @@ mod tests {
         assert!(nf.check.holds, "{}", nf.check.detail);
         let (lo, hi) = nf.model_offset.unwrap();
         assert!(lo > 0.0 && lo == hi);
+        assert!(nf.contradicted_by().is_none(), "it holds");
         assert!(!natural_frequency(&[]).check.holds);
+        assert!(natural_frequency(&[]).contradicted_by().is_none());
+        // at N = 0.5 the model itself puts f_r at about half of f_n (Eq 1.2): a
+        // measured offset as large fails, and the model fails it too
+        let low_n = |f_r: f64| SweepCurve {
+            resonance: res(0.4, 1e-3, 10.0, f_r, 0.5),
+            ..curve(10.0, f_r)
+        };
+        let nf = natural_frequency(&[low_n(1.2)]);
+        assert!(!nf.check.holds);
+        assert!(nf.contradicted_by().unwrap().starts_with("Eq 1.2"));
+        // an offset the model does not expect (N = 20: 0.1 %) is the run's own
+        let high_n = SweepCurve {
+            resonance: res(0.4, 1e-3, 10.0, 1.2, 20.0),
+            ..curve(10.0, 1.2)
+        };
+        let nf = natural_frequency(&[high_n]);
+        assert!(!nf.check.holds && nf.contradicted_by().is_none());
     }
 
     #[test]

@@ -19,6 +19,7 @@
 use std::f64::consts::{FRAC_PI_2, TAU};
 
 use crate::daq::{Encoder, Rhs, hermite, rk4_with, sample_times};
+use crate::friction::bristle_rate;
 use crate::protocol::{Protocol, ProtocolError};
 use crate::rng::Rng;
 use crate::spring::{NB, SpringModel};
@@ -257,7 +258,7 @@ impl Rhs<N> for SeriesRhs<'_> {
         d[3] = (u - ts_ - rig.b_m * phid) / rig.i_m;
         // bearing friction (LuGre)
         let g = rig.t_c + (rig.t_s - rig.t_c) * exp_or_zero(-(thd / rig.v_s).powi(2));
-        let zd = thd - rig.sigma0 * thd.abs() * z / g;
+        let zd = bristle_rate(thd, z, g, rig.sigma0);
         let tf = rig.sigma0 * z + rig.sigma1 * zd + rig.b_v * thd;
         d[7] = zd;
         // fluid
@@ -505,7 +506,7 @@ fn account_step(a: &mut Account, rig: &Rig, drive: &Drive, s: &[f64; N], t: f64,
     let (phi, phid, th, thd, z, wf) = (s[2], s[3], s[5], s[6], s[7], s[8]);
     let ts_ = rig.spring.torque(phi - th, phid - thd, &s[10..]);
     let g = rig.t_c + (rig.t_s - rig.t_c) * exp_or_zero(-(thd / rig.v_s).powi(2));
-    let zd = thd - rig.sigma0 * thd.abs() * z / g;
+    let zd = bristle_rate(thd, z, g, rig.sigma0);
     let tf = rig.sigma0 * z + rig.sigma1 * zd + rig.b_v * thd;
     let vj = if drive.jet {
         let q = (th - rig.jet_c) / rig.jet_w;

@@ -19,6 +19,7 @@ use serde::Deserialize;
 
 use super::{Ch4Gains, Ch4Rig};
 use crate::daq::{Encoder, hermite, rk4, sample_times};
+use crate::friction::bristle_rate;
 use crate::protocol::{Protocol, ProtocolError};
 use crate::rng::Rng;
 use crate::spring::{NB, SpringModel};
@@ -353,7 +354,7 @@ pub fn simulate(p: &Protocol, run: &Run, rng: &mut Rng) -> Result<Output, Protoc
             let tsp = spring.torque(th, thd, &s[6..]);
             spring.rates(th, &s[6..], &mut d[6..]);
             let gf = t_c + (t_s - t_c) * (-(thd / v_s).powi(2)).exp();
-            let zd = thd - sigma0 * thd.abs() * z / gf;
+            let zd = bristle_rate(thd, z, gf, sigma0);
             let tf = sigma0 * z + 0.5 * 2.0 * (sigma0 * inertia).sqrt() * zd + b_v * thd;
             let ta = gam * ((1.0 - alpha_w) * thd.abs() * thd + alpha_w * wf.abs() * wf);
             let cog = cog_a * (cog_n * th).sin();

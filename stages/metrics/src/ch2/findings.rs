@@ -28,6 +28,8 @@ pub struct Tested {
     pub holds: bool,
     /// The numbers the test looked at, and its criterion.
     pub detail: String,
+    /// The thesis's own fit or model where that fails the claim too.
+    pub contradicted_by: Option<String>,
 }
 
 /// R² above which a straight line counts as "linear".
@@ -105,7 +107,19 @@ fn tested(claim: Claim, holds: bool, detail: String) -> Tested {
         claim,
         holds,
         detail,
+        contradicted_by: None,
     }
+}
+
+/// The thesis's start-up fit (§2.4.1, Fig 2.4b): t̂95 = 0.486 N − 0.243.
+pub fn thesis_start_fit(n: f64) -> f64 {
+    0.486 * n - 0.243
+}
+
+/// Whether mean t̂95 at the goals 1, 2 is at most one stroke and at the
+/// goals 8–10 at least four (the claim of [`START_STROKES`]).
+fn strokes_claim_holds(fast: &[f64], slow: &[f64]) -> bool {
+    fast.iter().all(|&t| t <= 1.0) && slow.iter().all(|&t| t >= 4.0)
 }
 
 /// "Increases linearly with N": slope > 0 with its 95 % interval above zero,
@@ -143,22 +157,35 @@ pub fn strokes_to_full_amplitude(
     let (Some(fast), Some(slow)) = (fast, slow) else {
         return Ok(None);
     };
-    let holds = fast.iter().all(|&t| t <= 1.0) && slow.iter().all(|&t| t >= 4.0);
+    let holds = strokes_claim_holds(&fast, &slow);
+    // the same claim on the thesis's own fit line
+    let on_fit = |k: &[f64]| k.iter().map(|&n| thesis_start_fit(n)).collect::<Vec<_>>();
+    let (fit_fast, fit_slow) = (on_fit(&[1.0, 2.0]), on_fit(&[8.0, 9.0, 10.0]));
+    let fit_holds = strokes_claim_holds(&fit_fast, &fit_slow);
     let list = |v: &[f64]| {
         v.iter()
             .map(|t| format!("{t:.2}"))
             .collect::<Vec<_>>()
             .join(", ")
     };
-    Ok(Some(tested(
+    let mut t = tested(
         START_STROKES,
         holds,
         format!(
-            "mean t̂95 at goal N = 1, 2: {} strokes (criterion ≤ 1); at N = 8, 9, 10: {} strokes (criterion ≥ 4). The thesis's own fit 0.486 N − 0.243 gives 3.65 strokes at N = 8, so its statement holds on its fit line only for N ≥ 9",
+            "mean t̂95 at goal N = 1, 2: {} strokes (criterion ≤ 1); at N = 8, 9, 10: {} strokes (criterion ≥ 4). The thesis's own fit 0.486 N − 0.243 gives {} and {} strokes",
             list(&fast),
-            list(&slow)
+            list(&slow),
+            list(&fit_fast),
+            list(&fit_slow)
         ),
-    )))
+    );
+    if !holds && !fit_holds {
+        t.contradicted_by = Some(format!(
+            "the thesis's start-up fit t̂95 = 0.486 N − 0.243 (§2.4.1): {} strokes at N = 8, 9, 10",
+            list(&fit_slow)
+        ));
+    }
+    Ok(Some(t))
 }
 
 /// Every trial's N after the step below its N before it.
@@ -397,11 +424,17 @@ mod tests {
     fn strokes_need_every_goal() {
         let goals = [1.0, 2.0, 8.0, 9.0, 10.0];
         let good = strokes_to_full_amplitude(&goals, &[0.3, 0.9, 4.1, 4.5, 5.0]).unwrap();
-        assert!(good.unwrap().holds);
+        assert!(good.as_ref().unwrap().holds);
         let slow = strokes_to_full_amplitude(&goals, &[0.3, 1.2, 4.1, 4.5, 5.0]).unwrap();
-        assert!(!slow.unwrap().holds);
+        assert!(!slow.as_ref().unwrap().holds);
         let fast = strokes_to_full_amplitude(&goals, &[0.3, 0.9, 3.6, 4.5, 5.0]).unwrap();
         assert!(!fast.unwrap().holds);
+        // the thesis's own fit line fails the claim at N = 8 (3.645 strokes):
+        // a failing run is marked as contradicted by it, a passing one not
+        assert!((thesis_start_fit(8.0) - 3.645).abs() < 1e-12);
+        let slow = slow.unwrap();
+        assert!(slow.contradicted_by.unwrap().contains("strokes at N = 8, 9, 10"));
+        assert!(good.unwrap().contradicted_by.is_none());
         assert!(
             strokes_to_full_amplitude(&[3.0, 8.0], &[1.0, 4.0])
                 .unwrap()

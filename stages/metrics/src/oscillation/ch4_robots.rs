@@ -310,17 +310,17 @@ pub fn entrainment(rows: &[TrialRow]) -> Result<Entrainment, MetricError> {
         });
     }
     let all = fluct.iter().all(|(_, o)| o.holds);
-    let fluctuation = Outcome {
-        holds: all && !fluct.is_empty(),
-        detail: if fluct.is_empty() {
-            "not testable on this run: no entrained band".into()
-        } else {
+    let fluctuation = if fluct.is_empty() {
+        Outcome::untested("no entrained band")
+    } else {
+        Outcome::new(
+            all,
             fluct
                 .iter()
                 .map(|(lv, o)| format!("F_s*/F_s = {lv}: {}", o.detail))
                 .collect::<Vec<_>>()
-                .join("; ")
-        },
+                .join("; "),
+        )
     };
     let tested = vec![
         tested(

@@ -122,7 +122,7 @@ pub fn mu_sweep(trials: &[TrialRow], model: Model) -> Result<MuSweep, MetricErro
     );
     let mut freq = findings::falls_with(&mu, &f, "frequency vs μ");
     if model_slope > 0.0 && !freq.holds {
-        freq.detail.push_str(&format!(
+        freq.contradicted("Eq 3.25 with Eq 3.15: the frequency rises with μ", &format!(
             ". The thesis contradicts itself here: its dSA law (Eq 3.15) adds the stiffness μ r3² (1 − κ²) ω² / |κ r3² − ω² + i r3 (1 + κ) ω|² > 0, which grows with μ, so its own model (Eq 3.25 with Eq 3.15) at these k, I, Γ, r3, κ and μ gives the frequency rising with μ ({model_slope:+.3} Hz per unit μ: {})",
             modelled
                 .iter()
@@ -235,6 +235,11 @@ pub fn inertia_experiment(trials: &[TrialRow], model: Model) -> InertiaExperimen
     }
 }
 
+/// Fig 3.10's findings fail on the thesis's own model too when its
+/// amplitude falls with the added inertia (κ and μ of E3.2 are not stated:
+/// E3.1's are used).
+const CONTRADICTED_AMPLITUDE: &str = "Eq 3.25 with Eq 3.15 and Eq 3.31 at E3.1's κ: the amplitude falls with inertia";
+
 /// The step of Fig 3.10a, with the model's view where it fails.
 fn tested_step(r: &TrialRow, s: &Step, model: Model) -> Tested {
     let mut step = findings::higher_amplitude_lower_frequency(
@@ -245,7 +250,7 @@ fn tested_step(r: &TrialRow, s: &Step, model: Model) -> Tested {
     let (i0, i1) = (r.inertia, r.inertia_after);
     let ((a0, f0), (a1, f1)) = (model(r, i0), model(r, i1));
     if !step.holds && a1 < a0 {
-        step.detail.push_str(&format!(
+        step.contradicted(CONTRADICTED_AMPLITUDE, &format!(
             ". The thesis contradicts itself at the stated κ and fixed μ = {}: by Eq 3.25 with Eq 3.15 the Hopf threshold (Eq 3.31) μ_c = I (1 + κ)/(1 − κ) (κ r3² − k/I) rises from {:.2} to {:.2} with the added inertia, so its own model gives the amplitude falling (I = {:.2}e-3: {a0:.1}° at {f0:.2} Hz, I = {:.2}e-3: {a1:.1}°{})",
             r.mu,
             mu_threshold(r, i0),
@@ -313,8 +318,8 @@ fn tested_sweep(sweep: &[TrialRow], model: Model) -> [Tested; 2] {
     } else {
         String::new()
     };
-    if !trend.holds {
-        trend.detail.push_str(&contradiction);
+    if !trend.holds && !contradiction.is_empty() {
+        trend.contradicted(CONTRADICTED_AMPLITUDE, &contradiction);
     }
     let osc_pp: Vec<f64> = all_pp.iter().copied().filter(|v| *v > 0.0).collect();
     let osc_f: Vec<f64> = all_pp
@@ -332,8 +337,8 @@ fn tested_sweep(sweep: &[TrialRow], model: Model) -> [Tested; 2] {
             all_pp.len()
         ));
     }
-    if !product.holds {
-        product.detail.push_str(&contradiction);
+    if !product.holds && !contradiction.is_empty() {
+        product.contradicted(CONTRADICTED_AMPLITUDE, &contradiction);
     }
     [
         tested(

@@ -14,14 +14,34 @@ use super::Regime;
 pub struct Outcome {
     pub holds: bool,
     pub detail: String,
+    /// Why this run cannot test the finding (too few trials, say): then it
+    /// neither holds nor fails.
+    pub untestable: Option<String>,
+    /// The thesis's own model or fit that fails the finding too, when it
+    /// does: no faithful twin can show what the thesis's equations rule out.
+    pub contradicted_by: Option<String>,
 }
 
 impl Outcome {
-    fn new(holds: bool, detail: String) -> Self {
-        Outcome { holds, detail }
+    pub(crate) fn new(holds: bool, detail: String) -> Self {
+        Outcome {
+            holds,
+            detail,
+            untestable: None,
+            contradicted_by: None,
+        }
     }
-    fn untested(why: &str) -> Self {
-        Outcome::new(false, format!("not testable on this run: {why}"))
+    pub(crate) fn untested(why: &str) -> Self {
+        Outcome {
+            untestable: Some(format!("not testable on this run: {why}")),
+            ..Outcome::new(false, format!("not testable on this run: {why}"))
+        }
+    }
+    /// Records that `by` (the thesis's equation or fit) fails the finding
+    /// too, and says how in the detail.
+    pub(crate) fn contradicted(&mut self, by: &str, how: &str) {
+        self.detail.push_str(how);
+        self.contradicted_by = Some(by.to_string());
     }
 }
 
