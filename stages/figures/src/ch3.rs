@@ -455,45 +455,74 @@ pub fn fig3_3(t_ms: &[f64], with: &[f64], without: &[f64]) -> Result<String, Str
     .to_svg()
 }
 
-/// Fig 3.4: the dynamic modulus as a Nyquist plot (storage against loss).
-pub fn fig3_4(storage: &[f64], loss: &[f64]) -> Result<String, String> {
-    chart(
-        "elastic (storage) modulus E′",
-        "viscous (loss) modulus E″",
-        vec![line(
-            "G′(iω), 1–1000 Hz",
-            storage.to_vec(),
-            loss.to_vec(),
-            0,
-        )],
-    )
-    .to_svg()
+const STORAGE: &str = "elastic (storage) modulus E′";
+const LOSS: &str = "viscous (loss) modulus E″";
+
+/// Fig 3.4: (b) the dynamic modulus as a Nyquist plot (storage against
+/// loss), (c) the same for each phase-2 gain K2 (`(K2, storage, loss)`).
+/// Panel a (Glasheen et al.'s fly muscle data) is not drawn.
+pub fn fig3_4(b: (&[f64], &[f64]), c: &[(f64, Vec<f64>, Vec<f64>)]) -> Result<String, String> {
+    let mut nyquist = chart(
+        STORAGE,
+        LOSS,
+        vec![line("G′(iω)", b.0.to_vec(), b.1.to_vec(), 0)],
+    );
+    // one curve: no legend to cover it
+    nyquist.legend = false;
+    let family: Vec<Series> = c
+        .iter()
+        .enumerate()
+        .map(|(i, (k2, e1, e2))| line(format!("K2 = {k2}"), e1.clone(), e2.clone(), i + 1))
+        .collect();
+    grid_svg(vec![
+        ("b".into(), Box::new(nyquist)),
+        ("c".into(), Box::new(chart(STORAGE, LOSS, family))),
+    ])
 }
 
-/// Fig 3.5: work per cycle and power against log10 frequency, each
-/// divided by its maximum.
-pub fn fig3_5(log10_f: &[f64], work: &[f64], power: &[f64]) -> Result<String, String> {
-    let max_w = work.iter().copied().fold(f64::MIN, f64::max).max(1e-300);
-    let max_p = power.iter().copied().fold(f64::MIN, f64::max).max(1e-300);
-    let w = line(
-        "work per cycle / max",
-        log10_f.to_vec(),
-        work.iter().map(|w| w / max_w).collect(),
-        0,
-    );
-    let mut p = line(
-        "power / max",
-        log10_f.to_vec(),
-        power.iter().map(|w| w / max_p).collect(),
-        1,
-    );
-    p.style = SeriesStyle::Dashed;
-    chart(
-        "log10 frequency (Hz)",
-        "normalised work per cycle, power",
-        vec![w, p],
-    )
-    .to_svg()
+/// The curves of Fig 3.5, each against log10 frequency (Hz).
+pub struct WorkPower {
+    /// (b) two stretch-activation rates: (i) power, (ii) work.
+    pub compare_power: Vec<Trace>,
+    pub compare_work: Vec<Trace>,
+    /// (c) (i) work for several gains μ, (ii) power for several r3.
+    pub gain_work: Vec<Trace>,
+    pub rate_power: Vec<Trace>,
+    /// (d) (i) work for several ψ, (ii) for several κ, dashed where `.1`.
+    pub psi_work: Vec<Trace>,
+    pub kappa_work: Vec<(Trace, bool)>,
+}
+
+/// Fig 3.5b–d: work per cycle and cycle-averaged power of the dSA model
+/// against frequency. Panel a (Glasheen et al.'s measured power) is not
+/// drawn.
+pub fn fig3_5(w: WorkPower) -> Result<String, String> {
+    const F: &str = "log10 frequency (Hz)";
+    const WORK: &str = "work per cycle (unit strain)";
+    const POWER: &str = "power (unit strain)";
+    let panel = |traces: Vec<(Trace, bool)>, y: &str| -> Box<dyn Chart> {
+        let s: Vec<Series> = traces
+            .into_iter()
+            .map(|(t, dashed)| {
+                let style = if dashed {
+                    SeriesStyle::Dashed
+                } else {
+                    SeriesStyle::Line
+                };
+                Series::styled(t.label, t.x, t.y, style, t.colour)
+            })
+            .collect();
+        Box::new(chart(F, y, s))
+    };
+    let solid = |t: Vec<Trace>| t.into_iter().map(|t| (t, false)).collect::<Vec<_>>();
+    grid_svg(vec![
+        ("b (i)".into(), panel(solid(w.compare_power), POWER)),
+        ("b (ii)".into(), panel(solid(w.compare_work), WORK)),
+        ("c (i)".into(), panel(solid(w.gain_work), WORK)),
+        ("c (ii)".into(), panel(solid(w.rate_power), POWER)),
+        ("d (i)".into(), panel(solid(w.psi_work), WORK)),
+        ("d (ii)".into(), panel(w.kappa_work, WORK)),
+    ])
 }
 
 /// The Table 3.1 bumblebee: the four printed mechanical parameters (SI),

@@ -60,9 +60,14 @@ pub fn missing_panels(caption: &str, svg: &str) -> Vec<char> {
         .filter_map(|(i, key)| {
             let rest = &svg[i + key.len()..];
             let label = rest[..rest.find('<')?].trim();
+            // "c", or a sub-panel of c: "c (ii)"
             let mut chars = label.chars();
-            match (chars.next(), chars.next()) {
-                (Some(c), None) if c.is_ascii_lowercase() => Some(c),
+            match (chars.next(), chars.as_str()) {
+                (Some(c), rest)
+                    if c.is_ascii_lowercase() && (rest.is_empty() || rest.starts_with(" (")) =>
+                {
+                    Some(c)
+                }
                 _ => None,
             }
         })
@@ -244,6 +249,13 @@ mod tests {
             vec!['c']
         );
         assert!(missing_panels("(a) traces; (b) fits", &svg(&["a", "b"])).is_empty());
+        // sub-panels "b (i)", "b (ii)" draw panel b; a word is not a panel
+        assert!(missing_panels("(b) power; (c) work", &svg(&["b (i)", "c (ii)"])).is_empty());
+        assert_eq!(
+            missing_panels("(b) power; (d) work", &svg(&["b (i)", "c"])),
+            vec!['d']
+        );
+        assert_eq!(missing_panels("(b) power", &svg(&["c", "bees"])), vec!['b']);
         // a sentence saying the panel is not drawn may name it
         assert!(
             missing_panels("(b) fits. Panel (a) is not drawn. (b) again", &svg(&["b"])).is_empty()

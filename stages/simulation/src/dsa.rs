@@ -535,6 +535,105 @@ pub fn k2_curves(
         .collect()
 }
 
+/// ω/r3 range over which the positive-work band of the unit-gain model is
+/// sought (the band lies within a decade of r3 for every ψ, κ < 1).
+const BAND_SEARCH: (f64, f64) = (1e-3, 1e3);
+
+/// Fig 3.5d: the band of frequencies (ω/r3, lower and upper crossover) in
+/// which the unit-gain dSA muscle (K2 = K3 = K4 = 1, C = 0) does positive
+/// work on a sinusoidal strain; `None` when it does positive work nowhere.
+/// It does not depend on r3 or μ, which only scale frequency and work.
+pub fn positive_work_band(psi: f64, kappa: f64) -> Option<(f64, f64)> {
+    let d = DsaParams::unit_gains(1.0, psi, kappa);
+    let c = d.loss_zero_crossings(BAND_SEARCH.0, BAND_SEARCH.1);
+    match c.as_slice() {
+        [lo, hi] => Some((*lo, *hi)),
+        _ => None,
+    }
+}
+
+/// Fig 3.5d(ii): the smallest κ = r4/r3 in (0, 1) at which the unit-gain
+/// muscle with ψ = r2/r3 does no positive work at any frequency (bisection
+/// to `tol`); `None` when it still does at κ just below 1.
+pub fn critical_kappa(psi: f64, tol: f64) -> Option<f64> {
+    let works = |k: f64| positive_work_band(psi, k).is_some();
+    let (mut lo, mut hi) = (1e-6, 1.0 - 1e-6);
+    if !works(lo) || works(hi) {
+        return None;
+    }
+    while hi - lo > tol {
+        let m = 0.5 * (lo + hi);
+        if works(m) {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+#[cfg(test)]
+mod band_tests {
+    use super::*;
+
+    #[test]
+    fn the_positive_work_band_matches_the_nyquist_crossings() {
+        // spec [check]: ψ = 5, κ = 0.1 crosses at ω/r3 = 0.370 and 2.024;
+        // κ = 0.3 narrows it to 0.789–1.460; ψ = 10 keeps 0.993–1.713 at κ = 0.5
+        let close =
+            |(a, b): (f64, f64), (x, y): (f64, f64)| (a - x).abs() < 5e-3 && (b - y).abs() < 5e-3;
+        assert!(close(positive_work_band(5.0, 0.1).unwrap(), (0.370, 2.024)));
+        assert!(close(positive_work_band(5.0, 0.3).unwrap(), (0.789, 1.460)));
+        assert!(close(
+            positive_work_band(10.0, 0.5).unwrap(),
+            (0.993, 1.713)
+        ));
+        // inside the band the muscle does positive work, outside it absorbs it
+        let d = DsaParams::unit_gains(1.0, 5.0, 0.1);
+        assert!(d.work_per_cycle(1.0, 1.0, 1.0) > 0.0);
+        assert!(d.work_per_cycle(0.2, 1.0, 1.0) < 0.0 && d.work_per_cycle(4.0, 1.0, 1.0) < 0.0);
+    }
+
+    #[test]
+    fn the_critical_kappa_separates_work_from_none_and_grows_with_psi() {
+        let k5 = critical_kappa(5.0, 1e-6).unwrap();
+        let k10 = critical_kappa(10.0, 1e-6).unwrap();
+        // spec [check]: for ψ = 5 the band vanishes between κ = 0.3 and 0.4,
+        // for ψ = 10 it persists at κ = 0.5 (Fig 3.5d: smaller for ψ = 5)
+        assert!((0.3..0.4).contains(&k5), "{k5}");
+        assert!(k10 > 0.5 && k10 > k5, "{k10}");
+        for k in [k5, k10] {
+            let psi = if k == k5 { 5.0 } else { 10.0 };
+            assert!(positive_work_band(psi, k - 1e-4).is_some());
+            assert!(positive_work_band(psi, k + 1e-4).is_none());
+        }
+    }
+
+    #[test]
+    fn gain_scales_work_and_r3_scales_power_and_frequency() {
+        // Fig 3.5c: work ∝ μ at every frequency; at the same ω/r3, power ∝ r3
+        let (a, b) = (
+            DsaParams::unit_gains(100.0, 5.0, 0.1),
+            DsaParams::unit_gains(200.0, 5.0, 0.1),
+        );
+        for w in [30.0, 90.0, 150.0, 400.0] {
+            let w1 = a.work_per_cycle(w, 1.0, 1.0);
+            assert!((a.work_per_cycle(w, 1.0, 2.5) - 2.5 * w1).abs() < 1e-12 * w1.abs().max(1.0));
+            let p1 = a.cycle_power(w, 1.0, 1.0);
+            let p2 = b.cycle_power(2.0 * w, 1.0, 1.0);
+            assert!(
+                (p2 - 2.0 * p1).abs() < 1e-9 * p1.abs().max(1e-9),
+                "{p1} {p2}"
+            );
+        }
+        let (f1, f2) = (
+            a.max_power_frequency(1.0, 1e4),
+            b.max_power_frequency(1.0, 1e4),
+        );
+        assert!((f2 / f1 - 2.0).abs() < 1e-6);
+    }
+}
+
 #[cfg(test)]
 mod k2_tests {
     use super::*;
