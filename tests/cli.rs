@@ -636,6 +636,13 @@ fn a_user_supplied_stretch_hold_curve_is_fitted() {
     let r3 = c2["metrics"]["r3 synthetic"].as_f64().unwrap();
     assert!(r2 > 0.999, "{c2}");
     assert!((r3 - 60.0).abs() < 0.5, "{c2}");
+    // Fig C.1 draws the listed trace in place of its placeholder
+    ok(&springwing(dir.path(), &["run", "fig_c1"], &[]));
+    let c1 = fs::read_to_string(dir.path().join("reports/out/figures/fig_c1.svg")).unwrap();
+    assert!(
+        c1.contains(">synthetic<") && !c1.contains("Not regenerated"),
+        "{c1}"
+    );
 
     // A malformed value is named with its file and line.
     fs::write(

@@ -12,7 +12,7 @@ use crate::stages::{
     ch1_figures, ch1_sim_figures, ch1_simulation, ch1_theory, ch2_experiment, ch2_figures,
 };
 use crate::stages::{ch1_springs, ingest, placeholders, recordings, recovery, recovery_figures};
-use crate::stages::{ch2_closed_forms, ch3_theory};
+use crate::stages::{ch2_closed_forms, ch2_theory, ch2_tradeoffs, ch3_theory};
 use crate::stages::{ch3_simulation, ch4_muscle, ch4_robobee, ch4_simulation};
 
 pub fn stages(facts: &RunFacts) -> Vec<Stage> {
@@ -52,7 +52,8 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch1_sim_figures::fig1_10c(),
         placeholders::figure("fig1_11"),
         // Chapter 2 — energetic and control tradeoffs
-        placeholders::figure("fig2_1a"),
+        ch2_theory::weis_fogh_stroke(),
+        ch2::fig2_1a(),
         placeholders::figure("fig2_1bc"),
         ch2::fig2_2ab(),
         ch2::fig2_2c(),
@@ -72,7 +73,7 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch2_figures::fig2_5c(),
         ch2_figures::fig2_5d(),
         ch2_figures::fig2_6(),
-        placeholders::figure("fig2_7"),
+        ch2_tradeoffs::fig2_7(),
         ch2_figures::fig_b1(),
         // Chapter 3 — self-excited flapping: the dSA model
         placeholders::figure("fig3_1"),
@@ -141,7 +142,7 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch4_phylogeny_figures::table_s2(),
         ch4_phylogeny::asr_models(),
         // Appendix C — Eq C.1 fits to Molloy et al.'s curves (when digitised curves are given)
-        placeholders::figure("fig_c1"),
+        app_c::fig_c1(),
         app_c::fig_c2(),
         app_c::fig_c3(),
         // Appendices — photo/diagram figures (Figs A.1, C.4, D.4)

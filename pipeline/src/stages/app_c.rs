@@ -17,7 +17,7 @@ use springwing_metrics::muscle::SumExpOptions;
 
 use super::figure::{self, Caption, Source};
 use crate::rules::{Rule, between};
-use crate::stage::{Ctx, Params, Stage};
+use crate::stage::{Ctx, NoParams, Params, Stage};
 use crate::table::Col;
 
 pub const DIR: &str = "data/literature/molloy1987";
@@ -76,6 +76,12 @@ impl Params for MolloyFits {
     }
 }
 
+pub fn fig_c1() -> Stage {
+    Stage::new("fig_c1", file!(), run_c1)
+        .path(DIR, &[".csv", ".toml"])
+        .outputs(&figure::OUTPUTS)
+}
+
 pub fn fig_c2() -> Stage {
     Stage::new("fig_c2", file!(), run_c2)
         .section("molloy_fits")
@@ -113,6 +119,60 @@ fn catalogue(ctx: &Ctx) -> Result<(std::path::PathBuf, Catalogue)> {
         std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?;
     let cat = toml::from_str(&text).with_context(|| format!("parsing {}", file.display()))?;
     Ok((dir, cat))
+}
+
+/// Fig C.1: the digitised traces listed, and which of the thesis's four
+/// insects have none.
+fn run_c1(ctx: &Ctx, _: &NoParams) -> Result<()> {
+    let (dir, cat) = catalogue(ctx)?;
+    let curves = cat
+        .curve
+        .iter()
+        .map(|c| Ok((c.name.as_str(), read_curve(&dir.join(&c.file))?)))
+        .collect::<Result<Vec<_>>>()?;
+    let names: Vec<&str> = curves.iter().map(|c| c.0).collect();
+    let missing = molloy::missing_insects(&names);
+    let drawn: Vec<(&str, &[f64], &[f64])> = curves
+        .iter()
+        .map(|(n, (t, y))| (*n, t.as_slice(), y.as_slice()))
+        .collect();
+    let (svg, source) = if drawn.is_empty() {
+        let what = "stretch-hold tension against time for the giant waterbug, cranefly, hoverfly and fruitfly, digitised from Molloy et al. (1987)";
+        let original = "the four digitised Molloy et al. (1987) traces".into();
+        (
+            placeholder_svg("Figure C.1", what, molloy::MISSING),
+            Source::Placeholder { original },
+        )
+    } else {
+        let citation = CITATION.into();
+        (
+            charts::digitised_traces(&drawn).map_err(|e| anyhow!(e))?,
+            Source::Literature { citation },
+        )
+    };
+    let sources: Vec<&str> = cat.curve.iter().map(|c| c.source.as_str()).collect();
+    figure::publish(
+        ctx,
+        "Figure C.1",
+        "Digitised stretch-hold traces from Molloy et al. (1987)",
+        Caption::template(json!({ "drawn": names, "sources": sources, "missing": missing })),
+        source,
+        &svg,
+        vec![
+            Col::str(
+                "insect",
+                curves
+                    .iter()
+                    .flat_map(|(n, (t, _))| vec![n.to_string(); t.len()])
+                    .collect(),
+            ),
+            Col::f64("t_s", curves.iter().flat_map(|c| c.1.0.clone()).collect()),
+            Col::f64(
+                "tension",
+                curves.iter().flat_map(|c| c.1.1.clone()).collect(),
+            ),
+        ],
+    )
 }
 
 fn run_c2(ctx: &Ctx, p: &MolloyFits) -> Result<()> {

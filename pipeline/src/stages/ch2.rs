@@ -1,4 +1,5 @@
 //! Chapter 2: energetic and control tradeoffs in spring-wing systems: the
+//! Weis-Fogh diagram (Fig 2.1a, computed in `ch2_theory`), the
 //! linear oscillator's transients (Fig 2.2), the hardware and configurations
 //! of the experiments (Tables 2.1, 2.2); the closed forms on the thesis's
 //! own inputs are `ch2_closed_forms`.
@@ -15,6 +16,7 @@ use springwing_simulation::oscillator::{
     RiseTimeCurve, StepPanel, fig2_2_panels, q_grid, rise_time_curves, rise_time_slope,
 };
 
+use super::ch2_theory::{StrokeTorque, WEIS_FOGH_STROKE, WeisFoghStroke};
 use super::figure::{self, Caption, Source, TableBody};
 use crate::rules::{
     MAX_POINTS, Rule, all_positive, at_least, at_most, below, between, non_negative, positive,
@@ -23,6 +25,56 @@ use crate::stage::{Ctx, NoParams, Params, Stage};
 use crate::table::Col;
 
 const TABLE_SOURCE: &str = "Lynch 2023, Springs and Wings, Ch. 2 (hardware values as printed)";
+
+pub fn fig2_1a() -> Stage {
+    Stage::new("fig2_1a", file!(), run_fig2_1a)
+        .section("weis_fogh_stroke")
+        .reads(&WEIS_FOGH_STROKE)
+        .outputs(&figure::OUTPUTS)
+}
+
+fn run_fig2_1a(ctx: &Ctx, p: &WeisFoghStroke) -> Result<()> {
+    let rows = WEIS_FOGH_STROKE.read(ctx)?;
+    let col = |f: fn(&StrokeTorque) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    let (q, aero, inertial) = (col(|r| r.q), col(|r| r.aero), col(|r| r.inertial));
+    let (elastic, structural) = (col(|r| r.elastic), col(|r| r.structural));
+    let with_spring = col(|r| r.actuator_with_spring);
+    let without_spring = col(|r| r.actuator_without_spring);
+    let peak = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let svg = charts::weis_fogh_stroke(&charts::StrokeTorques {
+        q: &q,
+        aero: &aero,
+        inertial: &inertial,
+        elastic: &elastic,
+        structural: &structural,
+        with_spring: &with_spring,
+        without_spring: &without_spring,
+        n: p.n,
+    })
+    .map_err(anyhow::Error::msg)?;
+    figure::publish(
+        ctx,
+        "Figure 2.1a",
+        "Weis-Fogh diagram: the torques over a wing stroke",
+        Caption::template(json!({
+            "n": p.n, "gamma": p.gamma,
+            "peak_with_spring": peak(&with_spring), "peak_without_spring": peak(&without_spring),
+        })),
+        Source::Analytic {
+            equations: "Eq. 1.26".into(),
+        },
+        &svg,
+        vec![
+            Col::f64("q", q),
+            Col::f64("aero", aero),
+            Col::f64("inertial", inertial),
+            Col::f64("elastic", elastic),
+            Col::f64("structural", structural),
+            Col::f64("actuator_with_spring", with_spring),
+            Col::f64("actuator_without_spring", without_spring),
+        ],
+    )
+}
 
 /// Fig 2.2: transients of a linear spring-mass-damper forced at resonance.
 #[derive(Debug, Serialize, Deserialize)]

@@ -14,6 +14,8 @@ pub mod ch2;
 pub mod ch2_closed_forms;
 pub mod ch2_experiment;
 pub mod ch2_figures;
+pub mod ch2_theory;
+pub mod ch2_tradeoffs;
 pub mod ch3;
 pub mod ch3_4_experiment;
 pub mod ch3_4_figures;

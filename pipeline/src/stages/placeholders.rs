@@ -15,16 +15,14 @@ use crate::table::Col;
 pub const FILE: &str = "data/thesis/placeholders.toml";
 
 /// Every placeholder stage, in thesis order (each has an entry in [`FILE`]).
-pub const STAGES: [&str; 22] = [
+pub const STAGES: [&str; 19] = [
     "fig1_1a",
     "fig1_2",
     "fig1_3a",
     "fig1_11",
-    "fig2_1a",
     "fig2_1bc",
     "fig2_3",
     "fig2_5a",
-    "fig2_7",
     "fig3_1",
     "fig3_2ab",
     "fig3_8",
@@ -35,7 +33,6 @@ pub const STAGES: [&str; 22] = [
     "fig4_3adg",
     "fig4_4bc",
     "fig_a1",
-    "fig_c1",
     "fig_c4",
     "fig_d4",
 ];

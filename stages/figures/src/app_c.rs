@@ -1,5 +1,5 @@
 //! Appendix C charts (and Fig 4.2d, which reads the same fits): Molloy et
-//! al.'s stretch-hold curves with their Eq C.1 fits (Fig C.2), the fitted
+//! al.'s digitised stretch-hold curves (Fig C.1), with their Eq C.1 fits (Fig C.2), the fitted
 //! parameters per insect (Fig C.3) and r3 against wingbeat frequency.
 
 use crate::{ErrorBarChart, ErrorSeries, LineChart, Series, SeriesStyle, panels};
@@ -30,6 +30,26 @@ pub fn stretch_hold_fits(curves: &[Curve]) -> Result<String, String> {
                 ..Default::default()
             };
             (c.name.to_string(), chart)
+        })
+        .collect();
+    panels::small_multiples_of(&charts)
+}
+
+/// Fig C.1: one panel per insect, the digitised tension as points
+/// (`(name, time s, tension)`).
+pub fn digitised_traces(curves: &[(&str, &[f64], &[f64])]) -> Result<String, String> {
+    let charts: Vec<(String, LineChart)> = curves
+        .iter()
+        .map(|(name, t, y)| {
+            let mut data = Series::line("digitised", t.to_vec(), y.to_vec());
+            data.style = SeriesStyle::Points;
+            let chart = LineChart {
+                x_label: "time after stretch (s)".into(),
+                y_label: "tension".into(),
+                series: vec![data],
+                ..Default::default()
+            };
+            (name.to_string(), chart)
         })
         .collect();
     panels::small_multiples_of(&charts)

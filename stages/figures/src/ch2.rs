@@ -20,34 +20,98 @@ pub struct Transient<'a> {
     pub envelope_deg: &'a [f64],
 }
 
-/// Fig 2.2a–b: each transient (solid) with its envelope (dashed), one
-/// colour per quality factor.
-pub fn oscillator_transients(panels: &[Transient]) -> Result<String, String> {
-    let mut lines = Vec::new();
-    for (i, p) in panels.iter().enumerate() {
-        lines.push(Series::styled(
-            format!("Q = {}", p.q),
-            p.t.to_vec(),
-            p.x_deg.to_vec(),
-            SeriesStyle::Line,
-            i,
-        ));
-        lines.push(Series::styled(
-            format!("envelope, Q = {}", p.q),
-            p.t.to_vec(),
-            p.envelope_deg.to_vec(),
-            SeriesStyle::Dashed,
-            i,
-        ));
-    }
+/// Fig 2.1a's stroke: the Eq 1.26 torques against the normalised wing
+/// angle q, the actuator torque with and without a resonant spring, and
+/// the Weis-Fogh number N they are drawn at.
+#[derive(Debug, Clone, Copy)]
+pub struct StrokeTorques<'a> {
+    pub q: &'a [f64],
+    pub aero: &'a [f64],
+    pub inertial: &'a [f64],
+    pub elastic: &'a [f64],
+    pub structural: &'a [f64],
+    pub with_spring: &'a [f64],
+    pub without_spring: &'a [f64],
+    pub n: f64,
+}
+
+/// Fig 2.1a: the Weis-Fogh diagram. The torques are solid, the actuator's
+/// dashed, and N is marked on the torque axis by a reference line (the
+/// unsprung actuator torque reaches it at the end of the stroke).
+pub fn weis_fogh_stroke(t: &StrokeTorques) -> Result<String, String> {
+    let curve = |label: &str, y: &[f64], style: SeriesStyle, colour: usize| {
+        Series::styled(label, t.q.to_vec(), y.to_vec(), style, colour)
+    };
+    let n_line = Series::styled(
+        format!("N = {}", t.n),
+        vec![-1.0, 1.0],
+        vec![t.n, t.n],
+        SeriesStyle::Dashed,
+        7,
+    );
     LineChart {
-        x_label: "time (natural periods)".into(),
-        y_label: "displacement (deg)".into(),
-        series: lines,
+        x_label: "normalised wing angle q".into(),
+        y_label: "torque / peak aerodynamic torque".into(),
+        series: vec![
+            curve("aerodynamic", t.aero, SeriesStyle::Line, 0),
+            curve("inertial", t.inertial, SeriesStyle::Line, 1),
+            curve("elastic (K̂ = 1)", t.elastic, SeriesStyle::Line, 2),
+            curve("internal damping", t.structural, SeriesStyle::Line, 3),
+            curve(
+                "actuator, resonant spring",
+                t.with_spring,
+                SeriesStyle::Dashed,
+                4,
+            ),
+            curve(
+                "actuator, no spring",
+                t.without_spring,
+                SeriesStyle::Dashed,
+                5,
+            ),
+            n_line,
+        ],
         legend: true,
         ..Default::default()
     }
     .to_svg()
+}
+
+/// Fig 2.2a–b: one panel per quality factor, lettered from a as the thesis
+/// draws them, the transient (solid) with its envelope (dashed); each
+/// panel has its own colours so no colour repeats in the figure.
+pub fn oscillator_transients(panels: &[Transient]) -> Result<String, String> {
+    let charts: Vec<(String, LineChart)> = panels
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let letter = char::from(b'a' + (i % 26) as u8);
+            let chart = LineChart {
+                x_label: "time (natural periods)".into(),
+                y_label: "displacement (deg)".into(),
+                series: vec![
+                    Series::styled(
+                        format!("Q = {}", p.q),
+                        p.t.to_vec(),
+                        p.x_deg.to_vec(),
+                        SeriesStyle::Line,
+                        2 * i,
+                    ),
+                    Series::styled(
+                        format!("envelope, Q = {}", p.q),
+                        p.t.to_vec(),
+                        p.envelope_deg.to_vec(),
+                        SeriesStyle::Dashed,
+                        2 * i + 1,
+                    ),
+                ],
+                legend: true,
+                ..Default::default()
+            };
+            (letter.to_string(), chart)
+        })
+        .collect();
+    crate::panels::small_multiples_of(&charts)
 }
 
 /// Fig 2.2c: the rise time t̂_p against Q, one curve per fraction p
@@ -411,6 +475,137 @@ pub fn relative_amplitude(
         ..Default::default()
     }
     .to_svg()
+}
+
+/// One quantity against N as Fig 2.7 draws it: the points and, when it
+/// was fitted, the least-squares line over their N range.
+#[derive(Debug, Clone, Copy)]
+pub struct Against<'a> {
+    pub n: &'a [f64],
+    pub y: &'a [f64],
+    pub fit: Option<(f64, f64)>,
+}
+
+/// A flier of Fig 2.7e with its body mass (μg, with SD) and N.
+#[derive(Debug, Clone)]
+pub struct Placed {
+    pub name: String,
+    pub mass_ug: f64,
+    pub mass_sd_ug: f64,
+    pub n: f64,
+}
+
+/// The panels of Fig 2.7 (a, c, d from this project's experiments, b from
+/// Eq 2.4, e from the literature).
+pub struct Tradeoffs<'a> {
+    /// (a) kinematic gain at resonance against N.
+    pub amplitude: Against<'a>,
+    /// (b) η against N, one curve per γ: (γ, N, η).
+    pub efficiency: Vec<(f64, &'a [f64], &'a [f64])>,
+    /// (c) t̂95 from rest against N.
+    pub response: Against<'a>,
+    /// (d) sine-fit error with and without cross-flow against N.
+    pub perturbed: Against<'a>,
+    pub unperturbed: Against<'a>,
+    /// (e) fliers with a body mass, and the band of N the thesis marks.
+    pub fliers: Vec<Placed>,
+    pub band: (f64, f64),
+}
+
+fn against(label: &str, a: &Against, colour: usize) -> Vec<Series> {
+    let mut s = vec![Series::styled(
+        label,
+        a.n.to_vec(),
+        a.y.to_vec(),
+        SeriesStyle::Points,
+        colour,
+    )];
+    if let Some((slope, intercept)) = a.fit {
+        let (lo, hi) =
+            a.n.iter()
+                .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
+        s.push(Series::styled(
+            format!("fit: {slope:.3} N {intercept:+.3}"),
+            vec![lo, hi],
+            vec![slope * lo + intercept, slope * hi + intercept],
+            SeriesStyle::Dashed,
+            colour,
+        ));
+    }
+    s
+}
+
+/// Fig 2.7a–e: the tradeoffs of the Weis-Fogh number, five panels.
+pub fn tradeoffs(t: &Tradeoffs) -> Result<String, String> {
+    let chart = |y: &str, series: Vec<Series>| LineChart {
+        x_label: N_LABEL.into(),
+        y_label: y.into(),
+        series,
+        legend: true,
+        ..Default::default()
+    };
+    let a = chart(
+        "gain θ0/φ0 at resonance",
+        against("Ch1 resonances", &t.amplitude, 0),
+    );
+    let b = chart(
+        "efficiency η (Eq 2.4)",
+        t.efficiency
+            .iter()
+            .enumerate()
+            .map(|(i, (g, n, eta))| {
+                Series::styled(
+                    format!("γ = {g}"),
+                    n.to_vec(),
+                    eta.to_vec(),
+                    SeriesStyle::Line,
+                    i + 1,
+                )
+            })
+            .collect(),
+    );
+    let c = chart(T95_LABEL, against("start-ups", &t.response, 4));
+    let mut d = against("flow", &t.perturbed, 5);
+    d.extend(against("no flow", &t.unperturbed, 6));
+    let d = chart("sine-fit RMSE / amplitude", d);
+    let hi = t
+        .fliers
+        .iter()
+        .map(|f| f.mass_ug + f.mass_sd_ug)
+        .fold(1.0, f64::max)
+        * 1.2;
+    let (lo_n, hi_n) = t.band;
+    let band = Series::styled(
+        format!("N = {lo_n}–{hi_n}"),
+        vec![0.0, hi, hi, 0.0, 0.0],
+        vec![lo_n, lo_n, hi_n, hi_n, lo_n],
+        SeriesStyle::Dashed,
+        7,
+    );
+    let e = ErrorBarChart {
+        x_label: "body mass (μg)".into(),
+        y_label: N_LABEL.into(),
+        points: t
+            .fliers
+            .iter()
+            .enumerate()
+            .map(|(i, f)| ErrorSeries {
+                label: f.name.clone(),
+                x: vec![f.mass_ug],
+                y: vec![f.n],
+                x_err: Some(vec![f.mass_sd_ug]),
+                y_err: None,
+                colour: Some(i),
+            })
+            .collect(),
+        lines: vec![band],
+        x_range: Some((0.0, hi)),
+        legend: true,
+        ..Default::default()
+    };
+    let panels: [(&str, &dyn crate::panels::Chart); 5] =
+        [("a", &a), ("b", &b), ("c", &c), ("d", &d), ("e", &e)];
+    crate::panels::small_multiples(&panels)
 }
 
 #[cfg(test)]

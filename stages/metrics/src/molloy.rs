@@ -9,6 +9,19 @@ use crate::muscle::{SumExpFit, SumExpOptions, fit_sum_of_exponentials};
 /// What is missing when no digitised curve is present.
 pub const MISSING: &str = "the digitised Molloy et al. (1987) stretch-hold traces (giant waterbug, cranefly, hoverfly, fruitfly) are not distributed with the thesis or here; add them as CSVs listed in data/literature/molloy1987/curves.toml to fit them";
 
+/// The four insects whose traces the thesis digitised (Fig C.1), in its order.
+pub const THESIS_INSECTS: [&str; 4] = ["giant waterbug", "cranefly", "hoverfly", "fruitfly"];
+
+/// The insects of [`THESIS_INSECTS`] none of the `listed` curve names
+/// matches (ignoring case and spaces: "Giant Waterbug", "crane fly").
+pub fn missing_insects(listed: &[&str]) -> Vec<&'static str> {
+    let key = |s: &str| s.to_lowercase().replace([' ', '-'], "");
+    THESIS_INSECTS
+        .into_iter()
+        .filter(|i| !listed.iter().any(|l| key(l) == key(i)))
+        .collect()
+}
+
 /// The parameters of Eq C.1 in the order of [`SumExpFit::params`].
 pub const PARAMETERS: [&str; 7] = ["K2", "r2", "K3", "r3", "K4", "r4", "c"];
 
@@ -130,6 +143,16 @@ pub fn parse_curve(text: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_insects_not_listed_are_missing() {
+        assert_eq!(missing_insects(&[]), THESIS_INSECTS.to_vec());
+        assert_eq!(
+            missing_insects(&["Giant Waterbug", "crane fly", "honeybee"]),
+            vec!["hoverfly", "fruitfly"]
+        );
+        assert!(missing_insects(&THESIS_INSECTS).is_empty());
+    }
 
     #[test]
     fn a_curve_parses_past_its_header_and_names_a_bad_field() {

@@ -110,6 +110,17 @@ pub fn weis_fogh_torques(q: f64, n: f64, khat: f64, gamma: f64, zeta: f64) -> We
     }
 }
 
+impl WeisFoghTorques {
+    /// The torque the actuator supplies: the sum of the Eq 1.26 torques
+    /// (pass either structural or viscous damping; the other is zero).
+    /// A resonant spring (K̂ = 1) cancels the inertial torque, leaving
+    /// 1 − q² + γN√(1 − q²); without one (K̂ = 0) it is 1 − q² − Nq, which
+    /// reaches N at the end of the stroke (the N of Weis-Fogh's diagram).
+    pub fn actuator(&self) -> f64 {
+        self.aero + self.inertial + self.elastic + self.structural + self.viscous
+    }
+}
+
 /// Eq 1.26 on `points` evenly spaced q in [−1, 1] (Fig 1.1b, 1.9a, 2.1a).
 pub fn weis_fogh_diagram(
     n: f64,
@@ -893,6 +904,29 @@ mod tests {
         let wr = series_resonant_omega(k, i, g, th);
         assert!((wr * wr - (k / i) / series_resonance_khat(n)).abs() < 1e-9);
         assert!((natural_frequency_hz(0.416, 10.5e-4) - 3.168).abs() < 1e-3);
+    }
+
+    #[test]
+    fn the_actuator_torque_is_what_the_spring_leaves() {
+        let peak = |n: f64, khat: f64, gamma: f64| {
+            weis_fogh_diagram(n, khat, gamma, 0.0, 2001)
+                .iter()
+                .map(WeisFoghTorques::actuator)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        for (n, gamma) in [(0.5, 0.0), (3.0, 0.1), (8.0, 0.3)] {
+            // a resonant spring cancels inertia: the peak is 1 + γN at mid-stroke
+            assert!((peak(n, 1.0, gamma) - (1.0 + gamma * n)).abs() < 1e-12);
+            // no spring: max of 1 − q² − Nq on [−1, 1] is 1 + N²/4 (vertex
+            // q = −N/2) for N < 2, else N at the stroke's end
+            let bare = if n < 2.0 { 1.0 + n * n / 4.0 } else { n };
+            assert!((peak(n, 0.0, gamma) - bare).abs() < 1e-6, "{n}");
+        }
+        // pointwise: the sum is 1 − q² + γK̂N√(1 − q²) + (K̂ − 1)Nq
+        let t = weis_fogh_torques(0.3, 4.0, 0.7, 0.2, 0.0);
+        let c: f64 = 1.0 - 0.09;
+        let closed = c + 0.2 * 0.7 * 4.0 * c.sqrt() + (0.7 - 1.0) * 4.0 * 0.3;
+        assert!((t.actuator() - closed).abs() < 1e-12);
     }
 
     #[test]

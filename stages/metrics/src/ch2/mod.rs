@@ -1,12 +1,14 @@
 //! Chapter 2 metrics: the Table 2.2 configuration selection (§2.3.2), time to
 //! 95 % amplitude t̂95 (§2.3.3), actual N from measured amplitudes
-//! (Table 2.3), and the crossflow metrics of §2.3.4.
+//! (Table 2.3), the crossflow metrics of §2.3.4, and the tradeoffs of N
+//! gathered from all three (Fig 2.7).
 
 pub mod cross_flow;
 pub mod findings;
 pub mod step_response;
 pub mod t95_trends;
 pub mod table_2_2_check;
+pub mod tradeoffs;
 
 use std::f64::consts::PI;
 
