@@ -173,7 +173,8 @@ mod tests {
         let mut p = flier(None, (Some(7.8), Some(110.0)));
         p.body_mass_kg = Some(2.43e-9);
         let h = flier(Some(3.6), (None, None));
-        let (placed, unplaced) = place(&[h.clone(), p.clone()]).unwrap();
+        let both = [h.clone(), p.clone()];
+        let (placed, unplaced) = place(&both).unwrap();
         assert_eq!(placed.len(), 1);
         assert_eq!(placed[0].0, &p);
         assert_eq!(unplaced, vec![(&h, 3.6)]);
