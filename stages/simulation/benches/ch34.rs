@@ -69,7 +69,7 @@ fn main() {
     }
     let ms: Vec<HybridModel> = (0..8).map(|i| m.with_point(i as f64 / 7.0, 0.2)).collect();
     time("hawkmoth 10 s @ 10 kHz, batch of 8 (per batch)", 5, || {
-        model::simulate_batch(&ms, &ref10, &Keep::default())
+        run::simulate_batch(&ms, &ref10, &Keep::default())
     });
     let g = HybridGrid::thesis(n);
     time(

@@ -4,6 +4,7 @@
 //! an `analysis::Window` and summarised there.
 use springwing_simulation::synch_asynch::analysis::Window;
 use springwing_simulation::synch_asynch::model::*;
+use springwing_simulation::synch_asynch::run::*;
 use springwing_simulation::synch_asynch::sweep::*;
 use springwing_simulation::synch_asynch::*;
 

@@ -3,6 +3,7 @@
 use springwing_simulation::synch_asynch::kernel::*;
 use springwing_simulation::synch_asynch::linear::*;
 use springwing_simulation::synch_asynch::model::*;
+use springwing_simulation::synch_asynch::run::*;
 use springwing_simulation::synch_asynch::sweep::*;
 use springwing_simulation::synch_asynch::*;
 

@@ -323,7 +323,7 @@ impl WindowView<'_> {
 }
 
 /// A retained analysis window, sample by sample (buffers are recycled per
-/// thread). [`super::model::simulate_batch`] keeps a leaner window of its
+/// thread). [`super::run::simulate_batch`] keeps a leaner window of its
 /// own and summarises it with the same code.
 #[derive(Debug, Default)]
 pub struct Window {

@@ -233,10 +233,10 @@ pub fn fig_d7(
     let kappa = base.forcing.kernel.kappa;
     let g = effective_gain(base, opt);
     let pts: Vec<FigD7Point> = t0s
-        .par_chunks(super::model::MAX_BATCH)
+        .par_chunks(super::run::MAX_BATCH)
         .flat_map_iter(|chunk| {
             let models: Vec<_> = chunk.iter().map(|&x| base.with_point(0.0, x)).collect();
-            let runs = super::model::simulate_batch(&models, opt, &super::model::Keep::default());
+            let runs = super::run::simulate_batch(&models, opt, &super::run::Keep::default());
             chunk
                 .iter()
                 .zip(runs)
@@ -270,11 +270,7 @@ pub fn bridge_origin(
 ) -> Option<f64> {
     let fs = base.forcing.freq_sync;
     let f = |x: f64| {
-        let r = super::model::simulate(
-            &base.with_point(0.0, x),
-            opt,
-            &super::model::Keep::default(),
-        );
+        let r = super::run::simulate(&base.with_point(0.0, x), opt, &super::run::Keep::default());
         r.summary.frequency_refined_hz - fs
     };
     let (mut a, mut b) = (lo, hi);

@@ -1,7 +1,8 @@
 //! K_r × t0/T_n sweeps (Fig 4.3b–c, 4.5, D.7, D.8), parallel, streaming.
 
 use super::analysis::{Spectrum, SteadyState};
-use super::model::{HybridModel, Keep, MAX_BATCH, SimOptions, simulate, simulate_batch};
+use super::model::{HybridModel, SimOptions};
+use super::run::{Keep, MAX_BATCH, simulate, simulate_batch};
 use rayon::prelude::*;
 use serde::Serialize;
 

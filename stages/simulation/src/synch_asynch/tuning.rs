@@ -2,7 +2,8 @@
 //! peak-to-peak amplitude, and the asynchronous gain such that K_r = 0 gives
 //! the same amplitude within 1 %.
 
-use super::model::{HybridModel, Keep, SimOptions, simulate};
+use super::model::{HybridModel, SimOptions};
+use super::run::{Keep, simulate};
 use rayon::prelude::*;
 use serde::Serialize;
 
