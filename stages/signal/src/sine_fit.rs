@@ -391,6 +391,102 @@ fn longest_run_at(y: &[f64], target: f64, tol: f64) -> usize {
 /// Fit `A sin(ωt + ψ) + c` to samples `y` at times `t` (approximately
 /// uniformly spaced; resample first if not). See the module documentation.
 pub fn sine_fit(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<SineFit, SignalError> {
+    let Record {
+        n,
+        span,
+        fs,
+        ymin,
+        ymax,
+    } = check_record(t, y, opts)?;
+    let f0 = start_frequency(y, fs, opts)?;
+    let periods = span * f0;
+    if periods < opts.min_periods {
+        return Err(SignalError::TooFewPeriods {
+            periods,
+            needed: opts.min_periods,
+        });
+    }
+    if let Some(sat) = opts.saturation {
+        check_saturation(y, &sat, (ymin, ymax), fs / f0)?;
+    }
+    let tm = 0.5 * (t[0] + t[n - 1]);
+    let tau: Vec<f64> = t.iter().map(|v| v - tm).collect();
+    let w0 = 2.0 * std::f64::consts::PI * f0;
+    let [a0, b0, c0] =
+        linear_sine(&tau, y, w0, opts.fit_offset).ok_or(SignalError::NoOscillation)?;
+    let amp0 = a0.hypot(b0);
+    // phase about t = 0: a sin ωτ + b cos ωτ = A sin(ωτ + φ), φ = atan2(b, a); ψ = φ − ω t̄
+    let start = SineStart {
+        frequency_hz: f0,
+        amplitude: amp0,
+        phase: wrap_phase(b0.atan2(a0) - w0 * tm),
+        offset: c0,
+    };
+    let linear = Linear {
+        a: a0,
+        b: b0,
+        c: c0,
+        omega: w0,
+        tm,
+    };
+    let fit_w = opts.fixed_frequency_hz.is_none();
+    let Optimum {
+        amp,
+        w,
+        psi,
+        c,
+        sse,
+        evaluations,
+        k,
+    } = match opts.fixed_phase {
+        // fixed frequency, free phase: the model is linear in (a, b, c) and the
+        // linear least-squares start is already the exact optimum
+        None if !fit_w => linear.optimum(&tau, y, opts.fit_offset),
+        None => free_phase_optimum(&tau, y, &linear, opts)?,
+        Some(psi0) => fixed_phase_optimum(t, y, psi0, &linear, opts)?,
+    };
+    if !(w > 0.0 && amp.is_finite()) {
+        return Err(SignalError::NotConverged(format!(
+            "degenerate optimum ω = {w}, A = {amp}"
+        )));
+    }
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let sst: f64 = y.iter().map(|v| (v - mean).powi(2)).sum();
+    let rmse = (sse / n as f64).sqrt();
+    Ok(SineFit {
+        amplitude: amp,
+        frequency_hz: w / (2.0 * std::f64::consts::PI),
+        omega: w,
+        phase: wrap_phase(psi),
+        offset: c,
+        rmse,
+        rmse_dfe: if n > k {
+            (sse / (n - k) as f64).sqrt()
+        } else {
+            f64::NAN
+        },
+        nrmse: rmse / amp,
+        r_squared: 1.0 - sse / sst,
+        n,
+        n_params: k,
+        evaluations,
+        start,
+    })
+}
+
+/// What [`sine_fit`] needs of a record it accepts.
+struct Record {
+    n: usize,
+    span: f64,
+    /// Mean sample rate.
+    fs: f64,
+    ymin: f64,
+    ymax: f64,
+}
+
+/// Refuses records of unequal length, too short, non-finite, with a time
+/// axis that does not increase, or constant.
+fn check_record(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<Record, SignalError> {
     let n = y.len();
     if t.len() != n {
         return Err(SignalError::LengthMismatch {
@@ -422,6 +518,18 @@ pub fn sine_fit(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<SineFit, 
     if !(ymax > ymin) {
         return Err(SignalError::NoOscillation);
     }
+    Ok(Record {
+        n,
+        span,
+        fs,
+        ymin,
+        ymax,
+    })
+}
+
+/// The frequency the fit starts from (the fixed one, else the FFT peak),
+/// refused outside the options' band.
+fn start_frequency(y: &[f64], fs: f64, opts: &SineFitOptions) -> Result<f64, SignalError> {
     let f0 = match opts.fixed_frequency_hz {
         Some(f) if f.is_finite() && f > 0.0 => f,
         Some(f) => {
@@ -440,152 +548,181 @@ pub fn sine_fit(t: &[f64], y: &[f64], opts: &SineFitOptions) -> Result<SineFit, 
             hi,
         });
     }
-    let periods = span * f0;
-    if periods < opts.min_periods {
-        return Err(SignalError::TooFewPeriods {
-            periods,
-            needed: opts.min_periods,
+    Ok(f0)
+}
+
+/// Refuses a record that sits at its extreme `(ymin, ymax)` for longer than
+/// the allowed fraction of a period of `period_samples`.
+fn check_saturation(
+    y: &[f64],
+    sat: &SaturationCheck,
+    (ymin, ymax): (f64, f64),
+    period_samples: f64,
+) -> Result<(), SignalError> {
+    let tol = if sat.tolerance > 0.0 {
+        sat.tolerance
+    } else {
+        1e-9 * (ymax - ymin)
+    };
+    let run = longest_run_at(y, ymax, tol).max(longest_run_at(y, ymin, tol));
+    if run as f64 > sat.max_plateau_fraction * period_samples {
+        return Err(SignalError::Saturated {
+            plateau_samples: run,
+            period_samples,
         });
     }
-    if let Some(sat) = opts.saturation {
-        let tol = if sat.tolerance > 0.0 {
-            sat.tolerance
-        } else {
-            1e-9 * (ymax - ymin)
-        };
-        let run = longest_run_at(y, ymax, tol).max(longest_run_at(y, ymin, tol));
-        let period_samples = fs / f0;
-        if run as f64 > sat.max_plateau_fraction * period_samples {
-            return Err(SignalError::Saturated {
-                plateau_samples: run,
-                period_samples,
-            });
+    Ok(())
+}
+
+/// The linear least-squares fit at the start frequency,
+/// `a sin ωτ + b cos ωτ + c` with τ = t − `tm`.
+struct Linear {
+    a: f64,
+    b: f64,
+    c: f64,
+    omega: f64,
+    tm: f64,
+}
+
+/// The optimum of one of the fits: amplitude, ω, phase ψ, offset, the sum of
+/// squared residuals, the model's evaluations and its parameter count.
+struct Optimum {
+    amp: f64,
+    w: f64,
+    psi: f64,
+    c: f64,
+    sse: f64,
+    evaluations: usize,
+    k: usize,
+}
+
+impl Linear {
+    /// The linear fit as the optimum at its own (fixed) frequency.
+    fn optimum(&self, tau: &[f64], y: &[f64], offset: bool) -> Optimum {
+        let Linear { a, b, c, omega, tm } = *self;
+        let k = 2 + usize::from(offset);
+        let mut sse = 0.0;
+        for_each_sin_cos(tau, omega, 0.0, |i, s, co| {
+            sse += (a * s + b * co + c - y[i]).powi(2)
+        });
+        Optimum {
+            amp: a.hypot(b),
+            w: omega,
+            psi: b.atan2(a) - omega * tm,
+            c,
+            sse,
+            evaluations: 0,
+            k,
         }
     }
-    let tm = 0.5 * (t[0] + t[n - 1]);
-    let tau: Vec<f64> = t.iter().map(|v| v - tm).collect();
-    let w0 = 2.0 * std::f64::consts::PI * f0;
-    let [a0, b0, c0] =
-        linear_sine(&tau, y, w0, opts.fit_offset).ok_or(SignalError::NoOscillation)?;
-    let amp0 = a0.hypot(b0);
-    // phase about t = 0: a sin ωτ + b cos ωτ = A sin(ωτ + φ), φ = atan2(b, a); ψ = φ − ω t̄
-    let start = SineStart {
-        frequency_hz: f0,
-        amplitude: amp0,
-        phase: wrap_phase(b0.atan2(a0) - w0 * tm),
-        offset: c0,
-    };
+}
+
+/// The nonlinear fit with a free phase (and free frequency unless fixed),
+/// from the linear fit.
+fn free_phase_optimum(
+    tau: &[f64],
+    y: &[f64],
+    linear: &Linear,
+    opts: &SineFitOptions,
+) -> Result<Optimum, SignalError> {
+    let n = y.len();
     let fit_w = opts.fixed_frequency_hz.is_none();
-    let (amp, w, psi, c, sse, evaluations, k) = match opts.fixed_phase {
-        // fixed frequency, free phase: the model is linear in (a, b, c) and the
-        // linear least-squares start is already the exact optimum
-        None if !fit_w => {
-            let k = 2 + usize::from(opts.fit_offset);
-            let mut sse = 0.0;
-            for_each_sin_cos(&tau, w0, 0.0, |i, s, co| {
-                sse += (a0 * s + b0 * co + c0 - y[i]).powi(2)
-            });
-            (amp0, w0, b0.atan2(a0) - w0 * tm, c0, sse, 0, k)
-        }
-        None => {
-            let model = FreePhase {
-                tau: &tau,
-                y,
-                omega: (!fit_w).then_some(w0),
-                offset: opts.fit_offset,
-            };
-            let mut p0 = vec![a0, b0];
-            if fit_w {
-                p0.push(w0);
-            }
-            if opts.fit_offset {
-                p0.push(c0);
-            }
-            // Long records: converge first on every k-th sample, then solve the
-            // full problem from there (same optimum, far fewer full-size
-            // Jacobians and QR factorisations).
-            if n > 2 * PRESOLVE_SAMPLES {
-                let k = n.div_ceil(PRESOLVE_SAMPLES);
-                let tau_s: Vec<f64> = tau.iter().step_by(k).copied().collect();
-                let y_s: Vec<f64> = y.iter().step_by(k).copied().collect();
-                let sub = FreePhase {
-                    tau: &tau_s,
-                    y: &y_s,
-                    ..model
-                };
-                let pre = nls::solve(&sub, &p0, opts.max_evaluations, false);
-                if pre.converged() {
-                    p0 = pre.params;
-                }
-            }
-            let out = nls::solve(&model, &p0, opts.max_evaluations, false);
-            check_converged(&out)?;
-            let (a, b, w, c) = model.unpack(&out.params);
-            let psi = b.atan2(a) - w * tm;
-            (
-                a.hypot(b),
-                w,
-                psi,
-                c,
-                out.sse,
-                out.evaluations,
-                model.n_params(),
-            )
-        }
-        Some(psi0) => {
-            let model = FixedPhase {
-                t,
-                y,
-                psi: psi0,
-                omega: (!fit_w).then_some(w0),
-                offset: opts.fit_offset,
-            };
-            // project the linear start onto the fixed phase
-            let a_start = amp0 * ((b0.atan2(a0) - w0 * tm) - psi0).cos();
-            let mut p0 = vec![a_start];
-            if fit_w {
-                p0.push(w0);
-            }
-            if opts.fit_offset {
-                p0.push(c0);
-            }
-            let out = nls::solve(&model, &p0, opts.max_evaluations, false);
-            let (a, w, c) = model.unpack(&out.params);
-            check_converged(&out)?;
-            let (amp, psi) = if a < 0.0 {
-                (-a, psi0 + std::f64::consts::PI)
-            } else {
-                (a, psi0)
-            };
-            (amp, w, psi, c, out.sse, out.evaluations, model.n_params())
-        }
+    let w0 = linear.omega;
+    let model = FreePhase {
+        tau,
+        y,
+        omega: (!fit_w).then_some(w0),
+        offset: opts.fit_offset,
     };
-    if !(w > 0.0 && amp.is_finite()) {
-        return Err(SignalError::NotConverged(format!(
-            "degenerate optimum ω = {w}, A = {amp}"
-        )));
+    let mut p0 = vec![linear.a, linear.b];
+    if fit_w {
+        p0.push(w0);
     }
-    let mean = y.iter().sum::<f64>() / n as f64;
-    let sst: f64 = y.iter().map(|v| (v - mean).powi(2)).sum();
-    let rmse = (sse / n as f64).sqrt();
-    Ok(SineFit {
-        amplitude: amp,
-        frequency_hz: w / (2.0 * std::f64::consts::PI),
-        omega: w,
-        phase: wrap_phase(psi),
-        offset: c,
-        rmse,
-        rmse_dfe: if n > k {
-            (sse / (n - k) as f64).sqrt()
-        } else {
-            f64::NAN
-        },
-        nrmse: rmse / amp,
-        r_squared: 1.0 - sse / sst,
-        n,
-        n_params: k,
-        evaluations,
-        start,
+    if opts.fit_offset {
+        p0.push(linear.c);
+    }
+    // Long records: converge first on every k-th sample, then solve the
+    // full problem from there (same optimum, far fewer full-size
+    // Jacobians and QR factorisations).
+    if n > 2 * PRESOLVE_SAMPLES {
+        let k = n.div_ceil(PRESOLVE_SAMPLES);
+        let tau_s: Vec<f64> = tau.iter().step_by(k).copied().collect();
+        let y_s: Vec<f64> = y.iter().step_by(k).copied().collect();
+        let sub = FreePhase {
+            tau: &tau_s,
+            y: &y_s,
+            ..model
+        };
+        let pre = nls::solve(&sub, &p0, opts.max_evaluations, false);
+        if pre.converged() {
+            p0 = pre.params;
+        }
+    }
+    let out = nls::solve(&model, &p0, opts.max_evaluations, false);
+    check_converged(&out)?;
+    let (a, b, w, c) = model.unpack(&out.params);
+    let psi = b.atan2(a) - w * linear.tm;
+    Ok(Optimum {
+        amp: a.hypot(b),
+        w,
+        psi,
+        c,
+        sse: out.sse,
+        evaluations: out.evaluations,
+        k: model.n_params(),
+    })
+}
+
+/// The nonlinear fit at the fixed phase `psi0` (the amplitude may come out
+/// negative: then it is the phase opposite), from the linear fit.
+fn fixed_phase_optimum(
+    t: &[f64],
+    y: &[f64],
+    psi0: f64,
+    linear: &Linear,
+    opts: &SineFitOptions,
+) -> Result<Optimum, SignalError> {
+    let fit_w = opts.fixed_frequency_hz.is_none();
+    let Linear {
+        a: a0,
+        b: b0,
+        c: c0,
+        omega: w0,
+        tm,
+    } = *linear;
+    let model = FixedPhase {
+        t,
+        y,
+        psi: psi0,
+        omega: (!fit_w).then_some(w0),
+        offset: opts.fit_offset,
+    };
+    // project the linear start onto the fixed phase
+    let amp0 = a0.hypot(b0);
+    let a_start = amp0 * ((b0.atan2(a0) - w0 * tm) - psi0).cos();
+    let mut p0 = vec![a_start];
+    if fit_w {
+        p0.push(w0);
+    }
+    if opts.fit_offset {
+        p0.push(c0);
+    }
+    let out = nls::solve(&model, &p0, opts.max_evaluations, false);
+    let (a, w, c) = model.unpack(&out.params);
+    check_converged(&out)?;
+    let (amp, psi) = if a < 0.0 {
+        (-a, psi0 + std::f64::consts::PI)
+    } else {
+        (a, psi0)
+    };
+    Ok(Optimum {
+        amp,
+        w,
+        psi,
+        c,
+        sse: out.sse,
+        evaluations: out.evaluations,
+        k: model.n_params(),
     })
 }
 
