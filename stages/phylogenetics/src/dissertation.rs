@@ -7,12 +7,12 @@
 //! MRCA of Thysanoptera + Hemiptera + Psocodea + Holometabola ("Node 200" of the
 //! species tree; the Eumetabola crown, label `105` in the Misof order tree); the
 //! lineage procedure runs from there to Lepidoptera.
-use crate::asr::{JointReconstruction, internal_marginals};
+use crate::asr::{JointReconstruction, Marginals, internal_marginals};
 use crate::compare::{ComparisonRow, ModelSpec, compare_models};
 use crate::constraints::{LineageOptions, LineageResult, lineage_constraint_product};
 use crate::mk::{MkFit, ModelKind, Problem, RateModel, RootPrior};
 use crate::simmap::{SimmapOptions, SimmapSummary, stochastic_map};
-use crate::states::{CharacterData, code_tips, read_tip_states};
+use crate::states::{CharacterData, TipStateTable, code_tips, read_tip_states};
 use crate::tree::{Tree, parse_newick};
 use crate::{PhyloError, Result};
 use serde::Serialize;
@@ -195,34 +195,7 @@ pub fn analyse(inp: &Inputs) -> Result<Analysis> {
     let q = main_fit.q_flat();
     let marg = problem.marginals(&q, &prior);
     let joint: JointReconstruction = problem.joint(&q, &prior);
-    let depths = tree.depths();
-    let height = tree.height();
-    let mut clades = tree.clades();
-    let nodes = tree
-        .preorder()
-        .into_iter()
-        .map(|v| NodeRow {
-            node: v + 1,
-            parent: tree.nodes[v].parent.map(|p| p + 1),
-            is_tip: tree.is_tip(v),
-            label: tree.nodes[v].label.clone(),
-            tips: std::mem::take(&mut clades[v]),
-            branch_length: tree.nodes[v].length.unwrap_or(0.0),
-            depth: depths[v],
-            age: height - depths[v],
-            coded_state: tree.is_tip(v).then(|| {
-                let l = tree.nodes[v].label.clone().unwrap_or_default();
-                table
-                    .rows
-                    .iter()
-                    .find(|r| r.tip == l)
-                    .map(|r| r.state.clone())
-                    .unwrap_or_else(|| "?".into())
-            }),
-            probs: marg.probs[v].clone(),
-            joint_state: joint.state_labels[v].clone(),
-        })
-        .collect();
+    let nodes = node_rows(&tree, &table, &marg, &joint);
     let lineage = lineage_constraint_product(
         &problem,
         &er,
@@ -245,68 +218,18 @@ pub fn analyse(inp: &Inputs) -> Result<Analysis> {
         },
     )?;
     let comparison = compare_models(&tree, &codings, &inp.models, &prior, Some(origin))?;
-    let mut sensitivity = Vec::new();
-    for (name, data) in &codings {
-        let p = Problem::new(&tree, data.states.clone(), &data.tip_liks, &[])?;
-        for kind in [ModelKind::ER, ModelKind::SYM, ModelKind::ARD] {
-            if kind == ModelKind::SYM && data.k() == 2 {
-                continue;
-            }
-            let model = RateModel::new(kind, data.k());
-            let fit = p.fit(&model, &prior)?;
-            let m = p.marginals(&fit.q_flat(), &prior);
-            let lin = lineage_constraint_product(
-                &p,
-                &model,
-                &prior,
-                origin,
-                target,
-                0,
-                LineageOptions::default(),
-            )?;
-            sensitivity.push(Sensitivity {
-                coding: name.clone(),
-                model: kind.name().into(),
-                states: data.states.clone(),
-                log_likelihood: fit.log_likelihood,
-                aic: fit.aic,
-                origin_probs: m.probs[origin].clone(),
-                origin_p_async: m.probs[origin][1],
-                lineage_product: lin.product,
-                internal_nodes: internal_marginals(&tree, &m),
-            });
-        }
-    }
-    let simmap = stochastic_map(
-        &problem,
-        &q,
-        &prior,
-        &SimmapOptions {
-            n_sims: inp.n_sims,
-            seed: inp.seed,
-            from: 0,
-            to: 1,
-        },
-    )?;
+    let sensitivity = sensitivity(&tree, &codings, &prior, origin, target)?;
+    let simmap = stochastic_map(&problem, &q, &prior, &simmap_options(inp))?;
     let ard = RateModel::new(ModelKind::ARD, pdata.k());
     let ard_fit = problem.fit(&ard, &prior)?;
-    let simmap_ard = stochastic_map(
-        &problem,
-        &ard_fit.q_flat(),
-        &prior,
-        &SimmapOptions {
-            n_sims: inp.n_sims,
-            seed: inp.seed,
-            from: 0,
-            to: 1,
-        },
-    )?;
+    let simmap_ard = stochastic_map(&problem, &ard_fit.q_flat(), &prior, &simmap_options(inp))?;
     let best_model_primary = comparison
         .iter()
         .filter(|r| &r.coding == pname)
         .min_by(|a, b| a.aic.total_cmp(&b.aic))
         .map(|r| r.model.clone())
         .unwrap_or_default();
+    let (depths, height) = (tree.depths(), tree.height());
     let modal = simmap.origin_branches.first();
     let headline = Headline {
         p_single_origin: simmap.p_single_origin,
@@ -326,17 +249,6 @@ pub fn analyse(inp: &Inputs) -> Result<Analysis> {
         lepidoptera_sync_joint_fixed_rates: lineage_fixed_rates.joint_at_ml_rates,
         best_model_primary,
     };
-    let notes = vec![
-        "Tree: order-level Misof et al. (2014) tree with median ages, not the species-level \
-         Tong et al. (2015) recalibration of the dissertation; its node numbers (200, 218, 255) \
-         do not apply. Node numbers here are ape numbers of this tree."
-            .into(),
-        "Log-likelihoods: flat root (phytools fitMk convention); ape's ace adds ln k.".into(),
-        "AIC rows of different codings are different data sets; ΔAIC and weights are within a coding."
-            .into(),
-        "Lepidoptera is a single tip here: the lineage path ends at its parent (Trichoptera + Lepidoptera)."
-            .into(),
-    ];
     Ok(Analysis {
         tree_newick: tree.to_newick(),
         n_tips: tree.n_tips,
@@ -354,6 +266,113 @@ pub fn analyse(inp: &Inputs) -> Result<Analysis> {
         simmap_ard,
         ard_fit,
         headline,
-        notes,
+        notes: notes(),
     })
+}
+
+/// One row per node in preorder: its place in the tree, the state coded at
+/// a tip, the marginal probabilities and the joint reconstruction.
+fn node_rows(
+    tree: &Tree,
+    table: &TipStateTable,
+    marg: &Marginals,
+    joint: &JointReconstruction,
+) -> Vec<NodeRow> {
+    let depths = tree.depths();
+    let height = tree.height();
+    let mut clades = tree.clades();
+    tree.preorder()
+        .into_iter()
+        .map(|v| NodeRow {
+            node: v + 1,
+            parent: tree.nodes[v].parent.map(|p| p + 1),
+            is_tip: tree.is_tip(v),
+            label: tree.nodes[v].label.clone(),
+            tips: std::mem::take(&mut clades[v]),
+            branch_length: tree.nodes[v].length.unwrap_or(0.0),
+            depth: depths[v],
+            age: height - depths[v],
+            coded_state: tree.is_tip(v).then(|| {
+                let l = tree.nodes[v].label.clone().unwrap_or_default();
+                table
+                    .rows
+                    .iter()
+                    .find(|r| r.tip == l)
+                    .map(|r| r.state.clone())
+                    .unwrap_or_else(|| "?".into())
+            }),
+            probs: marg.probs[v].clone(),
+            joint_state: joint.state_labels[v].clone(),
+        })
+        .collect()
+}
+
+/// The reconstruction's sensitivity: every coding under ER, SYM (when it
+/// differs from ER) and ARD, with the origin's marginals and the lineage
+/// product of each.
+fn sensitivity(
+    tree: &Tree,
+    codings: &[(String, CharacterData)],
+    prior: &RootPrior,
+    origin: usize,
+    target: usize,
+) -> Result<Vec<Sensitivity>> {
+    let mut sensitivity = Vec::new();
+    for (name, data) in codings {
+        let p = Problem::new(tree, data.states.clone(), &data.tip_liks, &[])?;
+        for kind in [ModelKind::ER, ModelKind::SYM, ModelKind::ARD] {
+            if kind == ModelKind::SYM && data.k() == 2 {
+                continue;
+            }
+            let model = RateModel::new(kind, data.k());
+            let fit = p.fit(&model, prior)?;
+            let m = p.marginals(&fit.q_flat(), prior);
+            let lin = lineage_constraint_product(
+                &p,
+                &model,
+                prior,
+                origin,
+                target,
+                0,
+                LineageOptions::default(),
+            )?;
+            sensitivity.push(Sensitivity {
+                coding: name.clone(),
+                model: kind.name().into(),
+                states: data.states.clone(),
+                log_likelihood: fit.log_likelihood,
+                aic: fit.aic,
+                origin_probs: m.probs[origin].clone(),
+                origin_p_async: m.probs[origin][1],
+                lineage_product: lin.product,
+                internal_nodes: internal_marginals(tree, &m),
+            });
+        }
+    }
+    Ok(sensitivity)
+}
+
+/// Stochastic maps of sync → async changes, with the analysis's count and seed.
+fn simmap_options(inp: &Inputs) -> SimmapOptions {
+    SimmapOptions {
+        n_sims: inp.n_sims,
+        seed: inp.seed,
+        from: 0,
+        to: 1,
+    }
+}
+
+/// What a reader of the reconstruction needs to know about its inputs.
+fn notes() -> Vec<String> {
+    vec![
+        "Tree: order-level Misof et al. (2014) tree with median ages, not the species-level \
+         Tong et al. (2015) recalibration of the dissertation; its node numbers (200, 218, 255) \
+         do not apply. Node numbers here are ape numbers of this tree."
+            .into(),
+        "Log-likelihoods: flat root (phytools fitMk convention); ape's ace adds ln k.".into(),
+        "AIC rows of different codings are different data sets; ΔAIC and weights are within a coding."
+            .into(),
+        "Lepidoptera is a single tip here: the lineage path ends at its parent (Trichoptera + Lepidoptera)."
+            .into(),
+    ]
 }
