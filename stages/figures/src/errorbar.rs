@@ -2,6 +2,8 @@
 //! and vertical error bars (mean ± SD), arrows from one point to another, and
 //! ordinary line series (fits) on the same axes.
 
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::line::{Series, SeriesStyle};
@@ -89,128 +91,23 @@ impl ErrorBarChart {
         {
             let root = SVGBackend::with_string(&mut svg, style::canvas()).into_drawing_area();
             root.fill(&WHITE).map_err(|e| e.to_string())?;
-            // every drawn point, bar end and line vertex counts as data
-            let mut points: Vec<(f64, f64)> = Vec::new();
-            for s in &self.points {
-                for j in 0..s.x.len().min(s.y.len()) {
-                    let e = |v: &Option<Vec<f64>>| {
-                        v.as_ref().and_then(|v| v.get(j)).copied().unwrap_or(0.0)
-                    };
-                    let (ex, ey) = (e(&s.x_err), e(&s.y_err));
-                    points.extend([
-                        (s.x[j], s.y[j]),
-                        (s.x[j], s.y[j] - ey),
-                        (s.x[j], s.y[j] + ey),
-                        (s.x[j] - ex, s.y[j]),
-                        (s.x[j] + ex, s.y[j]),
-                    ]);
-                }
-            }
-            for l in &self.lines {
-                points.extend(l.x.iter().copied().zip(l.y.iter().copied()));
-            }
             let mut labels: Vec<&str> = self.points.iter().map(|s| s.label.as_str()).collect();
             labels.extend(self.lines.iter().map(|l| l.label.as_str()));
             labels.extend(self.arrow_label.as_deref());
-            let legend =
-                style::place_legend(&points, (x0, x1), (y0, y1), &labels, self.y_range.is_none());
+            let legend = style::place_legend(
+                &self.drawn_points(),
+                (x0, x1),
+                (y0, y1),
+                &labels,
+                self.y_range.is_none(),
+            );
             let y1 = if self.legend { legend.y_top } else { y1 };
             let mut chart =
                 style::xy_axes(&root, (x0, x1), (y0, y1), &self.x_label, &self.y_label)?;
             // Arrows first, so points sit on top of them.
-            let finite = |p: (f64, f64)| p.0.is_finite() && p.1.is_finite();
-            let arrows: Vec<Arrow> = self
-                .arrows
-                .iter()
-                .copied()
-                .filter(|a| finite(a.from) && finite(a.to))
-                .collect();
-            if !arrows.is_empty() {
-                let anno = chart
-                    .draw_series(
-                        arrows
-                            .iter()
-                            .map(|a| PathElement::new(vec![a.from, a.to], ARROW.stroke_width(1))),
-                    )
-                    .map_err(|e| e.to_string())?;
-                if let (true, Some(label)) = (self.legend, &self.arrow_label) {
-                    anno.label(label.clone()).legend(|(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], ARROW.stroke_width(1))
-                    });
-                }
-                for a in &arrows {
-                    let (fx, fy) = chart.backend_coord(&a.from);
-                    let (tx, ty) = chart.backend_coord(&a.to);
-                    if let Some(head) =
-                        arrow_head((fx as f64, fy as f64), (tx as f64, ty as f64), 7.0)
-                    {
-                        root.draw(&Polygon::new(head, ARROW.filled()))
-                            .map_err(|e| e.to_string())?;
-                    }
-                }
-            }
-            for (i, s) in self.lines.iter().enumerate() {
-                let colour = style::series_colour(s.colour.unwrap_or(self.points.len() + i));
-                let pts =
-                    s.x.iter()
-                        .copied()
-                        .zip(s.y.iter().copied())
-                        .filter(|(x, y)| x.is_finite() && y.is_finite());
-                let anno = match s.style {
-                    SeriesStyle::Line => {
-                        chart.draw_series(LineSeries::new(pts, colour.stroke_width(2)))
-                    }
-                    SeriesStyle::Dashed => {
-                        chart.draw_series(DashedLineSeries::new(pts, 6, 4, colour.stroke_width(2)))
-                    }
-                    SeriesStyle::Points => {
-                        chart.draw_series(pts.map(|p| Circle::new(p, 3, colour.filled())))
-                    }
-                }
-                .map_err(|e| e.to_string())?;
-                if self.legend {
-                    anno.label(s.label.clone()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
-                    });
-                }
-            }
-            for (i, s) in self.points.iter().enumerate() {
-                let colour = style::series_colour(s.colour.unwrap_or(i));
-                let n = s.x.len().min(s.y.len());
-                let err = |e: &Option<Vec<f64>>, j: usize| {
-                    e.as_ref()
-                        .and_then(|v| v.get(j))
-                        .copied()
-                        .filter(|v| v.is_finite() && *v > 0.0)
-                };
-                let mut bars: Vec<PathElement<(f64, f64)>> = Vec::new();
-                for j in (0..n).filter(|&j| s.x[j].is_finite() && s.y[j].is_finite()) {
-                    let (x, y) = (s.x[j], s.y[j]);
-                    if let Some(e) = err(&s.y_err, j) {
-                        bars.push(PathElement::new(
-                            vec![(x, y - e), (x, y + e)],
-                            colour.stroke_width(1),
-                        ));
-                    }
-                    if let Some(e) = err(&s.x_err, j) {
-                        bars.push(PathElement::new(
-                            vec![(x - e, y), (x + e, y)],
-                            colour.stroke_width(1),
-                        ));
-                    }
-                }
-                chart.draw_series(bars).map_err(|e| e.to_string())?;
-                let pts = (0..n)
-                    .map(|j| (s.x[j], s.y[j]))
-                    .filter(|(x, y)| x.is_finite() && y.is_finite());
-                let anno = chart
-                    .draw_series(pts.map(|p| Circle::new(p, 3, colour.filled())))
-                    .map_err(|e| e.to_string())?;
-                if self.legend {
-                    anno.label(s.label.clone())
-                        .legend(move |(x, y)| Circle::new((x + 9, y), 3, colour.filled()));
-                }
-            }
+            self.draw_arrows(&root, &mut chart)?;
+            self.draw_lines(&mut chart)?;
+            self.draw_points(&mut chart)?;
             if self.legend {
                 chart
                     .configure_series_labels()
@@ -225,7 +122,146 @@ impl ErrorBarChart {
         }
         Ok(svg)
     }
+
+    /// Every drawn point, bar end and line vertex: the data a legend must
+    /// not cover.
+    fn drawn_points(&self) -> Vec<(f64, f64)> {
+        let mut points: Vec<(f64, f64)> = Vec::new();
+        for s in &self.points {
+            for j in 0..s.x.len().min(s.y.len()) {
+                let e = |v: &Option<Vec<f64>>| {
+                    v.as_ref().and_then(|v| v.get(j)).copied().unwrap_or(0.0)
+                };
+                let (ex, ey) = (e(&s.x_err), e(&s.y_err));
+                points.extend([
+                    (s.x[j], s.y[j]),
+                    (s.x[j], s.y[j] - ey),
+                    (s.x[j], s.y[j] + ey),
+                    (s.x[j] - ex, s.y[j]),
+                    (s.x[j] + ex, s.y[j]),
+                ]);
+            }
+        }
+        for l in &self.lines {
+            points.extend(l.x.iter().copied().zip(l.y.iter().copied()));
+        }
+        points
+    }
+
+    /// The arrows with finite ends, in grey with their heads.
+    fn draw_arrows(
+        &self,
+        root: &DrawingArea<SVGBackend, Shift>,
+        chart: &mut Chart,
+    ) -> Result<(), String> {
+        let finite = |p: (f64, f64)| p.0.is_finite() && p.1.is_finite();
+        let arrows: Vec<Arrow> = self
+            .arrows
+            .iter()
+            .copied()
+            .filter(|a| finite(a.from) && finite(a.to))
+            .collect();
+        if arrows.is_empty() {
+            return Ok(());
+        }
+        let anno = chart
+            .draw_series(
+                arrows
+                    .iter()
+                    .map(|a| PathElement::new(vec![a.from, a.to], ARROW.stroke_width(1))),
+            )
+            .map_err(|e| e.to_string())?;
+        if let (true, Some(label)) = (self.legend, &self.arrow_label) {
+            anno.label(label.clone()).legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], ARROW.stroke_width(1))
+            });
+        }
+        for a in &arrows {
+            let (fx, fy) = chart.backend_coord(&a.from);
+            let (tx, ty) = chart.backend_coord(&a.to);
+            if let Some(head) = arrow_head((fx as f64, fy as f64), (tx as f64, ty as f64), 7.0) {
+                root.draw(&Polygon::new(head, ARROW.filled()))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The line series (fits), coloured after the point series.
+    fn draw_lines(&self, chart: &mut Chart) -> Result<(), String> {
+        for (i, s) in self.lines.iter().enumerate() {
+            let colour = style::series_colour(s.colour.unwrap_or(self.points.len() + i));
+            let pts =
+                s.x.iter()
+                    .copied()
+                    .zip(s.y.iter().copied())
+                    .filter(|(x, y)| x.is_finite() && y.is_finite());
+            let anno = match s.style {
+                SeriesStyle::Line => {
+                    chart.draw_series(LineSeries::new(pts, colour.stroke_width(2)))
+                }
+                SeriesStyle::Dashed => {
+                    chart.draw_series(DashedLineSeries::new(pts, 6, 4, colour.stroke_width(2)))
+                }
+                SeriesStyle::Points => {
+                    chart.draw_series(pts.map(|p| Circle::new(p, 3, colour.filled())))
+                }
+            }
+            .map_err(|e| e.to_string())?;
+            if self.legend {
+                anno.label(s.label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The point series with their error bars (finite, positive ones only).
+    fn draw_points(&self, chart: &mut Chart) -> Result<(), String> {
+        for (i, s) in self.points.iter().enumerate() {
+            let colour = style::series_colour(s.colour.unwrap_or(i));
+            let n = s.x.len().min(s.y.len());
+            let err = |e: &Option<Vec<f64>>, j: usize| {
+                e.as_ref()
+                    .and_then(|v| v.get(j))
+                    .copied()
+                    .filter(|v| v.is_finite() && *v > 0.0)
+            };
+            let mut bars: Vec<PathElement<(f64, f64)>> = Vec::new();
+            for j in (0..n).filter(|&j| s.x[j].is_finite() && s.y[j].is_finite()) {
+                let (x, y) = (s.x[j], s.y[j]);
+                if let Some(e) = err(&s.y_err, j) {
+                    bars.push(PathElement::new(
+                        vec![(x, y - e), (x, y + e)],
+                        colour.stroke_width(1),
+                    ));
+                }
+                if let Some(e) = err(&s.x_err, j) {
+                    bars.push(PathElement::new(
+                        vec![(x - e, y), (x + e, y)],
+                        colour.stroke_width(1),
+                    ));
+                }
+            }
+            chart.draw_series(bars).map_err(|e| e.to_string())?;
+            let pts = (0..n)
+                .map(|j| (s.x[j], s.y[j]))
+                .filter(|(x, y)| x.is_finite() && y.is_finite());
+            let anno = chart
+                .draw_series(pts.map(|p| Circle::new(p, 3, colour.filled())))
+                .map_err(|e| e.to_string())?;
+            if self.legend {
+                anno.label(s.label.clone())
+                    .legend(move |(x, y)| Circle::new((x + 9, y), 3, colour.filled()));
+            }
+        }
+        Ok(())
+    }
 }
+
+/// The chart's axes on its SVG canvas.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Triangle of an arrow head (pixel coordinates) at `to`, pointing away from
 /// `from`, `size` pixels long; `None` for a zero-length arrow.
