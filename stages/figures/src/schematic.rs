@@ -226,101 +226,10 @@ impl BlockDiagram {
         let h = 2.0 * MARGIN + CELL_H * rows + if self.note.is_some() { 30.0 } else { 0.0 };
         let mut out = svg_open(w, h);
         for e in &self.edges {
-            let (a, b) = (find(&e.from)?, find(&e.to)?);
-            let mut pts: Vec<(f64, f64)> = e.via.iter().map(|&p| grid_point(p)).collect();
-            if pts.is_empty() {
-                let (ca, cb) = (a.centre(), b.centre());
-                pts = vec![a.border(cb.0, cb.1), b.border(ca.0, ca.1)];
-            } else {
-                let (first, last) = (pts[0], pts[pts.len() - 1]);
-                pts.insert(0, a.border_from(first.0, first.1));
-                pts.push(b.border_from(last.0, last.1));
-            }
-            let d: Vec<String> = pts
-                .iter()
-                .enumerate()
-                .map(|(i, (x, y))| format!("{}{x:.1} {y:.1}", if i == 0 { "M " } else { " L " }))
-                .collect();
-            let dash = if e.dashed {
-                " stroke-dasharray=\"6 4\""
-            } else {
-                ""
-            };
-            let _ = writeln!(
-                out,
-                "<path d=\"{}\" fill=\"none\" stroke=\"{INK}\" stroke-width=\"1.6\"{dash} marker-end=\"url(#arrow)\"/>",
-                d.concat()
-            );
-            if !e.label.is_empty() {
-                // Label the longest segment, above its midpoint.
-                let seg = (0..pts.len() - 1)
-                    .max_by(|&i, &j| {
-                        let l = |k: usize| (pts[k + 1].0 - pts[k].0).hypot(pts[k + 1].1 - pts[k].1);
-                        l(i).total_cmp(&l(j))
-                    })
-                    .unwrap_or(0);
-                let (mx, my) = (
-                    (pts[seg].0 + pts[seg + 1].0) / 2.0,
-                    (pts[seg].1 + pts[seg + 1].1) / 2.0,
-                );
-                let vertical = (pts[seg + 1].0 - pts[seg].0).abs() < 1.0;
-                let lines = e.label.split('\n').count() as f64;
-                if vertical {
-                    text(
-                        &mut out,
-                        mx + 6.0,
-                        my,
-                        &e.label,
-                        style::TICK_SIZE - 1,
-                        "start",
-                    );
-                } else {
-                    text(
-                        &mut out,
-                        mx,
-                        my - 8.0 - 7.0 * (lines - 1.0),
-                        &e.label,
-                        style::TICK_SIZE - 1,
-                        "middle",
-                    );
-                }
-            }
+            e.draw(&mut out, find(&e.from)?, find(&e.to)?);
         }
         for n in &self.nodes {
-            let (cx, cy) = n.centre();
-            let stroke = n
-                .colour
-                .map(|c| hex(style::series_colour(c)))
-                .unwrap_or_else(|| INK.to_string());
-            match n.shape {
-                Shape::Block | Shape::Device => {
-                    let r = if n.shape == Shape::Device { 12 } else { 2 };
-                    let fill = if n.shape == Shape::Device {
-                        "#EEF4FA"
-                    } else {
-                        "#FFFFFF"
-                    };
-                    let _ = writeln!(
-                        out,
-                        "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{BOX_W}\" height=\"{BOX_H}\" rx=\"{r}\" fill=\"{fill}\" stroke=\"{stroke}\" stroke-width=\"1.8\"/>",
-                        cx - BOX_W / 2.0,
-                        cy - BOX_H / 2.0
-                    );
-                }
-                Shape::Junction => {
-                    let _ = writeln!(
-                        out,
-                        "<circle cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"16\" fill=\"#FFFFFF\" stroke=\"{stroke}\" stroke-width=\"1.8\"/>"
-                    );
-                }
-                Shape::Text => {}
-            }
-            let size = if n.shape == Shape::Junction {
-                style::LABEL_SIZE + 2
-            } else {
-                style::TICK_SIZE
-            };
-            text(&mut out, cx, cy, &n.label, size, "middle");
+            n.draw(&mut out);
         }
         if let Some(note) = &self.note {
             text(
@@ -334,6 +243,112 @@ impl BlockDiagram {
         }
         out.push_str("</svg>\n");
         Ok(out)
+    }
+}
+
+impl Edge {
+    /// The edge from `a` to `b` (through its bend points, meeting each node
+    /// at its border) with its label above the middle of its longest
+    /// segment, or beside it when that segment is vertical.
+    fn draw(&self, out: &mut String, a: &Node, b: &Node) {
+        let mut pts: Vec<(f64, f64)> = self.via.iter().map(|&p| grid_point(p)).collect();
+        if pts.is_empty() {
+            let (ca, cb) = (a.centre(), b.centre());
+            pts = vec![a.border(cb.0, cb.1), b.border(ca.0, ca.1)];
+        } else {
+            let (first, last) = (pts[0], pts[pts.len() - 1]);
+            pts.insert(0, a.border_from(first.0, first.1));
+            pts.push(b.border_from(last.0, last.1));
+        }
+        let d: Vec<String> = pts
+            .iter()
+            .enumerate()
+            .map(|(i, (x, y))| format!("{}{x:.1} {y:.1}", if i == 0 { "M " } else { " L " }))
+            .collect();
+        let dash = if self.dashed {
+            " stroke-dasharray=\"6 4\""
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            out,
+            "<path d=\"{}\" fill=\"none\" stroke=\"{INK}\" stroke-width=\"1.6\"{dash} marker-end=\"url(#arrow)\"/>",
+            d.concat()
+        );
+        if !self.label.is_empty() {
+            // Label the longest segment, above its midpoint.
+            let seg = (0..pts.len() - 1)
+                .max_by(|&i, &j| {
+                    let l = |k: usize| (pts[k + 1].0 - pts[k].0).hypot(pts[k + 1].1 - pts[k].1);
+                    l(i).total_cmp(&l(j))
+                })
+                .unwrap_or(0);
+            let (mx, my) = (
+                (pts[seg].0 + pts[seg + 1].0) / 2.0,
+                (pts[seg].1 + pts[seg + 1].1) / 2.0,
+            );
+            let vertical = (pts[seg + 1].0 - pts[seg].0).abs() < 1.0;
+            let lines = self.label.split('\n').count() as f64;
+            if vertical {
+                text(
+                    out,
+                    mx + 6.0,
+                    my,
+                    &self.label,
+                    style::TICK_SIZE - 1,
+                    "start",
+                );
+            } else {
+                text(
+                    out,
+                    mx,
+                    my - 8.0 - 7.0 * (lines - 1.0),
+                    &self.label,
+                    style::TICK_SIZE - 1,
+                    "middle",
+                );
+            }
+        }
+    }
+}
+
+impl Node {
+    /// The node's outline by its shape, and its label.
+    fn draw(&self, out: &mut String) {
+        let (cx, cy) = self.centre();
+        let stroke = self
+            .colour
+            .map(|c| hex(style::series_colour(c)))
+            .unwrap_or_else(|| INK.to_string());
+        match self.shape {
+            Shape::Block | Shape::Device => {
+                let r = if self.shape == Shape::Device { 12 } else { 2 };
+                let fill = if self.shape == Shape::Device {
+                    "#EEF4FA"
+                } else {
+                    "#FFFFFF"
+                };
+                let _ = writeln!(
+                    out,
+                    "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{BOX_W}\" height=\"{BOX_H}\" rx=\"{r}\" fill=\"{fill}\" stroke=\"{stroke}\" stroke-width=\"1.8\"/>",
+                    cx - BOX_W / 2.0,
+                    cy - BOX_H / 2.0
+                );
+            }
+            Shape::Junction => {
+                let _ = writeln!(
+                    out,
+                    "<circle cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"16\" fill=\"#FFFFFF\" stroke=\"{stroke}\" stroke-width=\"1.8\"/>"
+                );
+            }
+            Shape::Text => {}
+        }
+        let size = if self.shape == Shape::Junction {
+            style::LABEL_SIZE + 2
+        } else {
+            style::TICK_SIZE
+        };
+        text(out, cx, cy, &self.label, size, "middle");
     }
 }
 
