@@ -98,7 +98,7 @@ fn run_fig1_5_sim(ctx: &Ctx, p: &Ch1Simulation) -> Result<()> {
         "duration_s": p.duration_s, "window_s": p.window_s});
     let title = "Parameter sweep in simulation: kinematic gain";
     let figure = ("Figure 1.5 (simulation)", title, Caption::template(vars));
-    sim_map(ctx, figure, ("gain", "kinematic gain G_K"), |t| t.gain)
+    sim_map(ctx, figure, ("gain", "kinematic gain G_{K}"), |t| t.gain)
 }
 
 pub fn fig1_7_sim() -> Stage {

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use anyhow::{Context, Result, anyhow};
 use serde_json::json;
 use springwing_figures::ch3::{self, Trace};
+use springwing_figures::style;
 use springwing_metrics::oscillation::ch4_robots;
 use springwing_metrics::oscillation::experiments::{self, Tested};
 use springwing_metrics::oscillation::trials::{CycleRow, TraceRow, TrialRow};
@@ -293,7 +294,11 @@ fn run_fig3_11(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
                 "stop_periods": r.stop_periods, "before_pp": r.before_pp_deg, "before_f": r.before_f_hz,
                 "after_pp": r.after_pp_deg, "after_f": r.after_f_hz })
     }).collect();
-    let vars = json!({ "runs": runs, "findings": found, "failed": failed(&rows) });
+    // the colours as the chart draws them, so the caption names them right
+    let colours =
+        json!({ "dsa": style::colour_name(0), "synchronous": style::colour_name(ch3::REFERENCE) });
+    let vars =
+        json!({ "runs": runs, "findings": found, "failed": failed(&rows), "colours": colours });
     figure::publish(
         ctx,
         "Figure 3.11",
@@ -398,7 +403,7 @@ fn run_fig4_6(ctx: &Ctx, _: &Ch34Analysis) -> Result<()> {
     }
     let found = write_tested(ctx, &tr.tested)?;
     let panels = tr.runs.iter().map(|run| ch3::TransitionPanel {
-        label: format!("f_s/f_a = {}", run.trial.fs_over_fa),
+        label: format!("f_{{s}}/f_{{a}} = {}", run.trial.fs_over_fa),
         trace: t.trace_of(&run.trial.trial_id),
         cycles: (run.t.clone(), run.pp.clone(), run.f_mean.clone()),
         f_s: run.trial.f_s_hz,

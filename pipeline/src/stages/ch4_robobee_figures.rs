@@ -50,8 +50,6 @@ impl Shown {
         let r = &self.rows[k];
         let none = Default::default();
         let [t, pp, f] = self.courses.get(&r.trial_id).unwrap_or(&none);
-        let none = Default::default();
-        let [kt, kr] = self.kr.get(&r.trial_id).unwrap_or(&none);
         let onset = (r.onset_from_s, r.onset_to_s);
         chart::course_panels(&RunCourse {
             f_s: r.f_s_hz,
@@ -59,10 +57,21 @@ impl Shown {
             t,
             pp,
             f_smoothed: f,
-            kr_t: kt,
-            kr,
             onset: onset.0.is_finite().then_some(onset),
         })
+    }
+    /// The K_r schedules of the runs `rows`, the panel above their courses.
+    fn schedules(&self, rows: &[usize]) -> (String, LineChart) {
+        let none: [Vec<f64>; 2] = Default::default();
+        let runs: Vec<(f64, &[f64], &[f64])> = rows
+            .iter()
+            .map(|&k| {
+                let r = &self.rows[k];
+                let [t, kr] = self.kr.get(&r.trial_id).unwrap_or(&none);
+                (r.f_s_hz, t.as_slice(), kr.as_slice())
+            })
+            .collect();
+        chart::kr_schedules(&runs)
     }
     /// The figure's data: each shown run's summary.
     fn data(&self, rows: &[usize]) -> Vec<Col> {
@@ -134,7 +143,8 @@ pub fn fig_d6() -> Stage {
 fn run_fig_d6(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let r = read(ctx)?;
     let rows: Vec<usize> = (0..r.rows.len()).collect();
-    let panels: Vec<(String, LineChart)> = rows.iter().flat_map(|&k| r.panels(k)).collect();
+    let mut panels = vec![r.schedules(&rows)];
+    panels.extend(rows.iter().flat_map(|&k| r.panels(k)));
     let title = "Synchronous to asynchronous transitions in the robobee wing";
     publish(
         ctx,
@@ -165,6 +175,7 @@ fn run_fig4_3hi(ctx: &Ctx, _: &NoParams) -> Result<()> {
     if panels.is_empty() {
         return Err(anyhow!("no robobee transition could be summarised"));
     }
+    panels.insert(0, r.schedules(&rows));
     let title = "Real-time synchronous-to-asynchronous transitions in the robobee wing";
     let figures = ["Figure 4.3h", "Figure 4.3i"];
     publish(ctx, &r, ("Figure 4.3h–i", title), &panels, &rows, &figures)

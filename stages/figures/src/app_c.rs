@@ -89,7 +89,7 @@ pub fn r3_against_wingbeat(
     }];
     if !literature.is_empty() {
         points.push(ErrorSeries {
-            label: "Molloy et al. curves (Eq C.1 r3, not temperature-scaled)".into(),
+            label: "Molloy et al. curves (Eq C.1 r_{3}, not temperature-scaled)".into(),
             x: literature.iter().map(|l| l.0).collect(),
             y: literature.iter().map(|l| l.1).collect(),
             colour: Some(7),
@@ -105,7 +105,7 @@ pub fn r3_against_wingbeat(
         .fold(1.0, f64::max);
     ErrorBarChart {
         x_label: "wingbeat frequency (Hz)".into(),
-        y_label: "r3 (1/s)".into(),
+        y_label: "r_{3} (1/s)".into(),
         points,
         legend: true,
         x_range: Some((0.0, 1.1 * f_max)),

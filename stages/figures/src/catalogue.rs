@@ -170,51 +170,7 @@ impl Entry {
 
 fn draw(p: &PanelSpec) -> Result<String, String> {
     match p.kind.as_str() {
-        "blocks" => {
-            let nodes = p
-                .nodes
-                .iter()
-                .map(|n| {
-                    let shape = match n.shape.as_deref().unwrap_or("block") {
-                        "block" => Shape::Block,
-                        "device" => Shape::Device,
-                        "junction" => Shape::Junction,
-                        "text" => Shape::Text,
-                        other => {
-                            return Err(format!(
-                                "node `{}`: unknown shape `{other}` (block, device, junction, text)",
-                                n.id
-                            ));
-                        }
-                    };
-                    Ok(Node {
-                        id: n.id.clone(),
-                        label: n.label.clone(),
-                        col: n.col,
-                        row: n.row,
-                        shape,
-                        colour: n.colour,
-                    })
-                })
-                .collect::<Result<Vec<_>, String>>()?;
-            let edges = p
-                .edges
-                .iter()
-                .map(|e| Edge {
-                    from: e.from.clone(),
-                    to: e.to.clone(),
-                    label: e.label.clone(),
-                    dashed: e.dashed,
-                    via: e.via.iter().map(|v| (v[0], v[1])).collect(),
-                })
-                .collect();
-            BlockDiagram {
-                nodes,
-                edges,
-                note: p.note.clone(),
-            }
-            .to_svg()
-        }
+        "blocks" => block_diagram(p)?.to_svg(),
         "spring_wing" => {
             let arr = p
                 .arrangements
@@ -236,7 +192,7 @@ fn draw(p: &PanelSpec) -> Result<String, String> {
                 .iter()
                 .map(|[k, e, n]| (k.as_str(), e.as_str(), n.as_str()))
                 .collect();
-            Ok(maxwell_svg(p.parallel.as_deref().unwrap_or("E_o"), &b))
+            Ok(maxwell_svg(p.parallel.as_deref().unwrap_or("E_{o}"), &b))
         }
         other => Err(format!(
             "unknown panel kind `{other}` (blocks, spring_wing, maxwell, dsa_kernel)"
@@ -244,11 +200,57 @@ fn draw(p: &PanelSpec) -> Result<String, String> {
     }
 }
 
+/// A `blocks` panel's diagram.
+fn block_diagram(p: &PanelSpec) -> Result<BlockDiagram, String> {
+    let nodes = p
+        .nodes
+        .iter()
+        .map(|n| {
+            let shape = match n.shape.as_deref().unwrap_or("block") {
+                "block" => Shape::Block,
+                "device" => Shape::Device,
+                "junction" => Shape::Junction,
+                "text" => Shape::Text,
+                other => {
+                    return Err(format!(
+                        "node `{}`: unknown shape `{other}` (block, device, junction, text)",
+                        n.id
+                    ));
+                }
+            };
+            Ok(Node {
+                id: n.id.clone(),
+                label: n.label.clone(),
+                col: n.col,
+                row: n.row,
+                shape,
+                colour: n.colour,
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let edges = p
+        .edges
+        .iter()
+        .map(|e| Edge {
+            from: e.from.clone(),
+            to: e.to.clone(),
+            label: e.label.clone(),
+            dashed: e.dashed,
+            via: e.via.iter().map(|v| (v[0], v[1])).collect(),
+        })
+        .collect();
+    Ok(BlockDiagram {
+        nodes,
+        edges,
+        note: p.note.clone(),
+    })
+}
+
 /// Eq D.2's kernel with its peak time marked.
 fn kernel_chart(k: &KernelCurve) -> Result<String, String> {
     LineChart {
-        x_label: "time after the stretch × r3".into(),
-        y_label: "delayed force / F_a".into(),
+        x_label: "time after the stretch × r_{3}".into(),
+        y_label: "delayed force / F_{a}".into(),
         series: vec![
             Series {
                 label: format!("exp(−r₄t) − exp(−r₃t), κ = r₄/r₃ = {}", k.kappa),
@@ -258,7 +260,10 @@ fn kernel_chart(k: &KernelCurve) -> Result<String, String> {
                 colour: Some(1),
             },
             Series {
-                label: format!("peak F_a at r3·t0 = ln(1/κ)/(1 − κ) = {:.3}", k.t0),
+                label: format!(
+                    "peak F_{{a}} at r_{{3}}·t_{{0}} = ln(1/κ)/(1 − κ) = {:.3}",
+                    k.t0
+                ),
                 x: vec![k.t0, k.t0],
                 y: vec![0.0, 1.0],
                 style: SeriesStyle::Dashed,
@@ -302,6 +307,60 @@ mod tests {
         let e = entry("[[figure.panel]]\nkind = \"dsa_kernel\"\nkappa = 0.6\n");
         assert_eq!(e.kernel_kappas(), [Some(0.6)]);
         assert!(e.render(&[]).err().unwrap().contains("no curve"));
+    }
+
+    /// The project's own catalogue.
+    fn thesis_catalogue() -> Catalogue {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data/thesis/placeholders.toml"
+        );
+        toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn every_drawn_schematic_prints_its_text_readably_without_overlaps() {
+        let kernel = |kappa: f64| KernelCurve {
+            kappa,
+            t: vec![0.0, 1.0, 2.0],
+            force: vec![0.0, 1.0, 0.5],
+            t0: 1.0,
+        };
+        let mut drawn = 0;
+        for e in thesis_catalogue()
+            .figure
+            .iter()
+            .filter(|e| !e.panel.is_empty())
+        {
+            let kernels: Vec<KernelCurve> = e
+                .kernel_kappas()
+                .iter()
+                .map(|k| kernel(k.unwrap_or(0.5)))
+                .collect();
+            let r = e.render(&kernels).unwrap();
+            let pt = crate::style::smallest_printed_text(&r.svg).unwrap();
+            assert!(
+                pt >= crate::style::MIN_TEXT_PT,
+                "{} prints text at {pt:.1} pt",
+                e.number
+            );
+            assert!(
+                !r.svg.contains("_{"),
+                "{}: markup left in the SVG",
+                e.number
+            );
+            for p in e.panel.iter().filter(|p| p.kind == "blocks") {
+                let overlaps = block_diagram(p).unwrap().draw().unwrap().overlaps();
+                assert!(
+                    overlaps.is_empty(),
+                    "{} {}: {overlaps:#?}",
+                    e.number,
+                    p.title
+                );
+            }
+            drawn += 1;
+        }
+        assert!(drawn >= 8, "only {drawn} schematics in the catalogue");
     }
 
     #[test]

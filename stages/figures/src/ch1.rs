@@ -312,7 +312,7 @@ fn trace_panel(p: &PanelRow, traces: &[TraceRow], legend: bool) -> (String, Line
             SeriesStyle::Dashed,
             7,
         ));
-        format!("a  {:.1} Hz: G_K = {:.2}", p.f_hz, p.gain)
+        format!("a  {:.1} Hz: G_{{K}} = {:.2}", p.f_hz, p.gain)
     } else {
         format!("a  {:.1} Hz: excluded ({})", p.f_hz, p.status)
     };
@@ -338,7 +338,7 @@ fn resonance_panel(ex: &ExampleRow, curve: &[CurveRow]) -> LineChart {
     };
     let (cf, cg) = pts("test");
     let mut s = vec![Series::styled(
-        "tests (sine-fit G_K)",
+        "tests (sine-fit G_{K})",
         cf,
         cg,
         SeriesStyle::Points,
@@ -355,7 +355,7 @@ fn resonance_panel(ex: &ExampleRow, curve: &[CurveRow]) -> LineChart {
         ));
         s.push(Series::styled(
             format!(
-                "peak G_K = {:.2} at f_r = {:.2} Hz",
+                "peak G_{{K}} = {:.2} at f_{{r}} = {:.2} Hz",
                 ex.peak_gain, ex.f_r_hz
             ),
             vec![ex.f_r_hz],
@@ -378,7 +378,7 @@ fn resonance_panel(ex: &ExampleRow, curve: &[CurveRow]) -> LineChart {
     }
     LineChart {
         x_label: "driving frequency (Hz)".into(),
-        y_label: "kinematic gain G_K".into(),
+        y_label: "kinematic gain G_{K}".into(),
         series: s,
         legend: true,
         ..Default::default()
@@ -412,7 +412,7 @@ pub fn data_processing(
         z: grid.gain,
         x_label: "frequency (Hz)".into(),
         y_label: "motor amplitude (deg)".into(),
-        z_label: "kinematic gain G_K".into(),
+        z_label: "kinematic gain G_{K}".into(),
         missing_label: Some("excluded".into()),
         ..Default::default()
     };
@@ -578,7 +578,7 @@ pub fn reduced_stiffness(n: &[f64], khat: &[f64]) -> Result<String, String> {
                 0,
             ),
             Series::styled(
-                "Eq 1.25: K̂ = √(1 + 4/N²)",
+                "Eq 1.25: K̂ = √(1 + 4/N^{2})",
                 xs.clone(),
                 xs.iter().map(|&x| optimal_reduced_stiffness(x)).collect(),
                 SeriesStyle::Line,

@@ -4,7 +4,6 @@
 //! the cross-flow limit cycles, errors and amplitudes (Fig 2.5b–d). Each
 //! takes the plotted numbers and returns the SVG.
 
-use crate::style::superscript;
 use crate::{Arrow, ErrorBarChart, ErrorSeries, LineChart, Series, SeriesStyle};
 
 const N_LABEL: &str = "Weis-Fogh number N";
@@ -330,7 +329,7 @@ pub fn fit_errors(
     ];
     if let Some(f) = inverse {
         lines.push(Series::styled(
-            format!("{:.3} N⁻¹ + C", f.a),
+            format!("{:.3} N^{{−1}} + C", f.a),
             x.to_vec(),
             f.y.to_vec(),
             SeriesStyle::Line,
@@ -338,7 +337,7 @@ pub fn fit_errors(
         ));
     }
     if let Some(f) = power {
-        let label = format!("{:.3} N{} + C", f.a, superscript(&format!("−{:.2}", f.b)));
+        let label = format!("{:.3} N^{{−{:.2}}} + C", f.a, f.b);
         lines.push(Series::styled(
             label,
             x.to_vec(),
@@ -349,7 +348,7 @@ pub fn fit_errors(
     }
     let (a, b, c, y) = thesis;
     lines.push(Series::styled(
-        format!("thesis: {a} N{} + {c}", superscript(&format!("−{b}"))),
+        format!("thesis: {a} N^{{−{b}}} + {c}"),
         x.to_vec(),
         y.to_vec(),
         SeriesStyle::Dashed,

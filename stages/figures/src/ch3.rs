@@ -4,7 +4,7 @@
 //! traces, per-trial values, fitted slopes) and returns the SVG.
 
 use crate::panels::{self, Chart};
-use crate::{Heatmap, LineChart, Series, SeriesStyle};
+use crate::{Heatmap, LineChart, RightAxis, Series, SeriesStyle};
 
 /// A labelled line or point series (x, y) in one palette colour.
 #[derive(Debug, Clone, PartialEq)]
@@ -68,8 +68,9 @@ pub fn grid_svg(p: Panels) -> Result<String, String> {
     panels::small_multiples(&refs)
 }
 
-/// Colour of reference lines and of the synchronous drive.
-const GREY: usize = 7;
+/// Colour of reference lines and of the synchronous drive: the palette's
+/// black (`style::colour_name` names it for the captions).
+pub const REFERENCE: usize = 7;
 
 /// Fig 3.9: (a) one trace per regime, (b, c) the stable trials' amplitude
 /// and frequency against μ with their linear trends (`fits`: the slopes and
@@ -92,13 +93,13 @@ pub fn fig3_9(
             format!("linear fit ({sa:.1}°/unit μ)"),
             mu.to_vec(),
             ya,
-            GREY,
+            REFERENCE,
         ));
         freq.push(line(
             format!("linear fit ({sf:.3} Hz/unit μ)"),
             mu.to_vec(),
             yf,
-            GREY,
+            REFERENCE,
         ));
     }
     grid_svg(vec![
@@ -161,7 +162,7 @@ pub fn fig3_10(
     p.push((
         "b".to_string(),
         Box::new(chart(
-            "inertia (10⁻³ kg m²)",
+            "inertia (10^{−3} kg m^{2})",
             "amplitude (deg) / frequency (Hz × 10)",
             vec![
                 points("peak-to-peak amplitude", i.clone(), pp.to_vec(), 0),
@@ -178,15 +179,17 @@ pub fn fig3_10(
     grid_svg(p)
 }
 
-/// Fig 3.11: the wing angle of each run against the obstacle, the
-/// synchronous drive (`synchronous`) in grey.
-pub fn fig3_11(runs: Vec<(bool, Vec<f64>, Vec<f64>)>) -> Result<String, String> {
+/// Fig 3.11: the wing angle of each run against the obstacle, the dSA runs
+/// in the palette's first colours and the synchronous drive (`true`) in
+/// [`REFERENCE`], drawn first so it never hides a dSA trace.
+pub fn fig3_11(mut runs: Vec<(bool, Vec<f64>, Vec<f64>)>) -> Result<String, String> {
+    runs.sort_by_key(|r| !r.0);
+    let mut dsa = 0..;
     let series = runs
         .into_iter()
-        .enumerate()
-        .map(|(k, (sync, x, y))| {
-            let label = if sync { "synchronous forcing" } else { "dSA" };
-            line(label, x, y, if sync { GREY } else { k })
+        .map(|(sync, x, y)| match sync {
+            true => line("synchronous forcing", x, y, REFERENCE),
+            false => line("dSA", x, y, dsa.next().unwrap_or(0)),
         })
         .collect();
     chart("time (s)", "wing angle (deg)", series).to_svg()
@@ -206,7 +209,7 @@ pub fn fig3_12c(runs: Vec<BeeRun>) -> Result<String, String> {
     let mut p: Panels = runs
         .into_iter()
         .map(|r| {
-            let title = format!("{} (μ̂ = {:.1e} s⁻²): {}", r.trial, r.mu_hat, r.regime);
+            let title = format!("{} (μ̂ = {:.1e} s^{{−2}}): {}", r.trial, r.mu_hat, r.regime);
             let c = chart(
                 "time (s)",
                 "wing angle (deg)",
@@ -236,14 +239,14 @@ pub fn fig4_3ef(
         x: kr.to_vec(),
         y: t0_over_tn.to_vec(),
         z,
-        x_label: "K_r".into(),
-        y_label: "t0/T_n".into(),
+        x_label: "K_{r}".into(),
+        y_label: "t_{0}/T_{n}".into(),
         z_label: label.into(),
         missing_label: Some("no oscillation / failed".into()),
         ..Default::default()
     };
     let a = hm(power_mw, "cycle-averaged power (mW)");
-    let b = hm(f_over_fs, "f / f_s");
+    let b = hm(f_over_fs, "f / f_{s}");
     grid_svg(vec![("e".into(), Box::new(a)), ("f".into(), Box::new(b))])
 }
 
@@ -257,46 +260,65 @@ pub struct TransitionPanel {
     pub f_s: f64,
 }
 
-/// Fig 4.6: per run, the wing angle with the K_r schedule (scaled to the
-/// amplitude), and each cycle's amplitude and frequency with f_s.
+/// Fig 4.6: per run, the wing angle with the K_r schedule (on its own axis),
+/// and each cycle's amplitude (deg) with its frequency and f_s (Hz, on the
+/// right axis): two units never share an axis. Each quantity has its own
+/// colour across the figure.
 pub fn fig4_6(runs: Vec<TransitionPanel>) -> Result<String, String> {
     let mut out: Panels = Vec::new();
     for r in runs {
         let (x, y, k) = r.trace;
         let (ct, cpp, fsm) = r.cycles;
-        let mut s = vec![line("wing angle (deg)", x.clone(), y, 0)];
-        // the schedule (0 to 1) drawn at half the largest amplitude (at least 10°)
-        let ymax = cpp.iter().copied().fold(10.0, f64::max);
-        if k.iter().any(|v| v.is_finite()) {
-            s.push(Series {
-                label: format!("K_r × {:.0}", ymax / 2.0),
-                x: x.clone(),
-                y: k.iter().map(|v| v * ymax / 2.0).collect(),
-                style: SeriesStyle::Dashed,
-                colour: Some(GREY),
-            });
-        }
-        let a = chart("time (s)", "wing angle (deg)", s);
-        out.push((format!("{}: wing angle, K_r", r.label), Box::new(a)));
-        let mut s2 = vec![
-            points("peak-to-peak amplitude (deg)", ct.clone(), cpp, 0),
-            line("frequency (Hz, 5-cycle mean)", ct.clone(), fsm, 1),
-        ];
+        let schedule = k.iter().any(|v| v.is_finite()).then(|| RightAxis {
+            label: "K_{r}".into(),
+            series: vec![Series::styled(
+                "K_{r}",
+                x.clone(),
+                k,
+                SeriesStyle::Dashed,
+                REFERENCE,
+            )],
+            range: Some((0.0, 1.0)),
+        });
+        let angle = LineChart {
+            right: schedule,
+            ..chart(
+                "time (s)",
+                "wing angle (deg)",
+                vec![line("wing angle", x, y, 0)],
+            )
+        };
+        out.push((format!("{}: wing angle, K_{{r}}", r.label), Box::new(angle)));
+        let mut freq = vec![line("frequency (5-cycle mean)", ct.clone(), fsm, 1)];
         if r.f_s.is_finite() {
-            s2.push(Series {
-                label: format!("f_s = {:.1} Hz", r.f_s),
-                x: vec![
-                    ct.first().copied().unwrap_or(0.0),
-                    ct.last().copied().unwrap_or(1.0),
-                ],
-                y: vec![r.f_s, r.f_s],
-                style: SeriesStyle::Dashed,
-                colour: Some(GREY),
-            });
+            let ends = vec![
+                ct.first().copied().unwrap_or(0.0),
+                ct.last().copied().unwrap_or(1.0),
+            ];
+            let label = format!("f_{{s}} = {:.1} Hz", r.f_s);
+            freq.push(Series::styled(
+                label,
+                ends,
+                vec![r.f_s, r.f_s],
+                SeriesStyle::Dashed,
+                5,
+            ));
         }
+        let cycles = LineChart {
+            right: Some(RightAxis {
+                label: "frequency (Hz)".into(),
+                series: freq,
+                range: None,
+            }),
+            ..chart(
+                "time (s)",
+                "amplitude (deg)",
+                vec![points("peak-to-peak amplitude", ct, cpp, 2)],
+            )
+        };
         out.push((
             format!("{}: amplitude, frequency", r.label),
-            Box::new(chart("time (s)", "amplitude (deg) / frequency (Hz)", s2)),
+            Box::new(cycles),
         ));
     }
     grid_svg(out)
@@ -316,20 +338,20 @@ pub struct EntrainmentLevel {
 pub fn fig_d5(levels: Vec<EntrainmentLevel>) -> Result<String, String> {
     let (mut fser, mut aser) = (Vec::new(), Vec::new());
     for (k, lv) in levels.into_iter().enumerate() {
-        let label = format!("F_s*/F_s = {}", lv.level);
+        let label = format!("F_{{s}}*/F_{{s}} = {}", lv.level);
         fser.push(points(label.clone(), lv.f_s.clone(), lv.f, k));
         aser.push(points(label, lv.f_s.clone(), lv.pp_sd, k));
         if let (Some(a), Some(b), 0) = (lv.f_s.first(), lv.f_s.last(), k) {
             fser.push(Series {
-                label: "f = f_s".into(),
+                label: "f = f_{s}".into(),
                 x: vec![*a, *b],
                 y: vec![*a, *b],
                 style: SeriesStyle::Dashed,
-                colour: Some(GREY),
+                colour: Some(REFERENCE),
             });
         }
     }
-    let f_axis = "drive frequency f_s (Hz)";
+    let f_axis = "drive frequency f_{s} (Hz)";
     grid_svg(vec![
         (
             "b".into(),
@@ -372,7 +394,7 @@ pub fn fig3_6(curves: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)]) -> Result<String, 
         });
     }
     LineChart {
-        x_label: "log10 ω / r3".into(),
+        x_label: "log_{10} ω / r_{3}".into(),
         y_label: "work per cycle, power (normalised)".into(),
         series,
         y_range: Some((-1.0, 1.05)),
@@ -429,8 +451,8 @@ pub fn fig3_7(
         x: r3.to_vec(),
         y: mu.to_vec(),
         z,
-        x_label: "r3 / ω_n".into(),
-        y_label: "μ (N m rad⁻¹)".into(),
+        x_label: "r_{3} / ω_{n}".into(),
+        y_label: "μ (N m rad^{−1})".into(),
         z_label: z_label.into(),
         z_range,
         overlays,
@@ -489,7 +511,7 @@ pub fn fig3_5(log10_f: &[f64], work: &[f64], power: &[f64]) -> Result<String, St
     );
     p.style = SeriesStyle::Dashed;
     chart(
-        "log10 frequency (Hz)",
+        "log_{10} frequency (Hz)",
         "normalised work per cycle, power",
         vec![w, p],
     )
@@ -581,8 +603,40 @@ mod tests {
         .unwrap();
         assert!(a.starts_with("<svg") || a.contains("<svg"));
         assert!(fig3_10(None, &[1e-3], &[50.0], &[2.0], &[100.0]).is_ok());
-        let c = fig3_11(vec![(false, t.clone(), y.clone()), (true, t, y)]).unwrap();
-        assert!(c.contains("<svg"));
+        let c = fig3_11(vec![
+            (false, t.clone(), y.clone()),
+            (true, t.clone(), y.clone()),
+        ])
+        .unwrap();
+        // the synchronous drive in the colour its caption names, drawn
+        // under the dSA trace
+        let hex = |i: usize| {
+            let c = crate::style::series_colour(i);
+            format!("stroke=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2)
+        };
+        let (sync, dsa) = (c.find(&hex(REFERENCE)).unwrap(), c.find(&hex(0)).unwrap());
+        assert!(
+            sync < dsa,
+            "the synchronous trace is drawn over the dSA one"
+        );
+        assert_eq!(crate::style::colour_name(REFERENCE), "black");
+        assert_eq!(
+            crate::style::series_colour(REFERENCE),
+            plotters::style::RGBColor(0, 0, 0)
+        );
+        // two units, two axes: the frequency of Fig 4.6 is not on the degrees'
+        let p = TransitionPanel {
+            label: "f_{s}/f_{a} = 1".into(),
+            trace: (t.clone(), y.clone(), vec![0.0, 0.5, 1.0]),
+            cycles: (t.clone(), vec![90.0, 100.0, 95.0], vec![3.1, 3.2, 3.3]),
+            f_s: 3.2,
+        };
+        let svg = fig4_6(vec![p]).unwrap();
+        let texts = crate::style::svg_texts(&svg);
+        for axis in ["frequency (Hz)", "amplitude (deg)", "Kr"] {
+            assert!(texts.iter().any(|t| t == axis), "no axis {axis}: {texts:?}");
+        }
+        assert!(!svg.contains("/ frequency"));
         // no runs still draws a labelled empty panel
         assert!(fig3_12c(vec![]).unwrap().contains("<svg"));
     }

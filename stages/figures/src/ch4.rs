@@ -4,7 +4,7 @@
 //! Every function takes plain data and returns the SVG.
 
 use crate::heatmap::plus_marker;
-use crate::{Heatmap, LineChart, Series, SeriesStyle};
+use crate::{Heatmap, LineChart, RightAxis, Series, SeriesStyle};
 
 /// Half-widths of the "+" marking a point on a K_r × log10 t0/T_n map.
 const MARK: (f64, f64) = (0.03, 0.06);
@@ -44,16 +44,16 @@ pub fn sweep_map(
                 .position(|&x| (x - v).abs() < 1e-12)
                 .ok_or_else(|| format!("{what} off the grid"))
         };
-        let i = at(&ux, k_r[k], "K_r")?;
-        let j = at(&uy, t0_over_tn[k], "t0/T_n")?;
+        let i = at(&ux, k_r[k], "K_{r}")?;
+        let j = at(&uy, t0_over_tn[k], "t_{0}/T_{n}")?;
         z[j][i] = value[k] * scale;
     }
     let mut map = Heatmap {
         x: ux,
         y: uy.iter().map(|v| v.log10()).collect(),
         z,
-        x_label: "K_r".into(),
-        y_label: "log10 t0/T_n".into(),
+        x_label: "K_{r}".into(),
+        y_label: "log_{10} t_{0}/T_{n}".into(),
         z_label: z_label.into(),
         ..Default::default()
     };
@@ -75,7 +75,7 @@ pub fn kernel(
 ) -> Result<String, String> {
     LineChart {
         x_label: "time after stretch (ms)".into(),
-        y_label: "g(t) / g(t0)".into(),
+        y_label: "g(t) / g(t_{0})".into(),
         series: vec![
             Series::styled(
                 "Eq. D.2 kernel",
@@ -92,7 +92,7 @@ pub fn kernel(
                 1,
             ),
             Series::styled(
-                format!("t0 = {t0_ms:.2} ms"),
+                format!("t_{{0}} = {t0_ms:.2} ms"),
                 vec![t0_ms; 2],
                 vec![0.0, 1.0],
                 SeriesStyle::Dashed,
@@ -153,13 +153,13 @@ pub fn spectra(
                 x,
                 y,
                 z,
-                x_label: "K_r".into(),
+                x_label: "K_{r}".into(),
                 y_label: "frequency (Hz)".into(),
                 z_label: "FFT amplitude / peak".into(),
                 z_range: Some((0.0, 1.0)),
                 ..Default::default()
             };
-            (format!("t0/T_n = {t0}"), map)
+            (format!("t_{{0}}/T_{{n}} = {t0}"), map)
         })
         .collect();
     Heatmap::grid_svg(&maps, 2)
@@ -193,20 +193,20 @@ pub fn linearisation(
         |v: &[(f64, f64)]| -> (Vec<f64>, Vec<f64>) { v.iter().map(|q| (x(q.0), q.1)).unzip() };
     let ((sx, sy), (lx, ly)) = (split(simulated), split(linear));
     LineChart {
-        x_label: "log10 t0/T_n".into(),
-        y_label: "f / f_s".into(),
+        x_label: "log_{10} t_{0}/T_{n}".into(),
+        y_label: "f / f_{s}".into(),
         series: vec![
-            Series::styled("simulation (K_r = 0)", sx, sy, SeriesStyle::Points, 0),
+            Series::styled("simulation (K_{r} = 0)", sx, sy, SeriesStyle::Points, 0),
             Series::styled("linearised frequency", lx, ly, SeriesStyle::Line, 1),
             Series::styled(
-                format!("critical t0/T_n = {critical:.3}"),
+                format!("critical t_{{0}}/T_{{n}} = {critical:.3}"),
                 vec![x(critical); 2],
                 vec![0.0, y_hi],
                 SeriesStyle::Dashed,
                 7,
             ),
             Series::styled(
-                "f = f_s",
+                "f = f_{s}",
                 vec![x(range.0), x(range.1)],
                 vec![1.0, 1.0],
                 SeriesStyle::Dashed,
@@ -238,7 +238,7 @@ pub fn angle_traces(traces: &[AngleTrace], offset_deg: f64) -> Result<String, St
         let off = -(k as f64) * offset_deg;
         s.push(Series::styled(
             format!(
-                "({}) t0/T_n = {}, SD {:.2}°",
+                "({}) t_{{0}}/T_{{n}} = {}, SD {:.2}°",
                 tr.label, tr.t0_over_tn, tr.amplitude_sd_deg
             ),
             tr.t.to_vec(),
@@ -272,62 +272,89 @@ pub struct RunCourse<'a> {
     pub t: &'a [f64],
     pub pp: &'a [f64],
     pub f_smoothed: &'a [f64],
-    /// The K_r trace (t, K_r).
-    pub kr_t: &'a [f64],
-    pub kr: &'a [f64],
     /// The window around the onset of asynchrony (s).
     pub onset: Option<(f64, f64)>,
 }
 
-/// A run's whole course and its onset of asynchrony, titled by f_s.
+/// A run's whole course and its onset of asynchrony, titled by f_s: the
+/// amplitude (deg) on the left axis, the frequency and f_s (Hz) on the
+/// right. The onset panel shows the cycles inside its window only.
 pub fn course_panels(c: &RunCourse) -> [(String, LineChart); 2] {
-    let mut s = vec![
-        Series::styled(
-            "peak-to-peak amplitude (deg)",
-            c.t.to_vec(),
-            c.pp.to_vec(),
-            SeriesStyle::Points,
-            0,
+    let chart = |window: Option<(f64, f64)>| {
+        let inside = |t: &f64| window.is_none_or(|(a, b)| (a..=b).contains(t));
+        let keep = |v: &[f64]| -> Vec<f64> {
+            c.t.iter()
+                .zip(v)
+                .filter(|(t, _)| inside(t))
+                .map(|p| *p.1)
+                .collect()
+        };
+        let t = keep(c.t);
+        let (t0, t1) = window.unwrap_or((0.0, c.duration));
+        LineChart {
+            x_label: "time (s)".into(),
+            y_label: "amplitude (deg)".into(),
+            series: vec![Series::styled(
+                "peak-to-peak amplitude",
+                t.clone(),
+                keep(c.pp),
+                SeriesStyle::Points,
+                0,
+            )],
+            right: Some(RightAxis {
+                label: "frequency (Hz)".into(),
+                series: vec![
+                    Series::styled(
+                        "frequency (9-cycle mean)",
+                        t,
+                        keep(c.f_smoothed),
+                        SeriesStyle::Line,
+                        1,
+                    ),
+                    Series::styled(
+                        format!("f_{{s}} = {} Hz", c.f_s),
+                        vec![t0, t1],
+                        vec![c.f_s, c.f_s],
+                        SeriesStyle::Dashed,
+                        7,
+                    ),
+                ],
+                range: None,
+            }),
+            x_range: window,
+            legend: true,
+            ..Default::default()
+        }
+    };
+    [
+        (format!("f_{{s}} = {} Hz: full course", c.f_s), chart(None)),
+        (
+            format!("f_{{s}} = {} Hz: onset of asynchrony", c.f_s),
+            chart(c.onset),
         ),
-        Series::styled(
-            "frequency (Hz, 9-cycle mean)",
-            c.t.to_vec(),
-            c.f_smoothed.to_vec(),
-            SeriesStyle::Line,
-            1,
-        ),
-        Series::styled(
-            format!("f_s = {} Hz", c.f_s),
-            vec![0.0, c.duration],
-            vec![c.f_s, c.f_s],
-            SeriesStyle::Dashed,
-            7,
-        ),
-    ];
-    if !c.kr.is_empty() {
-        let y = c.kr.iter().map(|k| k * 100.0).collect();
-        s.push(Series::styled(
-            "K_r × 100",
-            c.kr_t.to_vec(),
-            y,
-            SeriesStyle::Dashed,
-            3,
-        ));
-    }
-    let chart = |series| LineChart {
+    ]
+}
+
+/// The K_r schedule of each run (f_s, times, K_r), one colour per run: the
+/// panel above the courses (K_r has no unit to share an axis with).
+pub fn kr_schedules(runs: &[(f64, &[f64], &[f64])]) -> (String, LineChart) {
+    let series = runs
+        .iter()
+        .enumerate()
+        .map(|(i, (f_s, t, kr))| {
+            let label = format!("f_{{s}} = {f_s} Hz");
+            Series::styled(label, t.to_vec(), kr.to_vec(), SeriesStyle::Line, 2 + i)
+        })
+        .collect();
+    let chart = LineChart {
         x_label: "time (s)".into(),
-        y_label: "amplitude (deg) / frequency (Hz)".into(),
+        y_label: "K_{r}".into(),
         series,
-        legend: true,
+        y_range: Some((0.0, 1.0)),
+        legend: runs.len() > 1,
         ..Default::default()
     };
-    let full = chart(s.clone());
-    let mut onset = chart(s);
-    onset.x_range = c.onset;
-    [
-        (format!("f_s = {} Hz: full course", c.f_s), full),
-        (format!("f_s = {} Hz: onset of asynchrony", c.f_s), onset),
-    ]
+    ("K_{r} schedule".into(), chart)
 }
 
 /// Panels as small multiples.
@@ -390,7 +417,7 @@ pub fn muscle(m: &MuscleFigure) -> Result<String, String> {
         0,
     )];
     if let Some((fit, r2)) = m.fit {
-        let label = format!("Eq D.1 fit (R² = {r2:.3})");
+        let label = format!("Eq D.1 fit (R^{{2}} = {r2:.3})");
         c.push(Series::styled(
             label,
             ms(m.hold.0),
@@ -407,8 +434,8 @@ pub fn muscle(m: &MuscleFigure) -> Result<String, String> {
     let box_y: Vec<f64> = m.f_a_kpa.iter().chain(m.tetanus_kpa).copied().collect();
     let means = vec![m.means_kpa.0, m.means_kpa.1];
     let e = LineChart {
-        x_label: "1 = F_a (dSA), 2 = tetanus".into(),
-        y_label: "stress (kN/m²)".into(),
+        x_label: "1 = F_{a} (dSA), 2 = tetanus".into(),
+        y_label: "stress (kN/m^{2})".into(),
         series: vec![
             Series::styled("individuals", box_x, box_y, SeriesStyle::Points, 0),
             Series::styled("mean", vec![1.0, 2.0], means, SeriesStyle::Points, 1),
@@ -472,21 +499,27 @@ mod tests {
             t: &t,
             pp: &g,
             f_smoothed: &g,
-            kr_t: &t,
-            kr: &g,
             onset: Some((0.5, 1.5)),
         };
         let [(a, full), (b, onset)] = course_panels(&c);
         assert_eq!(
             (a.as_str(), b.as_str()),
             (
-                "f_s = 20 Hz: full course",
-                "f_s = 20 Hz: onset of asynchrony"
+                "f_{s} = 20 Hz: full course",
+                "f_{s} = 20 Hz: onset of asynchrony"
             )
         );
+        // amplitude left, frequency and f_s right; the onset keeps its window's cycles
+        let right = |c: &LineChart| c.right.as_ref().map(|r| r.series.len());
         assert_eq!(
-            (full.series.len(), full.x_range, onset.x_range),
-            (4, None, Some((0.5, 1.5)))
+            (full.series.len(), right(&full), full.x_range, onset.x_range),
+            (1, Some(2), None, Some((0.5, 1.5)))
+        );
+        assert_eq!(onset.series[0].x, [1.0]);
+        let (title, schedule) = kr_schedules(&[(20.0, &t, &g)]);
+        assert_eq!(
+            (title.as_str(), schedule.series.len()),
+            ("K_{r} schedule", 1)
         );
         assert!(multiples(&[(a, full), (b, onset)]).is_ok());
         let m = MuscleFigure {

@@ -45,8 +45,9 @@ pub struct ErrorBarChart {
 const ARROW: RGBColor = RGBColor(150, 150, 150);
 
 impl ErrorBarChart {
-    /// The data extent including error bars, arrows and lines, padded by 5 %.
-    fn extent(&self) -> ((f64, f64), (f64, f64)) {
+    /// The ranges drawn: the asked ones widened to every error bar, arrow
+    /// and line (nothing is clipped), padded by 5 % where the data set them.
+    pub fn ranges(&self) -> ((f64, f64), (f64, f64)) {
         let mut xs: Vec<f64> = Vec::new();
         let mut ys: Vec<f64> = Vec::new();
         for s in &self.points {
@@ -77,18 +78,16 @@ impl ErrorBarChart {
             xs.extend(l.x.iter().copied());
             ys.extend(l.y.iter().copied());
         }
-        (padded(&xs), padded(&ys))
+        (
+            style::axis_range(self.x_range, xs.into_iter(), 0.05),
+            style::axis_range(self.y_range, ys.into_iter(), 0.05),
+        )
     }
 
     /// Renders the chart as an SVG document.
     pub fn to_svg(&self) -> Result<String, String> {
-        let (ex, ey) = self.extent();
-        let (x0, x1) = self.x_range.unwrap_or(ex);
-        let (y0, y1) = self.y_range.unwrap_or(ey);
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, style::canvas()).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let ((x0, x1), (y0, y1)) = self.ranges();
+        style::draw_svg(style::canvas(), |root| {
             // every drawn point, bar end and line vertex counts as data
             let mut points: Vec<(f64, f64)> = Vec::new();
             for s in &self.points {
@@ -116,7 +115,7 @@ impl ErrorBarChart {
                 style::place_legend(&points, (x0, x1), (y0, y1), &labels, self.y_range.is_none());
             let y1 = if self.legend { legend.y_top } else { y1 };
             let mut chart =
-                style::xy_axes(&root, (x0, x1), (y0, y1), &self.x_label, &self.y_label)?;
+                style::xy_axes(root, (x0, x1), (y0, y1), &self.x_label, &self.y_label, None)?;
             // Arrows first, so points sit on top of them.
             let finite = |p: (f64, f64)| p.0.is_finite() && p.1.is_finite();
             let arrows: Vec<Arrow> = self
@@ -221,9 +220,8 @@ impl ErrorBarChart {
                     .draw()
                     .map_err(|e| e.to_string())?;
             }
-            root.present().map_err(|e| e.to_string())?;
-        }
-        Ok(svg)
+            Ok(())
+        })
     }
 }
 
@@ -244,22 +242,6 @@ pub fn arrow_head(from: (f64, f64), to: (f64, f64), size: f64) -> Option<Vec<(i3
         r(bx + px, by + py),
         r(bx - px, by - py),
     ])
-}
-
-fn padded(v: &[f64]) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &x in v.iter().filter(|x| x.is_finite()) {
-        lo = lo.min(x);
-        hi = hi.max(x);
-    }
-    if !lo.is_finite() {
-        return (0.0, 1.0);
-    }
-    if hi - lo < 1e-12 {
-        return (lo - 0.5, hi + 0.5);
-    }
-    let pad = 0.05 * (hi - lo);
-    (lo - pad, hi + pad)
 }
 
 #[cfg(test)]
@@ -293,7 +275,7 @@ mod tests {
             }],
             ..Default::default()
         };
-        let ((x0, x1), (y0, y1)) = c.extent();
+        let ((x0, x1), (y0, y1)) = c.ranges();
         assert!(x0 < 1.0 && x1 > 5.0);
         assert!(y0 < 0.0 && y1 > 3.0);
     }

@@ -58,18 +58,14 @@ impl Heatmap {
     /// One heatmap with its colour bar.
     pub fn to_svg(&self) -> Result<String, String> {
         self.check()?;
-        let mut svg = String::new();
-        {
-            let (width, _) = style::canvas();
-            let root = SVGBackend::with_string(&mut svg, style::canvas()).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (width, _) = style::canvas();
+        style::draw_svg(style::canvas(), |root| {
             let (main, bar) = root.split_horizontally(width - 90);
             let limits = self.limits();
             self.draw(&main, limits, None)?;
             colour_bar(&bar, limits, &self.z_label)?;
-            root.present().map_err(|e| e.to_string())?;
-        }
-        Ok(svg)
+            Ok(())
+        })
     }
 
     /// Panels on a grid (row-major, `cols` per row) sharing one colour scale and bar.
@@ -91,19 +87,15 @@ impl Heatmap {
         // as wide and tall as still prints the tick labels readably
         let row = 250.min((style::READABLE_HEIGHT - 20) / rows as u32);
         let (w, h) = (style::READABLE_WIDTH, row * rows as u32 + 20);
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
+        style::draw_svg((w, h), |root| {
             let (main, bar) = root.split_horizontally(w - 90);
             let areas = main.split_evenly((rows, cols));
             for (area, (title, p)) in areas.iter().zip(panels) {
                 p.draw(area, limits, Some(title))?;
             }
             colour_bar(&bar, limits, &panels[0].1.z_label)?;
-            root.present().map_err(|e| e.to_string())?;
-        }
-        Ok(svg)
+            Ok(())
+        })
     }
 
     fn draw<DB: DrawingBackend>(
@@ -188,20 +180,50 @@ impl Heatmap {
             }
             .map_err(|e| e.to_string())?;
         }
+        // a value beyond a fixed colour scale is marked, never silently saturated
+        let beyond: Vec<(f64, f64)> = cells_beyond(&self.z, self.z_range)
+            .map(|(ix, iy)| (self.x[ix], self.y[iy]))
+            .collect();
+        chart
+            .draw_series(
+                beyond
+                    .iter()
+                    .map(|&p| Cross::new(p, 4, WHITE.stroke_width(2))),
+            )
+            .map_err(|e| e.to_string())?;
+        let mut keys: Vec<(RGBColor, String)> = Vec::new();
         if let Some(label) = &self.missing_label {
             if self.z.iter().flatten().any(|v| !v.is_finite()) {
-                area.draw(&Rectangle::new([(70, 16), (82, 28)], MISSING.filled()))
-                    .map_err(|e| e.to_string())?;
-                area.draw(&Text::new(
-                    label.clone(),
-                    (86, 16),
-                    (style::FONT, style::TICK_SIZE),
-                ))
-                .map_err(|e| e.to_string())?;
+                keys.push((MISSING, label.clone()));
             }
+        }
+        if let (false, Some((lo, hi))) = (beyond.is_empty(), self.z_range) {
+            let range = format!("{}–{}", style::tick(&lo), style::tick(&hi));
+            keys.push((BLACK, format!("×: outside the scale {range}")));
+        }
+        for (k, (colour, label)) in keys.into_iter().enumerate() {
+            let y = 16 + 16 * k as i32;
+            area.draw(&Rectangle::new([(70, y), (82, y + 12)], colour.filled()))
+                .map_err(|e| e.to_string())?;
+            area.draw(&Text::new(label, (86, y), (style::FONT, style::TICK_SIZE)))
+                .map_err(|e| e.to_string())?;
         }
         Ok(())
     }
+}
+
+/// The cells (ix, iy) whose finite value lies outside the fixed colour
+/// scale `z_range`.
+fn cells_beyond(
+    z: &[Vec<f64>],
+    z_range: Option<(f64, f64)>,
+) -> impl Iterator<Item = (usize, usize)> + '_ {
+    z.iter().enumerate().flat_map(move |(iy, row)| {
+        row.iter().enumerate().filter_map(move |(ix, v)| {
+            let (lo, hi) = z_range?;
+            (v.is_finite() && (*v < lo || *v > hi)).then_some((ix, iy))
+        })
+    })
 }
 
 fn colour_bar<DB: DrawingBackend>(
@@ -281,6 +303,23 @@ mod tests {
             crate::style::svg_texts(&grid).iter().any(|t| t == "a"),
             "panel title missing"
         );
+        // a value beyond a fixed scale is marked and counted, not saturated silently
+        let fixed = Heatmap {
+            z_range: Some((0.0, 0.5)),
+            ..map.clone()
+        };
+        assert_eq!(
+            cells_beyond(&fixed.z, fixed.z_range).collect::<Vec<_>>(),
+            [(2, 0)]
+        );
+        let svg = fixed.to_svg().unwrap();
+        assert!(
+            crate::style::svg_texts(&svg)
+                .iter()
+                .any(|t| t == "×: outside the scale 0.0–0.5"),
+            "no flag"
+        );
+        assert_eq!(cells_beyond(&map.z, None).count(), 0);
         let bad = Heatmap {
             z: vec![vec![1.0]],
             ..map

@@ -68,7 +68,7 @@ pub fn grid(panels: &[(String, String)], cols: usize) -> Result<String, String> 
         out.push('\n');
     }
     out.push_str("</svg>\n");
-    Ok(out)
+    Ok(crate::markup::typeset(&out))
 }
 
 /// Anything that draws itself as an SVG document.

@@ -21,11 +21,13 @@ fn hex(c: plotters::style::RGBColor) -> String {
     format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2)
 }
 
-/// Text, centred at (x, y), one `<tspan>` per line of `label` (lines split at '\n').
-fn text(out: &mut String, x: f64, y: f64, label: &str, size: u32, anchor: &str) {
+/// Text, centred vertically at (x, y), one `<tspan>` per line of `label`
+/// (lines split at '\n'); returns the box it covers, estimated.
+fn text(out: &mut String, x: f64, y: f64, label: &str, size: impl Into<f64>, anchor: &str) -> Rect {
+    let size: f64 = size.into();
     let lines: Vec<&str> = label.split('\n').collect();
-    let lh = size as f64 * 1.2;
-    let y0 = y - lh * (lines.len() as f64 - 1.0) / 2.0 + size as f64 * 0.35;
+    let lh = size * 1.2;
+    let y0 = y - lh * (lines.len() as f64 - 1.0) / 2.0 + size * 0.35;
     let _ = write!(
         out,
         "<text font-family=\"{}\" font-size=\"{size}\" text-anchor=\"{anchor}\" fill=\"{INK}\">",
@@ -40,6 +42,39 @@ fn text(out: &mut String, x: f64, y: f64, label: &str, size: u32, anchor: &str) 
         );
     }
     out.push_str("</text>\n");
+    text_box(x, y, label, size, anchor)
+}
+
+/// The box [`text`] covers with `label`, estimated.
+fn text_box(x: f64, y: f64, label: &str, size: f64, anchor: &str) -> Rect {
+    let lines: Vec<&str> = label.split('\n').collect();
+    let w = lines
+        .iter()
+        .map(|l| text_width(l, size))
+        .fold(0.0, f64::max);
+    let x0 = match anchor {
+        "start" => x,
+        "end" => x - w,
+        _ => x - w / 2.0,
+    };
+    let h = size * 1.2 * lines.len() as f64;
+    Rect(x0, y - h / 2.0, x0 + w, y + h / 2.0)
+}
+
+/// A label's width at `size`, estimated generously from its printed
+/// characters (the figure font averages under half an em).
+fn text_width(label: &str, size: f64) -> f64 {
+    crate::markup::plain(label).chars().count() as f64 * 0.5 * size
+}
+
+/// An axis-aligned box (x0, y0, x1, y1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rect(pub f64, pub f64, pub f64, pub f64);
+
+impl Rect {
+    fn overlaps(&self, o: &Rect) -> bool {
+        self.0 < o.2 && o.0 < self.2 && self.1 < o.3 && o.1 < self.3
+    }
 }
 
 fn svg_open(w: f64, h: f64) -> String {
@@ -48,12 +83,19 @@ fn svg_open(w: f64, h: f64) -> String {
     )
 }
 
-/// Greedy word wrap at `width` characters.
+/// The closed document, its markup typeset.
+fn finish(mut out: String) -> String {
+    out.push_str("</svg>\n");
+    crate::markup::typeset(&out)
+}
+
+/// Greedy word wrap at `width` printed characters (markup not counted).
 pub fn wrap(s: &str, width: usize) -> Vec<String> {
+    let printed = |t: &str| crate::markup::plain(t).chars().count();
     let mut lines = Vec::new();
     let mut cur = String::new();
     for w in s.split_whitespace() {
-        if !cur.is_empty() && cur.chars().count() + 1 + w.chars().count() > width {
+        if !cur.is_empty() && printed(&cur) + 1 + printed(w) > width {
             lines.push(std::mem::take(&mut cur));
         }
         if !cur.is_empty() {
@@ -112,8 +154,7 @@ pub fn placeholder_svg(number: &str, original: &str, why: &str) -> String {
         );
         y += lh;
     }
-    out.push_str("</svg>\n");
-    out
+    finish(out)
 }
 
 /// Shape of a block-diagram node.
@@ -161,80 +202,208 @@ pub struct BlockDiagram {
     pub note: Option<String>,
 }
 
-const CELL_W: f64 = 195.0;
-const CELL_H: f64 = 95.0;
-const BOX_W: f64 = 138.0;
-const BOX_H: f64 = 52.0;
-const MARGIN: f64 = 30.0;
+/// Text of a block diagram: the size of the figure's tick labels at
+/// [`style::READABLE_WIDTH`], so a diagram no wider prints it at 7 pt or more.
+const TEXT: f64 = style::TICK_SIZE as f64 / 1.24 + 0.6;
+const LINE: f64 = TEXT * 1.2;
+const MARGIN: f64 = 10.0;
+/// Radius of a junction's circle.
+const JUNCTION: f64 = 16.0;
 
-impl Node {
-    fn centre(&self) -> (f64, f64) {
+/// The grid a block diagram is laid out on: as wide as prints readably,
+/// split into equal columns; each box a share of its cell, as tall as its
+/// longest wrapped label.
+struct Grid {
+    cell_w: f64,
+    cell_h: f64,
+    box_w: f64,
+    box_h: f64,
+    top: f64,
+}
+
+impl Grid {
+    fn point(&self, (c, r): (f64, f64)) -> (f64, f64) {
         (
-            MARGIN + CELL_W * (self.col + 0.5),
-            MARGIN + CELL_H * (self.row + 0.5),
+            MARGIN + self.cell_w * (c + 0.5),
+            self.top + self.cell_h * (r + 0.5),
         )
     }
+    /// Characters a box's line holds (the font's average width, where
+    /// [`text_width`] errs wide to keep texts apart).
+    fn box_chars(&self) -> usize {
+        ((self.box_w - 8.0) / (0.44 * TEXT)).floor().max(4.0) as usize
+    }
+}
+
+/// A label re-wrapped to `chars` a line, keeping its own line breaks.
+fn wrapped(label: &str, chars: usize) -> String {
+    label
+        .split('\n')
+        .flat_map(|l| {
+            let w = wrap(l, chars);
+            if w.is_empty() { vec![String::new()] } else { w }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+impl Node {
     /// Where a line from the centre towards (tx, ty) leaves the node.
-    fn border(&self, tx: f64, ty: f64) -> (f64, f64) {
-        let (cx, cy) = self.centre();
+    fn border(&self, g: &Grid, tx: f64, ty: f64) -> (f64, f64) {
+        let (cx, cy) = g.point((self.col, self.row));
         let (dx, dy) = (tx - cx, ty - cy);
         let len = (dx * dx + dy * dy).sqrt();
         if len < 1e-9 {
             return (cx, cy);
         }
+        let half_h = if self.shape == Shape::Text {
+            LINE
+        } else {
+            g.box_h / 2.0
+        };
         let t = match self.shape {
-            Shape::Junction => 16.0 / len,
-            Shape::Text => (BOX_W / 2.0 / dx.abs().max(1e-9)).min(12.0 / dy.abs().max(1e-9)),
-            _ => (BOX_W / 2.0 / dx.abs().max(1e-9)).min(BOX_H / 2.0 / dy.abs().max(1e-9)),
+            Shape::Junction => JUNCTION / len,
+            _ => (g.box_w / 2.0 / dx.abs().max(1e-9)).min(half_h / dy.abs().max(1e-9)),
         };
         (cx + t * dx, cy + t * dy)
     }
     /// Where a path arriving from bend point (px, py) meets the node: straight
     /// down/up or across when the point lies within the box's extent.
-    fn border_from(&self, px: f64, py: f64) -> (f64, f64) {
-        let (cx, cy) = self.centre();
+    fn border_from(&self, g: &Grid, px: f64, py: f64) -> (f64, f64) {
+        let (cx, cy) = g.point((self.col, self.row));
+        let (hw, hh) = (g.box_w / 2.0, g.box_h / 2.0);
         if matches!(self.shape, Shape::Block | Shape::Device) {
-            if (px - cx).abs() <= BOX_W / 2.0 - 4.0 && (py - cy).abs() > BOX_H / 2.0 {
-                return (px, cy + (py - cy).signum() * BOX_H / 2.0);
+            if (px - cx).abs() <= hw - 4.0 && (py - cy).abs() > hh {
+                return (px, cy + (py - cy).signum() * hh);
             }
-            if (py - cy).abs() <= BOX_H / 2.0 - 4.0 && (px - cx).abs() > BOX_W / 2.0 {
-                return (cx + (px - cx).signum() * BOX_W / 2.0, py);
+            if (py - cy).abs() <= hh - 4.0 && (px - cx).abs() > hw {
+                return (cx + (px - cx).signum() * hw, py);
             }
         }
-        self.border(px, py)
+        self.border(g, px, py)
+    }
+    /// The box the node's shape covers.
+    fn outline(&self, g: &Grid) -> Rect {
+        let (cx, cy) = g.point((self.col, self.row));
+        let (hw, hh) = match self.shape {
+            Shape::Junction => (JUNCTION, JUNCTION),
+            _ => (g.box_w / 2.0, g.box_h / 2.0),
+        };
+        Rect(cx - hw, cy - hh, cx + hw, cy + hh)
     }
 }
 
-fn grid_point((c, r): (f64, f64)) -> (f64, f64) {
-    (MARGIN + CELL_W * (c + 0.5), MARGIN + CELL_H * (r + 0.5))
+/// A drawn block diagram, with the boxes its text and its nodes cover.
+pub struct Drawn {
+    pub svg: String,
+    /// Each text's box, and the node it belongs to (`None`: an edge label
+    /// or the note).
+    pub texts: Vec<(Rect, Option<usize>)>,
+    pub nodes: Vec<Rect>,
+}
+
+impl Drawn {
+    /// Texts that overlap another text or a node not their own.
+    pub fn overlaps(&self) -> Vec<String> {
+        let mut found = Vec::new();
+        for (i, (a, own)) in self.texts.iter().enumerate() {
+            for (b, _) in &self.texts[i + 1..] {
+                if a.overlaps(b) {
+                    found.push(format!("text {a:?} overlaps text {b:?}"));
+                }
+            }
+            for (k, n) in self.nodes.iter().enumerate() {
+                if *own != Some(k) && a.overlaps(n) {
+                    found.push(format!("text {a:?} overlaps node {n:?}"));
+                }
+            }
+        }
+        found
+    }
 }
 
 impl BlockDiagram {
     pub fn to_svg(&self) -> Result<String, String> {
+        Ok(self.draw()?.svg)
+    }
+
+    /// The grid and the node labels wrapped to its boxes.
+    fn layout(&self) -> (Grid, Vec<String>) {
+        let cols = self.nodes.iter().map(|n| n.col).fold(0.0, f64::max) + 1.0;
+        let cell_w = (style::READABLE_WIDTH as f64 - 2.0 * MARGIN) / cols;
+        let mut g = Grid {
+            cell_w,
+            cell_h: 0.0,
+            box_w: cell_w * 0.76,
+            box_h: 0.0,
+            top: MARGIN + 2.0 * LINE,
+        };
+        let chars = g.box_chars();
+        let labels: Vec<String> = self
+            .nodes
+            .iter()
+            .map(|n| match n.shape {
+                Shape::Junction => n.label.clone(),
+                _ => wrapped(&n.label, chars),
+            })
+            .collect();
+        let lines = labels
+            .iter()
+            .map(|l| l.split('\n').count())
+            .max()
+            .unwrap_or(1);
+        g.box_h = LINE * lines as f64 + 10.0;
+        // room between rows for two lines of edge labels
+        g.cell_h = g.box_h + 2.0 * LINE + 14.0;
+        (g, labels)
+    }
+
+    /// Lays the diagram out as wide as prints readably, its labels wrapped
+    /// to the boxes and the edge labels where they cover no box.
+    pub fn draw(&self) -> Result<Drawn, String> {
         if self.nodes.is_empty() {
             return Err("a block diagram needs nodes".into());
         }
         let find = |id: &str| {
             self.nodes
                 .iter()
-                .find(|n| n.id == id)
+                .position(|n| n.id == id)
                 .ok_or_else(|| format!("edge names unknown node `{id}`"))
         };
-        let cols = self.nodes.iter().map(|n| n.col).fold(0.0, f64::max) + 1.0;
-        let rows = self.nodes.iter().map(|n| n.row).fold(0.0, f64::max) + 1.0;
-        let w = 2.0 * MARGIN + CELL_W * cols;
-        let h = 2.0 * MARGIN + CELL_H * rows + if self.note.is_some() { 30.0 } else { 0.0 };
+        let (g, labels) = self.layout();
+        // every node and every bend of an edge inside the drawing
+        let bends = self
+            .edges
+            .iter()
+            .flat_map(|e| e.via.iter().map(|v| v.1 + 0.75));
+        let rows = self
+            .nodes
+            .iter()
+            .map(|n| n.row + 1.0)
+            .chain(bends)
+            .fold(0.0, f64::max);
+        let w = style::READABLE_WIDTH as f64;
+        let note = self
+            .note
+            .as_ref()
+            .map(|n| wrapped(n, ((w - 2.0 * MARGIN) / (0.5 * TEXT)) as usize));
+        let note_h = note
+            .as_ref()
+            .map_or(0.0, |n| LINE * n.split('\n').count() as f64 + 10.0);
+        let h = g.top + g.cell_h * rows + note_h + MARGIN;
         let mut out = svg_open(w, h);
+        let mut texts = Vec::new();
+        let outlines: Vec<Rect> = self.nodes.iter().map(|n| n.outline(&g)).collect();
         for e in &self.edges {
-            let (a, b) = (find(&e.from)?, find(&e.to)?);
-            let mut pts: Vec<(f64, f64)> = e.via.iter().map(|&p| grid_point(p)).collect();
+            let (a, b) = (&self.nodes[find(&e.from)?], &self.nodes[find(&e.to)?]);
+            let mut pts: Vec<(f64, f64)> = e.via.iter().map(|&p| g.point(p)).collect();
             if pts.is_empty() {
-                let (ca, cb) = (a.centre(), b.centre());
-                pts = vec![a.border(cb.0, cb.1), b.border(ca.0, ca.1)];
+                let (ca, cb) = (g.point((a.col, a.row)), g.point((b.col, b.row)));
+                pts = vec![a.border(&g, cb.0, cb.1), b.border(&g, ca.0, ca.1)];
             } else {
                 let (first, last) = (pts[0], pts[pts.len() - 1]);
-                pts.insert(0, a.border_from(first.0, first.1));
-                pts.push(b.border_from(last.0, last.1));
+                pts.insert(0, a.border_from(&g, first.0, first.1));
+                pts.push(b.border_from(&g, last.0, last.1));
             }
             let d: Vec<String> = pts
                 .iter()
@@ -252,89 +421,92 @@ impl BlockDiagram {
                 d.concat()
             );
             if !e.label.is_empty() {
-                // Label the longest segment, above its midpoint.
-                let seg = (0..pts.len() - 1)
-                    .max_by(|&i, &j| {
-                        let l = |k: usize| (pts[k + 1].0 - pts[k].0).hypot(pts[k + 1].1 - pts[k].1);
-                        l(i).total_cmp(&l(j))
-                    })
-                    .unwrap_or(0);
-                let (mx, my) = (
-                    (pts[seg].0 + pts[seg + 1].0) / 2.0,
-                    (pts[seg].1 + pts[seg + 1].1) / 2.0,
-                );
-                let vertical = (pts[seg + 1].0 - pts[seg].0).abs() < 1.0;
-                let lines = e.label.split('\n').count() as f64;
-                if vertical {
-                    text(
-                        &mut out,
-                        mx + 6.0,
-                        my,
-                        &e.label,
-                        style::TICK_SIZE - 1,
-                        "start",
-                    );
-                } else {
-                    text(
-                        &mut out,
-                        mx,
-                        my - 8.0 - 7.0 * (lines - 1.0),
-                        &e.label,
-                        style::TICK_SIZE - 1,
-                        "middle",
-                    );
-                }
+                texts.push((edge_label(&mut out, &g, &pts, &e.label, &outlines), None));
             }
         }
-        for n in &self.nodes {
-            let (cx, cy) = n.centre();
+        for (k, n) in self.nodes.iter().enumerate() {
+            let (cx, cy) = g.point((n.col, n.row));
             let stroke = n
                 .colour
                 .map(|c| hex(style::series_colour(c)))
                 .unwrap_or_else(|| INK.to_string());
+            let Rect(x0, y0, x1, y1) = outlines[k];
             match n.shape {
                 Shape::Block | Shape::Device => {
-                    let r = if n.shape == Shape::Device { 12 } else { 2 };
-                    let fill = if n.shape == Shape::Device {
-                        "#EEF4FA"
+                    let (r, fill) = if n.shape == Shape::Device {
+                        (12, "#EEF4FA")
                     } else {
-                        "#FFFFFF"
+                        (2, "#FFFFFF")
                     };
                     let _ = writeln!(
                         out,
-                        "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{BOX_W}\" height=\"{BOX_H}\" rx=\"{r}\" fill=\"{fill}\" stroke=\"{stroke}\" stroke-width=\"1.8\"/>",
-                        cx - BOX_W / 2.0,
-                        cy - BOX_H / 2.0
+                        "<rect x=\"{x0:.1}\" y=\"{y0:.1}\" width=\"{:.1}\" height=\"{:.1}\" rx=\"{r}\" fill=\"{fill}\" stroke=\"{stroke}\" stroke-width=\"1.8\"/>",
+                        x1 - x0,
+                        y1 - y0
                     );
                 }
                 Shape::Junction => {
                     let _ = writeln!(
                         out,
-                        "<circle cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"16\" fill=\"#FFFFFF\" stroke=\"{stroke}\" stroke-width=\"1.8\"/>"
+                        "<circle cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"{JUNCTION}\" fill=\"#FFFFFF\" stroke=\"{stroke}\" stroke-width=\"1.8\"/>"
                     );
                 }
                 Shape::Text => {}
             }
             let size = if n.shape == Shape::Junction {
-                style::LABEL_SIZE + 2
+                style::LABEL_SIZE as f64
             } else {
-                style::TICK_SIZE
+                TEXT
             };
-            text(&mut out, cx, cy, &n.label, size, "middle");
+            texts.push((text(&mut out, cx, cy, &labels[k], size, "middle"), Some(k)));
         }
-        if let Some(note) = &self.note {
-            text(
-                &mut out,
-                w / 2.0,
-                h - 24.0,
-                note,
-                style::TICK_SIZE,
-                "middle",
-            );
+        if let Some(note) = &note {
+            let y = h - MARGIN - note_h / 2.0;
+            texts.push((text(&mut out, w / 2.0, y, note, TEXT, "middle"), None));
         }
-        out.push_str("</svg>\n");
-        Ok(out)
+        Ok(Drawn {
+            svg: finish(out),
+            texts,
+            nodes: outlines,
+        })
     }
+}
+
+/// An edge's label, on the longest segment of its path `pts`: beside a
+/// vertical one; above a horizontal one, or, when it does not fit between
+/// the boxes there, above the boxes' tops.
+fn edge_label(out: &mut String, g: &Grid, pts: &[(f64, f64)], label: &str, boxes: &[Rect]) -> Rect {
+    let seg = (0..pts.len() - 1)
+        .max_by(|&i, &j| {
+            let l = |k: usize| (pts[k + 1].0 - pts[k].0).hypot(pts[k + 1].1 - pts[k].1);
+            l(i).total_cmp(&l(j))
+        })
+        .unwrap_or(0);
+    let (a, b) = (pts[seg], pts[seg + 1]);
+    let (mx, my) = ((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0);
+    let lines = label.split('\n').count() as f64;
+    if (b.0 - a.0).abs() < 1.0 {
+        return text(out, mx + 5.0, my, label, TEXT, "start");
+    }
+    if (b.1 - a.1).abs() >= 1.0 {
+        // a slanted segment leaves free the quadrant right of its midpoint
+        // above it when it falls to the right, below when it rises
+        let falls = (b.1 - a.1) / (b.0 - a.0) > 0.0;
+        let dy = (4.0 + LINE * lines / 2.0) * if falls { -1.0 } else { 1.0 };
+        return text(out, mx + 4.0, my + dy, label, TEXT, "start");
+    }
+    let above = |y: f64| y - 4.0 - LINE * lines / 2.0;
+    let beside = text_box(mx, above(my), label, TEXT, "middle");
+    if !boxes.iter().any(|r| r.overlaps(&beside)) {
+        return text(out, mx, above(my), label, TEXT, "middle");
+    }
+    // above the tops of the boxes the segment runs between
+    let top = boxes
+        .iter()
+        .filter(|r| r.1 <= my && my <= r.3)
+        .map(|r| r.1)
+        .fold(my - g.box_h / 2.0, f64::min);
+    text(out, mx, above(top), label, TEXT, "middle")
 }
 
 /// A zigzag spring from (x0, y) to (x1, y).
@@ -428,7 +600,7 @@ fn wing(out: &mut String, x: f64, y: f64) {
         out,
         x + 64.0,
         y + 44.0,
-        "wing: inertia I_t,\naero torque Γ|θ̇|θ̇",
+        "wing: inertia I_{t},\naero torque Γ|θ̇|θ̇",
         style::TICK_SIZE - 1,
         "middle",
     );
@@ -446,13 +618,15 @@ pub enum Arrangement {
 /// torques on the wing. `damping` adds a loss label to the spring (e.g.
 /// "k(1 + iγ)" for structural damping).
 pub fn spring_wing_svg(arrangements: &[Arrangement], damping: Option<&str>) -> String {
+    // one above the other, so each prints at the size it is drawn
     let (pw, ph) = (400.0, 230.0);
-    let w = pw * arrangements.len().max(1) as f64;
-    let mut out = svg_open(w, ph);
+    let h = ph * arrangements.len().max(1) as f64;
+    let mut out = svg_open(pw, h);
     let orange = hex(style::PALETTE[1]);
     let green = hex(style::PALETTE[2]);
     for (i, a) in arrangements.iter().enumerate() {
-        let x0 = pw * i as f64;
+        let _ = writeln!(out, "<g transform=\"translate(0 {:.0})\">", ph * i as f64);
+        let x0 = 0.0;
         let y = 110.0;
         ground_v(&mut out, x0 + 30.0, 50.0, 170.0);
         match a {
@@ -506,7 +680,7 @@ pub fn spring_wing_svg(arrangements: &[Arrangement], damping: Option<&str>) -> S
                     &mut out,
                     x0 + 120.0,
                     y + 72.0,
-                    &format!("spring {}", damping.unwrap_or("k_p")),
+                    &format!("spring {}", damping.unwrap_or("k_{p}")),
                     style::TICK_SIZE,
                     "middle",
                 );
@@ -552,16 +726,16 @@ pub fn spring_wing_svg(arrangements: &[Arrangement], damping: Option<&str>) -> S
                     &mut out,
                     x0 + 182.0,
                     y + 32.0,
-                    &format!("spring {}", damping.unwrap_or("k_s")),
+                    &format!("spring {}", damping.unwrap_or("k_{s}")),
                     style::TICK_SIZE,
                     "middle",
                 );
                 wing(&mut out, x0 + 250.0, y);
             }
         }
+        out.push_str("</g>\n");
     }
-    out.push_str("</svg>\n");
-    out
+    finish(out)
 }
 
 /// A generalised Maxwell model: a parallel spring and one spring–dashpot
@@ -644,8 +818,7 @@ pub fn maxwell_svg(parallel_spring: &str, branches: &[(&str, &str, &str)]) -> St
             );
         }
     }
-    out.push_str("</svg>\n");
-    out
+    finish(out)
 }
 
 #[cfg(test)]
@@ -666,6 +839,8 @@ mod tests {
         assert_eq!(wrap("aa bb cc dd", 5), ["aa bb", "cc dd"]);
         assert_eq!(wrap("", 5), Vec::<String>::new());
         assert_eq!(wrap("averyverylongword x", 4), ["averyverylongword", "x"]);
+        // a script's braces take no room on the line
+        assert_eq!(wrap("k_{s} and k_{p}", 11), ["k_{s} and k_{p}"]);
     }
 
     #[test]
@@ -725,13 +900,11 @@ mod tests {
                 && s.contains("<circle")
         );
         assert!(s.contains("stroke-dasharray=\"6 4\""));
-        // Arrows end on the box border, not at the centre: the circle of `sum` is centred at x = 30 + 195·1.5.
+        // Arrows end on the node's border, not at its centre
+        let (g, _) = d.layout();
+        let (cx, cy) = g.point((1.0, 0.0));
         assert!(
-            s.contains(&format!(
-                "L {:.1} {:.1}",
-                30.0 + 195.0 * 1.5 - 16.0,
-                30.0 + 95.0 * 0.5
-            )),
+            s.contains(&format!("L {:.1} {cy:.1}", cx - JUNCTION)),
             "{s}"
         );
         d.edges.push(Edge {
@@ -753,7 +926,7 @@ mod tests {
                 && s.contains("series spring-wing")
                 && s.contains("k(1 + iγ)")
         );
-        assert_eq!(svg_size(&s), Some((800.0, 230.0)));
+        assert_eq!(svg_size(&s), Some((400.0, 460.0)));
         let m = maxwell_svg("E_o", &[("E_2", "η_2", ""), ("E_3", "η_3", "negative")]);
         assert!(m.contains("E_o") && m.contains("η_3") && m.contains("negative"));
     }

@@ -49,14 +49,7 @@ pub fn with_canvas<R>(size: (u32, u32), draw: impl FnOnce() -> R) -> R {
 pub fn smallest_printed_text(svg: &str) -> Option<f64> {
     let (w, h) = crate::panels::size(svg).ok()?;
     let scale = (PRINT_WIDTH_PT / w).min(PRINT_HEIGHT_PT / h);
-    svg.match_indices("font-size=\"")
-        .filter_map(|(i, key)| {
-            let rest = &svg[i + key.len()..];
-            rest[..rest.find('"')?]
-                .trim_end_matches("px")
-                .parse::<f64>()
-                .ok()
-        })
+    crate::markup::font_sizes(svg)
         .reduce(f64::min)
         .map(|px| px * scale)
 }
@@ -72,6 +65,21 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(240, 228, 66),
     RGBColor(0, 0, 0),
 ];
+
+/// The name of palette colour `i` (as [`series_colour`] cycles), for a
+/// caption that says which trace is which.
+pub fn colour_name(i: usize) -> &'static str {
+    [
+        "blue",
+        "vermillion",
+        "bluish green",
+        "reddish purple",
+        "orange",
+        "sky blue",
+        "yellow",
+        "black",
+    ][i % PALETTE.len()]
+}
 
 /// Colour of the i-th series (cycles through the palette).
 pub fn series_colour(i: usize) -> RGBColor {
@@ -105,25 +113,32 @@ pub fn sequential(t: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-/// The text content of every `<text>` element of an SVG (for tests).
+/// The text content of every `<text>` element of an SVG, its spans joined
+/// (for tests).
 #[cfg(test)]
 pub(crate) fn svg_texts(svg: &str) -> Vec<String> {
-    svg.split("</text>")
-        .filter_map(|s| s.rsplit('>').next())
-        .map(|t| t.trim().to_string())
+    svg.split("<text")
+        .skip(1)
+        .filter_map(|s| Some(&s[s.find('>')? + 1..s.find("</text>")?]))
+        .map(|inner| {
+            let mut text = String::new();
+            let mut in_tag = false;
+            for c in inner.chars() {
+                match c {
+                    '<' => in_tag = true,
+                    '>' => in_tag = false,
+                    c if !in_tag => text.push(c),
+                    _ => {}
+                }
+            }
+            text.trim().to_string()
+        })
         .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn an_exponent_is_raised() {
-        assert_eq!(superscript("−1.745"), "⁻¹·⁷⁴⁵");
-        assert_eq!(superscript("-0.30"), "⁻⁰·³⁰");
-        assert_eq!(superscript("2"), "²");
-    }
 
     #[test]
     fn a_tick_at_zero_never_reads_negative() {
@@ -142,23 +157,6 @@ mod tests {
     }
 }
 
-/// A number written as an exponent in a chart's text, where no markup
-/// raises it: `−1.745` becomes `⁻¹·⁷⁴⁵`.
-pub fn superscript(exponent: &str) -> String {
-    exponent
-        .chars()
-        .map(|c| match c {
-            '0'..='9' => {
-                ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'][c as usize - '0' as usize]
-            }
-            '-' | '−' => '⁻',
-            '+' => '⁺',
-            '.' => '·',
-            other => other,
-        })
-        .collect()
-}
-
 /// A tick label as plotters prints it, except that a tick within rounding of
 /// zero reads `0.0`, never `-0.0`.
 pub fn tick(v: &f64) -> String {
@@ -170,31 +168,60 @@ pub fn tick(v: &f64) -> String {
     }
 }
 
+/// An SVG document of `size` drawn on white by `draw`, with the markup of
+/// its text typeset ([`crate::markup`]): every chart is drawn through here.
+pub fn draw_svg(
+    size: (u32, u32),
+    draw: impl FnOnce(
+        &plotters::prelude::DrawingArea<plotters::prelude::SVGBackend<'_>, plotters::coord::Shift>,
+    ) -> Result<(), String>,
+) -> Result<String, String> {
+    use plotters::prelude::*;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        draw(&root)?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(crate::markup::typeset(&svg))
+}
+
+/// Width of a y axis's ticks and label beside the plot.
+pub const Y_LABEL_AREA: u32 = 56;
+
+/// Cartesian axes over two `f64` ranges.
+pub type XY = plotters::prelude::Cartesian2d<
+    plotters::coord::types::RangedCoordf64,
+    plotters::coord::types::RangedCoordf64,
+>;
+
+/// The axes of an x–y chart: a left y axis, and a right one when a chart
+/// draws a second unit.
+pub type Axes<'a, DB> = plotters::chart::DualCoordChartContext<'a, DB, XY, XY>;
+
 /// Axes of an x–y chart on `area`: the shared margins, unmeshed, labelled in
-/// the figure font.
+/// the figure font; `right` adds a second y axis (label, range) at the right.
+/// Series are drawn in the left axis's coordinates.
 pub fn xy_axes<'a, DB: plotters::prelude::DrawingBackend>(
     area: &'a plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
     (x0, x1): (f64, f64),
     (y0, y1): (f64, f64),
     x_label: &str,
     y_label: &str,
-) -> Result<
-    plotters::prelude::ChartContext<
-        'a,
-        DB,
-        plotters::prelude::Cartesian2d<
-            plotters::coord::types::RangedCoordf64,
-            plotters::coord::types::RangedCoordf64,
-        >,
-    >,
-    String,
-> {
-    let mut chart = plotters::prelude::ChartBuilder::on(area)
+    right: Option<(&str, (f64, f64))>,
+) -> Result<Axes<'a, DB>, String> {
+    let chart = plotters::prelude::ChartBuilder::on(area)
         .margin(12)
         .x_label_area_size(44)
-        .y_label_area_size(56)
+        .y_label_area_size(Y_LABEL_AREA)
+        .right_y_label_area_size(if right.is_some() { Y_LABEL_AREA } else { 0 })
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
+    // the right label area passes to the second axis here, so the left
+    // axis's mesh (drawn after) labels the left side only
+    let (label, (r0, r1)) = right.unwrap_or(("", (y0, y1)));
+    let mut chart = chart.set_secondary_coord(x0..x1, r0..r1);
     chart
         .configure_mesh()
         .disable_mesh()
@@ -206,19 +233,63 @@ pub fn xy_axes<'a, DB: plotters::prelude::DrawingBackend>(
         .y_label_formatter(&tick)
         .draw()
         .map_err(|e| e.to_string())?;
+    if right.is_some() {
+        chart
+            .configure_secondary_axes()
+            .y_desc(label)
+            .axis_desc_style((FONT, LABEL_SIZE))
+            .label_style((FONT, TICK_SIZE))
+            .y_label_formatter(&tick)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
     Ok(chart)
+}
+
+/// The range an axis shows: `least` (or the data's own extent) widened to
+/// every finite value, so no point is ever clipped; where the data set an
+/// end, `pad` of the span is added beyond it (a marker at the extreme
+/// shows whole). A flat series gets half a unit each side.
+pub fn axis_range(
+    least: Option<(f64, f64)>,
+    values: impl Iterator<Item = f64>,
+    pad: f64,
+) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let (a, b) = match (least, lo.is_finite()) {
+        (Some(r), false) => return r,
+        (None, false) => return (0.0, 1.0),
+        (None, true) if hi - lo < 1e-12 => return (lo - 0.5, hi + 0.5),
+        (None, true) => (f64::INFINITY, f64::NEG_INFINITY),
+        (Some(r), true) => r,
+    };
+    let span = hi.max(b) - lo.min(a);
+    let lower = if lo < a { lo - pad * span } else { a };
+    let upper = if hi > b { hi + pad * span } else { b };
+    (lower, upper)
 }
 
 /// The legend box's size as fractions of the plot (width, height),
 /// estimated from the entries' count and longest label.
 fn legend_box(labels: &[&str]) -> (f64, f64) {
-    let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
+    let longest = labels
+        .iter()
+        .map(|l| crate::markup::plain(l).chars().count())
+        .max()
+        .unwrap_or(0) as f64;
     // label text at TICK_SIZE is about 0.55 em per character, plus the
     // swatch and margins; each entry about 1.6 em high
     let em = TICK_SIZE as f64;
+    // the plot inside the margins and the axes' label areas (`xy_axes`)
     let (width, height) = canvas();
-    let w = ((longest * 0.55 * em + 40.0) / (width as f64 * 0.8)).min(1.0);
-    let h = ((labels.len() as f64 * 1.6 * em + 10.0) / (height as f64 * 0.75)).min(1.0);
+    let plot_w = (width as f64 - 24.0 - Y_LABEL_AREA as f64).max(1.0);
+    let plot_h = (height as f64 - 24.0 - 44.0).max(1.0);
+    let w = ((longest * 0.55 * em + 40.0) / plot_w).min(1.0);
+    let h = ((labels.len() as f64 * 1.6 * em + 10.0) / plot_h).min(1.0);
     (w, h)
 }
 

@@ -88,10 +88,7 @@ impl TreeChart {
         let (left, right, top) = (20.0, width as f64 - 150.0, 20.0);
         let px = |x: f64| (left + (right - left) * x / depth) as i32;
         let py = |y: f64| (top + 18.0 * y) as i32;
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
+        style::draw_svg((width, height), |root| {
             let e = |r: Result<(), DrawingAreaErrorKind<_>>| r.map_err(|e| e.to_string());
             let ink = BLACK.mix(0.8).stroke_width(1);
             for (i, kids) in lay.children.iter().enumerate() {
@@ -113,7 +110,7 @@ impl TreeChart {
                 let (cx, cy) = (px(lay.x[i]), py(lay.y[i]));
                 let tip = lay.children[i].is_empty();
                 if let Some(p) = &node.probs {
-                    pie(&root, (cx, cy), if tip { 5 } else { 7 }, p).map_err(|e| e.to_string())?;
+                    pie(root, (cx, cy), if tip { 5 } else { 7 }, p).map_err(|e| e.to_string())?;
                 }
                 if tip {
                     e(root.draw(&Text::new(node.label.clone(), (cx + 10, cy - 6), font)))?;
@@ -166,9 +163,8 @@ impl TreeChart {
                 )))?;
                 e(root.draw(&Text::new(label.clone(), (x + 16, y), font)))?;
             }
-            root.present().map_err(|e| e.to_string())?;
-        }
-        Ok(svg)
+            Ok(())
+        })
     }
 }
 
