@@ -1,5 +1,5 @@
 // Appendix D captions (the reconstruction's supplementary figures and tables).
-#import "/lib/format.typ": num, printed, count
+#import "/lib/format.typ": num, printed, count, finding-sentence
 #import "hawkmoth.typ": settings-note, grid-note, findings-sentences, robobee-note, transition-runs, verdicts
 #import "tree.typ": tree-note
 
@@ -17,7 +17,7 @@
     The last #printed(v.show_s) s of the wing angle at $K_r$ = #printed(v.k_r) and $t_0 \/ T_n$ = #v.t0.map(printed).join[, ] (our choice: the text does not give its three values), each trace shifted down by #printed(v.offset)°; dots mark the positive peaks (local maxima above the mean) used for the stroke-to-stroke amplitude variation, the standard deviation of peak-to-peak angles (in the legend). #settings-note(v.settings)
   ],
   "Figure D.8b": v => [
-    Standard deviation of the peak-to-peak wing angles in the last #num(100 * v.settings.window, sig: 2) % of every run of the sweep (#grid-note(v.grid)); large at the regime boundaries, small on the bridge and in the entrained region. +: the three runs of panel (a). #settings-note(v.settings)
+    Standard deviation of the peak-to-peak wing angles in the last #num(100 * v.settings.window, sig: 2) % of every run of the sweep (#grid-note(v.grid)); +: the three runs of panel (a). #finding-sentence(v.finding) #settings-note(v.settings)
   ],
   "Figure D.1": v => [The dated insect-order phylogeny with the coded muscle type of each tip. #tree-note(v.tree)],
   "Figure D.2": v => [Internal nodes labelled with ape's numbers (tips 1…n, root n + 1, preorder), so every number in the node table can be found on the tree and compared with R. #tree-note(v.tree)],

@@ -176,7 +176,8 @@ fn run_c2(ctx: &Ctx, p: &MolloyFits) -> Result<()> {
         "Figure C.2",
         "Stretch-hold curves from Molloy et al. and their Eq. C.1 fits",
         Caption::template(
-            json!({ "kappa_max": p.kappa_max, "fits": notes, "missing": molloy::MISSING }),
+            json!({ "kappa_max": p.kappa_max, "c_below_last": p.c_below_last,
+                "fits": notes, "missing": molloy::MISSING }),
         ),
         source,
         &svg,

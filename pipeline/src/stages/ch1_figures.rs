@@ -17,12 +17,12 @@ use springwing_metrics::spring_bench::SpringRow;
 use springwing_metrics::{Check, ch1_findings::INSECT_WEIS_FOGH};
 
 use super::ch1_experiment::{EXAMPLE, EXAMPLE_CURVE, PANELS, RESONANCES, TRACES, TRIALS};
-use super::ch1_simulation::{SIM_RESONANCES, SIM_SWEEP};
+use super::ch1_simulation::{Ch1Simulation, SIM_RESONANCES, SIM_SWEEP};
 use super::ch1_springs::{LOOP, PLATEAUS, SPRINGS};
 use super::evidence::{self, Finding};
 use super::figure::{self, Caption, Source, data_source};
 use crate::artifact::read_rows;
-use crate::stage::{Ctx, NoParams, Stage};
+use crate::stage::{Ctx, NoParams, Params, Stage};
 use crate::table::Col;
 
 /// Thesis's SD-as-%-of-mean of the fitted coefficients (§1.3.1), K1–K3.
@@ -168,7 +168,7 @@ fn resonances_of(curves: &[SweepCurve]) -> Vec<CurveResonance> {
 }
 
 /// Figs 1.5 and 1.7 read the trials and both resonance tables.
-fn sweep_stage(name: &str, run: fn(&Ctx, &NoParams) -> Result<()>) -> Stage {
+fn sweep_stage<P: Params>(name: &str, run: fn(&Ctx, &P) -> Result<()>) -> Stage {
     Stage::new(name, file!(), run)
         .reads(&TRIALS)
         .reads(&RESONANCES)
@@ -177,14 +177,15 @@ fn sweep_stage(name: &str, run: fn(&Ctx, &NoParams) -> Result<()>) -> Stage {
         .outputs(&[evidence::FINDINGS])
 }
 
+/// Reads the simulation's parameters for the Γ its caption states.
 pub fn fig1_5() -> Stage {
-    sweep_stage("fig1_5", run_fig1_5)
+    sweep_stage("fig1_5", run_fig1_5).section("ch1_simulation")
 }
 
-fn run_fig1_5(ctx: &Ctx, _: &NoParams) -> Result<()> {
+fn run_fig1_5(ctx: &Ctx, simulated: &Ch1Simulation) -> Result<()> {
     let (trials, (measured, _)) = (TRIALS.read(ctx)?, measured(ctx)?);
     let sim = SIM_RESONANCES.read(ctx)?;
-    let svg = charts::sweep_maps(&trials, |t| t.gain, &measured, &sim, "kinematic gain G_K")
+    let svg = charts::sweep_maps(&trials, |t| t.gain, &measured, &sim, "kinematic gain G_{K}")
         .map_err(anyhow::Error::msg)?;
     let pts = findings::curve_points(&measured);
     let found = [
@@ -208,7 +209,9 @@ fn run_fig1_5(ctx: &Ctx, _: &NoParams) -> Result<()> {
         ctx,
         "Figure 1.5",
         "Parameter sweep experiments: kinematic gain",
-        Caption::template(json!({"ridge": found[0], "peak": found[1]})),
+        Caption::template(json!({
+            "ridge": found[0], "peak": found[1], "drag_coefficient": simulated.drag_coefficient
+        })),
         source,
         &svg,
         vec![

@@ -6,14 +6,15 @@ use anyhow::{Result, anyhow};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use springwing_figures::ch4 as chart;
-use springwing_simulation::hawkmoth::grid::CellRow;
+use springwing_simulation::hawkmoth::grid::{CellRow, ENTRAINED_TOL};
 use springwing_simulation::hawkmoth::kernel_curve::kernel_curve;
+use springwing_simulation::hawkmoth_findings::fluctuations_at_the_boundaries;
 use springwing_simulation::single::MAX_STEPS;
 use springwing_simulation::synch_asynch::KAPPA_MSEXTA;
 use springwing_simulation::synch_asynch::kernel::t0_coefficient;
 
 use super::ch4_simulation::{self as sim, TUNING, with_tuning};
-use super::evidence::Finding;
+use super::evidence::{self, Finding};
 use super::figure::{self, Caption, Source};
 use crate::artifact::{Artifact, Json};
 use crate::rules::{Rule, non_negative, positive, step_budget};
@@ -141,12 +142,23 @@ fn run_fig4_3c(ctx: &Ctx, _: &NoParams) -> Result<()> {
 }
 
 pub fn fig_d8b() -> Stage {
-    map_stage("fig_d8b", run_fig_d8b).reads(&sim::TRACES_RUN)
+    map_stage("fig_d8b", run_fig_d8b)
+        .reads(&sim::TRACES_RUN)
+        .outputs(&[evidence::FINDINGS])
 }
 
 fn run_fig_d8b(ctx: &Ctx, _: &NoParams) -> Result<()> {
     let r = sim::TRACES_RUN.read_json(ctx)?;
     let marks: Vec<(f64, f64)> = r.traces.iter().map(|t| (r.k_r, t.t0_over_tn)).collect();
+    let (holds, detail) = fluctuations_at_the_boundaries(&sim::CELLS.read(ctx)?, ENTRAINED_TOL);
+    let found = Finding::new(
+        "Figure D.8b",
+        "The boundaries between the synchronous and asynchronous regimes exhibit large amplitude fluctuations, while the bridge connects the synchronous and asynchronous regimes with smooth sinusoidal emergent wingbeats",
+        "Fig D.8 caption",
+        holds,
+        detail,
+    );
+    evidence::write_findings(ctx, std::slice::from_ref(&found))?;
     publish_map(
         ctx,
         (
@@ -160,7 +172,7 @@ fn run_fig_d8b(ctx: &Ctx, _: &NoParams) -> Result<()> {
             "SD of peak-to-peak amplitude (deg)",
         ),
         &marks,
-        json!({}),
+        json!({ "finding": found }),
     )
 }
 

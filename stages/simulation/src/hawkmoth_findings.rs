@@ -2,6 +2,8 @@
 //! hawkmoth (Figs 4.3b–c, D.7), tested on a run's cells. Each returns
 //! whether the finding holds and the numbers it looked at, in words.
 
+use crate::hawkmoth::grid::CellRow;
+
 /// One cell of the K_r × t0/T_n sweep, as the figures read it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cell {
@@ -183,9 +185,125 @@ pub fn oscillation_emerges_with_t0(
     (holds, detail)
 }
 
+/// "The boundaries between the synchronous and asynchronous regimes exhibit
+/// large amplitude fluctuations, while the bridge connects [them] with smooth
+/// sinusoidal emergent wingbeats" (Fig D.8b): the median stroke-to-stroke
+/// amplitude SD of the boundary cells (not entrained, beside an entrained
+/// cell on the K_r × t0/T_n grid) exceeds that of the entrained cells with
+/// no such neighbour (the bridge and the entrained region inside it). The
+/// text gives no threshold: "large" is read as larger than on the bridge.
+pub fn fluctuations_at_the_boundaries(cells: &[CellRow], tol: f64) -> (bool, String) {
+    let axis = |f: fn(&CellRow) -> f64| {
+        let mut v: Vec<f64> = cells.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    let (ks, ts) = (axis(|c| c.k_r), axis(|c| c.t0_over_tn));
+    let at = |v: &[f64], x: f64| v.iter().position(|&y| y == x).unwrap_or(0) as i64;
+    let mut grid = std::collections::HashMap::new();
+    for c in cells {
+        grid.insert((at(&ks, c.k_r), at(&ts, c.t0_over_tn)), c);
+    }
+    let locked = |c: &CellRow| (c.f_over_fs - 1.0).abs() < tol;
+    let beside_other = |c: &CellRow| {
+        let (i, j) = (at(&ks, c.k_r), at(&ts, c.t0_over_tn));
+        [(1, 0), (-1, 0), (0, 1), (0, -1)]
+            .iter()
+            .filter_map(|(di, dj)| grid.get(&(i + di, j + dj)))
+            .any(|n| locked(n) != locked(c))
+    };
+    let median = |mut v: Vec<f64>| {
+        v.retain(|x| x.is_finite());
+        v.sort_by(f64::total_cmp);
+        (!v.is_empty()).then(|| v[v.len() / 2])
+    };
+    let sd = |keep: &dyn Fn(&CellRow) -> bool| {
+        let v: Vec<f64> = cells
+            .iter()
+            .filter(|c| keep(c))
+            .map(|c| c.amplitude_sd_deg)
+            .collect();
+        (v.len(), median(v))
+    };
+    let (nb, boundary) = sd(&|c| !locked(c) && beside_other(c));
+    let (ni, bridge) = sd(&|c| locked(c) && !beside_other(c));
+    let show = |m: Option<f64>| m.map_or("none".to_string(), |v| format!("{v:.3e}°"));
+    (
+        matches!((boundary, bridge), (Some(b), Some(i)) if b > i),
+        format!(
+            "median SD of peak-to-peak amplitude {} over {nb} boundary cells (not entrained, beside an entrained one), {} over {ni} entrained cells inside the bridge (|f/f_s − 1| < {tol})",
+            show(boundary),
+            show(bridge)
+        ),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A grid of 4 K_r columns entrained in `width` t0/T_n rows from the
+    /// third (the bridge), with `boundary` and `inside` the amplitude SDs of
+    /// the rows beside the bridge and on it, and 0.1° elsewhere.
+    fn bridge_grid(width: usize, boundary: f64, inside: f64) -> Vec<CellRow> {
+        let mut cells = Vec::new();
+        for i in 0..4 {
+            for j in 0..width + 4 {
+                let on = (2..2 + width).contains(&j);
+                let beside = j == 1 || j == 2 + width;
+                cells.push(CellRow {
+                    k_r: i as f64 / 3.0,
+                    t0_over_tn: 0.1 * (j + 1) as f64,
+                    r3: 1.0,
+                    frequency_hz: 25.0,
+                    f_over_fs: if on { 1.0 } else { 1.3 },
+                    amplitude_pp_deg: 100.0,
+                    amplitude_sd_deg: if on {
+                        inside
+                    } else if beside {
+                        boundary
+                    } else {
+                        0.1
+                    },
+                    power_w: 1e-3,
+                    aero_power_w: 1e-3,
+                    max_async_force_n: 1.0,
+                    ok: 1,
+                });
+            }
+        }
+        cells
+    }
+
+    #[test]
+    fn fluctuations_are_larger_beside_the_bridge_than_on_it() {
+        let (holds, detail) = fluctuations_at_the_boundaries(&bridge_grid(3, 5.0, 0.2), 0.01);
+        assert!(holds, "{detail}");
+        // two rows of four beside the bridge, its middle row of four inside it
+        assert!(
+            detail.contains("over 8 boundary cells") && detail.contains("over 4 entrained"),
+            "{detail}"
+        );
+        // a bridge as rough as its edges breaks the finding
+        assert!(!fluctuations_at_the_boundaries(&bridge_grid(3, 0.2, 5.0), 0.01).0);
+    }
+
+    #[test]
+    fn a_bridge_with_no_inside_or_no_bridge_cannot_show_it() {
+        // every entrained cell touches the boundary: nothing to compare with
+        let (holds, detail) = fluctuations_at_the_boundaries(&bridge_grid(2, 5.0, 0.2), 0.01);
+        assert!(
+            !holds && detail.contains("none over 0 entrained"),
+            "{detail}"
+        );
+        // nothing entrained: no boundary either
+        let (holds, detail) = fluctuations_at_the_boundaries(&bridge_grid(0, 5.0, 0.2), 0.01);
+        assert!(
+            !holds && detail.contains("over 0 boundary cells"),
+            "{detail}"
+        );
+    }
 
     fn c(k_r: f64, t0: f64, f: f64, p: f64) -> Cell {
         Cell {
