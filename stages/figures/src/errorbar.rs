@@ -111,6 +111,7 @@ impl ErrorBarChart {
             let mut labels: Vec<&str> = self.points.iter().map(|s| s.label.as_str()).collect();
             labels.extend(self.lines.iter().map(|l| l.label.as_str()));
             labels.extend(self.arrow_label.as_deref());
+            labels.retain(|l| !l.is_empty());
             let legend =
                 style::place_legend(&points, (x0, x1), (y0, y1), &labels, self.y_range.is_none());
             let y1 = if self.legend { legend.y_top } else { y1 };
@@ -167,7 +168,7 @@ impl ErrorBarChart {
                     }
                 }
                 .map_err(|e| e.to_string())?;
-                if self.legend {
+                if self.legend && !s.label.is_empty() {
                     anno.label(s.label.clone()).legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
                     });
@@ -205,7 +206,7 @@ impl ErrorBarChart {
                 let anno = chart
                     .draw_series(pts.map(|p| Circle::new(p, 3, colour.filled())))
                     .map_err(|e| e.to_string())?;
-                if self.legend {
+                if self.legend && !s.label.is_empty() {
                     anno.label(s.label.clone())
                         .legend(move |(x, y)| Circle::new((x + 9, y), 3, colour.filled()));
                 }

@@ -136,7 +136,11 @@ impl LineChart {
             }))
             .collect();
         let points: Vec<(f64, f64)> = series.iter().flat_map(|s| s.2.iter().copied()).collect();
-        let labels: Vec<&str> = series.iter().map(|s| s.0.label.as_str()).collect();
+        let labels: Vec<&str> = series
+            .iter()
+            .map(|s| s.0.label.as_str())
+            .filter(|l| !l.is_empty())
+            .collect();
         // the right axis rises with the left: its range is a least one too
         let fitted = self.y_range.is_none();
         // a right axis narrows the plot the legend must fit in
@@ -187,7 +191,8 @@ impl LineChart {
                     }
                 }
                 .map_err(|e| e.to_string())?;
-                if self.legend {
+                // an unlabelled series (a marker's segment) has no legend entry
+                if self.legend && !s.label.is_empty() {
                     let anno = anno.label(s.label.clone());
                     if s.style == SeriesStyle::Points {
                         anno.legend(move |(x, y)| Circle::new((x + 9, y), 3, colour.filled()));
@@ -294,6 +299,24 @@ mod tests {
             style::axis_range(Some((0.0, 1.0)), std::iter::empty(), 0.1),
             (0.0, 1.0)
         );
+    }
+
+    #[test]
+    fn an_unlabelled_series_has_no_legend_entry() {
+        let chart = |second: &str| LineChart {
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series: vec![
+                Series::line("fit", vec![0.0, 1.0], vec![0.0, 1.0]),
+                Series::line(second, vec![0.0, 1.0], vec![1.0, 0.0]),
+            ],
+            legend: true,
+            ..Default::default()
+        };
+        let texts = |c: LineChart| style::svg_texts(&c.to_svg().unwrap());
+        // a blank label would print an empty legend row
+        assert!(texts(chart("")).iter().all(|t| !t.is_empty()));
+        assert!(texts(chart("data")).iter().any(|t| t == "data"));
     }
 
     #[test]
