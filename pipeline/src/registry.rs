@@ -30,10 +30,12 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch1_experiment::ch1_resonance(),
         ch1_experiment::ch1_example(),
         ch1_figures::fig1_4(),
-        ch1_figures::fig1_5(),
         // Chapter 1 — the matching simulations, analysed as the experiment (Figs 1.5–1.7)
         ch1_simulation::ch1_sim_sweep(),
         ch1_simulation::ch1_sim_resonance(),
+        // after the simulation whose parameters (its Γ) it also reads, so a
+        // bad value is reported against the simulation
+        ch1_figures::fig1_5(),
         ch1_sim_figures::fig1_5_sim(),
         ch1_sim_figures::fig1_6a(),
         ch1_sim_figures::fig1_6b(),

@@ -185,13 +185,18 @@ pub fn oscillation_emerges_with_t0(
     (holds, detail)
 }
 
+/// The least stroke-to-stroke amplitude SD (deg) that counts as a large
+/// fluctuation on wingbeats of about 100° peak to peak.
+pub const LARGE_FLUCTUATION_DEG: f64 = 0.5;
+
 /// "The boundaries between the synchronous and asynchronous regimes exhibit
 /// large amplitude fluctuations, while the bridge connects [them] with smooth
 /// sinusoidal emergent wingbeats" (Fig D.8b): the median stroke-to-stroke
 /// amplitude SD of the boundary cells (not entrained, beside an entrained
 /// cell on the K_r × t0/T_n grid) exceeds that of the entrained cells with
 /// no such neighbour (the bridge and the entrained region inside it). The
-/// text gives no threshold: "large" is read as larger than on the bridge.
+/// text gives no threshold: "large" is read as at least twice the bridge's
+/// and at least [`LARGE_FLUCTUATION_DEG`] (our choices).
 pub fn fluctuations_at_the_boundaries(cells: &[CellRow], tol: f64) -> (bool, String) {
     let axis = |f: fn(&CellRow) -> f64| {
         let mut v: Vec<f64> = cells.iter().map(f).collect();
@@ -228,9 +233,9 @@ pub fn fluctuations_at_the_boundaries(cells: &[CellRow], tol: f64) -> (bool, Str
     };
     let (nb, boundary) = sd(&|c| !locked(c) && beside_other(c));
     let (ni, bridge) = sd(&|c| locked(c) && !beside_other(c));
-    let show = |m: Option<f64>| m.map_or("none".to_string(), |v| format!("{v:.3e}°"));
+    let show = |m: Option<f64>| m.map_or("none".to_string(), |v| format!("{v:.3}°"));
     (
-        matches!((boundary, bridge), (Some(b), Some(i)) if b > i),
+        matches!((boundary, bridge), (Some(b), Some(i)) if b >= 2.0 * i && b >= LARGE_FLUCTUATION_DEG),
         format!(
             "median SD of peak-to-peak amplitude {} over {nb} boundary cells (not entrained, beside an entrained one), {} over {ni} entrained cells inside the bridge (|f/f_s − 1| < {tol})",
             show(boundary),
@@ -285,8 +290,10 @@ mod tests {
             detail.contains("over 8 boundary cells") && detail.contains("over 4 entrained"),
             "{detail}"
         );
-        // a bridge as rough as its edges breaks the finding
+        // a bridge as rough as its edges breaks the finding, and so does a
+        // boundary whose fluctuation is negligible however smooth the bridge
         assert!(!fluctuations_at_the_boundaries(&bridge_grid(3, 0.2, 5.0), 0.01).0);
+        assert!(!fluctuations_at_the_boundaries(&bridge_grid(3, 4e-4, 1e-12), 0.01).0);
     }
 
     #[test]
