@@ -7,6 +7,7 @@ use serde::Deserialize;
 use crate::protocol::{Protocol, ProtocolError};
 
 pub mod ch2;
+pub mod combined;
 pub mod design;
 pub mod ergometer;
 mod logging;
@@ -18,6 +19,7 @@ pub mod series;
 pub mod spring_tester;
 pub mod torque;
 pub mod torque_truth;
+pub mod water;
 
 pub use design::*;
 pub(crate) use plan::plan;

@@ -22,6 +22,7 @@ use crate::daq::{Encoder, Rhs, hermite, rk4_with, sample_times};
 use crate::protocol::{Protocol, ProtocolError};
 use crate::rng::Rng;
 use crate::spring::{NB, SpringModel};
+use crate::twins::water::Water;
 
 /// Twin parameters this kind needs in `[twin]`.
 pub const PARAMS: &[&str] = &[
@@ -90,14 +91,7 @@ pub struct Rig {
     pub sigma0: f64,
     pub sigma1: f64,
     pub b_v: f64,
-    pub tau_w: f64,
-    pub alpha_w: f64,
-    pub nu: f64,
-    pub re_exp: f64,
-    pub re_ref: f64,
-    pub kc_c: f64,
-    pub kc_ref: f64,
-    pub tau_a: f64,
+    pub water: Water,
     pub jet_v: f64,
     pub jet_c: f64,
     pub jet_w: f64,
@@ -168,14 +162,7 @@ impl Rig {
             sigma0,
             sigma1: 0.5 * 2.0 * (sigma0 * i_wing).sqrt(),
             b_v: g("bearing_viscous")?,
-            tau_w: g("wake_lag")?,
-            alpha_w: g("wake_fraction")?,
-            nu: g("water_viscosity")? * m_nu,
-            re_exp: g("drag_re_exponent")?,
-            re_ref: g("drag_re_ref")?,
-            kc_c: g("drag_kc_coeff")?,
-            kc_ref: g("drag_kc_ref")?,
-            tau_a: g("amplitude_filter")?,
+            water: Water::new(p, m_nu)?,
             jet_v: (jet_torque / gamma).sqrt(),
             jet_c: g("jet_center_deg")?.to_radians(),
             jet_w: g("jet_width_deg")?.to_radians(),
@@ -269,9 +256,10 @@ impl Rhs<N> for SeriesRhs<'_> {
         };
         let u_i = thd - vj;
         let u_l = wf - vj;
-        let ta = self.gam * ((1.0 - rig.alpha_w) * u_i.abs() * u_i + rig.alpha_w * u_l.abs() * u_l);
-        d[8] = (thd - wf) / rig.tau_w;
-        d[9] = (FRAC_PI_2 * th.abs() - a) / rig.tau_a;
+        let ta = self.gam
+            * ((1.0 - rig.water.alpha_w) * u_i.abs() * u_i + rig.water.alpha_w * u_l.abs() * u_l);
+        d[8] = (thd - wf) / rig.water.tau_w;
+        d[9] = (FRAC_PI_2 * th.abs() - a) / rig.water.tau_a;
         d[5] = thd;
         d[6] = (ts_ - ta - tf) / self.i_w;
     }
@@ -436,7 +424,7 @@ pub fn simulate_accounted(
     let step_rad = TAU / rig.steps_per_rev;
     let i_w = rig.inertia_total; // wing + added mass
     let r2 = 0.6 * rig.span;
-    let re_factor = ReFactor::new(rig.re_exp);
+    let re_factor = ReFactor::new(rig.water.re_exp);
     let mut cmd = 0.0;
     let mut next_tick = 0usize; // next DAQ tick at which the command updates
     let mut x = [0.0f64; N];
@@ -460,10 +448,10 @@ pub fn simulate_accounted(
             } else {
                 0.0
             };
-            let re = ((x[6] - vj).abs() * rig.span * rig.chord / rig.nu).max(50.0);
-            let m_re = re_factor.eval(rig.re_ref / re);
+            let re = ((x[6] - vj).abs() * rig.span * rig.chord / rig.water.nu).max(50.0);
+            let m_re = re_factor.eval(rig.water.re_ref / re);
             let kc = (2.0 * x[9] * r2 / rig.chord).max(0.3);
-            let m_kc = (1.0 + rig.kc_c / kc) / (1.0 + rig.kc_c / rig.kc_ref);
+            let m_kc = (1.0 + rig.water.kc_c / kc) / (1.0 + rig.water.kc_c / rig.water.kc_ref);
             rig.gamma * m_re * m_kc
         };
         if let Some(a) = acc.as_mut() {
@@ -514,7 +502,8 @@ fn account_step(a: &mut Account, rig: &Rig, drive: &Drive, s: &[f64; N], t: f64,
         0.0
     };
     let (u_i, u_l) = (thd - vj, wf - vj);
-    let ta = gam * ((1.0 - rig.alpha_w) * u_i.abs() * u_i + rig.alpha_w * u_l.abs() * u_l);
+    let ta =
+        gam * ((1.0 - rig.water.alpha_w) * u_i.abs() * u_i + rig.water.alpha_w * u_l.abs() * u_l);
     let pm = ts_ * phid;
     a.w_fluid += ta * thd * h;
     a.w_motor_net += pm * h;

@@ -10,15 +10,22 @@
 //! signal limits; fibre-optic sensor with its nonlinear front-slope curve,
 //! noise and ADC; the controller inverts a linearised calibration, and
 //! differentiates (backward difference).
-use std::collections::VecDeque;
-use std::f64::consts::TAU;
-
+//!
+//! The wing, actuator and sensor are in [`wing`], the controller in
+//! [`controller`]; this module runs them and holds the twin's truth and
+//! calibration observables.
 use serde::Deserialize;
 
-use crate::daq::{Adc, rk4, sample_times};
+use crate::daq::{rk4, sample_times};
 use crate::protocol::{Protocol, ProtocolError};
 use crate::rng::Rng;
 use crate::truth::Truth;
+
+mod controller;
+mod wing;
+
+use controller::Controller;
+use wing::{Sensor, Wing};
 
 pub const PARAMS: &[&str] = &[
     "stiffness",
@@ -98,47 +105,10 @@ pub struct BeeOutput {
     pub angle: Vec<f64>,
 }
 
-fn kr_at(s: &[(f64, f64)], t: f64) -> f64 {
-    let i = s.partition_point(|k| k.0 <= t);
-    if i == 0 {
-        return s.first().map(|k| k.1).unwrap_or(0.0);
-    }
-    if i >= s.len() {
-        return s[s.len() - 1].1;
-    }
-    let (t0, a) = s[i - 1];
-    let (t1, b) = s[i];
-    a + (b - a) * (t - t0) / (t1 - t0).max(1e-12)
-}
-
 pub fn simulate(p: &Protocol, run: &BeeRun, rng: &mut Rng) -> Result<BeeOutput, ProtocolError> {
     let g = |k: &str| p.param(k);
-    let tr = g("transmission")?;
-    let k_rot = rng.vary(g("stiffness")?, g("trial_stiffness_cv")?) / (tr * tr);
-    let inertia = g("inertia")?;
-    let gamma = g("drag_gamma")?;
-    let c3 = g("flexure_stiffening")?;
-    let b = g("flexure_damping")? * 2.0 * (k_rot * inertia).sqrt();
-    let alpha = g("pzt_force_per_volt")?;
-    let (hys, hys_rate) = (g("pzt_hysteresis")?, g("pzt_hysteresis_rate")?);
-    let tau_amp = 1.0 / (TAU * g("amplifier_bandwidth_hz")?);
-    let (vp, gp, g0) = (
-        g("sensor_peak_volts")?,
-        g("sensor_peak_gap")?,
-        g("sensor_standoff")?,
-    );
-    let curve = |x: f64| {
-        let gap = (g0 + x).max(0.0);
-        vp * (gap / gp) * (1.0 - gap / gp).exp()
-    };
-    // the controller's calibration: linearised about the standoff
-    let v_at0 = curve(0.0);
-    let slope = (curve(1e-6) - curve(-1e-6)) / 2e-6;
-    let adc = Adc {
-        range: 10.0,
-        bits: g("sensor_bits")? as u32,
-        noise: g("sensor_noise")?,
-    };
+    let wing = Wing::new(p, rng)?;
+    let sensor = Sensor::new(p)?;
     let rate = g("control_rate_hz")?;
     let dt_c = 1.0 / rate;
     let mut rt = rng.fork("daq");
@@ -165,86 +135,22 @@ pub fn simulate(p: &Protocol, run: &BeeRun, rng: &mut Rng) -> Result<BeeOutput, 
         kr: Vec::with_capacity(n),
         angle: Vec::with_capacity(n),
     };
-    let mut prev_x = 0.0;
-    let (mut bx, mut by) = ([0.0f64; 2], [0.0f64; 2]);
-    let (kern, mut vh) = match &run.law {
-        Law::Combined { t0, r4_ratio, .. } => {
-            let k = super::torque::kernel(*t0, *r4_ratio, dt_c);
-            let l = k.len();
-            (k, VecDeque::from(vec![0.0; l]))
-        }
-        _ => (vec![], VecDeque::new()),
-    };
+    let mut controller = Controller::new(&run.law, dt_c);
     while k < n {
         let vflow: f64 = run
             .vortices
             .iter()
             .map(|v| v.peak_rad_s * (-0.5 * ((t - v.time_s) / v.width_s).powi(2)).exp())
             .sum();
-        let mut f = |_t: f64, s: &[f64; 4], d: &mut [f64; 4]| {
-            let (ph, phd, vamp, hy) = (s[0], s[1], s[2], s[3]);
-            let vd = (v_cmd - vamp) / tau_amp;
-            d[2] = vd;
-            d[3] = hys_rate * vd.abs() * (hys * (vamp - v_mid) - hy);
-            let force = alpha * (vamp - v_mid - hy);
-            let u = phd - vflow;
-            d[0] = phd;
-            d[1] = (force / tr - k_rot * (ph + c3 * ph * ph * ph) - gamma * u.abs() * u - b * phd)
-                / inertia;
-        };
+        let mut f = |_t: f64, s: &[f64; 4], d: &mut [f64; 4]| wing.rates(s, d, v_cmd, v_mid, vflow);
         let x1 = rk4(&x, t, h, &mut f);
         while k < n && ts[k] <= t + h {
             let s = ((ts[k] - t) / h).clamp(0.0, 1.0);
             let ph = x[0] + s * (x1[0] - x[0]);
-            let disp = ph / tr;
-            let sv = adc.read(curve(disp), &mut rs);
-            let xm = (sv as f64 - v_at0) / slope; // calibrated displacement, m
-            let vel = if k == 0 {
-                0.0
-            } else {
-                (xm - prev_x) * tr / dt_c
-            }; // wing rad/s
-            prev_x = xm;
-            let tn = k as f64 * dt_c;
-            let (u, krv) = match &run.law {
-                Law::Dsa {
-                    mu,
-                    mu_end,
-                    r3,
-                    kappa,
-                } => {
-                    let m = mu + (mu_end - mu) * tn / run.duration;
-                    let (b0, a1, a0) =
-                        (-m * r3 * (1.0 - kappa), r3 * (1.0 + kappa), kappa * r3 * r3);
-                    let c = 2.0 / dt_c;
-                    let d0 = c * c + a1 * c + a0;
-                    let (n0, n1, n2) = (b0 / d0, 2.0 * b0 / d0, b0 / d0);
-                    let (m1, m2) = ((2.0 * a0 - 2.0 * c * c) / d0, (c * c - a1 * c + a0) / d0);
-                    let y = n0 * vel + n1 * bx[0] + n2 * bx[1] - m1 * by[0] - m2 * by[1];
-                    bx = [vel, bx[0]];
-                    by = [y, by[0]];
-                    // controller output (wing torque) -> actuator force: F = tau * T
-                    (y * tr, 0.0)
-                }
-                Law::Combined {
-                    async_gain,
-                    sync_force,
-                    f_s,
-                    kr,
-                    ..
-                } => {
-                    vh.pop_back();
-                    vh.push_front(vel);
-                    let fir: f64 =
-                        kern.iter().zip(vh.iter()).map(|(a, b)| a * b).sum::<f64>() * dt_c;
-                    let kk = kr_at(kr, tn).clamp(0.0, 1.0);
-                    (
-                        kk * sync_force * (TAU * f_s * tn).sin() - (1.0 - kk) * async_gain * fir,
-                        kk,
-                    )
-                }
-            };
-            v_cmd = (v_mid + u / alpha).clamp(0.0, run.v_max);
+            let sv = sensor.read(ph / wing.tr, &mut rs);
+            let xm = sensor.calibrated(sv); // calibrated displacement, m
+            let (u, krv) = controller.tick(&run.law, run.duration, wing.tr, k, xm);
+            v_cmd = (v_mid + u / wing.alpha).clamp(0.0, run.v_max);
             out.sensor_v.push(sv);
             out.drive_v.push(v_cmd as f32);
             out.kr.push(krv as f32);
