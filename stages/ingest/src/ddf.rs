@@ -125,163 +125,32 @@ pub fn read_ddf(path: &Path) -> Result<Recording, IngestError> {
 
 /// Parses the text of a `.ddf` file; `path` names it in errors.
 pub fn parse_ddf(text: &str, path: &Path) -> Result<Recording, IngestError> {
-    let err = |line: usize, field: &str, detail: String| IngestError::Ddf {
-        file: path.to_path_buf(),
-        line,
-        field: field.to_string(),
-        detail,
+    let t = DdfText {
+        lines: text.lines().collect(),
+        path,
     };
-    let lines: Vec<&str> = text.lines().collect();
-    let format = lines
+    let format = t
+        .lines
         .first()
         .copied()
         .unwrap_or_default()
         .trim()
         .to_string();
     if !(format.starts_with("DMC") && format.ends_with("Data File")) {
-        return Err(err(
-            1,
-            "format",
-            format!("{format:?} is not a DMC data file"),
-        ));
+        return Err(t.err(1, "format", format!("{format:?} is not a DMC data file")));
     }
-    let find = |prefix: &str, from: usize| {
-        (from..lines.len()).find(|&i| lines[i].trim_start().starts_with(prefix))
-    };
-    let missing = |what: &str| err(lines.len(), what, format!("no `{what}` section"));
-    let calibration = find("Calibration Data", 1).ok_or_else(|| missing("Calibration Data"))?;
-    let mut header = BTreeMap::new();
-    for l in &lines[1..calibration] {
-        if let Some((k, v)) = l.split_once(':') {
-            header.insert(k.trim().to_string(), v.trim().to_string());
-        }
-    }
-    let sample_hz: f64 = header
-        .get("Sample Frequency (Hz)")
-        .and_then(|v| v.parse().ok())
-        .filter(|f: &f64| *f > 0.0)
-        .ok_or_else(|| {
-            err(
-                2,
-                "Sample Frequency (Hz)",
-                "missing or not a positive number".into(),
-            )
-        })?;
-
-    // the calibration table: one row per property, one column per channel
-    let comments_at = find("Test Comments", calibration).ok_or_else(|| missing("Test Comments"))?;
-    let rows: BTreeMap<&str, (usize, Vec<&str>)> = (calibration + 1..comments_at)
-        .filter_map(|i| {
-            let mut cells = lines[i].split('\t');
-            let name = cells.next()?.trim();
-            (!name.is_empty()).then(|| (name, (i + 1, cells.map(str::trim).collect())))
-        })
-        .collect();
-    let row = |name: &str| rows.get(name).ok_or_else(|| missing(name));
-    let (_, names) = row("Channel")?;
-    let (units_line, units) = row("Units")?;
-    let (scale_line, scales) = row("Scale (units/V)")?;
-    let (offset_line, offsets) = row("Offset (volts)")?;
-    let number = |line: usize, field: &str, v: Option<&&str>| -> Result<f64, IngestError> {
-        let v = v.copied().unwrap_or("");
-        v.parse()
-            .map_err(|_| err(line, field, format!("{v:?} is not a number")))
-    };
-    let mut channels = Vec::new();
-    for (i, name) in names.iter().enumerate() {
-        let unit = units.get(i).copied().unwrap_or("").to_string();
-        if !KNOWN_UNITS.contains(&unit.as_str()) {
-            return Err(err(
-                *units_line,
-                "Units",
-                format!(
-                    "channel {name} is in {unit:?}; the analyses read mm, mN and TTL (and nothing is converted)"
-                ),
-            ));
-        }
-        channels.push(DdfChannel {
-            name: name.to_string(),
-            units: unit,
-            scale: number(*scale_line, "Scale (units/V)", scales.get(i))?,
-            offset: number(*offset_line, "Offset (volts)", offsets.get(i))?,
-        });
-    }
-
-    let protocol_at =
-        find("Protocol Array", comments_at).ok_or_else(|| missing("Protocol Array"))?;
-    let comments = lines[comments_at + 1..protocol_at]
+    let calibration = t.section("Calibration Data", 1)?;
+    let (header, sample_hz) = t.header(calibration)?;
+    let comments_at = t.section("Test Comments", calibration)?;
+    let channels = t.calibration_table(calibration, comments_at)?;
+    let protocol_at = t.section("Protocol Array", comments_at)?;
+    let comments = t.lines[comments_at + 1..protocol_at]
         .join("\n")
         .trim()
         .to_string();
-    let data_at =
-        find("Test Data in Volts", protocol_at).ok_or_else(|| missing("Test Data in Volts"))?;
-    let mut protocol = Vec::new();
-    for (i, l) in lines.iter().enumerate().take(data_at).skip(protocol_at + 1) {
-        if l.trim().is_empty() {
-            continue;
-        }
-        let cells: Vec<&str> = l.split('\t').map(str::trim).collect();
-        protocol.push(ProtocolStep {
-            wait_s: number(i + 1, "Protocol Array", cells.first())?,
-            action: cells.get(1).copied().unwrap_or("").to_string(),
-            port: cells.get(2).copied().unwrap_or("").to_string(),
-            parameters: cells.get(3).copied().unwrap_or("").to_string(),
-        });
-    }
-    // as workloopR decides: the first stimulus command names the experiment
-    let stimulus = protocol.iter().find(|s| s.action.contains("Stim"));
-    let experiment = match stimulus.map(|s| s.action.as_str()) {
-        Some("Stimulus-Twitch") => Experiment::Twitch,
-        Some("Stimulus-Tetanus") => Experiment::Tetanus,
-        Some("Stimulus-Train") => Experiment::WorkLoop,
-        other => {
-            return Err(err(
-                protocol_at + 1,
-                "Protocol Array",
-                format!(
-                    "the first stimulus command is {other:?}; a twitch, tetanus or work loop starts with \
-                     Stimulus-Twitch, Stimulus-Tetanus or Stimulus-Train"
-                ),
-            ));
-        }
-    };
-
-    let head_at = (data_at + 1..lines.len())
-        .find(|&i| !lines[i].trim().is_empty())
-        .ok_or_else(|| err(data_at + 1, "Test Data in Volts", "no data table".into()))?;
-    let columns: Vec<String> = lines[head_at]
-        .split('\t')
-        .map(|c| c.trim().to_string())
-        .collect();
-    let mut volts: BTreeMap<String, Vec<f64>> =
-        columns.iter().map(|c| (c.clone(), Vec::new())).collect();
-    for (i, l) in lines.iter().enumerate().skip(head_at + 1) {
-        if l.trim().is_empty() {
-            continue;
-        }
-        let cells: Vec<&str> = l.split('\t').collect();
-        if cells.len() != columns.len() {
-            return Err(err(
-                i + 1,
-                "Test Data in Volts",
-                format!("{} values for {} columns", cells.len(), columns.len()),
-            ));
-        }
-        for (c, v) in columns.iter().zip(&cells) {
-            let x: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| err(i + 1, c, format!("{:?} is not a number", v.trim())))?;
-            volts.get_mut(c).expect("a column").push(x);
-        }
-    }
-    if !volts.contains_key("Stim") {
-        return Err(err(
-            head_at + 1,
-            "Stim",
-            "the data table has no Stim column".into(),
-        ));
-    }
+    let data_at = t.section("Test Data in Volts", protocol_at)?;
+    let (protocol, experiment) = t.protocol(protocol_at, data_at)?;
+    let volts = t.data_table(data_at)?;
     Ok(Recording {
         file: path.to_path_buf(),
         format,
@@ -293,4 +162,191 @@ pub fn parse_ddf(text: &str, path: &Path) -> Result<Recording, IngestError> {
         experiment,
         volts,
     })
+}
+
+/// The lines of a `.ddf` file, and its sections read one at a time; every
+/// error names the file, the line (from 1) and the field.
+struct DdfText<'a> {
+    lines: Vec<&'a str>,
+    path: &'a Path,
+}
+
+impl DdfText<'_> {
+    fn err(&self, line: usize, field: &str, detail: String) -> IngestError {
+        IngestError::Ddf {
+            file: self.path.to_path_buf(),
+            line,
+            field: field.to_string(),
+            detail,
+        }
+    }
+
+    fn missing(&self, what: &str) -> IngestError {
+        self.err(self.lines.len(), what, format!("no `{what}` section"))
+    }
+
+    /// The index of the first line at or after `from` that starts with `prefix`.
+    fn find(&self, prefix: &str, from: usize) -> Option<usize> {
+        (from..self.lines.len()).find(|&i| self.lines[i].trim_start().starts_with(prefix))
+    }
+
+    /// [`Self::find`], a missing section an error.
+    fn section(&self, prefix: &str, from: usize) -> Result<usize, IngestError> {
+        self.find(prefix, from).ok_or_else(|| self.missing(prefix))
+    }
+
+    fn number(&self, line: usize, field: &str, v: Option<&&str>) -> Result<f64, IngestError> {
+        let v = v.copied().unwrap_or("");
+        v.parse()
+            .map_err(|_| self.err(line, field, format!("{v:?} is not a number")))
+    }
+
+    /// The `key: value` lines before the calibration table, and the sample rate.
+    fn header(&self, calibration: usize) -> Result<(BTreeMap<String, String>, f64), IngestError> {
+        let mut header = BTreeMap::new();
+        for l in &self.lines[1..calibration] {
+            if let Some((k, v)) = l.split_once(':') {
+                header.insert(k.trim().to_string(), v.trim().to_string());
+            }
+        }
+        let sample_hz: f64 = header
+            .get("Sample Frequency (Hz)")
+            .and_then(|v| v.parse().ok())
+            .filter(|f: &f64| *f > 0.0)
+            .ok_or_else(|| {
+                self.err(
+                    2,
+                    "Sample Frequency (Hz)",
+                    "missing or not a positive number".into(),
+                )
+            })?;
+        Ok((header, sample_hz))
+    }
+
+    /// The calibration table: one row per property, one column per channel.
+    fn calibration_table(
+        &self,
+        calibration: usize,
+        comments_at: usize,
+    ) -> Result<Vec<DdfChannel>, IngestError> {
+        let rows: BTreeMap<&str, (usize, Vec<&str>)> = (calibration + 1..comments_at)
+            .filter_map(|i| {
+                let mut cells = self.lines[i].split('\t');
+                let name = cells.next()?.trim();
+                (!name.is_empty()).then(|| (name, (i + 1, cells.map(str::trim).collect())))
+            })
+            .collect();
+        let row = |name: &str| rows.get(name).ok_or_else(|| self.missing(name));
+        let (_, names) = row("Channel")?;
+        let (units_line, units) = row("Units")?;
+        let (scale_line, scales) = row("Scale (units/V)")?;
+        let (offset_line, offsets) = row("Offset (volts)")?;
+        let mut channels = Vec::new();
+        for (i, name) in names.iter().enumerate() {
+            let unit = units.get(i).copied().unwrap_or("").to_string();
+            if !KNOWN_UNITS.contains(&unit.as_str()) {
+                return Err(self.err(
+                    *units_line,
+                    "Units",
+                    format!(
+                        "channel {name} is in {unit:?}; the analyses read mm, mN and TTL (and nothing is converted)"
+                    ),
+                ));
+            }
+            channels.push(DdfChannel {
+                name: name.to_string(),
+                units: unit,
+                scale: self.number(*scale_line, "Scale (units/V)", scales.get(i))?,
+                offset: self.number(*offset_line, "Offset (volts)", offsets.get(i))?,
+            });
+        }
+        Ok(channels)
+    }
+
+    /// The protocol array's timed commands, and the experiment its first
+    /// stimulus command names (as workloopR decides).
+    fn protocol(
+        &self,
+        protocol_at: usize,
+        data_at: usize,
+    ) -> Result<(Vec<ProtocolStep>, Experiment), IngestError> {
+        let mut protocol = Vec::new();
+        for (i, l) in self
+            .lines
+            .iter()
+            .enumerate()
+            .take(data_at)
+            .skip(protocol_at + 1)
+        {
+            if l.trim().is_empty() {
+                continue;
+            }
+            let cells: Vec<&str> = l.split('\t').map(str::trim).collect();
+            protocol.push(ProtocolStep {
+                wait_s: self.number(i + 1, "Protocol Array", cells.first())?,
+                action: cells.get(1).copied().unwrap_or("").to_string(),
+                port: cells.get(2).copied().unwrap_or("").to_string(),
+                parameters: cells.get(3).copied().unwrap_or("").to_string(),
+            });
+        }
+        let stimulus = protocol.iter().find(|s| s.action.contains("Stim"));
+        let experiment = match stimulus.map(|s| s.action.as_str()) {
+            Some("Stimulus-Twitch") => Experiment::Twitch,
+            Some("Stimulus-Tetanus") => Experiment::Tetanus,
+            Some("Stimulus-Train") => Experiment::WorkLoop,
+            other => {
+                return Err(self.err(
+                    protocol_at + 1,
+                    "Protocol Array",
+                    format!(
+                        "the first stimulus command is {other:?}; a twitch, tetanus or work loop starts with \
+                         Stimulus-Twitch, Stimulus-Tetanus or Stimulus-Train"
+                    ),
+                ));
+            }
+        };
+        Ok((protocol, experiment))
+    }
+
+    /// The `Test Data in Volts` table by column (a `Stim` column required).
+    fn data_table(&self, data_at: usize) -> Result<BTreeMap<String, Vec<f64>>, IngestError> {
+        let lines = &self.lines;
+        let head_at = (data_at + 1..lines.len())
+            .find(|&i| !lines[i].trim().is_empty())
+            .ok_or_else(|| self.err(data_at + 1, "Test Data in Volts", "no data table".into()))?;
+        let columns: Vec<String> = lines[head_at]
+            .split('\t')
+            .map(|c| c.trim().to_string())
+            .collect();
+        let mut volts: BTreeMap<String, Vec<f64>> =
+            columns.iter().map(|c| (c.clone(), Vec::new())).collect();
+        for (i, l) in lines.iter().enumerate().skip(head_at + 1) {
+            if l.trim().is_empty() {
+                continue;
+            }
+            let cells: Vec<&str> = l.split('\t').collect();
+            if cells.len() != columns.len() {
+                return Err(self.err(
+                    i + 1,
+                    "Test Data in Volts",
+                    format!("{} values for {} columns", cells.len(), columns.len()),
+                ));
+            }
+            for (c, v) in columns.iter().zip(&cells) {
+                let x: f64 = v
+                    .trim()
+                    .parse()
+                    .map_err(|_| self.err(i + 1, c, format!("{:?} is not a number", v.trim())))?;
+                volts.get_mut(c).expect("a column").push(x);
+            }
+        }
+        if !volts.contains_key("Stim") {
+            return Err(self.err(
+                head_at + 1,
+                "Stim",
+                "the data table has no Stim column".into(),
+            ));
+        }
+        Ok(volts)
+    }
 }
