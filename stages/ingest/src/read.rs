@@ -382,20 +382,12 @@ enum Kind {
 
 /// [`read_raw`] on bytes in memory; `file` is used in errors only.
 pub fn read_raw_bytes(bytes: &[u8], file: &Path) -> Result<RawTrial, IngestError> {
-    let mut name = stem(file);
+    let mut log = Log::new(file);
     if bytes.is_empty() {
-        return Err(IngestError::Truncated {
-            file: file.to_path_buf(),
-            trial: name,
-            detail: "empty file".into(),
-        });
+        return Err(log.truncated("empty file"));
     }
     if bytes.len() < mcap::MAGIC.len() {
-        return Err(IngestError::Truncated {
-            file: file.to_path_buf(),
-            trial: name,
-            detail: "shorter than the MCAP magic".into(),
-        });
+        return Err(log.truncated("shorter than the MCAP magic"));
     }
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
@@ -406,14 +398,8 @@ pub fn read_raw_bytes(bytes: &[u8], file: &Path) -> Result<RawTrial, IngestError
             .with_record_length_limit(CHUNK_LIMIT.max(bytes.len())),
     );
     let mut rest = bytes;
-    let mut metadata: Option<BTreeMap<String, String>> = None;
-    let mut schemas: HashMap<u16, (String, String)> = HashMap::new();
-    // channel id -> (index into channels, kind)
-    let mut chan_ix: HashMap<u16, (usize, Kind)> = HashMap::new();
-    let mut channels: Vec<RawChannel> = Vec::new();
-    let mut seen_footer = false;
     while let Some(ev) = reader.next_event() {
-        let ev = ev.map_err(|e| classify(e, file, &name))?;
+        let ev = ev.map_err(|e| classify(e, file, &log.name))?;
         match ev {
             LinearReadEvent::ReadRequest(need) => {
                 let n = need.min(rest.len());
@@ -422,105 +408,153 @@ pub fn read_raw_bytes(bytes: &[u8], file: &Path) -> Result<RawTrial, IngestError
                 rest = &rest[n..];
             }
             LinearReadEvent::Record { data, opcode } => {
-                let rec = mcap::parse_record(opcode, data).map_err(|e| classify(e, file, &name))?;
-                match rec {
-                    Record::Metadata(m) if m.name == TRIAL_METADATA && metadata.is_none() => {
-                        if let Some(t) = m.metadata.get(keys::TRIAL_ID) {
-                            name = TrialName(Some(t.clone()));
-                        }
-                        metadata = Some(m.metadata);
-                    }
-                    Record::Schema { header, .. } => {
-                        schemas.insert(header.id, (header.name, header.encoding));
-                    }
-                    Record::Channel(c) => {
-                        if chan_ix.contains_key(&c.id) {
-                            continue; // repeated in the summary section
-                        }
-                        let unknown =
-                            |schema: String, encoding: String| IngestError::UnknownSchema {
-                                file: file.to_path_buf(),
-                                trial: name.clone(),
-                                channel: c.topic.clone(),
-                                schema,
-                                encoding,
-                            };
-                        let Some((sname, senc)) = schemas.get(&c.schema_id) else {
-                            return Err(unknown(
-                                format!("<id {}>", c.schema_id),
-                                c.message_encoding.clone(),
-                            ));
-                        };
-                        if senc != "protobuf" || c.message_encoding != "protobuf" {
-                            return Err(unknown(sname.clone(), c.message_encoding.clone()));
-                        }
-                        let (kind, data) = match sname.as_str() {
-                            SCHEMA_ENCODER => (
-                                Kind::Encoder,
-                                RawData::Encoder {
-                                    counts_per_rev: 0,
-                                    counts: Vec::new(),
-                                },
-                            ),
-                            SCHEMA_SCALAR => (
-                                Kind::Scalar,
-                                RawData::Scalar {
-                                    unit: c.metadata.get("unit").cloned().unwrap_or_default(),
-                                    values: Vec::new(),
-                                },
-                            ),
-                            _ => return Err(unknown(sname.clone(), senc.clone())),
-                        };
-                        let mut md = c.metadata;
-                        md.remove("unit");
-                        chan_ix.insert(c.id, (channels.len(), kind));
-                        channels.push(RawChannel {
-                            topic: c.topic,
-                            metadata: md,
-                            time_ns: Vec::new(),
-                            data,
-                        });
-                    }
-                    Record::Message { header, data } => {
-                        let Some((ix, kind)) = chan_ix.get(&header.channel_id) else {
-                            return Err(IngestError::Corrupt {
-                                file: file.to_path_buf(),
-                                trial: name.clone(),
-                                detail: format!(
-                                    "message on undeclared channel id {}",
-                                    header.channel_id
-                                ),
-                            });
-                        };
-                        let ch = &mut channels[*ix];
-                        decode_into(ch, kind, &data).map_err(|detail| IngestError::Decode {
-                            file: file.to_path_buf(),
-                            trial: name.clone(),
-                            channel: ch.topic.clone(),
-                            detail,
-                        })?;
-                    }
-                    Record::Footer(_) => seen_footer = true,
-                    _ => {}
-                }
+                let rec =
+                    mcap::parse_record(opcode, data).map_err(|e| classify(e, file, &log.name))?;
+                log.record(rec)?;
             }
         }
     }
-    if !seen_footer {
-        return Err(IngestError::Truncated {
-            file: file.to_path_buf(),
-            trial: name,
-            detail: "no footer record".into(),
-        });
+    log.finish()
+}
+
+/// A log as its records are read: the trial's metadata, the schemas and
+/// channels declared so far and their messages decoded; errors name the
+/// file and (once its metadata is read) the trial.
+struct Log<'a> {
+    file: &'a Path,
+    name: TrialName,
+    metadata: Option<BTreeMap<String, String>>,
+    schemas: HashMap<u16, (String, String)>,
+    /// channel id -> (index into channels, kind)
+    chan_ix: HashMap<u16, (usize, Kind)>,
+    channels: Vec<RawChannel>,
+    seen_footer: bool,
+}
+
+impl<'a> Log<'a> {
+    fn new(file: &'a Path) -> Self {
+        Log {
+            file,
+            name: stem(file),
+            metadata: None,
+            schemas: HashMap::new(),
+            chan_ix: HashMap::new(),
+            channels: Vec::new(),
+            seen_footer: false,
+        }
     }
-    let Some(metadata) = metadata else {
-        return Err(IngestError::MissingMetadata {
-            file: file.to_path_buf(),
-            trial: name,
-            key: TRIAL_METADATA.into(),
+
+    fn truncated(&self, detail: &str) -> IngestError {
+        IngestError::Truncated {
+            file: self.file.to_path_buf(),
+            trial: self.name.clone(),
+            detail: detail.into(),
+        }
+    }
+
+    fn record(&mut self, rec: Record) -> Result<(), IngestError> {
+        match rec {
+            Record::Metadata(m) if m.name == TRIAL_METADATA && self.metadata.is_none() => {
+                if let Some(t) = m.metadata.get(keys::TRIAL_ID) {
+                    self.name = TrialName(Some(t.clone()));
+                }
+                self.metadata = Some(m.metadata);
+            }
+            Record::Schema { header, .. } => {
+                self.schemas
+                    .insert(header.id, (header.name, header.encoding));
+            }
+            Record::Channel(c) => self.channel(c)?,
+            Record::Message { header, data } => {
+                let Some((ix, kind)) = self.chan_ix.get(&header.channel_id) else {
+                    return Err(IngestError::Corrupt {
+                        file: self.file.to_path_buf(),
+                        trial: self.name.clone(),
+                        detail: format!("message on undeclared channel id {}", header.channel_id),
+                    });
+                };
+                let ch = &mut self.channels[*ix];
+                decode_into(ch, kind, &data).map_err(|detail| IngestError::Decode {
+                    file: self.file.to_path_buf(),
+                    trial: self.name.clone(),
+                    channel: ch.topic.clone(),
+                    detail,
+                })?;
+            }
+            Record::Footer(_) => self.seen_footer = true,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// A channel declaration: its schema must be one of springwing's two.
+    fn channel(&mut self, c: mcap::records::Channel) -> Result<(), IngestError> {
+        if self.chan_ix.contains_key(&c.id) {
+            return Ok(()); // repeated in the summary section
+        }
+        let unknown = |schema: String, encoding: String| IngestError::UnknownSchema {
+            file: self.file.to_path_buf(),
+            trial: self.name.clone(),
+            channel: c.topic.clone(),
+            schema,
+            encoding,
+        };
+        let Some((sname, senc)) = self.schemas.get(&c.schema_id) else {
+            return Err(unknown(
+                format!("<id {}>", c.schema_id),
+                c.message_encoding.clone(),
+            ));
+        };
+        if senc != "protobuf" || c.message_encoding != "protobuf" {
+            return Err(unknown(sname.clone(), c.message_encoding.clone()));
+        }
+        let (kind, data) = match sname.as_str() {
+            SCHEMA_ENCODER => (
+                Kind::Encoder,
+                RawData::Encoder {
+                    counts_per_rev: 0,
+                    counts: Vec::new(),
+                },
+            ),
+            SCHEMA_SCALAR => (
+                Kind::Scalar,
+                RawData::Scalar {
+                    unit: c.metadata.get("unit").cloned().unwrap_or_default(),
+                    values: Vec::new(),
+                },
+            ),
+            _ => return Err(unknown(sname.clone(), senc.clone())),
+        };
+        let mut md = c.metadata;
+        md.remove("unit");
+        self.chan_ix.insert(c.id, (self.channels.len(), kind));
+        self.channels.push(RawChannel {
+            topic: c.topic,
+            metadata: md,
+            time_ns: Vec::new(),
+            data,
         });
-    };
-    Ok(RawTrial { metadata, channels })
+        Ok(())
+    }
+
+    /// The trial, once every record is read: a footer and the trial's
+    /// metadata are required.
+    fn finish(self) -> Result<RawTrial, IngestError> {
+        if !self.seen_footer {
+            return Err(self.truncated("no footer record"));
+        }
+        let Some(metadata) = self.metadata else {
+            return Err(IngestError::MissingMetadata {
+                file: self.file.to_path_buf(),
+                trial: self.name,
+                key: TRIAL_METADATA.into(),
+            });
+        };
+        Ok(RawTrial {
+            metadata,
+            channels: self.channels,
+        })
+    }
 }
 
 fn decode_into(ch: &mut RawChannel, kind: &Kind, data: &[u8]) -> Result<(), String> {
