@@ -16,7 +16,51 @@ use crate::stages::{ch2_closed_forms, ch3_theory};
 use crate::stages::{ch3_simulation, ch4_muscle, ch4_robobee, ch4_simulation};
 
 pub fn stages(facts: &RunFacts) -> Vec<Stage> {
-    let all = vec![
+    let thesis = [chapter1(), chapter2(), chapter3(), chapter4(), appendices()];
+    let all: Vec<Stage> = thesis.into_iter().flatten().collect();
+    // Every rendered figure is also written to <out>/figures/, so a run's
+    // output directory is enough for `springwing diff` to compare pixels.
+    // Raw data: per experiment, the virtual lab's calibration and logs (or
+    // real ones), read and checked.
+    let mut raw = Vec::new();
+    for e in lab::EXPERIMENTS {
+        let calibrated = facts.calibrated.contains(e);
+        if calibrated {
+            raw.push(lab::calibrate_stage(e));
+        }
+        raw.push(lab::lab(e, calibrated));
+        raw.push(ingest::ingest(e, facts.raw_data.as_deref()));
+    }
+    let mut all: Vec<Stage> = raw
+        .into_iter()
+        .chain(all)
+        .into_iter()
+        .map(|s| {
+            if s.outputs.iter().any(|o| o == "figure.svg") {
+                let dest = format!("figures/{}.svg", s.name);
+                s.export("figure.svg", &dest)
+            } else {
+                s
+            }
+        })
+        .collect();
+    // Recovery and findings gather every stage's estimates and findings; the
+    // scorecard reads every stage's metrics; the report, all of them.
+    let recovery = recovery::recovery(&all);
+    all.push(recovery);
+    all.push(recovery_figures::recovery_figures());
+    let findings = recovery::findings(&all);
+    all.push(findings);
+    let scorecard = scorecard::scorecard(&all);
+    all.push(scorecard);
+    let report = report::report(&all, facts);
+    all.push(report);
+    all
+}
+
+/// Chapter 1: dimensional analysis of spring-wing systems (Figs 1.1–1.11).
+fn chapter1() -> Vec<Stage> {
+    vec![
         // Chapter 1 — dimensional analysis of spring-wing systems
         ch1_theory::efficiency_theory(),
         ch1_theory::ch1_wing_constants(),
@@ -51,6 +95,12 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch1_sim_figures::fig1_10b(),
         ch1_sim_figures::fig1_10c(),
         placeholders::figure("fig1_11"),
+    ]
+}
+
+/// Chapter 2: energetic and control tradeoffs, the experiments and App. B.1.
+fn chapter2() -> Vec<Stage> {
+    vec![
         // Chapter 2 — energetic and control tradeoffs
         placeholders::figure("fig2_1a"),
         placeholders::figure("fig2_1bc"),
@@ -74,6 +124,12 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch2_figures::fig2_6(),
         placeholders::figure("fig2_7"),
         ch2_figures::fig_b1(),
+    ]
+}
+
+/// Chapter 3: self-excited flapping, the dSA model and its robots.
+fn chapter3() -> Vec<Stage> {
+    vec![
         // Chapter 3 — self-excited flapping: the dSA model
         placeholders::figure("fig3_1"),
         placeholders::figure("fig3_2ab"),
@@ -95,6 +151,12 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch3_4_figures::fig3_11(),
         placeholders::figure("fig3_12ab"),
         ch3_4_figures::fig3_12c(),
+    ]
+}
+
+/// Chapter 4 and App. D: synchronous and asynchronous flight muscle, the hawkmoth muscle, robots and phylogeny.
+fn chapter4() -> Vec<Stage> {
+    vec![
         // Chapter 4 / App. D — the hawkmoth synch-asynch simulations and parameter tables
         app_d_tables::table_d1(),
         app_d_tables::table_d2(),
@@ -140,6 +202,12 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         ch4_phylogeny_figures::fig_d3(),
         ch4_phylogeny_figures::table_s2(),
         ch4_phylogeny::asr_models(),
+    ]
+}
+
+/// Appendices A and C, the remaining photo figures, and the real recordings.
+fn appendices() -> Vec<Stage> {
+    vec![
         // Appendix C — Eq C.1 fits to Molloy et al.'s curves (when digitised curves are given)
         placeholders::figure("fig_c1"),
         app_c::fig_c2(),
@@ -151,45 +219,7 @@ pub fn stages(facts: &RunFacts) -> Vec<Stage> {
         // Real recordings in the ergometer's own format (not thesis figures)
         recordings::real_recordings(),
         recordings::real_work_loop(),
-    ];
-    // Every rendered figure is also written to <out>/figures/, so a run's
-    // output directory is enough for `springwing diff` to compare pixels.
-    // Raw data: per experiment, the virtual lab's calibration and logs (or
-    // real ones), read and checked.
-    let mut raw = Vec::new();
-    for e in lab::EXPERIMENTS {
-        let calibrated = facts.calibrated.contains(e);
-        if calibrated {
-            raw.push(lab::calibrate_stage(e));
-        }
-        raw.push(lab::lab(e, calibrated));
-        raw.push(ingest::ingest(e, facts.raw_data.as_deref()));
-    }
-    let mut all: Vec<Stage> = raw
-        .into_iter()
-        .chain(all)
-        .into_iter()
-        .map(|s| {
-            if s.outputs.iter().any(|o| o == "figure.svg") {
-                let dest = format!("figures/{}.svg", s.name);
-                s.export("figure.svg", &dest)
-            } else {
-                s
-            }
-        })
-        .collect();
-    // Recovery and findings gather every stage's estimates and findings; the
-    // scorecard reads every stage's metrics; the report, all of them.
-    let recovery = recovery::recovery(&all);
-    all.push(recovery);
-    all.push(recovery_figures::recovery_figures());
-    let findings = recovery::findings(&all);
-    all.push(findings);
-    let scorecard = scorecard::scorecard(&all);
-    all.push(scorecard);
-    let report = report::report(&all, facts);
-    all.push(report);
-    all
+    ]
 }
 
 #[cfg(test)]
