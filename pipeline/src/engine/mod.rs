@@ -337,33 +337,18 @@ impl Project {
         let _computing = self.store.entry_lock(&key)?;
         let mut corrupt = None;
         if !forced {
-            // exported outputs are re-hashed whatever their size and mtime:
-            // damaged bytes must never reach the output directory
-            let exported: Vec<&str> = stage.exports.iter().map(|(o, _)| o.as_str()).collect();
-            let check = match self.store.check(&key, opts.verify) {
-                Check::Valid => self.store.check_outputs(&key, &exported),
-                other => other,
-            };
-            match check {
-                Check::Valid => {
-                    let entry = self.store.load(&key).expect("valid entry loads");
-                    log.event(&serde_json::json!({"event": "cached", "stage": name, "key": key}));
+            match self.reuse(stage, &key, opts.verify, multi, log)? {
+                Reuse::Cached(outputs) => {
                     return Ok(Outcome {
                         stage: name.into(),
                         key,
                         status: Status::Cached,
                         seconds: 0.0,
                         parts,
-                        outputs: entry.outputs,
+                        outputs,
                     });
                 }
-                Check::Corrupt(why) => {
-                    say(multi, format!("  corrupt {name}: {why}; recomputing"));
-                    log.event(&serde_json::json!({"event": "corrupt", "stage": name, "key": key, "why": why}));
-                    self.store.evict(&key)?;
-                    corrupt = Some(Dirty::Corrupt { why });
-                }
-                Check::Missing => {}
+                Reuse::Recompute(dirty) => corrupt = dirty,
             }
         }
         let reasons: Vec<String> = if forced {
@@ -380,7 +365,77 @@ impl Project {
         log.event(
             &serde_json::json!({"event": "start", "stage": name, "key": key, "why": reasons}),
         );
-        let work = self.store.begin(&key)?;
+        let (outputs, seconds) = self.compute(stage, &key, &parts, up_keys, multi)?;
+        if !opts.quiet {
+            say(
+                multi,
+                format!(
+                    "  ran     {name:<28} {seconds:>8.2} s   ({})",
+                    reasons.join("; ")
+                ),
+            );
+        }
+        log.event(
+            &serde_json::json!({"event": "ran", "stage": name, "key": key, "seconds": seconds}),
+        );
+        Ok(Outcome {
+            stage: name.into(),
+            key,
+            status: Status::Ran,
+            seconds,
+            parts,
+            outputs,
+        })
+    }
+
+    /// Whether the store's entry for `key` can be reused: a corrupt entry is
+    /// evicted (and named as the reason to recompute).
+    fn reuse(
+        &self,
+        stage: &Stage,
+        key: &str,
+        verify: bool,
+        multi: &indicatif::MultiProgress,
+        log: &RunLog,
+    ) -> Result<Reuse> {
+        let name = &stage.name;
+        // exported outputs are re-hashed whatever their size and mtime:
+        // damaged bytes must never reach the output directory
+        let exported: Vec<&str> = stage.exports.iter().map(|(o, _)| o.as_str()).collect();
+        let check = match self.store.check(key, verify) {
+            Check::Valid => self.store.check_outputs(key, &exported),
+            other => other,
+        };
+        Ok(match check {
+            Check::Valid => {
+                let entry = self.store.load(key).expect("valid entry loads");
+                log.event(&serde_json::json!({"event": "cached", "stage": name, "key": key}));
+                Reuse::Cached(entry.outputs)
+            }
+            Check::Corrupt(why) => {
+                say(multi, format!("  corrupt {name}: {why}; recomputing"));
+                log.event(
+                    &serde_json::json!({"event": "corrupt", "stage": name, "key": key, "why": why}),
+                );
+                self.store.evict(key)?;
+                Reuse::Recompute(Some(Dirty::Corrupt { why }))
+            }
+            Check::Missing => Reuse::Recompute(None),
+        })
+    }
+
+    /// Runs the stage in a scratch directory and publishes its outputs (and
+    /// its metrics) under `key`: the published digests and the seconds taken.
+    fn compute(
+        &self,
+        stage: &Stage,
+        key: &str,
+        parts: &KeyParts,
+        up_keys: &HashMap<String, String>,
+        multi: &indicatif::MultiProgress,
+    ) -> Result<(BTreeMap<String, String>, f64)> {
+        let name = stage.name.as_str();
+        let work = self.store.begin(key)?;
         let mut inputs = BTreeMap::new();
         for input in &stage.inputs {
             let path = match input {
@@ -393,7 +448,7 @@ impl Project {
         }
         let ctx = Ctx {
             stage: name.into(),
-            key: key.clone(),
+            key: key.to_string(),
             inputs,
             out_dir: work.join("outputs"),
             outputs: stage.outputs.clone(),
@@ -426,32 +481,21 @@ impl Project {
         let seconds = started.elapsed().as_secs_f64();
         let mut outputs = stage.outputs.clone();
         outputs.push("metrics.json".into());
-        let entry = self.store.publish(&work, name, &key, &outputs, seconds)?;
+        let entry = self.store.publish(&work, name, key, &outputs, seconds)?;
         store::write_atomic(
             &self.store.state_path(name),
-            serde_json::to_string_pretty(&parts)?.as_bytes(),
+            serde_json::to_string_pretty(parts)?.as_bytes(),
         )?;
-        if !opts.quiet {
-            say(
-                multi,
-                format!(
-                    "  ran     {name:<28} {seconds:>8.2} s   ({})",
-                    reasons.join("; ")
-                ),
-            );
-        }
-        log.event(
-            &serde_json::json!({"event": "ran", "stage": name, "key": key, "seconds": seconds}),
-        );
-        Ok(Outcome {
-            stage: name.into(),
-            key,
-            status: Status::Ran,
-            seconds,
-            parts,
-            outputs: entry.outputs,
-        })
+        Ok((entry.outputs, seconds))
     }
+}
+
+/// What the store holds for a stage's key.
+enum Reuse {
+    /// A valid entry: its outputs' digests.
+    Cached(BTreeMap<String, String>),
+    /// Nothing to reuse; `Some` when the entry was corrupt.
+    Recompute(Option<Dirty>),
 }
 
 /// The message a panic carried (a `&str` or `String` payload).
