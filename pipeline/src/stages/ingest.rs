@@ -68,27 +68,8 @@ pub fn ingest(experiment: &str, raw_data: Option<&Path>) -> Stage {
 /// file per trial, see [`springwing_ingest::write_table`]), lists the trials
 /// and the files left out.
 fn run_ingest(ctx: &Ctx, _: &NoParams) -> Result<()> {
-    let source = ctx.context("raw_data")?;
     let experiment = ctx.context("experiment")?;
-    let dir: PathBuf = if source == "virtual lab" {
-        ctx.input(&lab::stage_name(experiment), "logs/")?
-            .to_path_buf()
-    } else {
-        // logs are listed relative to raw_data, as `<experiment>/<file>`
-        ctx.path(source)?
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default()
-    };
-    let files = if source == "virtual lab" || ctx.path(source)?.is_dir() {
-        list_logs(&dir.join(experiment))
-            .with_context(|| format!("listing logs in {}", dir.join(experiment).display()))?
-    } else {
-        Vec::new()
-    };
-    if files.is_empty() {
-        anyhow::bail!("no logs found in {}", dir.join(experiment).display());
-    }
+    let (dir, files) = logs(ctx, experiment)?;
     let bar = ctx.progress(files.len() as u64, "logs read");
     let out = ctx.output("samples/")?;
     let mut index = TrialIndex::default();
@@ -100,28 +81,7 @@ fn run_ingest(ctx: &Ctx, _: &NoParams) -> Result<()> {
             .par_iter()
             .map(|file| {
                 bar.inc(1);
-                let trial = match read_log(file) {
-                    Ok(trial) => trial,
-                    Err(e) => return Ok(Err(Exclusion::from(&e))),
-                };
-                if trial.experiment != experiment {
-                    return Ok(Err(Exclusion {
-                        file: file.clone(),
-                        trial: Some(trial.trial_id.clone()),
-                        kind: "experiment".into(),
-                        field: Some("experiment".into()),
-                        message: format!(
-                            "the log is a `{}` trial but lies in the `{experiment}` folder",
-                            trial.experiment
-                        ),
-                    }));
-                }
-                if let Err(e) = springwing_ingest::schema::check_metadata(&trial) {
-                    return Ok(Err(Exclusion::from(&e)));
-                }
-                let rel = file.strip_prefix(&dir).unwrap_or(file);
-                write_table(&out.join(table_path(rel)), &trial)?;
-                Ok(Ok(trial))
+                read_trial(file, experiment, &dir, &out)
             })
             .collect();
         for (file, result) in batch.iter().zip(read) {
@@ -155,47 +115,110 @@ fn run_ingest(ctx: &Ctx, _: &NoParams) -> Result<()> {
     table::write(&ctx.output("trials.parquet")?, index.columns())?;
     table::write(
         &ctx.output("exclusions.parquet")?,
-        vec![
-            Col::str(
-                "file",
-                excluded
-                    .iter()
-                    .map(|e| {
-                        e.file
-                            .strip_prefix(&dir)
-                            .unwrap_or(&e.file)
-                            .display()
-                            .to_string()
-                    })
-                    .collect(),
+        exclusion_columns(&excluded, &dir),
+    )
+}
+
+/// The directory the experiment's logs are listed under, and the logs (an
+/// empty list is an error naming where they were looked for).
+fn logs(ctx: &Ctx, experiment: &str) -> Result<(PathBuf, Vec<PathBuf>)> {
+    let source = ctx.context("raw_data")?;
+    let dir: PathBuf = if source == "virtual lab" {
+        ctx.input(&lab::stage_name(experiment), "logs/")?
+            .to_path_buf()
+    } else {
+        // logs are listed relative to raw_data, as `<experiment>/<file>`
+        ctx.path(source)?
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default()
+    };
+    let files = if source == "virtual lab" || ctx.path(source)?.is_dir() {
+        list_logs(&dir.join(experiment))
+            .with_context(|| format!("listing logs in {}", dir.join(experiment).display()))?
+    } else {
+        Vec::new()
+    };
+    if files.is_empty() {
+        anyhow::bail!("no logs found in {}", dir.join(experiment).display());
+    }
+    Ok((dir, files))
+}
+
+/// One log read, checked and written as its table under `out`: the trial,
+/// or why it is left out (an error only when the table cannot be written).
+fn read_trial(
+    file: &Path,
+    experiment: &str,
+    dir: &Path,
+    out: &Path,
+) -> Result<Result<springwing_ingest::Trial, Exclusion>> {
+    let trial = match read_log(file) {
+        Ok(trial) => trial,
+        Err(e) => return Ok(Err(Exclusion::from(&e))),
+    };
+    if trial.experiment != experiment {
+        return Ok(Err(Exclusion {
+            file: file.to_path_buf(),
+            trial: Some(trial.trial_id.clone()),
+            kind: "experiment".into(),
+            field: Some("experiment".into()),
+            message: format!(
+                "the log is a `{}` trial but lies in the `{experiment}` folder",
+                trial.experiment
             ),
-            Col::str(
-                "trial",
-                excluded
-                    .iter()
-                    .map(|e| e.trial.clone().unwrap_or_default())
-                    .collect(),
-            ),
-            Col::str("kind", excluded.iter().map(|e| e.kind.clone()).collect()),
-            Col::str(
-                "field",
-                excluded
-                    .iter()
-                    .map(|e| e.field.clone().unwrap_or_default())
-                    .collect(),
-            ),
-            Col::str(
-                "message",
-                // relative paths only: the same bad log gives the same table
-                // (and report) in any checkout
-                excluded
-                    .iter()
-                    .map(|e| e.message.replace(&format!("{}/", dir.display()), ""))
-                    .collect(),
-            ),
-        ],
-    )?;
-    Ok(())
+        }));
+    }
+    if let Err(e) = springwing_ingest::schema::check_metadata(&trial) {
+        return Ok(Err(Exclusion::from(&e)));
+    }
+    let rel = file.strip_prefix(dir).unwrap_or(file);
+    write_table(&out.join(table_path(rel)), &trial)?;
+    Ok(Ok(trial))
+}
+
+/// `exclusions.parquet`: each left-out file (relative to `dir`), its trial,
+/// the kind and field of the problem, and the message.
+fn exclusion_columns(excluded: &[Exclusion], dir: &Path) -> Vec<Col> {
+    vec![
+        Col::str(
+            "file",
+            excluded
+                .iter()
+                .map(|e| {
+                    e.file
+                        .strip_prefix(dir)
+                        .unwrap_or(&e.file)
+                        .display()
+                        .to_string()
+                })
+                .collect(),
+        ),
+        Col::str(
+            "trial",
+            excluded
+                .iter()
+                .map(|e| e.trial.clone().unwrap_or_default())
+                .collect(),
+        ),
+        Col::str("kind", excluded.iter().map(|e| e.kind.clone()).collect()),
+        Col::str(
+            "field",
+            excluded
+                .iter()
+                .map(|e| e.field.clone().unwrap_or_default())
+                .collect(),
+        ),
+        Col::str(
+            "message",
+            // relative paths only: the same bad log gives the same table
+            // (and report) in any checkout
+            excluded
+                .iter()
+                .map(|e| e.message.replace(&format!("{}/", dir.display()), ""))
+                .collect(),
+        ),
+    ]
 }
 
 /// One row per readable trial: its table, its log, what it is, and its metadata.
