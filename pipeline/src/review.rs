@@ -230,128 +230,154 @@ fn by_stage(manifest: &serde_json::Value) -> BTreeMap<String, serde_json::Value>
 pub fn diff(base: &Path, head: &Path, tol: &DiffTolerances) -> Result<Diff> {
     let (a, b) = (by_stage(&load(base)?), by_stage(&load(head)?));
     let names: BTreeSet<&String> = a.keys().chain(b.keys()).collect();
-    let mut stages = Vec::new();
-    let mut metrics = Vec::new();
-    let mut figures = Vec::new();
-    let (mut unchanged_metrics, mut unchanged_figures) = (0, 0);
+    let mut d = Diff {
+        base: base.display().to_string(),
+        head: head.display().to_string(),
+        stages: Vec::new(),
+        metrics: Vec::new(),
+        figures: Vec::new(),
+        unchanged_metrics: 0,
+        unchanged_figures: 0,
+    };
     let null = serde_json::Value::Null;
     for name in names {
         let (x, y) = (a.get(name).unwrap_or(&null), b.get(name).unwrap_or(&null));
-        let mut what = Vec::new();
-        if x.is_null() {
-            what.push("new stage".to_string());
-        } else if y.is_null() {
-            what.push("stage removed".to_string());
-        } else {
-            if x["code_version"] != y["code_version"] {
-                what.push("code changed".into());
-            }
-            if x["parameters"] != y["parameters"] {
-                let (pa, pb) = (&x["parameters"], &y["parameters"]);
-                let keys: BTreeSet<&String> = pa
-                    .as_object()
-                    .into_iter()
-                    .flatten()
-                    .map(|(k, _)| k)
-                    .chain(pb.as_object().into_iter().flatten().map(|(k, _)| k))
-                    .collect();
-                for k in keys {
-                    if pa.get(k) != pb.get(k) {
-                        what.push(format!(
-                            "parameter {k}: {} → {}",
-                            pa.get(k).unwrap_or(&null),
-                            pb.get(k).unwrap_or(&null)
-                        ));
-                    }
-                }
-            }
-            if x["seed"] != y["seed"] {
-                what.push(format!("seed: {} → {}", x["seed"], y["seed"]));
-            }
-        }
+        let what = stage_changes(x, y);
         if !what.is_empty() {
-            stages.push(StageChange {
+            d.stages.push(StageChange {
                 stage: name.clone(),
                 what,
             });
         }
-        let (ma, mb) = (&x["metrics"], &y["metrics"]);
-        let keys: BTreeSet<&String> = ma
-            .as_object()
-            .into_iter()
-            .flatten()
-            .map(|(k, _)| k)
-            .chain(mb.as_object().into_iter().flatten().map(|(k, _)| k))
-            .collect();
-        for k in keys {
-            let (old, new) = (
-                ma.get(k).and_then(|v| v.as_f64()),
-                mb.get(k).and_then(|v| v.as_f64()),
-            );
-            if old == new && ma.get(k) == mb.get(k) {
-                unchanged_metrics += 1;
-                continue;
-            }
-            let id = format!("{name}:{k}");
-            let (abs, rel) = match (old, new) {
-                (Some(o), Some(n)) => (Some(n - o), (o != 0.0).then(|| (n - o) / o.abs())),
-                _ => (None, None),
-            };
-            let t = tol.metric.get(&id).copied().unwrap_or(MetricTolerance {
-                abs: tol.default_abs,
-                rel: tol.default_rel,
-            });
-            let exceeds = match (old, new) {
-                (Some(o), Some(n)) => (n - o).abs() > t.abs.max(t.rel * o.abs()),
-                _ => true,
-            };
-            metrics.push(MetricChange {
-                metric: id,
-                old,
-                new,
-                abs,
-                rel,
-                exceeds,
-            });
+        metric_changes(name, &x["metrics"], &y["metrics"], tol, &mut d);
+        figure_change(base, head, name, &x["outputs"], &y["outputs"], &mut d);
+    }
+    Ok(d)
+}
+
+/// The keys of two JSON objects together, in order.
+fn union_keys<'a>(a: &'a serde_json::Value, b: &'a serde_json::Value) -> BTreeSet<&'a String> {
+    a.as_object()
+        .into_iter()
+        .flatten()
+        .map(|(k, _)| k)
+        .chain(b.as_object().into_iter().flatten().map(|(k, _)| k))
+        .collect()
+}
+
+/// What differs in a stage's manifest entry between two runs (`x` base,
+/// `y` head; null where the run has no such stage): its presence, code,
+/// each changed parameter and the seed.
+fn stage_changes(x: &serde_json::Value, y: &serde_json::Value) -> Vec<String> {
+    let null = serde_json::Value::Null;
+    let mut what = Vec::new();
+    if x.is_null() {
+        what.push("new stage".to_string());
+    } else if y.is_null() {
+        what.push("stage removed".to_string());
+    } else {
+        if x["code_version"] != y["code_version"] {
+            what.push("code changed".into());
         }
-        let fa = &x["outputs"];
-        let fb = &y["outputs"];
-        if fa.get("figure.svg").is_some() || fb.get("figure.svg").is_some() {
-            let data_changed = fa.get("data.parquet") != fb.get("data.parquet");
-            let image_changed = fa.get("figure.svg") != fb.get("figure.svg");
-            if data_changed || image_changed {
-                let compared = image_changed.then(|| compare_figure(base, head, name));
-                let (pixels, pixels_missing, images) = match compared {
-                    Some(Ok(c)) => (
-                        Some(c.diff),
-                        None,
-                        Some([c.base_png, c.head_png, c.diff_png]),
-                    ),
-                    Some(Err(why)) => (None, Some(why), None),
-                    None => (None, None, None),
-                };
-                figures.push(FigureChange {
-                    stage: name.clone(),
-                    data_changed,
-                    image_changed,
-                    pixels,
-                    pixels_missing,
-                    images,
-                });
-            } else {
-                unchanged_figures += 1;
+        if x["parameters"] != y["parameters"] {
+            let (pa, pb) = (&x["parameters"], &y["parameters"]);
+            for k in union_keys(pa, pb) {
+                if pa.get(k) != pb.get(k) {
+                    what.push(format!(
+                        "parameter {k}: {} → {}",
+                        pa.get(k).unwrap_or(&null),
+                        pb.get(k).unwrap_or(&null)
+                    ));
+                }
             }
+        }
+        if x["seed"] != y["seed"] {
+            what.push(format!("seed: {} → {}", x["seed"], y["seed"]));
         }
     }
-    Ok(Diff {
-        base: base.display().to_string(),
-        head: head.display().to_string(),
-        stages,
-        metrics,
-        figures,
-        unchanged_metrics,
-        unchanged_figures,
-    })
+    what
+}
+
+/// Each metric of stage `name` that changed (`ma` base, `mb` head), and
+/// whether it moved beyond its tolerance; unchanged ones are counted.
+fn metric_changes(
+    name: &str,
+    ma: &serde_json::Value,
+    mb: &serde_json::Value,
+    tol: &DiffTolerances,
+    d: &mut Diff,
+) {
+    for k in union_keys(ma, mb) {
+        let (old, new) = (
+            ma.get(k).and_then(|v| v.as_f64()),
+            mb.get(k).and_then(|v| v.as_f64()),
+        );
+        if old == new && ma.get(k) == mb.get(k) {
+            d.unchanged_metrics += 1;
+            continue;
+        }
+        let id = format!("{name}:{k}");
+        let (abs, rel) = match (old, new) {
+            (Some(o), Some(n)) => (Some(n - o), (o != 0.0).then(|| (n - o) / o.abs())),
+            _ => (None, None),
+        };
+        let t = tol.metric.get(&id).copied().unwrap_or(MetricTolerance {
+            abs: tol.default_abs,
+            rel: tol.default_rel,
+        });
+        let exceeds = match (old, new) {
+            (Some(o), Some(n)) => (n - o).abs() > t.abs.max(t.rel * o.abs()),
+            _ => true,
+        };
+        d.metrics.push(MetricChange {
+            metric: id,
+            old,
+            new,
+            abs,
+            rel,
+            exceeds,
+        });
+    }
+}
+
+/// Whether stage `name`'s figure changed (its data or its image; `fa` base,
+/// `fb` head outputs), with the pixel comparison of a changed image;
+/// unchanged figures are counted.
+fn figure_change(
+    base: &Path,
+    head: &Path,
+    name: &str,
+    fa: &serde_json::Value,
+    fb: &serde_json::Value,
+    d: &mut Diff,
+) {
+    if fa.get("figure.svg").is_none() && fb.get("figure.svg").is_none() {
+        return;
+    }
+    let data_changed = fa.get("data.parquet") != fb.get("data.parquet");
+    let image_changed = fa.get("figure.svg") != fb.get("figure.svg");
+    if !(data_changed || image_changed) {
+        d.unchanged_figures += 1;
+        return;
+    }
+    let compared = image_changed.then(|| compare_figure(base, head, name));
+    let (pixels, pixels_missing, images) = match compared {
+        Some(Ok(c)) => (
+            Some(c.diff),
+            None,
+            Some([c.base_png, c.head_png, c.diff_png]),
+        ),
+        Some(Err(why)) => (None, Some(why), None),
+        None => (None, None, None),
+    };
+    d.figures.push(FigureChange {
+        stage: name.to_string(),
+        data_changed,
+        image_changed,
+        pixels,
+        pixels_missing,
+        images,
+    });
 }
 
 fn num(v: Option<f64>) -> String {
