@@ -329,6 +329,14 @@ pub fn dispatch(cli: &Cli) -> Result<ExitCode> {
             trajectory,
             list,
         } => simulate::simulate(model.as_deref(), sets, *json, trajectory.as_deref(), *list),
+        _ => project_command(cli),
+    }
+}
+
+/// The commands that work on a project (its root from `--root` or the
+/// working directory).
+fn project_command(cli: &Cli) -> Result<ExitCode> {
+    match &cli.command {
         Command::Study {
             targets,
             sets,
@@ -406,6 +414,10 @@ pub fn dispatch(cli: &Cli) -> Result<ExitCode> {
             let (root, project) = open(cli)?;
             clean::clean(&root, &project)
         }
+        Command::Asr { .. }
+        | Command::Muscle { .. }
+        | Command::Completions { .. }
+        | Command::Simulate { .. } => unreachable!("run by `dispatch` without a project"),
     }
 }
 
