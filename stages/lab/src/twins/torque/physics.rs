@@ -5,6 +5,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use super::{N, Obstacle};
+use crate::friction::bristle_rate;
 use crate::protocol::{Protocol, ProtocolError};
 use crate::spring::SpringModel;
 use crate::twins::water::Water;
@@ -102,7 +103,7 @@ impl Physics {
         let tsp = self.spring.torque(th, thd, &s[6..]);
         self.spring.rates(th, &s[6..], &mut d[6..]);
         let gf = self.t_c + (self.t_s - self.t_c) * (-(thd / self.v_s).powi(2)).exp();
-        let zd = thd - self.sigma0 * thd.abs() * z / gf;
+        let zd = bristle_rate(thd, z, gf, self.sigma0);
         let tf = self.sigma0 * z + 0.5 * 2.0 * (self.sigma0 * inertia).sqrt() * zd + self.b_v * thd;
         let ta = gam
             * ((1.0 - self.water.alpha_w) * thd.abs() * thd + self.water.alpha_w * wf.abs() * wf);
