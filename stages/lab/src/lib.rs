@@ -58,7 +58,9 @@ pub enum LabError {
     Ingest(Box<IngestError>),
     /// A twin produced a value that is not a number: a bug of the twin or a
     /// protocol outside its physics, never data to analyse.
-    #[error("experiment `{experiment}`: the twin's true {quantity} of `{trial}` is {value}, not a finite number")]
+    #[error(
+        "experiment `{experiment}`: the twin's true {quantity} of `{trial}` is {value}, not a finite number"
+    )]
     NonFiniteTruth {
         experiment: String,
         quantity: String,

@@ -198,7 +198,10 @@ fn a_frictionless_series_rig_is_the_limit_of_vanishing_friction() {
         steady_amplitude(&simulate(&rig, &d, 4.0, 1000.0, None), 1000.0, 2.9, 3.0)
     };
     let (zero, tiny) = (amp(&frictionless("0.0")), amp(&frictionless("1e-9")));
-    assert!(zero.is_finite() && zero > 0.1, "frictionless amplitude {zero}");
+    assert!(
+        zero.is_finite() && zero > 0.1,
+        "frictionless amplitude {zero}"
+    );
     assert!((zero - tiny).abs() < 1e-6 * zero, "{zero} vs {tiny}");
     let p = frictionless("0.0");
     let dir = tempfile::tempdir().unwrap();

@@ -402,12 +402,26 @@ mod tests {
         // low N); the same points as the model fail it too
         let locus: Vec<CurveResonance> = [0.6, 0.8, 1.0, 1.5, 3.0]
             .iter()
-            .map(|&n| curve(n, 1.0, 1.0 + (8.0 / (3.0 * std::f64::consts::PI * n)).powi(2), "ok"))
+            .map(|&n| {
+                curve(
+                    n,
+                    1.0,
+                    1.0 + (8.0 / (3.0 * std::f64::consts::PI * n)).powi(2),
+                    "ok",
+                )
+            })
             .collect();
         let off = eq1_25(&locus).unwrap();
         assert!(!eq1_25_check(&off, &off).holds);
-        assert!(eq1_25_contradicted_by(&off, &off).unwrap().contains("Eq 1.2"));
-        assert!(eq1_25_contradicted_by(&off, &e).is_none(), "the model follows it");
+        assert!(
+            eq1_25_contradicted_by(&off, &off)
+                .unwrap()
+                .contains("Eq 1.2")
+        );
+        assert!(
+            eq1_25_contradicted_by(&off, &e).is_none(),
+            "the model follows it"
+        );
         assert!(eq1_25_contradicted_by(&off, &none).is_none(), "no model");
     }
 

@@ -433,7 +433,11 @@ mod tests {
         // a failing run is marked as contradicted by it, a passing one not
         assert!((thesis_start_fit(8.0) - 3.645).abs() < 1e-12);
         let slow = slow.unwrap();
-        assert!(slow.contradicted_by.unwrap().contains("strokes at N = 8, 9, 10"));
+        assert!(
+            slow.contradicted_by
+                .unwrap()
+                .contains("strokes at N = 8, 9, 10")
+        );
         assert!(good.unwrap().contradicted_by.is_none());
         assert!(
             strokes_to_full_amplitude(&[3.0, 8.0], &[1.0, 4.0])

@@ -238,7 +238,8 @@ pub fn inertia_experiment(trials: &[TrialRow], model: Model) -> InertiaExperimen
 /// Fig 3.10's findings fail on the thesis's own model too when its
 /// amplitude falls with the added inertia (κ and μ of E3.2 are not stated:
 /// E3.1's are used).
-const CONTRADICTED_AMPLITUDE: &str = "Eq 3.25 with Eq 3.15 and Eq 3.31 at E3.1's κ: the amplitude falls with inertia";
+const CONTRADICTED_AMPLITUDE: &str =
+    "Eq 3.25 with Eq 3.15 and Eq 3.31 at E3.1's κ: the amplitude falls with inertia";
 
 /// The step of Fig 3.10a, with the model's view where it fails.
 fn tested_step(r: &TrialRow, s: &Step, model: Model) -> Tested {
