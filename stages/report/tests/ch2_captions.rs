@@ -50,8 +50,8 @@ const CASES: &str = r#"[
     "inverse": null, "inverse_error": "singular", "power": {"a": 0.07, "b": 1.7, "r_squared": 0.97},
     "power_error": null, "excluded": [{"goal": 3.0, "status": "excluded: no pump-on trial"}], "found": []}},
   {"number": "Figure 2.5d", "vars": {"mean": null, "reduction": null, "excluded": [], "found": []}},
-  {"number": "Figure C.2", "vars": {"kappa_max": 0.5, "fits": [], "missing": "the traces are absent"}},
-  {"number": "Figure C.2", "vars": {"kappa_max": 0.5, "missing": "-",
+  {"number": "Figure C.2", "vars": {"kappa_max": 0.5, "c_below_last": false, "fits": [], "missing": "the traces are absent"}},
+  {"number": "Figure C.2", "vars": {"kappa_max": 0.5, "c_below_last": true, "missing": "-",
     "fits": [{"name": "fruitfly", "r_squared": 0.9931, "rmse": 0.26}]}},
   {"number": "Figure C.3", "vars": {"drawn": false, "missing": "the traces are absent"}},
   {"number": "Figure C.3", "vars": {"drawn": true, "missing": "-"}},
@@ -72,7 +72,7 @@ fn every_ch2_and_appendix_c_caption_renders_each_branch() {
     })
     .unwrap();
     for want in [
-        "2 and 8 (the caption",
+        "stepped to 90°, one panel per quality factor, (a) <math><mi>𝑄</mi>",
         "we draw 0.9, 0.95 and 0.99.",
         "7 of 10 rows",
         "Excluded from the fits: N01_r2.parquet (excluded: too short).",
